@@ -1,0 +1,129 @@
+//! Ray-scene intersection behind one interface, with two interchangeable backends:
+//! Intel Embree ([`embree`]) and the pure-Rust obvhs BVH ([`bvh`]).
+//!
+//! Both return the same preliminary [`Hit`] (Mitsuba 3's `PreliminaryIntersection`); surface
+//! details are computed from it by backend-neutral code in [`crate::geometry`], so images
+//! differ between backends only where a hit differs.
+
+pub mod bvh;
+pub mod embree;
+
+use glam::Vec3;
+use thiserror::Error;
+
+use crate::geometry::Geometry;
+
+/// A ray `o + t·d` for `t` in `[t_min, t_max]`, at shutter time `time`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ray {
+    pub o: Vec3,
+    pub d: Vec3,
+    pub t_min: f32,
+    pub t_max: f32,
+    pub time: f32,
+}
+
+impl Ray {
+    /// A ray from `o` along `d` with `t` in `[0, ∞)` at `time`.
+    #[inline]
+    pub fn new(o: Vec3, d: Vec3, time: f32) -> Self {
+        Ray { o, d, t_min: 0.0, t_max: f32::INFINITY, time }
+    }
+
+    /// The point at parameter `t`.
+    #[inline]
+    pub fn at(&self, t: f32) -> Vec3 {
+        self.o + self.d * t
+    }
+}
+
+/// The closest hit along a ray: distance, object (index into `Geometry::objects`), triangle,
+/// and the barycentrics of the hit point (`p = (1−u−v)·v0 + u·v1 + v·v2`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    pub t: f32,
+    pub geom_id: u32,
+    pub prim_id: u32,
+    pub u: f32,
+    pub v: f32,
+}
+
+/// A built acceleration structure. Queries are thread-safe.
+pub trait Accel: Send + Sync {
+    /// The closest hit along `ray`, if any.
+    fn intersect(&self, ray: &Ray) -> Option<Hit>;
+    /// Whether anything blocks `ray` within `[t_min, t_max]`.
+    fn occluded(&self, ray: &Ray) -> bool;
+    /// Which backend this is.
+    fn backend(&self) -> Backend;
+}
+
+/// The ray-tracing backend, chosen at run time (`--accel embree|bvh`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Backend {
+    /// Intel Embree (the system's Embree 3 or 4).
+    #[default]
+    Embree,
+    /// The pure-Rust obvhs compressed wide BVH.
+    Bvh,
+}
+
+impl std::fmt::Display for Backend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Backend::Embree => "embree",
+            Backend::Bvh => "bvh",
+        })
+    }
+}
+
+/// Errors building an acceleration structure.
+#[derive(Debug, Error)]
+pub enum AccelError {
+    #[error("Embree: {0}")]
+    Embree(String),
+    #[error("invalid geometry: {0}")]
+    InvalidGeometry(String),
+}
+
+/// Builds the acceleration structure for `geometry` with `backend`.
+pub fn build(backend: Backend, geometry: &Geometry) -> Result<Box<dyn Accel>, AccelError> {
+    validate(geometry)?;
+    Ok(match backend {
+        Backend::Embree => Box::new(embree::EmbreeAccel::build(geometry)?),
+        Backend::Bvh => Box::new(bvh::BvhAccel::build(geometry)?),
+    })
+}
+
+/// Checks the invariants both backends rely on.
+pub fn validate(geometry: &Geometry) -> Result<(), AccelError> {
+    for (i, mesh) in geometry.meshes.iter().enumerate() {
+        let Some(first) = mesh.positions.first() else {
+            return Err(AccelError::InvalidGeometry(format!("mesh {i} has no time steps")));
+        };
+        if mesh.positions.iter().any(|s| s.len() != first.len()) {
+            return Err(AccelError::InvalidGeometry(format!("mesh {i}: time steps differ in vertex count")));
+        }
+        if mesh.indices.iter().flatten().any(|&v| v as usize >= first.len()) {
+            return Err(AccelError::InvalidGeometry(format!("mesh {i}: vertex index out of range")));
+        }
+        if mesh.positions.iter().flatten().any(|p| !p.is_finite()) {
+            return Err(AccelError::InvalidGeometry(format!("mesh {i}: non-finite vertex position")));
+        }
+    }
+    for (i, o) in geometry.objects.iter().enumerate() {
+        if o.mesh as usize >= geometry.meshes.len() {
+            return Err(AccelError::InvalidGeometry(format!("object {i} refers to a missing mesh")));
+        }
+        if !(o.time_range.start <= o.time_range.end) {
+            return Err(AccelError::InvalidGeometry(format!("object {i}: time range start after end")));
+        }
+        if let crate::geometry::Placement::Instance(m) = &o.placement {
+            if m.steps() == 0 {
+                return Err(AccelError::InvalidGeometry(format!("object {i}: instance without keys")));
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,300 @@
+//! Motion over the shutter interval, defined once for both ray-tracing backends.
+//!
+//! The rules are Embree's (Embree 3/4 API reference, "Motion Blur"; pbrt-v4 §3.9.8 for the
+//! animated-transform background), so the obvhs backend matches Embree exactly:
+//!
+//! * A geometry with `N` time steps spreads them uniformly over its time range `[t0, t1]`;
+//!   between neighbouring steps everything is interpolated linearly.
+//! * A geometry exists only for ray times in `[t0, t1)`: outside it (and at `t1` exactly) rays
+//!   miss it.
+//! * Instance keys are either affine matrices, interpolated entry by entry (a rotating object
+//!   shrinks half-way between two keys), or quaternion decompositions `T · R · S`, where the
+//!   translation `T` and the scale/skew/shift matrix `S` are interpolated linearly and the
+//!   rotation `R` by spherical linear interpolation along the shorter arc.
+
+use glam::{Affine3A, Mat3A, Quat, Vec3, Vec3A};
+
+/// The time range over which a geometry exists and its time steps are spread.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeRange {
+    pub start: f32,
+    pub end: f32,
+}
+
+impl TimeRange {
+    /// The whole shutter `[0, 1]`, Embree's default time range.
+    pub const FULL: TimeRange = TimeRange { start: 0.0, end: 1.0 };
+
+    /// Whether a ray at `time` can see a geometry with this range (`[start, end)`).
+    ///
+    /// The full range `[0, 1]` is closed at 1, as in Embree, where a geometry without an explicit
+    /// time range exists at every time.
+    #[inline]
+    pub fn contains(&self, time: f32) -> bool {
+        if *self == TimeRange::FULL {
+            return true;
+        }
+        time >= self.start && time < self.end
+    }
+
+    /// Locates `time` among `steps` uniformly spaced steps: the segment index `i` and the
+    /// fraction `f` so that the value is `lerp(step[i], step[i+1], f)`. With one step, `(0, 0)`.
+    #[inline]
+    pub fn segment(&self, time: f32, steps: usize) -> (usize, f32) {
+        if steps <= 1 {
+            return (0, 0.0);
+        }
+        let span = self.end - self.start;
+        let local = if span > 0.0 { (time - self.start) / span } else { 0.0 };
+        let x = local.clamp(0.0, 1.0) * (steps - 1) as f32;
+        let i = (x.floor() as usize).min(steps - 2);
+        (i, x - i as f32)
+    }
+}
+
+/// Embree's `RTCQuaternionDecomposition`: the transform `T · R · S` with
+/// `S = [[sx, skew_xy, skew_xz, shift_x], [0, sy, skew_yz, shift_y], [0, 0, sz, shift_z]]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QuatDecomposition {
+    pub scale: Vec3,
+    /// `(xy, xz, yz)` skew entries of `S`.
+    pub skew: Vec3,
+    /// Translation applied before the rotation (the pivot offset).
+    pub shift: Vec3,
+    pub rotation: Quat,
+    pub translation: Vec3,
+}
+
+impl Default for QuatDecomposition {
+    fn default() -> Self {
+        QuatDecomposition {
+            scale: Vec3::ONE,
+            skew: Vec3::ZERO,
+            shift: Vec3::ZERO,
+            rotation: Quat::IDENTITY,
+            translation: Vec3::ZERO,
+        }
+    }
+}
+
+impl QuatDecomposition {
+    /// Translation · rotation · scale about the origin, the common case.
+    pub fn from_trs(translation: Vec3, rotation: Quat, scale: Vec3) -> Self {
+        QuatDecomposition { scale, rotation, translation, ..Default::default() }
+    }
+
+    /// The `S` part as an affine matrix.
+    pub fn scale_skew_shift(&self) -> Affine3A {
+        let s = self.scale;
+        let k = self.skew;
+        // Columns of the upper-left 3×3 of S.
+        let m = Mat3A::from_cols(
+            Vec3A::new(s.x, 0.0, 0.0),
+            Vec3A::new(k.x, s.y, 0.0),
+            Vec3A::new(k.y, k.z, s.z),
+        );
+        Affine3A { matrix3: m, translation: self.shift.into() }
+    }
+
+    /// The full affine transform `T · R · S`.
+    pub fn to_affine(&self) -> Affine3A {
+        Affine3A::from_translation(self.translation)
+            * Affine3A::from_quat(self.rotation.normalize())
+            * self.scale_skew_shift()
+    }
+
+    /// Interpolates two decompositions as Embree does: `S` and `T` linearly, `R` by slerp.
+    pub fn interpolate(&self, other: &QuatDecomposition, f: f32) -> QuatDecomposition {
+        QuatDecomposition {
+            scale: self.scale.lerp(other.scale, f),
+            skew: self.skew.lerp(other.skew, f),
+            shift: self.shift.lerp(other.shift, f),
+            rotation: slerp_shortest(self.rotation.normalize(), other.rotation.normalize(), f),
+            translation: self.translation.lerp(other.translation, f),
+        }
+    }
+}
+
+/// Spherical linear interpolation along the shorter arc.
+pub fn slerp_shortest(a: Quat, b: Quat, f: f32) -> Quat {
+    let b = if a.dot(b) < 0.0 { -b } else { b };
+    let cos = a.dot(b).min(1.0);
+    if cos > 0.9995 {
+        // Nearly parallel: normalised lerp is exact to float precision.
+        return a.lerp(b, f).normalize();
+    }
+    let theta = cos.acos();
+    let sin = theta.sin();
+    let wa = ((1.0 - f) * theta).sin() / sin;
+    let wb = (f * theta).sin() / sin;
+    Quat::from_xyzw(
+        wa * a.x + wb * b.x,
+        wa * a.y + wb * b.y,
+        wa * a.z + wb * b.z,
+        wa * a.w + wb * b.w,
+    )
+    .normalize()
+}
+
+/// Linear interpolation of two affine matrices, entry by entry (Embree's matrix motion).
+pub fn lerp_affine(a: &Affine3A, b: &Affine3A, f: f32) -> Affine3A {
+    Affine3A {
+        matrix3: Mat3A::from_cols(
+            a.matrix3.x_axis.lerp(b.matrix3.x_axis, f),
+            a.matrix3.y_axis.lerp(b.matrix3.y_axis, f),
+            a.matrix3.z_axis.lerp(b.matrix3.z_axis, f),
+        ),
+        translation: a.translation.lerp(b.translation, f),
+    }
+}
+
+/// How an instance is placed in the world over the shutter.
+#[derive(Clone, Debug, PartialEq)]
+pub enum InstanceMotion {
+    /// One transform for all times.
+    Static(Affine3A),
+    /// Matrix keys spread uniformly over the time range, interpolated linearly.
+    Matrices(Vec<Affine3A>),
+    /// Quaternion-decomposition keys spread uniformly over the time range.
+    Quaternions(Vec<QuatDecomposition>),
+}
+
+impl InstanceMotion {
+    /// Number of time steps (keys).
+    pub fn steps(&self) -> usize {
+        match self {
+            InstanceMotion::Static(_) => 1,
+            InstanceMotion::Matrices(m) => m.len(),
+            InstanceMotion::Quaternions(q) => q.len(),
+        }
+    }
+
+    /// The object-to-world transform at `time`.
+    pub fn at(&self, range: &TimeRange, time: f32) -> Affine3A {
+        match self {
+            InstanceMotion::Static(m) => *m,
+            InstanceMotion::Matrices(keys) => {
+                let (i, f) = range.segment(time, keys.len());
+                if keys.len() == 1 {
+                    keys[0]
+                } else {
+                    lerp_affine(&keys[i], &keys[i + 1], f)
+                }
+            }
+            InstanceMotion::Quaternions(keys) => {
+                let (i, f) = range.segment(time, keys.len());
+                if keys.len() == 1 {
+                    keys[0].to_affine()
+                } else {
+                    keys[i].interpolate(&keys[i + 1], f).to_affine()
+                }
+            }
+        }
+    }
+
+    /// A conservative world-space box of the object-space box `[lo, hi]` over the whole motion.
+    ///
+    /// Matrix motion is affine in time, so the keys' boxes bound it. Quaternion motion rotates;
+    /// for each key pair the point `T(t) + R(t)·S(t)·p` stays within `max |S·p|` of the
+    /// segment between the two translations.
+    pub fn world_bounds(&self, lo: Vec3, hi: Vec3) -> (Vec3, Vec3) {
+        let corners = box_corners(lo, hi);
+        let mut wlo = Vec3::splat(f32::INFINITY);
+        let mut whi = Vec3::splat(f32::NEG_INFINITY);
+        match self {
+            InstanceMotion::Static(m) => {
+                for c in corners {
+                    let p = m.transform_point3(c);
+                    wlo = wlo.min(p);
+                    whi = whi.max(p);
+                }
+            }
+            InstanceMotion::Matrices(keys) => {
+                for m in keys {
+                    for c in corners {
+                        let p = m.transform_point3(c);
+                        wlo = wlo.min(p);
+                        whi = whi.max(p);
+                    }
+                }
+            }
+            InstanceMotion::Quaternions(keys) => {
+                let radius = keys
+                    .iter()
+                    .flat_map(|k| {
+                        let s = k.scale_skew_shift();
+                        corners.map(|c| s.transform_point3(c).length())
+                    })
+                    .fold(0.0f32, f32::max);
+                for k in keys {
+                    wlo = wlo.min(k.translation - Vec3::splat(radius));
+                    whi = whi.max(k.translation + Vec3::splat(radius));
+                }
+            }
+        }
+        (wlo, whi)
+    }
+}
+
+/// The eight corners of a box.
+pub fn box_corners(lo: Vec3, hi: Vec3) -> [Vec3; 8] {
+    std::array::from_fn(|i| {
+        Vec3::new(
+            if i & 4 != 0 { hi.x } else { lo.x },
+            if i & 2 != 0 { hi.y } else { lo.y },
+            if i & 1 != 0 { hi.z } else { lo.z },
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segment_spreads_steps_uniformly() {
+        let r = TimeRange { start: 0.2, end: 0.6 };
+        assert_eq!(r.segment(0.2, 3), (0, 0.0));
+        let (i, f) = r.segment(0.5, 3);
+        assert_eq!(i, 1);
+        assert!((f - 0.5).abs() < 1e-5);
+        assert_eq!(r.segment(0.6, 3), (1, 1.0));
+        assert!(r.contains(0.2) && !r.contains(0.6) && !r.contains(0.1));
+        assert!(TimeRange::FULL.contains(1.0));
+    }
+
+    #[test]
+    fn quaternion_motion_keeps_lengths_matrix_motion_shrinks() {
+        let a = QuatDecomposition::default();
+        let b = QuatDecomposition {
+            rotation: Quat::from_rotation_z(std::f32::consts::FRAC_PI_2),
+            ..Default::default()
+        };
+        let q = InstanceMotion::Quaternions(vec![a, b]);
+        let m = InstanceMotion::Matrices(vec![a.to_affine(), b.to_affine()]);
+        let p = Vec3::X;
+        let half_q = q.at(&TimeRange::FULL, 0.5).transform_point3(p);
+        let half_m = m.at(&TimeRange::FULL, 0.5).transform_point3(p);
+        assert!((half_q.length() - 1.0).abs() < 1e-5);
+        assert!((half_m.length() - std::f32::consts::FRAC_1_SQRT_2).abs() < 1e-5);
+        // 45° rotation half-way.
+        assert!((half_q - Vec3::new(0.5f32.sqrt(), 0.5f32.sqrt(), 0.0)).length() < 1e-5);
+    }
+
+    #[test]
+    fn quaternion_bounds_contain_the_motion() {
+        let keys = vec![
+            QuatDecomposition::from_trs(Vec3::ZERO, Quat::IDENTITY, Vec3::ONE),
+            QuatDecomposition::from_trs(Vec3::new(2.0, 0.0, 0.0), Quat::from_rotation_y(2.5), Vec3::splat(2.0)),
+        ];
+        let motion = InstanceMotion::Quaternions(keys);
+        let (lo, hi) = motion.world_bounds(Vec3::splat(-1.0), Vec3::splat(1.0));
+        for k in 0..=100 {
+            let m = motion.at(&TimeRange::FULL, k as f32 / 100.0);
+            for c in box_corners(Vec3::splat(-1.0), Vec3::splat(1.0)) {
+                let p = m.transform_point3(c);
+                assert!(p.cmpge(lo - 1e-4).all() && p.cmple(hi + 1e-4).all());
+            }
+        }
+    }
+}
