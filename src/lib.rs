@@ -5,3 +5,4 @@
 
 pub mod accel;
 pub mod geometry;
+pub mod image_io;

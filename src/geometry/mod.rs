@@ -67,6 +67,9 @@ impl Geometry {
 
     /// Total triangle count over all objects (instances count their mesh each time).
     pub fn triangle_count(&self) -> usize {
-        self.objects.iter().map(|o| self.meshes[o.mesh as usize].len()).sum()
+        self.objects
+            .iter()
+            .map(|o| self.meshes[o.mesh as usize].len())
+            .sum()
     }
 }

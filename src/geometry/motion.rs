@@ -23,7 +23,10 @@ pub struct TimeRange {
 
 impl TimeRange {
     /// The whole shutter `[0, 1]`, Embree's default time range.
-    pub const FULL: TimeRange = TimeRange { start: 0.0, end: 1.0 };
+    pub const FULL: TimeRange = TimeRange {
+        start: 0.0,
+        end: 1.0,
+    };
 
     /// Whether a ray at `time` can see a geometry with this range (`[start, end)`).
     ///
@@ -45,7 +48,11 @@ impl TimeRange {
             return (0, 0.0);
         }
         let span = self.end - self.start;
-        let local = if span > 0.0 { (time - self.start) / span } else { 0.0 };
+        let local = if span > 0.0 {
+            (time - self.start) / span
+        } else {
+            0.0
+        };
         let x = local.clamp(0.0, 1.0) * (steps - 1) as f32;
         let i = (x.floor() as usize).min(steps - 2);
         (i, x - i as f32)
@@ -80,7 +87,12 @@ impl Default for QuatDecomposition {
 impl QuatDecomposition {
     /// Translation · rotation · scale about the origin, the common case.
     pub fn from_trs(translation: Vec3, rotation: Quat, scale: Vec3) -> Self {
-        QuatDecomposition { scale, rotation, translation, ..Default::default() }
+        QuatDecomposition {
+            scale,
+            rotation,
+            translation,
+            ..Default::default()
+        }
     }
 
     /// The `S` part as an affine matrix.
@@ -93,7 +105,10 @@ impl QuatDecomposition {
             Vec3A::new(k.x, s.y, 0.0),
             Vec3A::new(k.y, k.z, s.z),
         );
-        Affine3A { matrix3: m, translation: self.shift.into() }
+        Affine3A {
+            matrix3: m,
+            translation: self.shift.into(),
+        }
     }
 
     /// The full affine transform `T · R · S`.
@@ -253,7 +268,10 @@ mod tests {
 
     #[test]
     fn segment_spreads_steps_uniformly() {
-        let r = TimeRange { start: 0.2, end: 0.6 };
+        let r = TimeRange {
+            start: 0.2,
+            end: 0.6,
+        };
         assert_eq!(r.segment(0.2, 3), (0, 0.0));
         let (i, f) = r.segment(0.5, 3);
         assert_eq!(i, 1);
@@ -285,7 +303,11 @@ mod tests {
     fn quaternion_bounds_contain_the_motion() {
         let keys = vec![
             QuatDecomposition::from_trs(Vec3::ZERO, Quat::IDENTITY, Vec3::ONE),
-            QuatDecomposition::from_trs(Vec3::new(2.0, 0.0, 0.0), Quat::from_rotation_y(2.5), Vec3::splat(2.0)),
+            QuatDecomposition::from_trs(
+                Vec3::new(2.0, 0.0, 0.0),
+                Quat::from_rotation_y(2.5),
+                Vec3::splat(2.0),
+            ),
         ];
         let motion = InstanceMotion::Quaternions(keys);
         let (lo, hi) = motion.world_bounds(Vec3::splat(-1.0), Vec3::splat(1.0));

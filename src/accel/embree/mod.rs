@@ -1,23 +1,247 @@
-//! Placeholder while the backend is being written on its own branch.
-use super::{Accel, AccelError, Backend, Hit, Ray};
-use crate::geometry::Geometry;
+//! The Embree backend: safe wrappers over the system's Embree 3 or 4 (bindgen bindings in
+//! [`sys`]), and [`EmbreeAccel`], which builds a two-level Embree scene from a
+//! [`Geometry`]. This folder holds all of the crate's Embree `unsafe`.
+//!
+//! World-space objects are triangle geometries of the top scene; instanced objects are instance
+//! geometries of the top scene pointing at one child scene per (mesh, time range). Each
+//! geometry is attached with its object index as its id, so `Hit::geom_id` is the object index
+//! on both backends. Motion follows [`crate::geometry::motion`]: time steps for deformation,
+//! matrix or quaternion keys for instances, `rtcSetGeometryTimeRange` for partial existence.
 
-pub struct EmbreeAccel;
+mod device;
+mod query;
+mod scene;
+pub mod sys;
+
+use std::collections::HashMap;
+
+pub use device::{enable_flush_to_zero, Device};
+pub use scene::{CommittedScene, Scene};
+
+use super::{Accel, AccelError, Backend, Hit, Ray};
+use crate::geometry::{Geometry, InstanceMotion, Placement};
+
+/// A committed two-level Embree scene.
+pub struct EmbreeAccel {
+    // Field order is drop order: scenes before the device.
+    top: CommittedScene,
+    _children: Vec<CommittedScene>,
+    _device: Device,
+}
 
 impl EmbreeAccel {
-    pub fn build(_geometry: &Geometry) -> Result<Self, AccelError> {
-        Err(AccelError::InvalidGeometry("backend not built yet".into()))
+    /// Builds the Embree scene for `geometry` on a new default device.
+    pub fn build(geometry: &Geometry) -> Result<Self, AccelError> {
+        Self::build_with(Device::new()?, geometry)
+    }
+
+    /// Builds the Embree scene for `geometry` on `device`.
+    pub fn build_with(device: Device, geometry: &Geometry) -> Result<Self, AccelError> {
+        let mut children: Vec<CommittedScene> = Vec::new();
+        let mut child_of: HashMap<(u32, u32, u32), usize> = HashMap::new();
+        let mut top = Scene::new(&device)?;
+        for (id, object) in geometry.objects.iter().enumerate() {
+            let id = id as u32;
+            let mesh = &geometry.meshes[object.mesh as usize];
+            if mesh.is_empty() {
+                continue;
+            }
+            let range = object.time_range;
+            match &object.placement {
+                Placement::World => top.attach_mesh(id, mesh, range)?,
+                Placement::Instance(motion) => {
+                    let key = (object.mesh, range.start.to_bits(), range.end.to_bits());
+                    let child = match child_of.get(&key) {
+                        Some(&c) => c,
+                        None => {
+                            let mut scene = Scene::new(&device)?;
+                            scene.attach_mesh(0, mesh, range)?;
+                            children.push(scene.commit()?);
+                            child_of.insert(key, children.len() - 1);
+                            children.len() - 1
+                        }
+                    };
+                    let child = &children[child];
+                    match motion {
+                        InstanceMotion::Static(m) => {
+                            top.attach_instance_matrices(id, child, std::slice::from_ref(m), range)?
+                        }
+                        InstanceMotion::Matrices(keys) => {
+                            top.attach_instance_matrices(id, child, keys, range)?
+                        }
+                        InstanceMotion::Quaternions(keys) => {
+                            top.attach_instance_quaternions(id, child, keys, range)?
+                        }
+                    }
+                }
+            }
+        }
+        let top = top.commit()?;
+        Ok(EmbreeAccel {
+            top,
+            _children: children,
+            _device: device,
+        })
     }
 }
 
 impl Accel for EmbreeAccel {
-    fn intersect(&self, _ray: &Ray) -> Option<Hit> {
-        None
+    #[inline]
+    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        query::intersect1(&self.top, ray)
     }
-    fn occluded(&self, _ray: &Ray) -> bool {
-        false
+
+    #[inline]
+    fn occluded(&self, ray: &Ray) -> bool {
+        query::occluded1(&self.top, ray)
     }
+
     fn backend(&self) -> Backend {
         Backend::Embree
+    }
+}
+
+/// What `strata info` reports about Embree.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct EmbreeInfo {
+    /// The library's version (from the device).
+    pub library_version: String,
+    /// The headers' version Strata was built against.
+    pub header_version: String,
+    /// Embree 3 or 4 API.
+    pub api: u32,
+    /// The widest native packet the library supports (4 = SSE, 8 = AVX/AVX2, 16 = AVX-512).
+    pub native_packet_width: u32,
+    /// The best ISA this CPU offers among those Embree has kernels for.
+    pub isa: &'static str,
+}
+
+/// Embree's version and ISA, for `strata info`.
+pub fn info() -> Result<EmbreeInfo, AccelError> {
+    let device = Device::new()?;
+    Ok(EmbreeInfo {
+        library_version: device.version(),
+        header_version: env!("STRATA_EMBREE_HEADER_VERSION").to_string(),
+        api: if cfg!(embree4) { 4 } else { 3 },
+        native_packet_width: device.native_packet_width(),
+        isa: cpu_isa(),
+    })
+}
+
+/// The ISA Embree dispatches to on this CPU: the best of its kernel sets the CPU supports.
+fn cpu_isa() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+            && std::arch::is_x86_feature_detected!("avx512bw")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+        {
+            return "avx512";
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            return "avx2";
+        }
+        if std::arch::is_x86_feature_detected!("avx") {
+            return "avx";
+        }
+        if std::arch::is_x86_feature_detected!("sse4.2") {
+            return "sse4.2";
+        }
+        "sse2"
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        "neon"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::*;
+    use crate::geometry::{Object, TimeRange, TriangleMesh};
+
+    fn quad_at(z: f32) -> Vec<Vec3> {
+        vec![
+            Vec3::new(-1.0, -1.0, z),
+            Vec3::new(1.0, -1.0, z),
+            Vec3::new(1.0, 1.0, z),
+            Vec3::new(-1.0, 1.0, z),
+        ]
+    }
+
+    fn scene(steps: Vec<Vec<Vec3>>, range: TimeRange) -> EmbreeAccel {
+        let mesh = TriangleMesh {
+            positions: steps,
+            normals: None,
+            uvs: None,
+            indices: vec![[0, 1, 2], [0, 2, 3]],
+        };
+        let geometry = Geometry {
+            meshes: vec![mesh],
+            objects: vec![Object {
+                mesh: 0,
+                placement: Placement::World,
+                time_range: range,
+            }],
+        };
+        EmbreeAccel::build(&geometry).unwrap()
+    }
+
+    #[test]
+    fn hits_a_quad_at_the_right_distance() {
+        let accel = scene(vec![quad_at(-2.0)], TimeRange::FULL);
+        let hit = accel
+            .intersect(&Ray::new(
+                Vec3::new(0.5, 0.25, 0.0),
+                Vec3::new(0.0, 0.0, -1.0),
+                0.0,
+            ))
+            .unwrap();
+        assert!((hit.t - 2.0).abs() < 1e-5);
+        assert_eq!(hit.geom_id, 0);
+        assert!(accel
+            .intersect(&Ray::new(Vec3::new(1.5, 0.0, 0.0), Vec3::NEG_Z, 0.0))
+            .is_none());
+        assert!(accel.occluded(&Ray::new(Vec3::ZERO, Vec3::NEG_Z, 0.0)));
+        let short = Ray {
+            t_max: 1.5,
+            ..Ray::new(Vec3::ZERO, Vec3::NEG_Z, 0.0)
+        };
+        assert!(!accel.occluded(&short));
+    }
+
+    #[test]
+    fn time_range_semantics() {
+        let r = TimeRange {
+            start: 0.25,
+            end: 0.75,
+        };
+        let accel = scene(vec![quad_at(-2.0), quad_at(-4.0)], r);
+        let ray = |t| Ray::new(Vec3::ZERO, Vec3::NEG_Z, t);
+        assert!(accel.intersect(&ray(0.1)).is_none());
+        assert!(accel.intersect(&ray(0.8)).is_none());
+        let h = accel.intersect(&ray(0.5)).unwrap();
+        assert!((h.t - 3.0).abs() < 1e-4, "t = {}", h.t);
+        let at_start = accel.intersect(&ray(0.25)).map(|h| h.t);
+        let at_end = accel.intersect(&ray(0.75)).map(|h| h.t);
+        assert_eq!(
+            (at_start, at_end),
+            (Some(2.0), None),
+            "the range is [start, end)"
+        );
+        // A static mesh with a range, and the default range at t = 1.
+        let s = scene(vec![quad_at(-2.0)], r);
+        assert!(s.intersect(&ray(0.1)).is_none() && s.intersect(&ray(0.8)).is_none());
+        assert!(s.intersect(&ray(0.5)).is_some());
+        let full = scene(vec![quad_at(-2.0), quad_at(-4.0)], TimeRange::FULL);
+        assert_eq!(
+            full.intersect(&ray(1.0)).map(|h| h.t),
+            Some(4.0),
+            "the full range is closed at 1"
+        );
     }
 }

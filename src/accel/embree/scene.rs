@@ -1,0 +1,287 @@
+//! Embree scenes and their geometry: triangle meshes with time steps, instances with per-step
+//! matrices or quaternion decompositions, time ranges; a [`Scene`] must be committed into a
+//! [`CommittedScene`] before it can be traced (embree-rs's typestate; Embree API reference
+//! "rtcNewScene", "RTC_GEOMETRY_TYPE_TRIANGLE", "RTC_GEOMETRY_TYPE_INSTANCE").
+#![allow(unsafe_code)] // reason: this module wraps Embree's C API.
+
+use glam::{Affine3A, Vec3};
+
+use super::device::Device;
+use super::sys;
+use crate::accel::AccelError;
+use crate::geometry::{QuatDecomposition, TimeRange, TriangleMesh};
+
+/// A scene being built. Holds a reference to the device.
+pub struct Scene<'d> {
+    raw: sys::RTCScene,
+    device: &'d Device,
+}
+
+/// A committed scene: immutable and safe to trace from many threads.
+pub struct CommittedScene {
+    raw: sys::RTCScene,
+}
+
+// SAFETY: Embree allows concurrent rtcIntersect1/rtcOccluded1 on a committed scene from any
+// number of threads ("Scene Object": "traversal ... can be done from multiple threads").
+unsafe impl Send for CommittedScene {}
+// SAFETY: as above; a committed scene is never modified.
+unsafe impl Sync for CommittedScene {}
+
+impl<'d> Scene<'d> {
+    /// A new, empty scene with robust traversal (no missed hits on shared edges).
+    pub fn new(device: &'d Device) -> Result<Scene<'d>, AccelError> {
+        // SAFETY: the device is live.
+        let raw = unsafe { sys::rtcNewScene(device.raw()) };
+        device.check("rtcNewScene")?;
+        if raw.is_null() {
+            return Err(AccelError::Embree("rtcNewScene returned NULL".into()));
+        }
+        // SAFETY: `raw` is a live scene.
+        unsafe {
+            sys::rtcSetSceneFlags(raw, sys::RTC_SCENE_FLAG_ROBUST);
+            sys::rtcSetSceneBuildQuality(raw, sys::RTC_BUILD_QUALITY_MEDIUM);
+        }
+        let scene = Scene { raw, device };
+        device.check("rtcSetSceneFlags")?;
+        Ok(scene)
+    }
+
+    /// Attaches a triangle mesh (all its time steps) as geometry `id`, existing over `range`.
+    pub fn attach_mesh(
+        &mut self,
+        id: u32,
+        mesh: &TriangleMesh,
+        range: TimeRange,
+    ) -> Result<(), AccelError> {
+        let dev = self.device;
+        // SAFETY: the device is live; the geometry is released below after attaching (the scene
+        // keeps its own reference).
+        let geom = unsafe { sys::rtcNewGeometry(dev.raw(), sys::RTC_GEOMETRY_TYPE_TRIANGLE) };
+        dev.check("rtcNewGeometry(triangle)")?;
+        let result = (|| {
+            // Embree applies a time range only to motion-blur geometry: give a static mesh
+            // with a partial range two identical steps so that it, too, exists only then.
+            let steps: Vec<&Vec<Vec3>> = if mesh.steps() == 1 && range != TimeRange::FULL {
+                vec![&mesh.positions[0]; 2]
+            } else {
+                mesh.positions.iter().collect()
+            };
+            // SAFETY: `geom` is a live triangle geometry.
+            unsafe { sys::rtcSetGeometryTimeStepCount(geom, steps.len() as u32) };
+            for (slot, positions) in steps.into_iter().enumerate() {
+                // SAFETY: Embree allocates (with its required padding) a buffer of
+                // `positions.len()` float3 items of 12 bytes that the geometry owns.
+                let dst = unsafe {
+                    sys::rtcSetNewGeometryBuffer(
+                        geom,
+                        sys::RTC_BUFFER_TYPE_VERTEX,
+                        slot as u32,
+                        sys::RTC_FORMAT_FLOAT3,
+                        12,
+                        positions.len(),
+                    )
+                } as *mut [f32; 3];
+                dev.check("vertex buffer")?;
+                if dst.is_null() && !positions.is_empty() {
+                    return Err(AccelError::Embree("vertex buffer allocation failed".into()));
+                }
+                for (i, p) in positions.iter().enumerate() {
+                    // SAFETY: `dst` has room for `positions.len()` items; `i` is in range.
+                    unsafe { dst.add(i).write(p.to_array()) };
+                }
+            }
+            // SAFETY: as above, for the index buffer of `mesh.len()` uint3 items.
+            let idx = unsafe {
+                sys::rtcSetNewGeometryBuffer(
+                    geom,
+                    sys::RTC_BUFFER_TYPE_INDEX,
+                    0,
+                    sys::RTC_FORMAT_UINT3,
+                    12,
+                    mesh.len(),
+                )
+            } as *mut [u32; 3];
+            dev.check("index buffer")?;
+            if idx.is_null() && !mesh.is_empty() {
+                return Err(AccelError::Embree("index buffer allocation failed".into()));
+            }
+            for (i, tri) in mesh.indices.iter().enumerate() {
+                // SAFETY: `idx` has room for `mesh.len()` items; `i` is in range.
+                unsafe { idx.add(i).write(*tri) };
+            }
+            self.finish_geometry(geom, id, range)
+        })();
+        // SAFETY: drops our reference; the scene holds its own if attached.
+        unsafe { sys::rtcReleaseGeometry(geom) };
+        result
+    }
+
+    /// Attaches an instance of `child` as geometry `id` with matrix keys spread over `range`.
+    pub fn attach_instance_matrices(
+        &mut self,
+        id: u32,
+        child: &CommittedScene,
+        keys: &[Affine3A],
+        range: TimeRange,
+    ) -> Result<(), AccelError> {
+        self.attach_instance(id, child, keys.len(), range, |geom, key, step| {
+            let m = &keys[key];
+            let cols: [f32; 12] = [
+                m.matrix3.x_axis.x,
+                m.matrix3.x_axis.y,
+                m.matrix3.x_axis.z,
+                m.matrix3.y_axis.x,
+                m.matrix3.y_axis.y,
+                m.matrix3.y_axis.z,
+                m.matrix3.z_axis.x,
+                m.matrix3.z_axis.y,
+                m.matrix3.z_axis.z,
+                m.translation.x,
+                m.translation.y,
+                m.translation.z,
+            ];
+            // SAFETY: `geom` is a live instance; `cols` is 12 floats, the size of
+            // RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, and Embree copies it.
+            unsafe {
+                sys::rtcSetGeometryTransform(
+                    geom,
+                    step as u32,
+                    sys::RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR,
+                    cols.as_ptr().cast(),
+                )
+            };
+        })
+    }
+
+    /// Attaches an instance of `child` as geometry `id` with quaternion-decomposition keys.
+    pub fn attach_instance_quaternions(
+        &mut self,
+        id: u32,
+        child: &CommittedScene,
+        keys: &[QuatDecomposition],
+        range: TimeRange,
+    ) -> Result<(), AccelError> {
+        self.attach_instance(id, child, keys.len(), range, |geom, key, step| {
+            let k = &keys[key];
+            let q = k.rotation.normalize();
+            let qd = sys::RTCQuaternionDecomposition {
+                scale_x: k.scale.x,
+                scale_y: k.scale.y,
+                scale_z: k.scale.z,
+                skew_xy: k.skew.x,
+                skew_xz: k.skew.y,
+                skew_yz: k.skew.z,
+                shift_x: k.shift.x,
+                shift_y: k.shift.y,
+                shift_z: k.shift.z,
+                quaternion_r: q.w,
+                quaternion_i: q.x,
+                quaternion_j: q.y,
+                quaternion_k: q.z,
+                translation_x: k.translation.x,
+                translation_y: k.translation.y,
+                translation_z: k.translation.z,
+            };
+            // SAFETY: `geom` is a live instance; Embree copies the decomposition.
+            unsafe { sys::rtcSetGeometryTransformQuaternion(geom, step as u32, &qd) };
+        })
+    }
+
+    fn attach_instance(
+        &mut self,
+        id: u32,
+        child: &CommittedScene,
+        steps: usize,
+        range: TimeRange,
+        set_key: impl Fn(sys::RTCGeometry, usize, usize),
+    ) -> Result<(), AccelError> {
+        let dev = self.device;
+        // As for meshes: a partial time range needs at least two (here identical) keys.
+        let keys = if steps == 1 && range != TimeRange::FULL {
+            2
+        } else {
+            steps
+        };
+        // SAFETY: the device is live.
+        let geom = unsafe { sys::rtcNewGeometry(dev.raw(), sys::RTC_GEOMETRY_TYPE_INSTANCE) };
+        dev.check("rtcNewGeometry(instance)")?;
+        // SAFETY: `geom` is a live instance and `child.raw` a committed scene (the instance
+        // takes its own reference to it).
+        unsafe {
+            sys::rtcSetGeometryInstancedScene(geom, child.raw);
+            sys::rtcSetGeometryTimeStepCount(geom, keys as u32);
+        }
+        for step in 0..keys {
+            set_key(geom, step.min(steps - 1), step);
+        }
+        let result = dev
+            .check("instance transform")
+            .and_then(|()| self.finish_geometry(geom, id, range));
+        // SAFETY: drops our reference; the scene holds its own if attached.
+        unsafe { sys::rtcReleaseGeometry(geom) };
+        result
+    }
+
+    fn finish_geometry(
+        &mut self,
+        geom: sys::RTCGeometry,
+        id: u32,
+        range: TimeRange,
+    ) -> Result<(), AccelError> {
+        // SAFETY: `geom` is live; `self.raw` is an uncommitted scene; ids are unique per scene
+        // (the caller attaches each object once).
+        unsafe {
+            if range != TimeRange::FULL {
+                sys::rtcSetGeometryTimeRange(geom, range.start, range.end);
+            }
+            sys::rtcCommitGeometry(geom);
+            sys::rtcAttachGeometryByID(self.raw, geom, id);
+        }
+        self.device.check("attach geometry")
+    }
+
+    /// Builds the BVH; the scene can be traced from then on.
+    pub fn commit(self) -> Result<CommittedScene, AccelError> {
+        // SAFETY: `self.raw` is a live scene with committed geometry.
+        unsafe { sys::rtcCommitScene(self.raw) };
+        let raw = self.raw;
+        let device = self.device;
+        std::mem::forget(self);
+        let committed = CommittedScene { raw };
+        device.check("rtcCommitScene")?;
+        Ok(committed)
+    }
+}
+
+impl Drop for Scene<'_> {
+    fn drop(&mut self) {
+        // SAFETY: the scene is live and this is our only reference.
+        unsafe { sys::rtcReleaseScene(self.raw) };
+    }
+}
+
+impl CommittedScene {
+    /// The raw handle, for queries in this module.
+    pub(super) fn raw(&self) -> sys::RTCScene {
+        self.raw
+    }
+
+    /// The scene's bounding box.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        let mut b = sys::RTCBounds::default();
+        // SAFETY: the scene is committed; `b` is a valid out-parameter.
+        unsafe { sys::rtcGetSceneBounds(self.raw, &mut b) };
+        (
+            Vec3::new(b.lower_x, b.lower_y, b.lower_z),
+            Vec3::new(b.upper_x, b.upper_y, b.upper_z),
+        )
+    }
+}
+
+impl Drop for CommittedScene {
+    fn drop(&mut self) {
+        // SAFETY: the scene is live and this is our reference (instances keep their own).
+        unsafe { sys::rtcReleaseScene(self.raw) };
+    }
+}

@@ -1,0 +1,231 @@
+//! Reading and writing images through OpenImageIO.
+//!
+//! EXR (and HDR, TIFF) files hold linear float pixels with named channels; PNG and JPEG hold
+//! 8-bit sRGB, clamped to [0, 1] and encoded with the sRGB transfer function (IEC 61966-2-1).
+//! Every write goes to a temporary file in the same directory that is renamed over the
+//! destination only when complete, so a crash never leaves a truncated image where a good one
+//! was.
+
+mod oiio;
+
+use std::path::{Path, PathBuf};
+
+use thiserror::Error;
+
+/// An image: `channels.len()` interleaved float channels per pixel, row by row from the top.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    pub channels: Vec<String>,
+    pub pixels: Vec<f32>,
+}
+
+impl Image {
+    /// A black RGB image.
+    pub fn rgb(width: u32, height: u32) -> Self {
+        Image {
+            width,
+            height,
+            channels: ["R", "G", "B"].map(String::from).to_vec(),
+            pixels: vec![0.0; width as usize * height as usize * 3],
+        }
+    }
+
+    /// Index of the channel called `name`.
+    pub fn channel(&self, name: &str) -> Option<usize> {
+        self.channels.iter().position(|c| c == name)
+    }
+
+    /// The value of channel `c` at pixel `(x, y)`.
+    pub fn get(&self, x: u32, y: u32, c: usize) -> f32 {
+        self.pixels[(y as usize * self.width as usize + x as usize) * self.channels.len() + c]
+    }
+
+    /// The R, G, B channels only (for 8-bit outputs and comparisons).
+    pub fn rgb_pixels(&self) -> Result<Vec<[f32; 3]>, ImageIoError> {
+        let idx = ["R", "G", "B"].map(|n| self.channel(n));
+        let [Some(r), Some(g), Some(b)] = idx else {
+            return Err(ImageIoError::MissingChannels {
+                channels: self.channels.join(","),
+            });
+        };
+        let n = self.channels.len();
+        Ok(self
+            .pixels
+            .chunks_exact(n)
+            .map(|p| [p[r], p[g], p[b]])
+            .collect())
+    }
+}
+
+/// Errors reading or writing images.
+#[derive(Debug, Error)]
+pub enum ImageIoError {
+    #[error("{path}: unsupported image extension (use .exr, .png, .jpg, .hdr or .tif)")]
+    UnsupportedExtension { path: PathBuf },
+    #[error("{path}: {message}")]
+    Oiio { path: PathBuf, message: String },
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("image has channels {channels}, expected R,G,B")]
+    MissingChannels { channels: String },
+    #[error("image buffer holds {got} values, expected {expected}")]
+    BadBuffer { got: usize, expected: usize },
+}
+
+/// How an output file stores its pixels, chosen by extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Encoding {
+    /// Linear float, every channel.
+    LinearFloat,
+    /// 8-bit sRGB, RGB only.
+    Srgb8,
+}
+
+fn encoding_for(path: &Path) -> Option<Encoding> {
+    let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+    match ext.as_str() {
+        "exr" | "hdr" | "tif" | "tiff" | "pfm" => Some(Encoding::LinearFloat),
+        "png" | "jpg" | "jpeg" => Some(Encoding::Srgb8),
+        _ => None,
+    }
+}
+
+/// The sRGB transfer function (linear → encoded).
+#[inline]
+pub fn linear_to_srgb(x: f32) -> f32 {
+    let x = if x.is_finite() {
+        x.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    if x <= 0.003_130_8 {
+        12.92 * x
+    } else {
+        1.055 * x.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// Writes `image` to `path`; the format follows the extension (see the module doc).
+pub fn write_image(path: &Path, image: &Image) -> Result<(), ImageIoError> {
+    let expected = image.width as usize * image.height as usize * image.channels.len();
+    if image.pixels.len() != expected {
+        return Err(ImageIoError::BadBuffer {
+            got: image.pixels.len(),
+            expected,
+        });
+    }
+    let encoding = encoding_for(path).ok_or_else(|| ImageIoError::UnsupportedExtension {
+        path: path.to_path_buf(),
+    })?;
+    let (names, pixels, format, space) = match encoding {
+        Encoding::LinearFloat => {
+            let hdr_rgb_only = matches!(
+                path.extension()
+                    .and_then(|e| e.to_str())
+                    .map(str::to_ascii_lowercase)
+                    .as_deref(),
+                Some("hdr" | "pfm")
+            );
+            if hdr_rgb_only {
+                (rgb_names(), image.rgb_pixels()?.concat(), "float", "")
+            } else {
+                (image.channels.clone(), image.pixels.clone(), "float", "")
+            }
+        }
+        Encoding::Srgb8 => {
+            let rgb = image.rgb_pixels()?;
+            let encoded = rgb.iter().flat_map(|p| p.map(linear_to_srgb)).collect();
+            (rgb_names(), encoded, "uint8", "sRGB")
+        }
+    };
+    let tmp = temp_path(path);
+    let result = oiio::ffi::oiio_write(
+        &tmp.to_string_lossy(),
+        image.width,
+        image.height,
+        &names,
+        &pixels,
+        format,
+        space,
+    )
+    .map_err(|e| ImageIoError::Oiio {
+        path: path.to_path_buf(),
+        message: clean(e.what()),
+    })
+    .and_then(|()| {
+        std::fs::rename(&tmp, path).map_err(|source| ImageIoError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Reads every channel of `path` as float.
+pub fn read_image(path: &Path) -> Result<Image, ImageIoError> {
+    if !path.exists() {
+        return Err(ImageIoError::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
+        });
+    }
+    let data = oiio::ffi::oiio_read(&path.to_string_lossy()).map_err(|e| ImageIoError::Oiio {
+        path: path.to_path_buf(),
+        message: clean(e.what()),
+    })?;
+    Ok(Image {
+        width: data.width,
+        height: data.height,
+        channels: data.channel_names,
+        pixels: data.pixels,
+    })
+}
+
+/// OpenImageIO's version, e.g. "2.4.7".
+pub fn oiio_version() -> String {
+    oiio::ffi::oiio_version()
+}
+
+fn rgb_names() -> Vec<String> {
+    ["R", "G", "B"].map(String::from).to_vec()
+}
+
+/// `dir/.name.strata-tmp-PID.ext`: same directory (so the rename is atomic), same extension
+/// (so OpenImageIO picks the same format).
+fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.strata-tmp-{}.{ext}", std::process::id()))
+}
+
+/// OIIO messages can span lines; keep the error to one.
+fn clean(message: &str) -> String {
+    message.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_curve_endpoints() {
+        assert_eq!(linear_to_srgb(0.0), 0.0);
+        assert!((linear_to_srgb(1.0) - 1.0).abs() < 1e-6);
+        assert!((linear_to_srgb(0.18) - 0.4613).abs() < 1e-3);
+        assert_eq!(linear_to_srgb(f32::NAN), 0.0);
+    }
+}

@@ -1,0 +1,32 @@
+//! The `cxx` bridge to OpenImageIO (C++ in `cpp/oiio_bridge.cpp`). The only `unsafe` here is
+//! the `extern "C++"` block that `cxx` checks for us.
+#![allow(unsafe_code)] // reason: cxx's bridge declares its C++ functions in an `unsafe extern` block.
+
+#[cxx::bridge(namespace = "strata")]
+pub(crate) mod ffi {
+    /// An image as OpenImageIO read it: interleaved float pixels and channel names.
+    struct ImageData {
+        width: u32,
+        height: u32,
+        channel_names: Vec<String>,
+        pixels: Vec<f32>,
+    }
+
+    // SAFETY: these C++ functions take only cxx-checked value and slice types, hold no pointer
+    // past the call, and report every failure by throwing (turned into `Err` by cxx).
+    unsafe extern "C++" {
+        include!("strata/cpp/oiio_bridge.h");
+
+        fn oiio_write(
+            path: &str,
+            width: u32,
+            height: u32,
+            names: &Vec<String>,
+            pixels: &[f32],
+            format: &str,
+            color_space: &str,
+        ) -> Result<()>;
+        fn oiio_read(path: &str) -> Result<ImageData>;
+        fn oiio_version() -> String;
+    }
+}
