@@ -23,10 +23,7 @@ fn main() {
     println!("cargo::rustc-check-cfg=cfg(embree3)");
     println!("cargo::rustc-check-cfg=cfg(embree4)");
     println!("cargo::rustc-cfg=embree{}", embree.major);
-    println!(
-        "cargo::rustc-env=STRATA_EMBREE_HEADER_VERSION={}",
-        embree.version
-    );
+    println!("cargo::rustc-env=STRATA_EMBREE_HEADER_VERSION={}", embree.version);
     println!("cargo::rerun-if-changed=build.rs");
 }
 
@@ -59,11 +56,7 @@ fn find_embree() -> Result<Embree, String> {
             }
         }
     }
-    for inc in [
-        "/usr/include",
-        "/usr/local/include",
-        "/opt/homebrew/include",
-    ] {
+    for inc in ["/usr/include", "/usr/local/include", "/opt/homebrew/include"] {
         if let Ok(e) = from_include(Path::new(inc), None) {
             return Ok(e);
         }
@@ -84,20 +77,11 @@ fn from_include(include: &Path, lib_dir: Option<PathBuf>) -> Result<Embree, Stri
             .find_map(|l| l.trim().strip_prefix("#define RTC_VERSION_STRING"))
             .map(|v| v.trim().trim_matches('"').to_string())
             .ok_or_else(|| format!("{} has no RTC_VERSION_STRING", config.display()))?;
-        let found: u32 = version
-            .split('.')
-            .next()
-            .and_then(|m| m.parse().ok())
-            .unwrap_or(0);
+        let found: u32 = version.split('.').next().and_then(|m| m.parse().ok()).unwrap_or(0);
         if found != major {
             return Err(format!("{} says version {version}", config.display()));
         }
-        return Ok(Embree {
-            include_dir: include.to_path_buf(),
-            lib_dir,
-            major,
-            version,
-        });
+        return Ok(Embree { include_dir: include.to_path_buf(), lib_dir, major, version });
     }
     Err(format!("no Embree headers under {}", include.display()))
 }
@@ -115,9 +99,7 @@ fn link_embree(embree: &Embree) {
 
 /// bindgen over the system header, limited to Embree's `rtc*` / `RTC*` names.
 fn generate_bindings(embree: &Embree) {
-    let header = embree
-        .include_dir
-        .join(format!("embree{}/rtcore.h", embree.major));
+    let header = embree.include_dir.join(format!("embree{}/rtcore.h", embree.major));
     let bindings = bindgen::Builder::default()
         .header(header.to_string_lossy())
         .clang_arg(format!("-I{}", embree.include_dir.display()))
@@ -136,26 +118,19 @@ fn generate_bindings(embree: &Embree) {
             ))
         });
     let out = PathBuf::from(env::var("OUT_DIR").unwrap()).join("embree_sys.rs");
-    bindings
-        .write_to_file(&out)
-        .unwrap_or_else(|e| fail(&format!("cannot write {}: {e}", out.display())));
+    bindings.write_to_file(&out).unwrap_or_else(|e| fail(&format!("cannot write {}: {e}", out.display())));
 }
 
 /// The C++ half of the OpenImageIO bridge, compiled against pkg-config's OpenImageIO.
 fn build_oiio_bridge() {
-    let oiio = pkg_config::Config::new()
-        .probe("OpenImageIO")
-        .unwrap_or_else(|e| {
-            fail(&format!(
+    let oiio = pkg_config::Config::new().probe("OpenImageIO").unwrap_or_else(|e| {
+        fail(&format!(
             "OpenImageIO not found by pkg-config ({e}); install Debian package libopenimageio-dev \
              (scripts/install-deps does)"
         ))
-        });
+    });
     let mut build = cxx_build::bridge("src/image_io/oiio.rs");
-    build
-        .file("cpp/oiio_bridge.cpp")
-        .std("c++17")
-        .flag_if_supported("-Wno-deprecated-declarations");
+    build.file("cpp/oiio_bridge.cpp").std("c++17").flag_if_supported("-Wno-deprecated-declarations");
     for inc in &oiio.include_paths {
         build.include(inc);
     }

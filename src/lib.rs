@@ -4,5 +4,13 @@
 #![deny(unsafe_code)]
 
 pub mod accel;
+pub mod camera;
+pub mod cli;
+pub mod film;
 pub mod geometry;
 pub mod image_io;
+pub mod integrator;
+pub mod light;
+pub mod material;
+pub mod render;
+pub mod scene;

@@ -27,13 +27,7 @@ impl Ray {
     /// A ray from `o` along `d` with `t` in `[0, ∞)` at `time`.
     #[inline]
     pub fn new(o: Vec3, d: Vec3, time: f32) -> Self {
-        Ray {
-            o,
-            d,
-            t_min: 0.0,
-            t_max: f32::INFINITY,
-            time,
-        }
+        Ray { o, d, t_min: 0.0, t_max: f32::INFINITY, time }
     }
 
     /// The point at parameter `t`.
@@ -106,47 +100,28 @@ pub fn build(backend: Backend, geometry: &Geometry) -> Result<Box<dyn Accel>, Ac
 pub fn validate(geometry: &Geometry) -> Result<(), AccelError> {
     for (i, mesh) in geometry.meshes.iter().enumerate() {
         let Some(first) = mesh.positions.first() else {
-            return Err(AccelError::InvalidGeometry(format!(
-                "mesh {i} has no time steps"
-            )));
+            return Err(AccelError::InvalidGeometry(format!("mesh {i} has no time steps")));
         };
         if mesh.positions.iter().any(|s| s.len() != first.len()) {
-            return Err(AccelError::InvalidGeometry(format!(
-                "mesh {i}: time steps differ in vertex count"
-            )));
+            return Err(AccelError::InvalidGeometry(format!("mesh {i}: time steps differ in vertex count")));
         }
-        if mesh
-            .indices
-            .iter()
-            .flatten()
-            .any(|&v| v as usize >= first.len())
-        {
-            return Err(AccelError::InvalidGeometry(format!(
-                "mesh {i}: vertex index out of range"
-            )));
+        if mesh.indices.iter().flatten().any(|&v| v as usize >= first.len()) {
+            return Err(AccelError::InvalidGeometry(format!("mesh {i}: vertex index out of range")));
         }
         if mesh.positions.iter().flatten().any(|p| !p.is_finite()) {
-            return Err(AccelError::InvalidGeometry(format!(
-                "mesh {i}: non-finite vertex position"
-            )));
+            return Err(AccelError::InvalidGeometry(format!("mesh {i}: non-finite vertex position")));
         }
     }
     for (i, o) in geometry.objects.iter().enumerate() {
         if o.mesh as usize >= geometry.meshes.len() {
-            return Err(AccelError::InvalidGeometry(format!(
-                "object {i} refers to a missing mesh"
-            )));
+            return Err(AccelError::InvalidGeometry(format!("object {i} refers to a missing mesh")));
         }
         if !(o.time_range.start <= o.time_range.end) {
-            return Err(AccelError::InvalidGeometry(format!(
-                "object {i}: time range start after end"
-            )));
+            return Err(AccelError::InvalidGeometry(format!("object {i}: time range start after end")));
         }
         if let crate::geometry::Placement::Instance(m) = &o.placement {
             if m.steps() == 0 {
-                return Err(AccelError::InvalidGeometry(format!(
-                    "object {i}: instance without keys"
-                )));
+                return Err(AccelError::InvalidGeometry(format!("object {i}: instance without keys")));
             }
         }
     }

@@ -21,12 +21,7 @@ pub struct TriangleMesh {
 impl TriangleMesh {
     /// A static mesh (one time step).
     pub fn new(positions: Vec<Vec3>, indices: Vec<[u32; 3]>) -> Self {
-        TriangleMesh {
-            positions: vec![positions],
-            normals: None,
-            uvs: None,
-            indices,
-        }
+        TriangleMesh { positions: vec![positions], normals: None, uvs: None, indices }
     }
 
     /// Number of time steps.
@@ -60,14 +55,7 @@ impl TriangleMesh {
     /// The interpolated shading normal of `prim` at barycentrics `(u, v)` and `time`, if the
     /// mesh has normals (object space, not normalised).
     #[inline]
-    pub fn shading_normal_at(
-        &self,
-        prim: u32,
-        u: f32,
-        v: f32,
-        range: &TimeRange,
-        time: f32,
-    ) -> Option<Vec3> {
+    pub fn shading_normal_at(&self, prim: u32, u: f32, v: f32, range: &TimeRange, time: f32) -> Option<Vec3> {
         let normals = self.normals.as_ref()?;
         let idx = self.indices[prim as usize];
         let (s, f) = range.segment(time, normals.len());

@@ -4,11 +4,13 @@
 //! Both ray-tracing backends are built from a [`Geometry`] and return the same
 //! [`crate::accel::Hit`]; everything after the hit is computed here, once.
 
+pub mod interaction;
 pub mod mesh;
 pub mod motion;
 
 use glam::{Affine3A, Vec3};
 
+pub use interaction::{offset_origin, SurfaceInteraction};
 pub use mesh::TriangleMesh;
 pub use motion::{InstanceMotion, QuatDecomposition, TimeRange};
 
@@ -67,9 +69,6 @@ impl Geometry {
 
     /// Total triangle count over all objects (instances count their mesh each time).
     pub fn triangle_count(&self) -> usize {
-        self.objects
-            .iter()
-            .map(|o| self.meshes[o.mesh as usize].len())
-            .sum()
+        self.objects.iter().map(|o| self.meshes[o.mesh as usize].len()).sum()
     }
 }

@@ -23,10 +23,7 @@ pub struct TimeRange {
 
 impl TimeRange {
     /// The whole shutter `[0, 1]`, Embree's default time range.
-    pub const FULL: TimeRange = TimeRange {
-        start: 0.0,
-        end: 1.0,
-    };
+    pub const FULL: TimeRange = TimeRange { start: 0.0, end: 1.0 };
 
     /// Whether a ray at `time` can see a geometry with this range (`[start, end)`).
     ///
@@ -48,11 +45,7 @@ impl TimeRange {
             return (0, 0.0);
         }
         let span = self.end - self.start;
-        let local = if span > 0.0 {
-            (time - self.start) / span
-        } else {
-            0.0
-        };
+        let local = if span > 0.0 { (time - self.start) / span } else { 0.0 };
         let x = local.clamp(0.0, 1.0) * (steps - 1) as f32;
         let i = (x.floor() as usize).min(steps - 2);
         (i, x - i as f32)
@@ -87,12 +80,7 @@ impl Default for QuatDecomposition {
 impl QuatDecomposition {
     /// Translation · rotation · scale about the origin, the common case.
     pub fn from_trs(translation: Vec3, rotation: Quat, scale: Vec3) -> Self {
-        QuatDecomposition {
-            scale,
-            rotation,
-            translation,
-            ..Default::default()
-        }
+        QuatDecomposition { scale, rotation, translation, ..Default::default() }
     }
 
     /// The `S` part as an affine matrix.
@@ -100,15 +88,9 @@ impl QuatDecomposition {
         let s = self.scale;
         let k = self.skew;
         // Columns of the upper-left 3×3 of S.
-        let m = Mat3A::from_cols(
-            Vec3A::new(s.x, 0.0, 0.0),
-            Vec3A::new(k.x, s.y, 0.0),
-            Vec3A::new(k.y, k.z, s.z),
-        );
-        Affine3A {
-            matrix3: m,
-            translation: self.shift.into(),
-        }
+        let m =
+            Mat3A::from_cols(Vec3A::new(s.x, 0.0, 0.0), Vec3A::new(k.x, s.y, 0.0), Vec3A::new(k.y, k.z, s.z));
+        Affine3A { matrix3: m, translation: self.shift.into() }
     }
 
     /// The full affine transform `T · R · S`.
@@ -142,13 +124,8 @@ pub fn slerp_shortest(a: Quat, b: Quat, f: f32) -> Quat {
     let sin = theta.sin();
     let wa = ((1.0 - f) * theta).sin() / sin;
     let wb = (f * theta).sin() / sin;
-    Quat::from_xyzw(
-        wa * a.x + wb * b.x,
-        wa * a.y + wb * b.y,
-        wa * a.z + wb * b.z,
-        wa * a.w + wb * b.w,
-    )
-    .normalize()
+    Quat::from_xyzw(wa * a.x + wb * b.x, wa * a.y + wb * b.y, wa * a.z + wb * b.z, wa * a.w + wb * b.w)
+        .normalize()
 }
 
 /// Linear interpolation of two affine matrices, entry by entry (Embree's matrix motion).
@@ -268,10 +245,7 @@ mod tests {
 
     #[test]
     fn segment_spreads_steps_uniformly() {
-        let r = TimeRange {
-            start: 0.2,
-            end: 0.6,
-        };
+        let r = TimeRange { start: 0.2, end: 0.6 };
         assert_eq!(r.segment(0.2, 3), (0, 0.0));
         let (i, f) = r.segment(0.5, 3);
         assert_eq!(i, 1);

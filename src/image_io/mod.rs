@@ -46,16 +46,10 @@ impl Image {
     pub fn rgb_pixels(&self) -> Result<Vec<[f32; 3]>, ImageIoError> {
         let idx = ["R", "G", "B"].map(|n| self.channel(n));
         let [Some(r), Some(g), Some(b)] = idx else {
-            return Err(ImageIoError::MissingChannels {
-                channels: self.channels.join(","),
-            });
+            return Err(ImageIoError::MissingChannels { channels: self.channels.join(",") });
         };
         let n = self.channels.len();
-        Ok(self
-            .pixels
-            .chunks_exact(n)
-            .map(|p| [p[r], p[g], p[b]])
-            .collect())
+        Ok(self.pixels.chunks_exact(n).map(|p| [p[r], p[g], p[b]]).collect())
     }
 }
 
@@ -67,10 +61,7 @@ pub enum ImageIoError {
     #[error("{path}: {message}")]
     Oiio { path: PathBuf, message: String },
     #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, source: std::io::Error },
     #[error("image has channels {channels}, expected R,G,B")]
     MissingChannels { channels: String },
     #[error("image buffer holds {got} values, expected {expected}")]
@@ -98,11 +89,7 @@ fn encoding_for(path: &Path) -> Option<Encoding> {
 /// The sRGB transfer function (linear → encoded).
 #[inline]
 pub fn linear_to_srgb(x: f32) -> f32 {
-    let x = if x.is_finite() {
-        x.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
+    let x = if x.is_finite() { x.clamp(0.0, 1.0) } else { 0.0 };
     if x <= 0.003_130_8 {
         12.92 * x
     } else {
@@ -114,21 +101,14 @@ pub fn linear_to_srgb(x: f32) -> f32 {
 pub fn write_image(path: &Path, image: &Image) -> Result<(), ImageIoError> {
     let expected = image.width as usize * image.height as usize * image.channels.len();
     if image.pixels.len() != expected {
-        return Err(ImageIoError::BadBuffer {
-            got: image.pixels.len(),
-            expected,
-        });
+        return Err(ImageIoError::BadBuffer { got: image.pixels.len(), expected });
     }
-    let encoding = encoding_for(path).ok_or_else(|| ImageIoError::UnsupportedExtension {
-        path: path.to_path_buf(),
-    })?;
+    let encoding =
+        encoding_for(path).ok_or_else(|| ImageIoError::UnsupportedExtension { path: path.to_path_buf() })?;
     let (names, pixels, format, space) = match encoding {
         Encoding::LinearFloat => {
             let hdr_rgb_only = matches!(
-                path.extension()
-                    .and_then(|e| e.to_str())
-                    .map(str::to_ascii_lowercase)
-                    .as_deref(),
+                path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
                 Some("hdr" | "pfm")
             );
             if hdr_rgb_only {
@@ -153,15 +133,9 @@ pub fn write_image(path: &Path, image: &Image) -> Result<(), ImageIoError> {
         format,
         space,
     )
-    .map_err(|e| ImageIoError::Oiio {
-        path: path.to_path_buf(),
-        message: clean(e.what()),
-    })
+    .map_err(|e| ImageIoError::Oiio { path: path.to_path_buf(), message: clean(e.what()) })
     .and_then(|()| {
-        std::fs::rename(&tmp, path).map_err(|source| ImageIoError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
+        std::fs::rename(&tmp, path).map_err(|source| ImageIoError::Io { path: path.to_path_buf(), source })
     });
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
@@ -177,16 +151,9 @@ pub fn read_image(path: &Path) -> Result<Image, ImageIoError> {
             source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
         });
     }
-    let data = oiio::ffi::oiio_read(&path.to_string_lossy()).map_err(|e| ImageIoError::Oiio {
-        path: path.to_path_buf(),
-        message: clean(e.what()),
-    })?;
-    Ok(Image {
-        width: data.width,
-        height: data.height,
-        channels: data.channel_names,
-        pixels: data.pixels,
-    })
+    let data = oiio::ffi::oiio_read(&path.to_string_lossy())
+        .map_err(|e| ImageIoError::Oiio { path: path.to_path_buf(), message: clean(e.what()) })?;
+    Ok(Image { width: data.width, height: data.height, channels: data.channel_names, pixels: data.pixels })
 }
 
 /// OpenImageIO's version, e.g. "2.4.7".
@@ -201,14 +168,8 @@ fn rgb_names() -> Vec<String> {
 /// `dir/.name.strata-tmp-PID.ext`: same directory (so the rename is atomic), same extension
 /// (so OpenImageIO picks the same format).
 fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let ext = path.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_default();
     path.with_file_name(format!(".{name}.strata-tmp-{}.{ext}", std::process::id()))
 }
 

@@ -34,9 +34,7 @@ extern "C" fn on_error(user: *mut c_void, code: sys::RTCError, message: *const c
             String::new()
         } else {
             // SAFETY: Embree passes a NUL-terminated string valid for the callback's duration.
-            unsafe { CStr::from_ptr(message) }
-                .to_string_lossy()
-                .into_owned()
+            unsafe { CStr::from_ptr(message) }.to_string_lossy().into_owned()
         };
         // SAFETY: `user` is the `ErrorState` boxed in the `Device` that registered this
         // callback, which unregisters it before the box is freed.
@@ -68,17 +66,14 @@ impl Device {
 
     /// A device from a config string such as `"threads=2,verbose=1"`.
     pub fn with_config(config: &str) -> Result<Device, AccelError> {
-        let config = CString::new(config)
-            .map_err(|_| AccelError::Embree("config string contains NUL".into()))?;
+        let config =
+            CString::new(config).map_err(|_| AccelError::Embree("config string contains NUL".into()))?;
         // SAFETY: `config` is a valid NUL-terminated string for the duration of the call.
         let raw = unsafe { sys::rtcNewDevice(config.as_ptr()) };
         if raw.is_null() {
             // SAFETY: rtcGetDeviceError accepts NULL and then reports the thread's last error.
             let code = unsafe { sys::rtcGetDeviceError(std::ptr::null_mut()) };
-            return Err(AccelError::Embree(format!(
-                "rtcNewDevice failed: {}",
-                error_name(code)
-            )));
+            return Err(AccelError::Embree(format!("rtcNewDevice failed: {}", error_name(code))));
         }
         let errors = Box::<ErrorState>::default();
         let user = &*errors as *const ErrorState as *mut c_void;

@@ -77,11 +77,7 @@ impl EmbreeAccel {
             }
         }
         let top = top.commit()?;
-        Ok(EmbreeAccel {
-            top,
-            _children: children,
-            _device: device,
-        })
+        Ok(EmbreeAccel { top, _children: children, _device: device })
     }
 }
 
@@ -139,8 +135,7 @@ fn cpu_isa() -> &'static str {
         {
             return "avx512";
         }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
             return "avx2";
         }
         if std::arch::is_x86_feature_detected!("avx") {
@@ -174,19 +169,11 @@ mod tests {
     }
 
     fn scene(steps: Vec<Vec<Vec3>>, range: TimeRange) -> EmbreeAccel {
-        let mesh = TriangleMesh {
-            positions: steps,
-            normals: None,
-            uvs: None,
-            indices: vec![[0, 1, 2], [0, 2, 3]],
-        };
+        let mesh =
+            TriangleMesh { positions: steps, normals: None, uvs: None, indices: vec![[0, 1, 2], [0, 2, 3]] };
         let geometry = Geometry {
             meshes: vec![mesh],
-            objects: vec![Object {
-                mesh: 0,
-                placement: Placement::World,
-                time_range: range,
-            }],
+            objects: vec![Object { mesh: 0, placement: Placement::World, time_range: range }],
         };
         EmbreeAccel::build(&geometry).unwrap()
     }
@@ -194,32 +181,19 @@ mod tests {
     #[test]
     fn hits_a_quad_at_the_right_distance() {
         let accel = scene(vec![quad_at(-2.0)], TimeRange::FULL);
-        let hit = accel
-            .intersect(&Ray::new(
-                Vec3::new(0.5, 0.25, 0.0),
-                Vec3::new(0.0, 0.0, -1.0),
-                0.0,
-            ))
-            .unwrap();
+        let hit =
+            accel.intersect(&Ray::new(Vec3::new(0.5, 0.25, 0.0), Vec3::new(0.0, 0.0, -1.0), 0.0)).unwrap();
         assert!((hit.t - 2.0).abs() < 1e-5);
         assert_eq!(hit.geom_id, 0);
-        assert!(accel
-            .intersect(&Ray::new(Vec3::new(1.5, 0.0, 0.0), Vec3::NEG_Z, 0.0))
-            .is_none());
+        assert!(accel.intersect(&Ray::new(Vec3::new(1.5, 0.0, 0.0), Vec3::NEG_Z, 0.0)).is_none());
         assert!(accel.occluded(&Ray::new(Vec3::ZERO, Vec3::NEG_Z, 0.0)));
-        let short = Ray {
-            t_max: 1.5,
-            ..Ray::new(Vec3::ZERO, Vec3::NEG_Z, 0.0)
-        };
+        let short = Ray { t_max: 1.5, ..Ray::new(Vec3::ZERO, Vec3::NEG_Z, 0.0) };
         assert!(!accel.occluded(&short));
     }
 
     #[test]
     fn time_range_semantics() {
-        let r = TimeRange {
-            start: 0.25,
-            end: 0.75,
-        };
+        let r = TimeRange { start: 0.25, end: 0.75 };
         let accel = scene(vec![quad_at(-2.0), quad_at(-4.0)], r);
         let ray = |t| Ray::new(Vec3::ZERO, Vec3::NEG_Z, t);
         assert!(accel.intersect(&ray(0.1)).is_none());
@@ -228,20 +202,12 @@ mod tests {
         assert!((h.t - 3.0).abs() < 1e-4, "t = {}", h.t);
         let at_start = accel.intersect(&ray(0.25)).map(|h| h.t);
         let at_end = accel.intersect(&ray(0.75)).map(|h| h.t);
-        assert_eq!(
-            (at_start, at_end),
-            (Some(2.0), None),
-            "the range is [start, end)"
-        );
+        assert_eq!((at_start, at_end), (Some(2.0), None), "the range is [start, end)");
         // A static mesh with a range, and the default range at t = 1.
         let s = scene(vec![quad_at(-2.0)], r);
         assert!(s.intersect(&ray(0.1)).is_none() && s.intersect(&ray(0.8)).is_none());
         assert!(s.intersect(&ray(0.5)).is_some());
         let full = scene(vec![quad_at(-2.0), quad_at(-4.0)], TimeRange::FULL);
-        assert_eq!(
-            full.intersect(&ray(1.0)).map(|h| h.t),
-            Some(4.0),
-            "the full range is closed at 1"
-        );
+        assert_eq!(full.intersect(&ray(1.0)).map(|h| h.t), Some(4.0), "the full range is closed at 1");
     }
 }

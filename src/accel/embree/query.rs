@@ -32,10 +32,8 @@ fn rtc_ray(ray: &Ray) -> sys::RTCRay {
 #[cfg(embree3)]
 #[inline]
 fn intersect_context() -> sys::RTCIntersectContext {
-    let mut ctx = sys::RTCIntersectContext {
-        flags: sys::RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT,
-        ..Default::default()
-    };
+    let mut ctx =
+        sys::RTCIntersectContext { flags: sys::RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT, ..Default::default() };
     ctx.filter = None;
     ctx.instID.fill(sys::RTC_INVALID_GEOMETRY_ID);
     ctx
@@ -44,10 +42,7 @@ fn intersect_context() -> sys::RTCIntersectContext {
 /// The closest hit, with the object id taken from the instance level when there is one.
 #[inline]
 pub fn intersect1(scene: &CommittedScene, ray: &Ray) -> Option<Hit> {
-    let mut rh = sys::RTCRayHit {
-        ray: rtc_ray(ray),
-        hit: sys::RTCHit::default(),
-    };
+    let mut rh = sys::RTCRayHit { ray: rtc_ray(ray), hit: sys::RTCHit::default() };
     rh.hit.geomID = sys::RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID.fill(sys::RTC_INVALID_GEOMETRY_ID);
     #[cfg(embree3)]
@@ -69,11 +64,7 @@ pub fn intersect1(scene: &CommittedScene, ray: &Ray) -> Option<Hit> {
     let inst = rh.hit.instID[0];
     Some(Hit {
         t: rh.ray.tfar,
-        geom_id: if inst != sys::RTC_INVALID_GEOMETRY_ID {
-            inst
-        } else {
-            rh.hit.geomID
-        },
+        geom_id: if inst != sys::RTC_INVALID_GEOMETRY_ID { inst } else { rh.hit.geomID },
         prim_id: rh.hit.primID,
         u: rh.hit.u,
         v: rh.hit.v,

@@ -48,12 +48,7 @@ impl<'d> Scene<'d> {
     }
 
     /// Attaches a triangle mesh (all its time steps) as geometry `id`, existing over `range`.
-    pub fn attach_mesh(
-        &mut self,
-        id: u32,
-        mesh: &TriangleMesh,
-        range: TimeRange,
-    ) -> Result<(), AccelError> {
+    pub fn attach_mesh(&mut self, id: u32, mesh: &TriangleMesh, range: TimeRange) -> Result<(), AccelError> {
         let dev = self.device;
         // SAFETY: the device is live; the geometry is released below after attaching (the scene
         // keeps its own reference).
@@ -198,11 +193,7 @@ impl<'d> Scene<'d> {
     ) -> Result<(), AccelError> {
         let dev = self.device;
         // As for meshes: a partial time range needs at least two (here identical) keys.
-        let keys = if steps == 1 && range != TimeRange::FULL {
-            2
-        } else {
-            steps
-        };
+        let keys = if steps == 1 && range != TimeRange::FULL { 2 } else { steps };
         // SAFETY: the device is live.
         let geom = unsafe { sys::rtcNewGeometry(dev.raw(), sys::RTC_GEOMETRY_TYPE_INSTANCE) };
         dev.check("rtcNewGeometry(instance)")?;
@@ -215,9 +206,7 @@ impl<'d> Scene<'d> {
         for step in 0..keys {
             set_key(geom, step.min(steps - 1), step);
         }
-        let result = dev
-            .check("instance transform")
-            .and_then(|()| self.finish_geometry(geom, id, range));
+        let result = dev.check("instance transform").and_then(|()| self.finish_geometry(geom, id, range));
         // SAFETY: drops our reference; the scene holds its own if attached.
         unsafe { sys::rtcReleaseGeometry(geom) };
         result
@@ -272,10 +261,7 @@ impl CommittedScene {
         let mut b = sys::RTCBounds::default();
         // SAFETY: the scene is committed; `b` is a valid out-parameter.
         unsafe { sys::rtcGetSceneBounds(self.raw, &mut b) };
-        (
-            Vec3::new(b.lower_x, b.lower_y, b.lower_z),
-            Vec3::new(b.upper_x, b.upper_y, b.upper_z),
-        )
+        (Vec3::new(b.lower_x, b.lower_y, b.lower_z), Vec3::new(b.upper_x, b.upper_y, b.upper_z))
     }
 }
 

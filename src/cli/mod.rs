@@ -1,0 +1,39 @@
+//! The command line (`clap`): raw flags are validated into settings before anything runs, and
+//! every failure becomes one `strata: error: …` line and a non-zero exit. `anyhow` is used
+//! here only.
+
+pub mod ab;
+pub mod common;
+pub mod info;
+pub mod render;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Strata: a Monte Carlo renderer (Embree or obvhs for rays, OpenImageIO for images).
+#[derive(Debug, Parser)]
+#[command(name = "strata", version, about, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a scene to one or more images (EXR, PNG, JPEG, HDR, TIFF by extension).
+    Render(render::RenderArgs),
+    /// Render a scene with both backends from the same samples and compare the images.
+    Ab(ab::AbArgs),
+    /// Print the Embree and OpenImageIO versions, the ISA and the thread count.
+    Info(info::InfoArgs),
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Render(args) => render::run(&args),
+        Command::Ab(args) => ab::run(&args),
+        Command::Info(args) => info::run(&args),
+    }
+}

@@ -1,0 +1,78 @@
+//! The surface at a hit point, computed from a backend's preliminary [`Hit`] by shared code, at
+//! the ray's time (pbrt-v4 §6.5.3 "Triangle intersection: interaction"; Mitsuba 3
+//! `compute_surface_interaction`).
+
+use glam::{Vec2, Vec3};
+
+use super::{Geometry, Placement};
+use crate::accel::{Hit, Ray};
+
+/// Position, normals and texture coordinates of a surface point.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceInteraction {
+    /// World-space position, interpolated from the triangle at the ray's time.
+    pub p: Vec3,
+    /// Geometric normal: `normalize((v1 − v0) × (v2 − v0))`, the triangle's front side.
+    pub ng: Vec3,
+    /// Shading normal, on the same side as `ng`.
+    pub ns: Vec3,
+    pub uv: Vec2,
+    /// The object that was hit (index into `Geometry::objects`).
+    pub object: u32,
+    pub prim: u32,
+    /// The ray's time.
+    pub time: f32,
+}
+
+impl Geometry {
+    /// The surface interaction for `hit` along `ray` (see the module doc).
+    #[inline]
+    pub fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
+        let object = &self.objects[hit.geom_id as usize];
+        let mesh = &self.meshes[object.mesh as usize];
+        let [v0, v1, v2] = self.world_triangle(hit.geom_id, hit.prim_id, ray.time);
+        let (u, v) = (hit.u, hit.v);
+        let p = v0 * (1.0 - u - v) + v1 * u + v2 * v;
+        let ng = (v1 - v0).cross(v2 - v0).normalize_or_zero();
+        let ns = match mesh.shading_normal_at(hit.prim_id, u, v, &object.time_range, ray.time) {
+            Some(n_obj) => {
+                let n = match &object.placement {
+                    Placement::World => n_obj,
+                    Placement::Instance(m) => {
+                        let x = m.at(&object.time_range, ray.time);
+                        x.matrix3.inverse().transpose() * n_obj
+                    }
+                }
+                .normalize_or_zero();
+                if n == Vec3::ZERO {
+                    ng
+                } else if n.dot(ng) < 0.0 {
+                    -n
+                } else {
+                    n
+                }
+            }
+            None => ng,
+        };
+        let uv = match &mesh.uvs {
+            Some(t) => {
+                let idx = mesh.indices[hit.prim_id as usize];
+                t[idx[0] as usize] * (1.0 - u - v) + t[idx[1] as usize] * u + t[idx[2] as usize] * v
+            }
+            None => Vec2::new(u, v),
+        };
+        SurfaceInteraction { p, ng, ns, uv, object: hit.geom_id, prim: hit.prim_id, time: ray.time }
+    }
+}
+
+/// Offsets a ray origin off the surface at `p` with normal `n`, towards `w`, by an amount that
+/// scales with the point's magnitude (float error grows with it; pbrt-v4 §6.8.6 in spirit).
+#[inline]
+pub fn offset_origin(p: Vec3, n: Vec3, w: Vec3) -> Vec3 {
+    let eps = 1e-4 * p.abs().max_element().max(1.0);
+    if n.dot(w) >= 0.0 {
+        p + n * eps
+    } else {
+        p - n * eps
+    }
+}

@@ -1,0 +1,175 @@
+//! Shape tessellation (quads, boxes, icospheres) and mesh import from OBJ (through `tobj`).
+
+use std::path::Path;
+
+use glam::{Vec2, Vec3};
+
+use crate::geometry::TriangleMesh;
+
+/// A quad `v0 v1 v2 v3` as triangles (v0,v1,v2), (v0,v2,v3): front normal `(v1−v0)×(v2−v0)`.
+pub fn quad(v: &[Vec3]) -> TriangleMesh {
+    let mut m = TriangleMesh::new(v.to_vec(), vec![[0, 1, 2], [0, 2, 3]]);
+    m.uvs = Some(vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)]);
+    m
+}
+
+/// The cube `[−1, 1]³` with outward-facing triangles, flat-shaded (24 vertices).
+pub fn unit_box() -> TriangleMesh {
+    let mut positions = Vec::with_capacity(24);
+    let mut indices = Vec::with_capacity(12);
+    for axis in 0..3 {
+        for sign in [-1.0f32, 1.0] {
+            let n = Vec3::from_array(std::array::from_fn(|i| if i == axis { sign } else { 0.0 }));
+            // Two tangents with t1 × t2 = n, so the face winds outwards.
+            let t1 = Vec3::from_array(std::array::from_fn(|i| if i == (axis + 1) % 3 { 1.0 } else { 0.0 }));
+            let t2 = n.cross(t1);
+            let base = positions.len() as u32;
+            for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                positions.push(n + t1 * a + t2 * b);
+            }
+            indices.push([base, base + 1, base + 2]);
+            indices.push([base, base + 2, base + 3]);
+        }
+    }
+    TriangleMesh::new(positions, indices)
+}
+
+/// An icosphere: an icosahedron subdivided `level` times and projected onto the sphere, with
+/// smooth normals.
+pub fn sphere(center: Vec3, radius: f32, level: u32) -> TriangleMesh {
+    let t = (1.0 + 5.0f32.sqrt()) / 2.0;
+    let mut verts: Vec<Vec3> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
+    .collect();
+    let mut faces: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..level {
+        let mut midpoint = std::collections::HashMap::new();
+        let mut mid = |a: u32, b: u32, verts: &mut Vec<Vec3>| -> u32 {
+            *midpoint.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                verts.push(((verts[a as usize] + verts[b as usize]) * 0.5).normalize());
+                verts.len() as u32 - 1
+            })
+        };
+        let mut next = Vec::with_capacity(faces.len() * 4);
+        for [a, b, c] in faces {
+            let ab = mid(a, b, &mut verts);
+            let bc = mid(b, c, &mut verts);
+            let ca = mid(c, a, &mut verts);
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        faces = next;
+    }
+    let normals = verts.clone();
+    let positions = verts.iter().map(|n| center + *n * radius).collect();
+    let mut m = TriangleMesh::new(positions, faces);
+    m.normals = Some(vec![normals]);
+    m
+}
+
+/// Loads every model of an OBJ file into one mesh (positions, and normals and uvs when every
+/// model has them).
+pub fn load_obj(path: &Path) -> Result<TriangleMesh, String> {
+    let options = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
+    let (models, _materials) = tobj::load_obj(path, &options).map_err(|e| e.to_string())?;
+    let mut positions = Vec::new();
+    let mut normals = Vec::new();
+    let mut uvs = Vec::new();
+    let mut indices = Vec::new();
+    let all_normals = models.iter().all(|m| !m.mesh.normals.is_empty());
+    let all_uvs = models.iter().all(|m| !m.mesh.texcoords.is_empty());
+    for model in &models {
+        let m = &model.mesh;
+        let base = positions.len() as u32;
+        positions.extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
+        if all_normals {
+            normals.extend(m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2])));
+        }
+        if all_uvs {
+            uvs.extend(m.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], t[1])));
+        }
+        indices.extend(m.indices.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]]));
+    }
+    if indices.is_empty() {
+        return Err("the file has no faces".into());
+    }
+    if let Some(bad) = positions.iter().position(|p| !p.is_finite()) {
+        return Err(format!("vertex {} is not finite", bad + 1));
+    }
+    let mut mesh = TriangleMesh::new(positions, indices);
+    if all_normals && normals.len() == mesh.positions[0].len() {
+        mesh.normals = Some(vec![normals]);
+    }
+    if all_uvs && uvs.len() == mesh.positions[0].len() {
+        mesh.uvs = Some(uvs);
+    }
+    Ok(mesh)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_faces_point_outwards() {
+        let b = unit_box();
+        for t in &b.indices {
+            let [a, c, d] = t.map(|i| b.positions[0][i as usize]);
+            let n = (c - a).cross(d - a);
+            let centre = (a + c + d) / 3.0;
+            assert!(n.dot(centre) > 0.0);
+        }
+        assert_eq!(b.len(), 12);
+    }
+
+    #[test]
+    fn sphere_area_converges() {
+        let s = sphere(Vec3::ZERO, 2.0, 5);
+        let p = &s.positions[0];
+        let area: f32 = s
+            .indices
+            .iter()
+            .map(|t| {
+                0.5 * (p[t[1] as usize] - p[t[0] as usize])
+                    .cross(p[t[2] as usize] - p[t[0] as usize])
+                    .length()
+            })
+            .sum();
+        let exact = 4.0 * std::f32::consts::PI * 4.0;
+        assert!((area / exact - 1.0).abs() < 2e-3, "{area} vs {exact}");
+    }
+}
