@@ -1,1 +1,11 @@
-//! Integration tests.
+//! Strata's integration tests, one binary (as ripgrep does): each module is one area.
+
+#[macro_use]
+mod macros;
+mod util;
+
+mod accel_agreement;
+mod cli;
+mod image_io;
+mod motion;
+mod render;

@@ -1,0 +1,32 @@
+# The two commands of the README: `make render` and `make test`. Both install what is missing.
+CARGO ?= cargo
+OUT ?= out
+
+.PHONY: deps build render test lint bench clean
+
+deps:
+	scripts/install-deps
+
+build: deps
+	$(CARGO) build --release
+
+# Renders the default scene (the Cornell box) to out/cornell-box.exr and out/cornell-box.png.
+render: build
+	mkdir -p $(OUT)
+	./target/release/strata render scenes/cornell-box -o $(OUT)/cornell-box.exr -o $(OUT)/cornell-box.png
+
+lint: deps
+	$(CARGO) fmt --all -- --check
+	$(CARGO) clippy --release --all-targets -- -D warnings
+
+# The whole test suite: formatting, lints, unit and integration tests (release: the
+# statistical tests take many samples), and the benchmarks' code compiled as tests.
+test: lint
+	$(CARGO) test --release --all-targets
+
+bench: deps
+	$(CARGO) bench
+
+clean:
+	$(CARGO) clean
+	rm -rf $(OUT)

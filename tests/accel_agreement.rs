@@ -1,0 +1,115 @@
+//! The A/B contract: Embree and obvhs give the same hits on the same geometry and motion.
+
+use glam::Vec3;
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use strata::accel::{self, Backend, Ray};
+use strata::geometry::{Placement, TimeRange};
+use strata::scene::shapes;
+
+use crate::util;
+
+/// A random direction (uniform on the sphere).
+fn direction(rng: &mut Pcg64Mcg) -> Vec3 {
+    let z: f32 = rng.random_range(-1.0..1.0);
+    let phi: f32 = rng.random_range(0.0..std::f32::consts::TAU);
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    Vec3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
+#[test]
+fn backends_agree_on_random_rays_with_motion() {
+    let geometry = util::motion_zoo();
+    let embree = accel::build(Backend::Embree, &geometry).unwrap();
+    let bvh = accel::build(Backend::Bvh, &geometry).unwrap();
+    let mut rng = Pcg64Mcg::seed_from_u64(7);
+    let n = 100_000;
+    let (mut agree, mut hits, mut same_prim, mut worst_dt) = (0, 0, 0, 0.0f32);
+    for _ in 0..n {
+        // Rays from a box around the camera-ish region towards the zoo, and fully random ones.
+        let o =
+            Vec3::new(rng.random_range(-4.0..4.0), rng.random_range(-3.0..3.0), rng.random_range(-1.0..2.0));
+        let target =
+            Vec3::new(rng.random_range(-4.0..4.0), rng.random_range(-3.0..3.0), rng.random_range(-6.0..-2.0));
+        let d = if rng.random_bool(0.8) { (target - o).normalize() } else { direction(&mut rng) };
+        let ray = Ray::new(o, d, rng.random_range(0.0..1.0));
+        let (a, b) = (embree.intersect(&ray), bvh.intersect(&ray));
+        assert_eq!(embree.occluded(&ray), a.is_some(), "embree occluded/intersect disagree");
+        assert_eq!(bvh.occluded(&ray), b.is_some(), "bvh occluded/intersect disagree");
+        match (a, b) {
+            (None, None) => agree += 1,
+            (Some(a), Some(b)) => {
+                agree += 1;
+                hits += 1;
+                if (a.geom_id, a.prim_id) == (b.geom_id, b.prim_id) {
+                    same_prim += 1;
+                    worst_dt = worst_dt.max((a.t - b.t).abs() / a.t);
+                }
+            }
+            _ => {}
+        }
+    }
+    let agree_share = agree as f64 / n as f64;
+    let prim_share = same_prim as f64 / hits as f64;
+    eprintln!("hit/miss agree {agree_share:.6}, prim agree {prim_share:.6} of {hits} hits, worst |dt|/t {worst_dt:e}");
+    assert!(hits > n / 4, "too few hits ({hits}) for a meaningful test");
+    assert!(agree_share >= 0.9999, "hit/miss agree on {agree_share}");
+    assert!(prim_share >= 0.999, "same primitive on {prim_share}");
+    assert!(worst_dt < 1e-4, "worst relative t difference {worst_dt}");
+}
+
+backend_test!(closed_mesh_is_watertight, |backend| {
+    // Rays from inside a closed icosphere (static, then instanced and moving) never escape.
+    let mut geometry = util::single(shapes::sphere(Vec3::ZERO, 1.0, 4), TimeRange::FULL);
+    let accel = accel::build(backend, &geometry).unwrap();
+    let mut rng = Pcg64Mcg::seed_from_u64(11);
+    for i in 0..100_000 {
+        let o = direction(&mut rng) * rng.random_range(0.0f32..0.9);
+        let d = direction(&mut rng);
+        assert!(accel.intersect(&Ray::new(o, d, 0.5)).is_some(), "ray {i} from {o} along {d} escaped");
+    }
+    use glam::Quat;
+    use strata::geometry::{InstanceMotion, QuatDecomposition};
+    geometry.objects[0].placement = Placement::Instance(InstanceMotion::Quaternions(vec![
+        QuatDecomposition::from_trs(Vec3::ZERO, Quat::IDENTITY, Vec3::ONE),
+        QuatDecomposition::from_trs(Vec3::new(1.0, 0.0, 0.0), Quat::from_rotation_y(1.0), Vec3::ONE),
+    ]));
+    let accel = accel::build(backend, &geometry).unwrap();
+    for i in 0..20_000 {
+        let time: f32 = rng.random_range(0.0..1.0);
+        let centre = Vec3::new(time, 0.0, 0.0);
+        let o = centre + direction(&mut rng) * rng.random_range(0.0f32..0.9);
+        let d = direction(&mut rng);
+        assert!(accel.intersect(&Ray::new(o, d, time)).is_some(), "moving: ray {i} escaped");
+    }
+});
+
+/// Share of rays aimed exactly at the mesh's vertices (where 5–6 triangles meet) that escape.
+fn vertex_aimed_escapes(backend: Backend) -> f64 {
+    let geometry = util::single(shapes::sphere(Vec3::ZERO, 1.0, 4), TimeRange::FULL);
+    let accel = accel::build(backend, &geometry).unwrap();
+    let vertices = &geometry.meshes[0].positions[0];
+    let mut rng = Pcg64Mcg::seed_from_u64(12);
+    let n = 50_000;
+    let escaped = (0..n)
+        .filter(|i| {
+            let o = direction(&mut rng) * rng.random_range(0.0f32..0.9);
+            let d = (vertices[i % vertices.len()] - o).normalize();
+            accel.intersect(&Ray::new(o, d, 0.5)).is_none()
+        })
+        .count();
+    escaped as f64 / n as f64
+}
+
+#[test]
+fn vertex_aimed_rays_obvhs_is_watertight_embree_nearly() {
+    // obvhs uses Woop, Benthin & Wald's watertight test (with its double-precision fallback):
+    // no ray through a vertex escapes. Embree's robust mode (Plücker test, no fallback) lets
+    // about 0.25% through on this mesh, against about 11% without the robust flag; we bound it
+    // so that a regression (e.g. losing RTC_SCENE_FLAG_ROBUST) fails.
+    let bvh = vertex_aimed_escapes(Backend::Bvh);
+    let embree = vertex_aimed_escapes(Backend::Embree);
+    eprintln!("vertex-aimed escapes: bvh {bvh:.5}, embree {embree:.5}");
+    assert_eq!(bvh, 0.0, "obvhs leaks at vertices");
+    assert!(embree < 0.01, "Embree leaks {embree} of vertex-aimed rays: is the scene robust?");
+}

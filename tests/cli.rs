@@ -1,0 +1,191 @@
+//! The `strata` binary: bad input gives one clear line and a non-zero exit, never a panic and
+//! never an output file; good input renders.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use crate::util;
+
+fn strata(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_strata")).args(args).current_dir(dir).output().expect("runs strata")
+}
+
+/// Asserts a failed run: non-zero exit, one line on stderr containing every `needle`, no panic.
+fn assert_fails(out: &Output, needles: &[&str]) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "expected failure, got success; stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "panic: {stderr}");
+    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "expected one line, got: {stderr}");
+    for n in needles {
+        assert!(stderr.contains(n), "'{n}' not in: {stderr}");
+    }
+}
+
+/// A scratch folder with a scene file of `text`, returning the folder and the file.
+fn scene_dir(text: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("scene.toml");
+    std::fs::write(&file, text).unwrap();
+    (dir, file)
+}
+
+const MINIMAL: &str = r#"
+[camera]
+from = [0, 0, 3]
+to = [0, 0, 0]
+fov = 40
+
+[film]
+resolution = [8, 8]
+spp = 2
+
+[materials.white]
+albedo = [0.8, 0.8, 0.8]
+
+[materials.light]
+albedo = [0, 0, 0]
+emission = [5, 5, 5]
+
+[[shapes]]
+type = "quad"
+material = "white"
+vertices = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
+
+[[shapes]]
+type = "quad"
+material = "light"
+vertices = [[-1, 1, 2], [1, 1, 2], [1, 1, 0], [-1, 1, 0]]
+"#;
+
+fn no_images(dir: &Path) {
+    let left: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.ends_with(".toml") && !n.ends_with(".obj"))
+        .collect();
+    assert!(left.is_empty(), "files left behind: {left:?}");
+}
+
+#[test]
+fn renders_a_minimal_scene_to_exr_and_png() {
+    let (dir, _) = scene_dir(MINIMAL);
+    let out = strata(&["render", "scene.toml", "-o", "a.exr", "-o", "a.png", "--quiet"], dir.path());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("samples/s"));
+    assert!(dir.path().join("a.exr").is_file() && dir.path().join("a.png").is_file());
+}
+
+#[test]
+fn missing_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = strata(&["render", "nope.toml", "-o", "x.exr"], dir.path());
+    assert_fails(&out, &["nope.toml", "cannot read"]);
+    no_images(dir.path());
+}
+
+#[test]
+fn toml_syntax_error_names_file_and_line() {
+    let text = MINIMAL.replace("fov = 40", "fov = = 40");
+    let (dir, _) = scene_dir(&text);
+    let out = strata(&["render", "scene.toml", "-o", "x.exr"], dir.path());
+    assert_fails(&out, &["scene.toml:5:"]);
+    no_images(dir.path());
+}
+
+#[test]
+fn unknown_key_is_rejected_with_its_line() {
+    let text = MINIMAL.replace("spp = 2", "spp = 2\nsamples = 4");
+    let (dir, _) = scene_dir(&text);
+    let out = strata(&["render", "scene.toml", "-o", "x.exr"], dir.path());
+    assert_fails(&out, &["scene.toml:10:1:", "samples"]);
+    no_images(dir.path());
+}
+
+#[test]
+fn missing_mesh_names_the_file_and_key() {
+    let text = format!("{MINIMAL}\n[[shapes]]\ntype = \"obj\"\nmaterial = \"white\"\nfile = \"bunny.obj\"\n");
+    let (dir, _) = scene_dir(&text);
+    let out = strata(&["render", "scene.toml", "-o", "x.exr"], dir.path());
+    assert_fails(&out, &["shapes[2].file", "bunny.obj"]);
+    no_images(dir.path());
+}
+
+#[test]
+fn nan_in_a_vector_is_rejected_with_its_line() {
+    let text = MINIMAL.replace("to = [0, 0, 0]", "to = [0, nan, 0]");
+    let (dir, _) = scene_dir(&text);
+    let out = strata(&["render", "scene.toml", "-o", "x.exr"], dir.path());
+    assert_fails(&out, &["scene.toml:4:", "finite"]);
+    no_images(dir.path());
+}
+
+#[test]
+fn degenerate_quad_and_unknown_material() {
+    let text = MINIMAL.replace(
+        "[[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]",
+        "[[0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0]]",
+    );
+    let (dir, _) = scene_dir(&text);
+    assert_fails(
+        &strata(&["render", "scene.toml", "-o", "x.exr"], dir.path()),
+        &["shapes[0].vertices", "degenerate"],
+    );
+    let text = MINIMAL.replace("material = \"white\"", "material = \"chalk\"");
+    let (dir, _) = scene_dir(&text);
+    assert_fails(
+        &strata(&["render", "scene.toml", "-o", "x.exr"], dir.path()),
+        &["shapes[0].material", "chalk"],
+    );
+}
+
+#[test]
+fn unwritable_outputs_fail_before_rendering() {
+    let (dir, _) = scene_dir(MINIMAL);
+    assert_fails(
+        &strata(&["render", "scene.toml", "-o", "no/such/dir/x.exr"], dir.path()),
+        &["does not exist"],
+    );
+    assert_fails(
+        &strata(&["render", "scene.toml", "-o", "/proc/strata-test.exr"], dir.path()),
+        &["cannot write"],
+    );
+    assert_fails(
+        &strata(&["render", "scene.toml", "-o", "x.bmpx"], dir.path()),
+        &["unsupported output extension"],
+    );
+    no_images(dir.path());
+}
+
+#[test]
+fn bad_cli_values_are_rejected() {
+    let (dir, _) = scene_dir(MINIMAL);
+    for args in [
+        &["render", "scene.toml", "--spp", "0"][..],
+        &["render", "scene.toml", "--accel", "optix"],
+        &["render", "scene.toml", "--threads", "-3"],
+        &["render", "scene.toml", "--resolution", "10by10"],
+    ] {
+        let out = strata(args, dir.path());
+        assert!(!out.status.success(), "{args:?} succeeded");
+        assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+    }
+    no_images(dir.path());
+}
+
+#[test]
+fn ab_and_info_run() {
+    let out = strata(&["info", "--json"], &util::root());
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["embree"]["library_version"].as_str().unwrap().starts_with(['3', '4']));
+    let (dir, _) = scene_dir(MINIMAL);
+    let out = strata(&["ab", "scene.toml", "--json", "--spp", "4"], dir.path());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout} {}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    for key in ["rmse", "max_abs_diff", "differing_pixels_percent", "time_ratio_embree_over_bvh"] {
+        assert!(v[key].is_number(), "{key} missing in {stdout}");
+    }
+    assert_eq!(v["agree"], true);
+}
