@@ -3,6 +3,7 @@
 //! here only.
 
 pub mod ab;
+pub mod bench;
 pub mod common;
 pub mod info;
 pub mod render;
@@ -27,6 +28,8 @@ pub enum Command {
     Ab(ab::AbArgs),
     /// Print the Embree and OpenImageIO versions, the ISA and the thread count.
     Info(info::InfoArgs),
+    /// Measure rays/s of both backends on a ~1M-triangle mesh, and their build times.
+    Bench(bench::BenchArgs),
 }
 
 /// Runs the parsed command line.
@@ -35,5 +38,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Render(args) => render::run(&args),
         Command::Ab(args) => ab::run(&args),
         Command::Info(args) => info::run(&args),
+        Command::Bench(args) => bench::run(&args),
     }
 }
