@@ -2,7 +2,7 @@
 CARGO ?= cargo
 OUT ?= out
 
-.PHONY: deps build render test lint bench clean
+.PHONY: deps build render test test-embree4 lint bench clean
 
 deps:
 	scripts/install-deps
@@ -24,7 +24,12 @@ lint: deps
 test: lint
 	$(CARGO) test --release --all-targets
 
-bench: deps
+# Stretch CI pass: the same tests against Embree 4 (headers from Debian 13, library from PyPI).
+test-embree4: deps
+	scripts/test-embree4
+
+bench: build
+	./target/release/strata bench
 	$(CARGO) bench
 
 clean:

@@ -116,7 +116,10 @@ pub fn validate(geometry: &Geometry) -> Result<(), AccelError> {
         if o.mesh as usize >= geometry.meshes.len() {
             return Err(AccelError::InvalidGeometry(format!("object {i} refers to a missing mesh")));
         }
-        if !(o.time_range.start <= o.time_range.end) {
+        if !matches!(
+            o.time_range.start.partial_cmp(&o.time_range.end),
+            Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+        ) {
             return Err(AccelError::InvalidGeometry(format!("object {i}: time range start after end")));
         }
         if let crate::geometry::Placement::Instance(m) = &o.placement {

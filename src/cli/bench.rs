@@ -49,7 +49,10 @@ fn test_geometry(level: u32) -> Geometry {
         *p *= bump;
     }
     mesh.normals = None;
-    Geometry { meshes: vec![mesh], objects: vec![Object { mesh: 0, placement: Placement::World, time_range: TimeRange::FULL }] }
+    Geometry {
+        meshes: vec![mesh],
+        objects: vec![Object { mesh: 0, placement: Placement::World, time_range: TimeRange::FULL }],
+    }
 }
 
 /// Camera rays from a 1024-wide grid at z = 3 looking at the sphere (coherent).
@@ -73,7 +76,9 @@ fn incoherent(rng: &mut Pcg64Mcg) -> Ray {
 
 fn measure(accel: &dyn Accel, rays: &[Ray], pool: &rayon::ThreadPool) -> f64 {
     let start = Instant::now();
-    let hits: usize = pool.install(|| rays.par_chunks(4096).map(|c| c.iter().filter(|r| accel.intersect(r).is_some()).count()).sum());
+    let hits: usize = pool.install(|| {
+        rays.par_chunks(4096).map(|c| c.iter().filter(|r| accel.intersect(r).is_some()).count()).sum()
+    });
     let t = start.elapsed().as_secs_f64();
     std::hint::black_box(hits);
     rays.len() as f64 / t / 1e6
@@ -87,7 +92,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
     let incoherent_rays: Vec<Ray> = (0..args.rays).map(|_| incoherent(&mut rng)).collect();
     if !args.json {
         println!("{triangles} triangles, {} rays per measurement", args.rays);
-        println!("{:<8} {:>9} {:>8} {:>18} {:>18}", "backend", "build s", "threads", "primary Mrays/s", "incoherent Mrays/s");
+        println!(
+            "{:<8} {:>9} {:>8} {:>18} {:>18}",
+            "backend", "build s", "threads", "primary Mrays/s", "incoherent Mrays/s"
+        );
     }
     for backend in [Backend::Embree, Backend::Bvh] {
         let start = Instant::now();
@@ -99,7 +107,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
             let q = measure(accel.as_ref(), &incoherent_rays, &pool);
             if args.json {
                 for (kind, m) in [("primary", p), ("incoherent", q)] {
-                    let row = Row { backend, triangles, build_seconds: build, threads, kind, mrays_per_second: m };
+                    let row =
+                        Row { backend, triangles, build_seconds: build, threads, kind, mrays_per_second: m };
                     println!("{}", serde_json::to_string(&row)?);
                 }
             } else {

@@ -88,8 +88,8 @@ impl Film {
     pub fn to_image(&self) -> Image {
         let mut img = Image::rgb(self.width, self.height);
         for (dst, p) in img.pixels.chunks_exact_mut(3).zip(&self.pixels) {
-            for c in 0..3 {
-                dst[c] = p.mean[c] as f32;
+            for (d, m) in dst.iter_mut().zip(p.mean) {
+                *d = m as f32;
             }
         }
         img
@@ -99,8 +99,8 @@ impl Film {
     pub fn mean(&self) -> (f64, [f64; 3]) {
         let mut sum = [0.0f64; 3];
         for p in &self.pixels {
-            for c in 0..3 {
-                sum[c] += p.mean[c];
+            for (s, m) in sum.iter_mut().zip(p.mean) {
+                *s += m;
             }
         }
         let n = self.pixels.len().max(1) as f64;

@@ -45,8 +45,7 @@ impl PathTracer {
         let mut radiance = Vec3::ZERO;
         let mut throughput = Vec3::ONE;
         let mut segment = 1;
-        loop {
-            let Some(hit) = accel.intersect(&ray) else { break };
+        while let Some(hit) = accel.intersect(&ray) {
             let si = scene.geometry.interaction(&ray, &hit);
             let material = scene.material(hit.geom_id);
             let wo = -ray.d.normalize();
