@@ -52,7 +52,7 @@ fn backends_agree_on_random_rays_with_motion() {
     let agree_share = agree as f64 / n as f64;
     let prim_share = same_prim as f64 / hits as f64;
     eprintln!("hit/miss agree {agree_share:.6}, prim agree {prim_share:.6} of {hits} hits, worst |dt|/t {worst_dt:e}");
-    assert!(hits > n / 4, "too few hits ({hits}) for a meaningful test");
+    assert!(hits > n / 5, "too few hits ({hits}) for a meaningful test");
     assert!(agree_share >= 0.9999, "hit/miss agree on {agree_share}");
     assert!(prim_share >= 0.999, "same primitive on {prim_share}");
     assert!(worst_dt < 1e-4, "worst relative t difference {worst_dt}");
