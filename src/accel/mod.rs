@@ -126,6 +126,15 @@ pub fn validate(geometry: &Geometry) -> Result<(), AccelError> {
             if m.steps() == 0 {
                 return Err(AccelError::InvalidGeometry(format!("object {i}: instance without keys")));
             }
+            for k in 0..m.steps() {
+                let x = m.key(k);
+                let det = x.matrix3.determinant();
+                if !(x.is_finite() && det.is_finite() && det.abs() > 1e-20) {
+                    return Err(AccelError::InvalidGeometry(format!(
+                        "object {i}: instance key {k} is not finite or not invertible"
+                    )));
+                }
+            }
         }
     }
     Ok(())

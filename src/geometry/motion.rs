@@ -161,6 +161,15 @@ impl InstanceMotion {
         }
     }
 
+    /// Key `k` as an affine transform.
+    pub fn key(&self, k: usize) -> Affine3A {
+        match self {
+            InstanceMotion::Static(m) => *m,
+            InstanceMotion::Matrices(keys) => keys[k],
+            InstanceMotion::Quaternions(keys) => keys[k].to_affine(),
+        }
+    }
+
     /// The object-to-world transform at `time`.
     pub fn at(&self, range: &TimeRange, time: f32) -> Affine3A {
         match self {
