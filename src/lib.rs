@@ -4,4 +4,7 @@
 #![deny(unsafe_code)]
 
 pub mod accel;
+pub mod cli;
 pub mod geometry;
+pub mod sampling;
+pub mod stats;

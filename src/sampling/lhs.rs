@@ -1,0 +1,140 @@
+//! Latin hypercube and correlated multi-jittered sampling (Kensler 2013, "Correlated
+//! Multi-Jittered Sampling", Pixar Technical Memo 13-01).
+//!
+//! Each 1D request is a Latin hypercube stratum: sample `index` lands in stratum
+//! `π_d(index)` of `N` equal strata, with an independent hash permutation `π_d` per dimension.
+//! Each 2D request is Kensler's correlated multi-jittered pattern on an `m × n = N` grid: the
+//! points form a Latin hypercube in both axes (exactly one point in each of the `N` columns and
+//! `N` rows) *and* one point in each coarse `m × n` cell. All permutations come from Kensler's
+//! hash-based `permute`, so nothing is stored and any `N` works.
+//!
+//! # Sample counts that are not squares
+//! The Latin hypercube property (one point per row and per column) holds for every `N`. The
+//! coarse `m × n` jitter grid uses the most nearly square factorisation of `N`
+//! ([`near_square_factors`]): for `N = 2^k` it is `2^⌊k/2⌋ × 2^⌈k/2⌉`; for prime `N` it is
+//! `1 × N` and the pattern reduces to a plain Latin hypercube without 2D stratification.
+//! Indices `≥ N` start a fresh, independently permuted pass.
+
+use glam::{UVec2, Vec2};
+
+use super::hash::{hash_sample, permutation_element, u32_to_unit_f32, ONE_MINUS_EPSILON};
+use super::{near_square_factors, Sampler};
+
+/// Latin hypercube (1D) / correlated multi-jittered (2D) samples.
+#[derive(Clone, Debug)]
+pub struct LhsSampler {
+    samples_per_pixel: u32,
+    m: u32,
+    n: u32,
+    seed: u64,
+    pixel: UVec2,
+    index: u32,
+    dimension: u32,
+}
+
+impl LhsSampler {
+    /// A sampler for `samples_per_pixel` samples (any count ≥ 1).
+    pub fn new(samples_per_pixel: u32, seed: u64) -> Self {
+        let count = samples_per_pixel.max(1);
+        let (m, n) = near_square_factors(count);
+        LhsSampler { samples_per_pixel: count, m, n, seed, pixel: UVec2::ZERO, index: 0, dimension: 0 }
+    }
+
+    /// The coarse multi-jitter grid `(m, n)` used by 2D requests.
+    pub fn grid(&self) -> (u32, u32) {
+        (self.m, self.n)
+    }
+
+    /// The pattern hash for the current (pixel, pass, dimension) and the index within the pass.
+    #[inline]
+    fn pattern(&self) -> (u64, u32) {
+        let count = self.samples_per_pixel;
+        let pass = self.index / count;
+        let h = hash_sample(self.seed, self.pixel.x, self.pixel.y, pass as u64, self.dimension);
+        (h, self.index % count)
+    }
+}
+
+impl Sampler for LhsSampler {
+    fn samples_per_pixel(&self) -> u32 {
+        self.samples_per_pixel
+    }
+
+    #[inline]
+    fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32) {
+        self.pixel = pixel;
+        self.index = index;
+        self.dimension = dimension;
+    }
+
+    fn dimension(&self) -> u32 {
+        self.dimension
+    }
+
+    #[inline]
+    fn next_1d(&mut self) -> f32 {
+        let (h, s) = self.pattern();
+        self.dimension += 1;
+        let count = self.samples_per_pixel;
+        let stratum = permutation_element(s, count, h as u32);
+        let jitter = u32_to_unit_f32(hash_sample(h, s, 0x1d1d_1d1d, 1, 0) as u32);
+        ((stratum as f32 + jitter) / count as f32).min(ONE_MINUS_EPSILON)
+    }
+
+    #[inline]
+    fn next_2d(&mut self) -> Vec2 {
+        let (h, s) = self.pattern();
+        self.dimension += 2;
+        let (m, n, count) = (self.m, self.n, self.samples_per_pixel);
+        let p = h as u32;
+        // Kensler's cmj(): shuffle the sample order, then place it in its coarse cell with
+        // the same (correlated) column/row permutations for every cell.
+        let s = permutation_element(s, count, p.wrapping_mul(0x5163_3e2d));
+        let sx = permutation_element(s % m, m, p.wrapping_mul(0x68bc_21eb));
+        let sy = permutation_element(s / m, n, p.wrapping_mul(0x02e5_be93));
+        let j = hash_sample(h, s, 0xc3a5_c85c, 2, 0);
+        let jx = u32_to_unit_f32(j as u32);
+        let jy = u32_to_unit_f32((j >> 32) as u32);
+        let x = ((s % m) as f32 + (sy as f32 + jx) / n as f32) / m as f32;
+        let y = ((s / m) as f32 + (sx as f32 + jy) / m as f32) / n as f32;
+        Vec2::new(x, y).min(Vec2::splat(ONE_MINUS_EPSILON))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_point_per_row_and_column_and_coarse_cell() {
+        for count in [1u32, 2, 7, 12, 16, 31, 64, 100] {
+            let mut sampler = LhsSampler::new(count, 11);
+            let (m, n) = sampler.grid();
+            let (mut rows, mut cols) = (vec![0; count as usize], vec![0; count as usize]);
+            let mut cells = vec![0; count as usize];
+            for i in 0..count {
+                sampler.start_pixel_sample_at(UVec2::new(1, 2), i, 4);
+                let p = sampler.next_2d();
+                cols[(p.x * count as f32) as usize] += 1;
+                rows[(p.y * count as f32) as usize] += 1;
+                let (cx, cy) = ((p.x * m as f32) as u32, (p.y * n as f32) as u32);
+                cells[(cy * m + cx) as usize] += 1;
+            }
+            assert!(rows.iter().all(|&c| c == 1), "N={count} rows {rows:?}");
+            assert!(cols.iter().all(|&c| c == 1), "N={count} cols {cols:?}");
+            assert!(cells.iter().all(|&c| c == 1), "N={count} cells {cells:?}");
+        }
+    }
+
+    #[test]
+    fn one_point_per_stratum_1d() {
+        let count = 29u32;
+        let mut sampler = LhsSampler::new(count, 5);
+        let mut strata = vec![0; count as usize];
+        for i in 0..count {
+            sampler.start_pixel_sample_at(UVec2::ZERO, i, 3);
+            strata[(sampler.next_1d() * count as f32) as usize] += 1;
+        }
+        assert!(strata.iter().all(|&c| c == 1));
+    }
+}

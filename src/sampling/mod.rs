@@ -1,0 +1,294 @@
+//! Sample generation, warps and estimators: the Monte Carlo core of Strata.
+//!
+//! A sample is a point in a high-dimensional unit cube (pbrt-v4 §8.3, "Sampling Interface").
+//! A [`Sampler`] hands out its coordinates one or two at a time; every sampler here is a pure
+//! function of `(seed, pixel, sample index, dimension)`, so an image does not depend on the
+//! thread count or the order in which tiles or pixels are visited.
+//!
+//! # Dimension order used by the renderer
+//! Consumed in this fixed order for every camera sample (design §5):
+//!
+//! | dims | use |
+//! | --- | --- |
+//! | 0–1 | film position ([`Sampler::next_pixel_2d`]) |
+//! | 2–3 | lens position |
+//! | 4 | shutter time |
+//! | then per bounce | light choice (1), light position (2), BSDF direction (2) + BSDF lobe (1), Russian roulette (1) |
+//!
+//! That is 5 + 7·bounce dimensions. Samplers that stratify pairs (stratified, LHS/CMJ, padded
+//! Sobol) stratify each `next_2d` call as a pair, so the renderer must request 2D quantities
+//! with `next_2d`, never as two `next_1d` calls.
+//!
+//! # Samplers
+//! - [`IndependentSampler`]: PCG32 (`rand_pcg`), one stream per pixel (pbrt-v4 §8.3).
+//! - [`StratifiedSampler`]: jittered strata, permuted per dimension (pbrt-v4 §8.5).
+//! - [`LhsSampler`]: Latin hypercube / correlated multi-jitter (Kensler 2013).
+//! - [`SobolSampler`]: Owen-scrambled Sobol (Burley 2020), padded or global (pbrt-v4 §8.7).
+//! - [`HaltonSampler`]: Halton with random digit permutations (pbrt-v4 §8.6.2).
+//!
+//! [`SamplerKind`] stores any of them and forwards by `match` (static dispatch).
+
+pub mod distribution;
+pub mod estimator;
+pub mod halton;
+pub mod hash;
+pub mod independent;
+pub mod integrate;
+pub mod lhs;
+pub mod microfacet;
+pub mod sobol;
+mod sobol_matrices;
+pub mod spherical;
+pub mod stratified;
+pub mod warp;
+
+use std::fmt;
+use std::str::FromStr;
+
+use glam::{UVec2, Vec2};
+use thiserror::Error;
+
+pub use distribution::{Distribution1D, Distribution2D};
+pub use estimator::{balance_heuristic, power_heuristic, Estimator, EstimatorValue};
+pub use halton::HaltonSampler;
+pub use independent::IndependentSampler;
+pub use lhs::LhsSampler;
+pub use sobol::{SobolMode, SobolSampler};
+pub use stratified::StratifiedSampler;
+
+/// A source of sample coordinates in `[0, 1)`.
+///
+/// Contract: after `start_pixel_sample_at(pixel, index, dim)`, the values returned are a pure
+/// function of `(seed, pixel, index, dimension)`; `next_1d` consumes one dimension and
+/// `next_2d` / `next_pixel_2d` two. Implementations allocate nothing per sample.
+pub trait Sampler {
+    /// The sample count per pixel this sampler was built for (its stratification target).
+    /// Indices at or beyond it are still valid: they start a new, independent pattern.
+    fn samples_per_pixel(&self) -> u32;
+
+    /// Start sample `index` of `pixel` at dimension `dimension`.
+    fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32);
+
+    /// Start sample `index` of `pixel` at dimension 0.
+    #[inline]
+    fn start_pixel_sample(&mut self, pixel: UVec2, index: u32) {
+        self.start_pixel_sample_at(pixel, index, 0);
+    }
+
+    /// The next dimension that will be consumed.
+    fn dimension(&self) -> u32;
+
+    /// One coordinate in `[0, 1)`.
+    fn next_1d(&mut self) -> f32;
+
+    /// Two coordinates in `[0, 1)²`, stratified together where the sampler stratifies pairs.
+    fn next_2d(&mut self) -> Vec2;
+
+    /// The film position within the pixel; call it first, at dimension 0.
+    #[inline]
+    fn next_pixel_2d(&mut self) -> Vec2 {
+        self.next_2d()
+    }
+}
+
+/// Any of the built-in samplers, dispatched by `match` (no `Box<dyn>` on the per-sample path).
+#[derive(Clone, Debug)]
+pub enum SamplerKind {
+    Independent(IndependentSampler),
+    Stratified(StratifiedSampler),
+    Lhs(LhsSampler),
+    Sobol(SobolSampler),
+    Halton(HaltonSampler),
+}
+
+macro_rules! forward {
+    ($self:ident, $s:ident => $e:expr) => {
+        match $self {
+            SamplerKind::Independent($s) => $e,
+            SamplerKind::Stratified($s) => $e,
+            SamplerKind::Lhs($s) => $e,
+            SamplerKind::Sobol($s) => $e,
+            SamplerKind::Halton($s) => $e,
+        }
+    };
+}
+
+impl Sampler for SamplerKind {
+    #[inline]
+    fn samples_per_pixel(&self) -> u32 {
+        forward!(self, s => s.samples_per_pixel())
+    }
+    #[inline]
+    fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32) {
+        forward!(self, s => s.start_pixel_sample_at(pixel, index, dimension))
+    }
+    #[inline]
+    fn dimension(&self) -> u32 {
+        forward!(self, s => s.dimension())
+    }
+    #[inline]
+    fn next_1d(&mut self) -> f32 {
+        forward!(self, s => s.next_1d())
+    }
+    #[inline]
+    fn next_2d(&mut self) -> Vec2 {
+        forward!(self, s => s.next_2d())
+    }
+    #[inline]
+    fn next_pixel_2d(&mut self) -> Vec2 {
+        forward!(self, s => s.next_pixel_2d())
+    }
+}
+
+/// The sampler families, as named in scene files and on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SamplerType {
+    /// `independent` (alias `uniform`, `random`).
+    Independent,
+    /// `stratified` (alias `jittered`).
+    Stratified,
+    /// `lhs` (alias `cmj`, `latin-hypercube`).
+    Lhs,
+    /// `sobol`: Owen-scrambled Sobol padded across dimension pairs (the default for rendering).
+    Sobol,
+    /// `sobol-global`: one Owen-scrambled Sobol point of up to 64 dimensions per sample.
+    SobolGlobal,
+    /// `halton`.
+    Halton,
+}
+
+impl SamplerType {
+    /// Every sampler type, in the order `--list` prints them.
+    pub const ALL: [SamplerType; 6] = [
+        SamplerType::Independent,
+        SamplerType::Stratified,
+        SamplerType::Lhs,
+        SamplerType::Sobol,
+        SamplerType::SobolGlobal,
+        SamplerType::Halton,
+    ];
+
+    /// The canonical name.
+    pub fn name(self) -> &'static str {
+        match self {
+            SamplerType::Independent => "independent",
+            SamplerType::Stratified => "stratified",
+            SamplerType::Lhs => "lhs",
+            SamplerType::Sobol => "sobol",
+            SamplerType::SobolGlobal => "sobol-global",
+            SamplerType::Halton => "halton",
+        }
+    }
+}
+
+impl fmt::Display for SamplerType {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A sampler name that is not one of [`SamplerType::ALL`] or their aliases.
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+#[error("unknown sampler `{0}` (expected independent, stratified, lhs|cmj, sobol, sobol-global or halton)")]
+pub struct UnknownSampler(pub String);
+
+impl FromStr for SamplerType {
+    type Err = UnknownSampler;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "independent" | "uniform" | "random" => Ok(SamplerType::Independent),
+            "stratified" | "jittered" => Ok(SamplerType::Stratified),
+            "lhs" | "cmj" | "latin-hypercube" => Ok(SamplerType::Lhs),
+            "sobol" | "padded-sobol" => Ok(SamplerType::Sobol),
+            "sobol-global" | "global-sobol" => Ok(SamplerType::SobolGlobal),
+            "halton" => Ok(SamplerType::Halton),
+            _ => Err(UnknownSampler(s.to_string())),
+        }
+    }
+}
+
+/// Everything needed to build a sampler: its type, the samples per pixel and a seed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SamplerConfig {
+    pub kind: SamplerType,
+    pub samples_per_pixel: u32,
+    pub seed: u64,
+}
+
+impl SamplerConfig {
+    /// A config; `samples_per_pixel` is clamped to at least one.
+    pub fn new(kind: SamplerType, samples_per_pixel: u32, seed: u64) -> Self {
+        SamplerConfig { kind, samples_per_pixel: samples_per_pixel.max(1), seed }
+    }
+
+    /// Build the sampler.
+    pub fn build(&self) -> SamplerKind {
+        let (n, seed) = (self.samples_per_pixel, self.seed);
+        match self.kind {
+            SamplerType::Independent => SamplerKind::Independent(IndependentSampler::new(n, seed)),
+            SamplerType::Stratified => SamplerKind::Stratified(StratifiedSampler::new(n, seed)),
+            SamplerType::Lhs => SamplerKind::Lhs(LhsSampler::new(n, seed)),
+            SamplerType::Sobol => SamplerKind::Sobol(SobolSampler::new(n, seed, SobolMode::Padded)),
+            SamplerType::SobolGlobal => SamplerKind::Sobol(SobolSampler::new(n, seed, SobolMode::Global)),
+            SamplerType::Halton => SamplerKind::Halton(HaltonSampler::new(n, seed)),
+        }
+    }
+}
+
+/// Split `n` into `(nx, ny)` with `nx · ny = n` and `nx ≤ ny` as close to square as possible.
+///
+/// Used by the stratified and CMJ samplers so every sample count keeps exactly one sample per
+/// cell; a prime `n` degenerates to `1 × n` strips.
+pub fn near_square_factors(n: u32) -> (u32, u32) {
+    let n = n.max(1);
+    let mut nx = (n as f64).sqrt() as u32;
+    while nx > 1 && n % nx != 0 {
+        nx -= 1;
+    }
+    let nx = nx.max(1);
+    (nx, n / nx)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_parse_with_aliases() {
+        for t in SamplerType::ALL {
+            assert_eq!(t.name().parse::<SamplerType>().unwrap(), t);
+        }
+        assert_eq!("cmj".parse::<SamplerType>().unwrap(), SamplerType::Lhs);
+        assert_eq!(" Sobol ".parse::<SamplerType>().unwrap(), SamplerType::Sobol);
+        assert!("owen".parse::<SamplerType>().is_err());
+    }
+
+    #[test]
+    fn factors_are_near_square() {
+        assert_eq!(near_square_factors(16), (4, 4));
+        assert_eq!(near_square_factors(32), (4, 8));
+        assert_eq!(near_square_factors(12), (3, 4));
+        assert_eq!(near_square_factors(13), (1, 13));
+        assert_eq!(near_square_factors(1), (1, 1));
+        assert_eq!(near_square_factors(0), (1, 1));
+    }
+
+    #[test]
+    fn every_sampler_stays_in_unit_square_for_odd_counts() {
+        for kind in SamplerType::ALL {
+            for n in [1u32, 3, 7, 10, 33] {
+                let mut s = SamplerConfig::new(kind, n, 7).build();
+                for i in 0..2 * n {
+                    s.start_pixel_sample(UVec2::new(3, 5), i);
+                    for _ in 0..20 {
+                        let a = s.next_1d();
+                        let b = s.next_2d();
+                        assert!((0.0..1.0).contains(&a), "{kind}: {a}");
+                        assert!((0.0..1.0).contains(&b.x) && (0.0..1.0).contains(&b.y));
+                    }
+                    assert_eq!(s.dimension(), 60);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,217 @@
+//! Owen-scrambled Sobol samples (Sobol 1967; Joe & Kuo 2008 direction numbers; Burley 2020,
+//! "Practical Hash-based Owen Scrambling", JCGT 9(4); pbrt-v4 §8.7).
+//!
+//! A Sobol point is the XOR of the generator-matrix columns selected by the set bits of its
+//! index ([`sobol_bits`]); every coordinate is then Owen-scrambled with Burley's hash-based
+//! nested uniform scramble ([`nested_uniform_scramble`]), seeded per (seed, pixel, dimension).
+//! Owen scrambling keeps the net structure (every power-of-two prefix of dimensions 0 and 1 is a
+//! (0, m, 2)-net) while making each point uniformly distributed, so estimates are unbiased and
+//! independent between pixels.
+//!
+//! Two modes ([`SobolMode`]):
+//! - **Padded** (default, pbrt-v4's `PaddedSobolSampler`, Burley's "shuffled" Sobol): every 1D
+//!   request uses Sobol dimension 0 and every 2D request dimensions 0–1, with the sample index
+//!   shuffled by a nested uniform scramble seeded per dimension. Each pair is therefore a
+//!   scrambled (0, 2)-sequence — the best 2D projection Sobol has — and pairs are decorrelated
+//!   from each other, like stratified sampling's per-dimension permutations.
+//! - **Global**: dimension `d` of the sample is Sobol dimension `d` (up to
+//!   [`SOBOL_DIMENSIONS`]); a true `d`-dimensional low-discrepancy point, which suits
+//!   moderate-dimensional integrals. Dimensions beyond the table fall back to padding.
+//!
+//! # Sample counts that are not powers of two
+//! Any `N` works: the first `N` points are always used in order. Nets exist only at powers of
+//! two; for other `N`, the first `2^⌊log2 N⌋` points form a (0, m, 2)-net and the remainder is
+//! the start of the next net, so the estimate is still unbiased and well stratified, but the
+//! error is somewhat higher than at the neighbouring powers of two. Because the index shuffle
+//! maps aligned blocks of `2^k` indices onto aligned blocks, this holds in padded mode too.
+
+use glam::{UVec2, Vec2};
+
+use super::hash::{fixed_to_unit_f32, hash_sample, mix_bits, nested_uniform_scramble};
+pub use super::sobol_matrices::SOBOL_DIMENSIONS;
+use super::sobol_matrices::SOBOL_MATRICES;
+use super::Sampler;
+
+/// How sample dimensions map onto Sobol dimensions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SobolMode {
+    /// Every 1D/2D request uses Sobol dimensions 0(–1) with a shuffled index (pbrt-v4 padded).
+    Padded,
+    /// Sample dimension `d` is Sobol dimension `d` (for `d` < [`SOBOL_DIMENSIONS`]).
+    Global,
+}
+
+/// The unscrambled Sobol coordinate of `index` in `dimension`, as a 0.32 fixed-point fraction.
+#[inline]
+pub fn sobol_bits(mut index: u32, dimension: usize) -> u32 {
+    debug_assert!(dimension < SOBOL_DIMENSIONS);
+    let matrix = &SOBOL_MATRICES[dimension];
+    let mut x = 0u32;
+    let mut k = 0;
+    while index != 0 {
+        if index & 1 == 1 {
+            x ^= matrix[k];
+        }
+        index >>= 1;
+        k += 1;
+    }
+    x
+}
+
+/// The Owen-scrambled Sobol coordinate in `[0, 1)` of `index` in `dimension` for `seed`.
+#[inline]
+pub fn owen_scrambled_sobol(index: u32, dimension: usize, seed: u32) -> f32 {
+    fixed_to_unit_f32(nested_uniform_scramble(sobol_bits(index, dimension), seed))
+}
+
+/// Owen-scrambled Sobol samples, padded or global.
+#[derive(Clone, Debug)]
+pub struct SobolSampler {
+    samples_per_pixel: u32,
+    seed: u64,
+    mode: SobolMode,
+    pixel: UVec2,
+    index: u32,
+    dimension: u32,
+}
+
+impl SobolSampler {
+    /// A sampler for `samples_per_pixel` samples (best at powers of two; any count works).
+    pub fn new(samples_per_pixel: u32, seed: u64, mode: SobolMode) -> Self {
+        SobolSampler {
+            samples_per_pixel: samples_per_pixel.max(1),
+            seed,
+            mode,
+            pixel: UVec2::ZERO,
+            index: 0,
+            dimension: 0,
+        }
+    }
+
+    /// The mode chosen at construction.
+    pub fn mode(&self) -> SobolMode {
+        self.mode
+    }
+
+    #[inline]
+    fn hash(&self) -> u64 {
+        hash_sample(self.seed, self.pixel.x, self.pixel.y, 0x50b0_1, self.dimension)
+    }
+
+    #[inline]
+    fn global(&self, width: u32) -> bool {
+        self.mode == SobolMode::Global && (self.dimension + width) as usize <= SOBOL_DIMENSIONS
+    }
+}
+
+impl Sampler for SobolSampler {
+    fn samples_per_pixel(&self) -> u32 {
+        self.samples_per_pixel
+    }
+
+    #[inline]
+    fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32) {
+        self.pixel = pixel;
+        self.index = index;
+        self.dimension = dimension;
+    }
+
+    fn dimension(&self) -> u32 {
+        self.dimension
+    }
+
+    #[inline]
+    fn next_1d(&mut self) -> f32 {
+        let h = self.hash();
+        let value = if self.global(1) {
+            owen_scrambled_sobol(self.index, self.dimension as usize, h as u32)
+        } else {
+            let index = nested_uniform_scramble(self.index, h as u32);
+            owen_scrambled_sobol(index, 0, (h >> 32) as u32)
+        };
+        self.dimension += 1;
+        value
+    }
+
+    #[inline]
+    fn next_2d(&mut self) -> Vec2 {
+        let h = self.hash();
+        let h2 = mix_bits(h);
+        let value = if self.global(2) {
+            let d = self.dimension as usize;
+            Vec2::new(
+                owen_scrambled_sobol(self.index, d, h as u32),
+                owen_scrambled_sobol(self.index, d + 1, (h >> 32) as u32),
+            )
+        } else {
+            let index = nested_uniform_scramble(self.index, h as u32);
+            Vec2::new(
+                owen_scrambled_sobol(index, 0, (h >> 32) as u32),
+                owen_scrambled_sobol(index, 1, h2 as u32),
+            )
+        };
+        self.dimension += 2;
+        value
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::sobol_matrices::JOE_KUO;
+    use super::*;
+
+    /// Multiplicative order of `x` modulo the GF(2) polynomial `poly` of degree `s`.
+    fn order_of_x(poly: u32, s: u32) -> u32 {
+        let mut r = 1u32;
+        for e in 1..=(1u32 << s) {
+            r <<= 1;
+            if r & (1 << s) != 0 {
+                r ^= poly;
+            }
+            if r == 1 {
+                return e;
+            }
+        }
+        0
+    }
+
+    #[test]
+    fn joe_kuo_polynomials_are_primitive_and_distinct() {
+        let mut seen = std::collections::HashSet::new();
+        for &(s, a, m) in JOE_KUO.iter() {
+            let poly = (1 << s) | (a << 1) | 1;
+            assert_eq!(order_of_x(poly, s), (1 << s) - 1, "x^{s} poly a={a} is not primitive");
+            assert!(seen.insert(poly), "polynomial repeated");
+            for (k, &mk) in m.iter().take(s as usize).enumerate() {
+                assert!(mk % 2 == 1 && mk < (2 << k), "bad m_{k} = {mk}");
+            }
+        }
+    }
+
+    #[test]
+    fn every_dimension_is_a_0_1_sequence() {
+        for d in 0..SOBOL_DIMENSIONS {
+            for m in 0..=10u32 {
+                let n = 1u32 << m;
+                for block in 0..2u32 {
+                    let mut seen = vec![false; n as usize];
+                    for i in block * n..(block + 1) * n {
+                        let cell = if m == 0 { 0 } else { (sobol_bits(i, d) >> (32 - m)) as usize };
+                        assert!(!seen[cell], "dim {d}, m {m}: cell {cell} twice");
+                        seen[cell] = true;
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn known_values_of_the_first_dimensions() {
+        // Dimension 1 (s=1, a=0, m=1) in natural (not Gray-code) order.
+        let expected = [0.0, 0.5, 0.75, 0.25, 0.625, 0.125, 0.375, 0.875];
+        for (i, &e) in expected.iter().enumerate() {
+            assert_eq!(sobol_bits(i as u32, 1) as f64 / 4_294_967_296.0, e);
+            assert_eq!(sobol_bits(i as u32, 0), (i as u32).reverse_bits());
+        }
+    }
+}

@@ -1,0 +1,323 @@
+//! Uniform solid-angle sampling of spherical triangles and spherical rectangles.
+//!
+//! - Triangle: Arvo 1995, "Stratified Sampling of Spherical Triangles", SIGGRAPH; the inverse
+//!   and the numerically careful form follow pbrt-v4 §6.5.4 (`SampleSphericalTriangle`,
+//!   `InvertSphericalTriangleSample`).
+//! - Rectangle: Ureña, Fajardo & King 2013, "An Area-Preserving Parametrization for Spherical
+//!   Rectangles", EGSR; pbrt-v4 §6.5.4 (`SampleSphericalRectangle`). The inverse here uses the
+//!   fact that `u0` is the solid-angle fraction of the sub-rectangle left of the point.
+//!
+//! Both return `None` for degenerate configurations (zero solid angle, point in the plane).
+
+use std::f32::consts::PI;
+
+use glam::{Vec2, Vec3};
+
+/// A sampled direction and its density per steradian.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SphericalSample {
+    /// Unit direction from the reference point.
+    pub w: Vec3,
+    /// Density with respect to solid angle (`1 / Ω`).
+    pub pdf: f32,
+}
+
+/// Angle between unit vectors, accurate near 0 and π.
+#[inline]
+fn angle_between(a: Vec3, b: Vec3) -> f32 {
+    if a.dot(b) < 0.0 {
+        PI - 2.0 * ((a + b).length() / 2.0).min(1.0).asin()
+    } else {
+        2.0 * ((b - a).length() / 2.0).min(1.0).asin()
+    }
+}
+
+#[inline]
+fn gram_schmidt(v: Vec3, w: Vec3) -> Vec3 {
+    v - v.dot(w) * w
+}
+
+struct SphericalTriangle {
+    a: Vec3,
+    b: Vec3,
+    c: Vec3,
+    n_ab: Vec3,
+    alpha: f32,
+    area: f32,
+}
+
+impl SphericalTriangle {
+    fn new(v: [Vec3; 3], p: Vec3) -> Option<Self> {
+        let a = (v[0] - p).try_normalize()?;
+        let b = (v[1] - p).try_normalize()?;
+        let c = (v[2] - p).try_normalize()?;
+        let n_ab = a.cross(b).try_normalize()?;
+        let n_bc = b.cross(c).try_normalize()?;
+        let n_ca = c.cross(a).try_normalize()?;
+        let alpha = angle_between(n_ab, -n_ca);
+        let beta = angle_between(n_bc, -n_ab);
+        let gamma = angle_between(n_ca, -n_bc);
+        let area = alpha + beta + gamma - PI;
+        (area > 0.0).then_some(SphericalTriangle { a, b, c, n_ab, alpha, area })
+    }
+}
+
+/// Solid angle subtended by triangle `v` seen from `p` (0 if degenerate).
+pub fn spherical_triangle_area(v: [Vec3; 3], p: Vec3) -> f32 {
+    SphericalTriangle::new(v, p).map_or(0.0, |t| t.area)
+}
+
+/// Sample a direction from `p` uniformly within the solid angle of triangle `v` (Arvo 1995).
+pub fn sample_spherical_triangle(v: [Vec3; 3], p: Vec3, u: Vec2) -> Option<SphericalSample> {
+    let t = SphericalTriangle::new(v, p)?;
+    let (a, b, c) = (t.a, t.b, t.c);
+    // Pick the sub-triangle area A' = u0·A and find the vertex c' on arc ac that bounds it.
+    let ap_pi = PI + u.x * t.area;
+    let (sin_alpha, cos_alpha) = t.alpha.sin_cos();
+    let (sin_ap, cos_ap) = ap_pi.sin_cos();
+    let sin_phi = sin_ap * cos_alpha - cos_ap * sin_alpha;
+    let cos_phi = cos_ap * cos_alpha + sin_ap * sin_alpha;
+    let k1 = cos_phi + cos_alpha;
+    let k2 = sin_phi - sin_alpha * a.dot(b);
+    let cos_bp = ((k2 + (k2 * cos_phi - k1 * sin_phi) * cos_alpha)
+        / ((k2 * sin_phi + k1 * cos_phi) * sin_alpha))
+        .clamp(-1.0, 1.0);
+    let sin_bp = (1.0 - cos_bp * cos_bp).max(0.0).sqrt();
+    let cp = cos_bp * a + sin_bp * gram_schmidt(c, a).try_normalize()?;
+    // Sample uniformly along the arc from b to c' (in cos θ about b).
+    let cos_theta = 1.0 - u.y * (1.0 - cp.dot(b));
+    let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
+    let w = cos_theta * b + sin_theta * gram_schmidt(cp, b).try_normalize()?;
+    Some(SphericalSample { w: w.normalize(), pdf: 1.0 / t.area })
+}
+
+/// Density of [`sample_spherical_triangle`] for a direction inside the triangle (`1/Ω`).
+///
+/// The caller is responsible for checking that `w` actually points into the triangle.
+pub fn spherical_triangle_pdf(v: [Vec3; 3], p: Vec3) -> f32 {
+    let area = spherical_triangle_area(v, p);
+    if area > 0.0 {
+        1.0 / area
+    } else {
+        0.0
+    }
+}
+
+/// The `u` that [`sample_spherical_triangle`] maps to direction `w`.
+pub fn invert_spherical_triangle_sample(v: [Vec3; 3], p: Vec3, w: Vec3) -> Option<Vec2> {
+    let t = SphericalTriangle::new(v, p)?;
+    let (a, b, c) = (t.a, t.b, t.c);
+    // c' is where the great circle through b and w meets arc ac.
+    let mut cp = b.cross(w).cross(c.cross(a)).try_normalize()?;
+    if cp.dot(a + c) < 0.0 {
+        cp = -cp;
+    }
+    let u0 = if a.dot(cp) > 0.999_998_5 {
+        0.0
+    } else {
+        let n_cpb = cp.cross(b).try_normalize()?;
+        let n_acp = a.cross(cp).try_normalize()?;
+        let ap = t.alpha + angle_between(t.n_ab, n_cpb) + angle_between(n_acp, -n_cpb) - PI;
+        ap / t.area
+    };
+    let u1 = (1.0 - w.dot(b)) / (1.0 - cp.dot(b));
+    Some(Vec2::new(u0.clamp(0.0, 1.0), u1.clamp(0.0, 1.0)))
+}
+
+/// A planar rectangle `corner + s·ex + t·ey`, `s, t ∈ [0, 1]`, seen from a reference point.
+struct SphericalRectangle {
+    x_axis: Vec3,
+    y_axis: Vec3,
+    z_axis: Vec3,
+    x0: f32,
+    x1: f32,
+    y0: f32,
+    y1: f32,
+    z0: f32,
+    area: f32,
+    b0: f32,
+    b1: f32,
+    k: f32,
+}
+
+/// Solid angle of the axis-aligned rectangle `[x0,x1]×[y0,y1]` at height `z0 < 0`.
+fn rectangle_solid_angle(x0: f32, x1: f32, y0: f32, y1: f32, z0: f32) -> (f32, [Vec3; 4], [f32; 4]) {
+    let v00 = Vec3::new(x0, y0, z0);
+    let v01 = Vec3::new(x0, y1, z0);
+    let v10 = Vec3::new(x1, y0, z0);
+    let v11 = Vec3::new(x1, y1, z0);
+    let n0 = v00.cross(v10).normalize_or_zero();
+    let n1 = v10.cross(v11).normalize_or_zero();
+    let n2 = v11.cross(v01).normalize_or_zero();
+    let n3 = v01.cross(v00).normalize_or_zero();
+    let g = [angle_between(-n0, n1), angle_between(-n1, n2), angle_between(-n2, n3), angle_between(-n3, n0)];
+    (g[0] + g[1] + g[2] + g[3] - 2.0 * PI, [n0, n1, n2, n3], g)
+}
+
+impl SphericalRectangle {
+    fn new(p: Vec3, corner: Vec3, ex: Vec3, ey: Vec3) -> Option<Self> {
+        let (exl, eyl) = (ex.length(), ey.length());
+        let x_axis = (ex / exl).try_normalize()?;
+        let y_axis = (ey / eyl).try_normalize()?;
+        let mut z_axis = x_axis.cross(y_axis);
+        let d = corner - p;
+        let mut z0 = d.dot(z_axis);
+        if z0 > 0.0 {
+            z_axis = -z_axis;
+            z0 = -z0;
+        }
+        if z0 >= -1e-7 {
+            return None;
+        }
+        let (x0, y0) = (d.dot(x_axis), d.dot(y_axis));
+        let (x1, y1) = (x0 + exl, y0 + eyl);
+        let (area, n, g) = rectangle_solid_angle(x0, x1, y0, y1, z0);
+        (area > 1e-7).then_some(SphericalRectangle {
+            x_axis,
+            y_axis,
+            z_axis,
+            x0,
+            x1,
+            y0,
+            y1,
+            z0,
+            area,
+            b0: n[0].z,
+            b1: n[2].z,
+            k: g[2] + g[3],
+        })
+    }
+
+    fn to_world(&self, l: Vec3) -> Vec3 {
+        l.x * self.x_axis + l.y * self.y_axis + l.z * self.z_axis
+    }
+
+    fn to_local(&self, w: Vec3) -> Vec3 {
+        Vec3::new(w.dot(self.x_axis), w.dot(self.y_axis), w.dot(self.z_axis))
+    }
+}
+
+/// Solid angle of the rectangle `corner + [0,1]·ex + [0,1]·ey` (ex ⟂ ey) seen from `p`.
+pub fn spherical_rectangle_area(p: Vec3, corner: Vec3, ex: Vec3, ey: Vec3) -> f32 {
+    SphericalRectangle::new(p, corner, ex, ey).map_or(0.0, |r| r.area)
+}
+
+/// Sample a direction from `p` uniformly within the solid angle of the rectangle
+/// `corner + s·ex + t·ey` with perpendicular edges `ex ⟂ ey` (Ureña et al. 2013).
+pub fn sample_spherical_rectangle(
+    p: Vec3,
+    corner: Vec3,
+    ex: Vec3,
+    ey: Vec3,
+    u: Vec2,
+) -> Option<SphericalSample> {
+    let r = SphericalRectangle::new(p, corner, ex, ey)?;
+    // Sample the x coordinate so the sub-rectangle [x0, xu] has solid angle u0·Ω.
+    let au = u.x * r.area - r.k;
+    let fu = (au.cos() * r.b0 - r.b1) / au.sin();
+    let cu = (1.0 / (fu * fu + r.b0 * r.b0).sqrt()).copysign(fu).clamp(-0.999_999_9, 0.999_999_9);
+    let xu = (-(cu * r.z0) / (1.0 - cu * cu).max(0.0).sqrt()).clamp(r.x0, r.x1);
+    // Sample y uniformly in the projected height along that column.
+    let dd = (xu * xu + r.z0 * r.z0).sqrt();
+    let h0 = r.y0 / (dd * dd + r.y0 * r.y0).sqrt();
+    let h1 = r.y1 / (dd * dd + r.y1 * r.y1).sqrt();
+    let hv = h0 + u.y * (h1 - h0);
+    let hv2 = hv * hv;
+    let yv = if hv2 < 1.0 - 1e-6 { (hv * dd) / (1.0 - hv2).sqrt() } else { r.y1 };
+    let w = r.to_world(Vec3::new(xu, yv.clamp(r.y0, r.y1), r.z0)).try_normalize()?;
+    Some(SphericalSample { w, pdf: 1.0 / r.area })
+}
+
+/// Density of [`sample_spherical_rectangle`] for a direction inside the rectangle (`1/Ω`).
+pub fn spherical_rectangle_pdf(p: Vec3, corner: Vec3, ex: Vec3, ey: Vec3) -> f32 {
+    let area = spherical_rectangle_area(p, corner, ex, ey);
+    if area > 0.0 {
+        1.0 / area
+    } else {
+        0.0
+    }
+}
+
+/// The `u` that [`sample_spherical_rectangle`] maps to direction `w` (which must hit the
+/// rectangle).
+pub fn invert_spherical_rectangle_sample(p: Vec3, corner: Vec3, ex: Vec3, ey: Vec3, w: Vec3) -> Option<Vec2> {
+    let r = SphericalRectangle::new(p, corner, ex, ey)?;
+    let l = r.to_local(w);
+    if l.z >= 0.0 {
+        return None;
+    }
+    // Intersect with the plane z = z0.
+    let hit = l * (r.z0 / l.z);
+    let xu = hit.x.clamp(r.x0, r.x1);
+    let yv = hit.y.clamp(r.y0, r.y1);
+    let u0 = if xu <= r.x0 { 0.0 } else { rectangle_solid_angle(r.x0, xu, r.y0, r.y1, r.z0).0 / r.area };
+    let dd = (xu * xu + r.z0 * r.z0).sqrt();
+    let h0 = r.y0 / (dd * dd + r.y0 * r.y0).sqrt();
+    let h1 = r.y1 / (dd * dd + r.y1 * r.y1).sqrt();
+    let hv = yv / (dd * dd + yv * yv).sqrt();
+    let u1 = (hv - h0) / (h1 - h0);
+    Some(Vec2::new(u0.clamp(0.0, 1.0), u1.clamp(0.0, 1.0)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tri() -> [Vec3; 3] {
+        [Vec3::new(-0.5, -0.3, 1.0), Vec3::new(0.7, -0.2, 1.2), Vec3::new(0.1, 0.8, 0.9)]
+    }
+
+    #[test]
+    fn triangle_samples_hit_the_triangle_and_invert() {
+        let (v, p) = (tri(), Vec3::new(0.05, 0.1, -0.2));
+        let n = (v[1] - v[0]).cross(v[2] - v[0]);
+        for i in 0..20 {
+            for j in 0..20 {
+                let u = Vec2::new((i as f32 + 0.5) / 20.0, (j as f32 + 0.5) / 20.0);
+                let s = sample_spherical_triangle(v, p, u).unwrap();
+                // Ray-plane hit, then inside-triangle test with barycentric signs.
+                let t = (v[0] - p).dot(n) / s.w.dot(n);
+                let x = p + t * s.w;
+                let inside = (0..3).all(|k| (v[(k + 1) % 3] - v[k]).cross(x - v[k]).dot(n) >= -1e-4);
+                assert!(t > 0.0 && inside, "u={u} misses");
+                let back = invert_spherical_triangle_sample(v, p, s.w).unwrap();
+                assert!((back - u).abs().max_element() < 2e-3, "{u} -> {back}");
+            }
+        }
+    }
+
+    #[test]
+    fn rectangle_samples_hit_the_rectangle_and_invert() {
+        let (corner, ex, ey) =
+            (Vec3::new(-0.4, -0.3, 1.0), Vec3::new(1.1, 0.0, 0.2), Vec3::new(0.0, 0.8, 0.0));
+        let p = Vec3::new(0.3, -0.2, -0.1);
+        let n = ex.cross(ey);
+        for i in 0..20 {
+            for j in 0..20 {
+                let u = Vec2::new((i as f32 + 0.5) / 20.0, (j as f32 + 0.5) / 20.0);
+                let s = sample_spherical_rectangle(p, corner, ex, ey, u).unwrap();
+                let t = (corner - p).dot(n) / s.w.dot(n);
+                let x = p + t * s.w - corner;
+                let (a, b) = (x.dot(ex) / ex.length_squared(), x.dot(ey) / ey.length_squared());
+                assert!(t > 0.0 && (-1e-3..=1.001).contains(&a) && (-1e-3..=1.001).contains(&b));
+                let back = invert_spherical_rectangle_sample(p, corner, ex, ey, s.w).unwrap();
+                assert!((back - u).abs().max_element() < 2e-3, "{u} -> {back}");
+            }
+        }
+    }
+
+    #[test]
+    fn solid_angles_match_closed_forms() {
+        // A centred a×b rectangle at distance d: Ω = 4·asin(ab / √((a²+4d²)(b²+4d²))).
+        let omega = spherical_rectangle_area(
+            Vec3::ZERO,
+            Vec3::new(-0.5, -0.5, 1.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        );
+        assert!((omega - 4.0 * (1.0f32 / 5.0).asin()).abs() < 1e-4, "{omega}");
+        // Octant triangle: Ω = 4π/8.
+        let o = spherical_triangle_area([Vec3::X, Vec3::Y, Vec3::Z], Vec3::ZERO);
+        assert!((o - PI / 2.0).abs() < 1e-5);
+    }
+}

@@ -1,0 +1,145 @@
+//! Jittered stratified sampling with strata shuffled across dimensions (pbrt-v4 §8.5,
+//! `StratifiedSampler`).
+//!
+//! For `N` samples per pixel, every 1D request splits `[0, 1)` into `N` strata and every 2D
+//! request splits `[0, 1)²` into an `nx × ny = N` grid; sample `index` falls in the stratum
+//! `π(index)`, where `π` is a random permutation of `0..N` chosen by a hash of
+//! `(seed, pixel, dimension)` (Kensler's [`permutation_element`]). Distinct permutations per
+//! dimension decorrelate the dimensions, so a path's lens, light and BSDF pairs are each
+//! stratified, as pbrt-v4 does. The point is jittered uniformly inside its stratum.
+//!
+//! # Sample counts that are not squares
+//! Any `N` works. 1D requests always have exactly `N` strata. 2D requests use the most nearly
+//! square factorisation `nx · ny = N` ([`near_square_factors`]), so there is always exactly one
+//! point per cell, but the cells get elongated when `N` is not a square (`N = 32` → `4 × 8`)
+//! and a prime `N` degenerates into `1 × N` strips, stratified along `y` only. Indices `≥ N`
+//! start a fresh, independently permuted pass of `N` samples.
+
+use glam::{UVec2, Vec2};
+
+use super::hash::{hash_sample, permutation_element, u32_to_unit_f32};
+use super::{near_square_factors, Sampler};
+
+/// Jittered stratified samples, `N` strata per dimension (pair).
+#[derive(Clone, Debug)]
+pub struct StratifiedSampler {
+    samples_per_pixel: u32,
+    nx: u32,
+    ny: u32,
+    seed: u64,
+    pixel: UVec2,
+    index: u32,
+    dimension: u32,
+}
+
+impl StratifiedSampler {
+    /// A sampler that stratifies `samples_per_pixel` samples (any count ≥ 1).
+    pub fn new(samples_per_pixel: u32, seed: u64) -> Self {
+        let n = samples_per_pixel.max(1);
+        let (nx, ny) = near_square_factors(n);
+        StratifiedSampler { samples_per_pixel: n, nx, ny, seed, pixel: UVec2::ZERO, index: 0, dimension: 0 }
+    }
+
+    /// The 2D strata grid `(nx, ny)`.
+    pub fn grid(&self) -> (u32, u32) {
+        (self.nx, self.ny)
+    }
+
+    /// The stratum of the current sample and 64 hash bits for the jitter.
+    #[inline]
+    fn stratum(&self) -> (u32, u64) {
+        let n = self.samples_per_pixel;
+        let pass = self.index / n;
+        let h = hash_sample(self.seed, self.pixel.x, self.pixel.y, pass as u64, self.dimension);
+        let s = permutation_element(self.index % n, n, h as u32);
+        let jitter = hash_sample(h, self.index, 0x5157_7a7e, 1, self.dimension);
+        (s, jitter)
+    }
+}
+
+impl Sampler for StratifiedSampler {
+    fn samples_per_pixel(&self) -> u32 {
+        self.samples_per_pixel
+    }
+
+    #[inline]
+    fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32) {
+        self.pixel = pixel;
+        self.index = index;
+        self.dimension = dimension;
+    }
+
+    fn dimension(&self) -> u32 {
+        self.dimension
+    }
+
+    #[inline]
+    fn next_1d(&mut self) -> f32 {
+        let (s, j) = self.stratum();
+        self.dimension += 1;
+        let n = self.samples_per_pixel;
+        ((s as f32 + u32_to_unit_f32(j as u32)) / n as f32).min(super::hash::ONE_MINUS_EPSILON)
+    }
+
+    #[inline]
+    fn next_2d(&mut self) -> Vec2 {
+        let (s, j) = self.stratum();
+        self.dimension += 2;
+        let (x, y) = (s % self.nx, s / self.nx);
+        let dx = u32_to_unit_f32(j as u32);
+        let dy = u32_to_unit_f32((j >> 32) as u32);
+        Vec2::new((x as f32 + dx) / self.nx as f32, (y as f32 + dy) / self.ny as f32)
+            .min(Vec2::splat(super::hash::ONE_MINUS_EPSILON))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn points_2d(n: u32, dims: u32) -> Vec<Vec2> {
+        let mut s = StratifiedSampler::new(n, 42);
+        (0..n)
+            .map(|i| {
+                s.start_pixel_sample_at(UVec2::new(7, 9), i, dims);
+                s.next_2d()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn exactly_one_point_per_stratum_2d() {
+        for n in [1u32, 6, 16, 32, 13, 100] {
+            let (nx, ny) = near_square_factors(n);
+            for dim in [0u32, 2, 11] {
+                let mut count = vec![0u32; n as usize];
+                for p in points_2d(n, dim) {
+                    let cx = (p.x * nx as f32) as u32;
+                    let cy = (p.y * ny as f32) as u32;
+                    count[(cy * nx + cx) as usize] += 1;
+                }
+                assert!(count.iter().all(|&c| c == 1), "n={n} dim={dim}: {count:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn exactly_one_point_per_stratum_1d() {
+        let n = 37u32;
+        let mut s = StratifiedSampler::new(n, 1);
+        let mut count = vec![0u32; n as usize];
+        for i in 0..n {
+            s.start_pixel_sample_at(UVec2::ZERO, i, 5);
+            count[(s.next_1d() * n as f32) as usize] += 1;
+        }
+        assert!(count.iter().all(|&c| c == 1));
+    }
+
+    #[test]
+    fn dimensions_use_different_permutations() {
+        let a = points_2d(64, 0);
+        let b = points_2d(64, 2);
+        let same = a.iter().zip(&b).filter(|(p, q)| (p.x * 8.0) as u32 == (q.x * 8.0) as u32).count();
+        assert!(same < 32, "strata are correlated across dimensions: {same}");
+    }
+}

@@ -1,0 +1,279 @@
+//! Pearson's χ² goodness-of-fit test of a sampling routine against its pdf, in the manner of
+//! Mitsuba 3's `chi2.py` (`src/python/python/chi2.py`) and pbrt-v4's `bsdfs_test.cpp`.
+//!
+//! Samples are binned on a `res_x × res_y` grid over a [`Domain`]; the expected count of each
+//! cell is the pdf integrated over the cell (a 16 × 16 midpoint rule per cell, fine enough for
+//! pdfs with discontinuities such as a disk's rim) times the sample count. Cells with an
+//! expected count below [`MIN_EXPECTED`] are pooled into one cell, as Mitsuba's
+//! `math::chi2` does, so the χ² approximation holds. Samples in cells whose expected count is
+//! zero, or outside the domain, fail the test outright. The p-value is the upper tail of the
+//! χ² distribution, `Q(dof/2, χ²/2)` ([`chi_square_sf`]).
+//!
+//! Use an odd resolution so that bin edges do not line up with symmetric features of the pdf,
+//! a fixed seed, and a significance level corrected for the number of tests ([`super::sidak_alpha`]).
+
+use std::f64::consts::PI;
+use std::fmt;
+
+use glam::{DVec2, DVec3};
+
+use super::special::chi_square_sf;
+
+/// Cells expected to receive fewer samples than this are pooled.
+pub const MIN_EXPECTED: f64 = 5.0;
+
+/// Sub-samples per axis used to integrate the pdf over one cell.
+const CELL_QUADRATURE: usize = 16;
+
+/// The domain a sampling routine maps to, and the measure its pdf refers to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Domain {
+    /// A rectangle `[min, max]` of the plane; pdfs per unit area.
+    Plane { min: DVec2, max: DVec2 },
+    /// The unit sphere of directions, binned in `(cos θ, φ) ∈ [−1, 1] × [−π, π]` (an
+    /// area-preserving parametrisation); pdfs per steradian.
+    Sphere,
+}
+
+impl Domain {
+    /// The unit square `[0, 1]²`.
+    pub const UNIT_SQUARE: Domain = Domain::Plane { min: DVec2::ZERO, max: DVec2::ONE };
+
+    fn bounds(&self) -> (DVec2, DVec2) {
+        match *self {
+            Domain::Plane { min, max } => (min, max),
+            Domain::Sphere => (DVec2::new(-1.0, -PI), DVec2::new(1.0, PI)),
+        }
+    }
+
+    /// Direction for sphere coordinates `(cos θ, φ)`.
+    pub fn direction(c: DVec2) -> DVec3 {
+        let z = c.x.clamp(-1.0, 1.0);
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        DVec3::new(r * c.y.cos(), r * c.y.sin(), z)
+    }
+}
+
+/// The result of one χ² test.
+#[derive(Clone, Debug)]
+pub struct ChiSquareOutcome {
+    /// Pearson's statistic after pooling.
+    pub statistic: f64,
+    /// Degrees of freedom (cells after pooling − 1).
+    pub dof: usize,
+    /// `P(χ²_dof ≥ statistic)`.
+    pub p_value: f64,
+    /// `∫ pdf` over the domain, from the cell quadrature (should be ≈ 1).
+    pub pdf_integral: f64,
+    /// Samples that fell outside the domain or were not finite.
+    pub outside: usize,
+    /// Samples in cells whose expected count is zero.
+    pub in_zero_cells: f64,
+    /// The significance level the test was run at.
+    pub alpha: f64,
+}
+
+impl ChiSquareOutcome {
+    /// Whether the samples are consistent with the pdf at level `alpha`.
+    pub fn passed(&self) -> bool {
+        self.outside == 0 && self.in_zero_cells == 0.0 && self.p_value >= self.alpha
+    }
+}
+
+impl fmt::Display for ChiSquareOutcome {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "χ² = {:.2}, dof = {}, p = {:.4} (α = {:.2e}), ∫pdf = {:.5}, outside = {}, in zero cells = {}",
+            self.statistic,
+            self.dof,
+            self.p_value,
+            self.alpha,
+            self.pdf_integral,
+            self.outside,
+            self.in_zero_cells
+        )
+    }
+}
+
+/// A histogram of samples over a [`Domain`], ready to be tested against a pdf.
+#[derive(Clone, Debug)]
+pub struct ChiSquareTest {
+    domain: Domain,
+    res: [usize; 2],
+    histogram: Vec<f64>,
+    samples: usize,
+    outside: usize,
+}
+
+impl ChiSquareTest {
+    /// An empty histogram with `res_x × res_y` cells (each at least 1).
+    pub fn new(domain: Domain, res_x: usize, res_y: usize) -> Self {
+        let res = [res_x.max(1), res_y.max(1)];
+        ChiSquareTest { domain, res, histogram: vec![0.0; res[0] * res[1]], samples: 0, outside: 0 }
+    }
+
+    /// Number of samples added.
+    pub fn samples(&self) -> usize {
+        self.samples
+    }
+
+    fn add_coords(&mut self, c: DVec2) {
+        self.samples += 1;
+        let (min, max) = self.domain.bounds();
+        let t = (c - min) / (max - min);
+        if !t.is_finite() || t.x < 0.0 || t.y < 0.0 || t.x > 1.0 || t.y > 1.0 {
+            self.outside += 1;
+            return;
+        }
+        let ix = ((t.x * self.res[0] as f64) as usize).min(self.res[0] - 1);
+        let iy = ((t.y * self.res[1] as f64) as usize).min(self.res[1] - 1);
+        self.histogram[iy * self.res[0] + ix] += 1.0;
+    }
+
+    /// Add a planar sample (for [`Domain::Plane`]).
+    pub fn add_point(&mut self, p: DVec2) {
+        debug_assert!(matches!(self.domain, Domain::Plane { .. }));
+        self.add_coords(p);
+    }
+
+    /// Add a direction (for [`Domain::Sphere`]); it need not be exactly unit length.
+    pub fn add_direction(&mut self, d: DVec3) {
+        debug_assert!(self.domain == Domain::Sphere);
+        let d = d.normalize_or_zero();
+        if d == DVec3::ZERO {
+            self.samples += 1;
+            self.outside += 1;
+            return;
+        }
+        self.add_coords(DVec2::new(d.z, d.y.atan2(d.x)));
+    }
+
+    /// Record a sample the routine failed to produce (counts as outside, failing the test).
+    pub fn add_failure(&mut self) {
+        self.samples += 1;
+        self.outside += 1;
+    }
+
+    /// Expected counts per cell and `∫ pdf`, for a pdf in the domain's coordinates.
+    fn expected(&self, pdf: &dyn Fn(DVec2) -> f64) -> (Vec<f64>, f64) {
+        let (min, max) = self.domain.bounds();
+        let cell = (max - min) / DVec2::new(self.res[0] as f64, self.res[1] as f64);
+        let sub = cell / CELL_QUADRATURE as f64;
+        let mut expected = vec![0.0; self.histogram.len()];
+        let mut integral = 0.0;
+        for iy in 0..self.res[1] {
+            for ix in 0..self.res[0] {
+                let origin = min + cell * DVec2::new(ix as f64, iy as f64);
+                let mut sum = 0.0;
+                for sy in 0..CELL_QUADRATURE {
+                    for sx in 0..CELL_QUADRATURE {
+                        let c = origin + sub * DVec2::new(sx as f64 + 0.5, sy as f64 + 0.5);
+                        let v = pdf(c);
+                        if v.is_finite() && v > 0.0 {
+                            sum += v;
+                        }
+                    }
+                }
+                let mass = sum * sub.x * sub.y;
+                integral += mass;
+                expected[iy * self.res[0] + ix] = mass * self.samples as f64;
+            }
+        }
+        (expected, integral)
+    }
+
+    fn run(&self, pdf: &dyn Fn(DVec2) -> f64, alpha: f64) -> ChiSquareOutcome {
+        let (expected, pdf_integral) = self.expected(pdf);
+        let mut order: Vec<usize> = (0..expected.len()).collect();
+        order.sort_by(|&a, &b| expected[a].total_cmp(&expected[b]));
+        let (mut statistic, mut cells) = (0.0, 0usize);
+        let (mut pooled_obs, mut pooled_exp) = (0.0, 0.0);
+        let mut in_zero_cells = 0.0;
+        for &i in &order {
+            let (obs, exp) = (self.histogram[i], expected[i]);
+            if exp == 0.0 {
+                in_zero_cells += obs;
+                continue;
+            }
+            if exp < MIN_EXPECTED {
+                pooled_obs += obs;
+                pooled_exp += exp;
+            } else {
+                statistic += (obs - exp) * (obs - exp) / exp;
+                cells += 1;
+            }
+        }
+        if pooled_exp > 0.0 {
+            statistic += (pooled_obs - pooled_exp) * (pooled_obs - pooled_exp) / pooled_exp;
+            cells += 1;
+        }
+        let dof = cells.saturating_sub(1);
+        let p_value = if dof == 0 { 1.0 } else { chi_square_sf(statistic, dof as f64) };
+        ChiSquareOutcome {
+            statistic,
+            dof,
+            p_value,
+            pdf_integral,
+            outside: self.outside,
+            in_zero_cells,
+            alpha,
+        }
+    }
+
+    /// Test against a planar pdf (per unit area) at significance `alpha`.
+    pub fn run_planar(&self, pdf: impl Fn(DVec2) -> f64, alpha: f64) -> ChiSquareOutcome {
+        self.run(&pdf, alpha)
+    }
+
+    /// Test against a directional pdf (per steradian) at significance `alpha`.
+    pub fn run_spherical(&self, pdf: impl Fn(DVec3) -> f64, alpha: f64) -> ChiSquareOutcome {
+        self.run(&|c: DVec2| pdf(Domain::direction(c)), alpha)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{Rng, SeedableRng};
+    use rand_pcg::Pcg64;
+
+    use super::*;
+
+    #[test]
+    fn accepts_the_right_pdf_and_rejects_a_wrong_one() {
+        // Samples of p(x, y) = 2x on the unit square, by inversion x = √u.
+        let mut rng = Pcg64::seed_from_u64(1);
+        let mut t = ChiSquareTest::new(Domain::UNIT_SQUARE, 15, 9);
+        for _ in 0..50_000 {
+            t.add_point(DVec2::new(rng.random::<f64>().sqrt(), rng.random::<f64>()));
+        }
+        let good = t.run_planar(|p| 2.0 * p.x, 0.01);
+        assert!(good.passed(), "{good}");
+        assert!((good.pdf_integral - 1.0).abs() < 1e-6);
+        let bad = t.run_planar(|p| 1.5 * p.x + 0.25, 0.01);
+        assert!(!bad.passed(), "{bad}");
+    }
+
+    #[test]
+    fn samples_where_pdf_is_zero_fail() {
+        let mut t = ChiSquareTest::new(Domain::UNIT_SQUARE, 5, 5);
+        for i in 0..1000 {
+            t.add_point(DVec2::new((i as f64 + 0.5) / 1000.0, 0.5));
+        }
+        let r = t.run_planar(|p| if p.x < 0.6 { 1.0 / 0.6 } else { 0.0 }, 0.01);
+        assert!(r.in_zero_cells > 0.0 && !r.passed());
+    }
+
+    #[test]
+    fn sphere_domain_uniform() {
+        let mut rng = Pcg64::seed_from_u64(2);
+        let mut t = ChiSquareTest::new(Domain::Sphere, 11, 21);
+        for _ in 0..40_000 {
+            let z = 1.0 - 2.0 * rng.random::<f64>();
+            let phi = 2.0 * PI * rng.random::<f64>();
+            t.add_direction(Domain::direction(DVec2::new(z, phi)));
+        }
+        let r = t.run_spherical(|_| 0.25 / PI, 0.01);
+        assert!(r.passed(), "{r}");
+    }
+}
