@@ -1,1 +1,460 @@
-//! `strata integrate`
+//! `strata integrate`: watch Monte Carlo convergence happen on integrals with known values.
+//!
+//! For every chosen integrand and strategy and for `N = 2^k` between `--n-min` and `--n-max`,
+//! the integral is estimated `--reps` times with independent seeds; the mean absolute error
+//! over the repetitions is fitted against `N` on log–log axes (the slope is `−0.5` for
+//! independent sampling, steeper for stratified and quasi-random points on smooth integrands).
+//! Output is a table, or with `--json` one JSON object per line: first one per
+//! (integrand, strategy, N), then one per (integrand, strategy) with the fitted slope.
+//! `--plot FILE.png|FILE.svg` draws the log–log error plot with `plotters`.
+//!
+//! This is CLI code: errors are `anyhow`. The computation itself ([`study`]) is reusable.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::OnceLock;
+
+use anyhow::{anyhow, bail, Context};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::sampling::hash::hash_u64s;
+use crate::sampling::integrate::{Integrand, Strategy};
+use crate::stats::fit_loglog;
+
+/// Arguments of `strata integrate`.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct IntegrateArgs {
+    /// Integrand(s), comma separated: quarter-circle, smooth-2d, disk, product-D (D = 1..10).
+    /// Default: quarter-circle, smooth-2d, disk, product-4.
+    #[arg(long, value_name = "NAME", value_delimiter = ',')]
+    pub integrand: Vec<String>,
+    /// Strategies, comma separated: uniform, stratified, lhs (cmj), sobol, sobol-global, halton,
+    /// importance. Default: uniform, stratified, lhs, sobol, importance.
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub strategy: Vec<String>,
+    /// Smallest sample count (rounded up to a power of two).
+    #[arg(long, default_value_t = 16)]
+    pub n_min: u32,
+    /// Largest sample count (rounded down to a power of two).
+    #[arg(long, default_value_t = 16384)]
+    pub n_max: u32,
+    /// Independent repetitions per (integrand, strategy, N).
+    #[arg(long, default_value_t = 32)]
+    pub reps: u32,
+    /// Base seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// One JSON object per line instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Write a log–log plot of mean |error| against N (`.png` or `.svg`).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// List the integrands and strategies and exit.
+    #[arg(long)]
+    pub list: bool,
+}
+
+/// The validated form of [`IntegrateArgs`].
+#[derive(Clone, Debug)]
+pub struct IntegrateConfig {
+    pub integrands: Vec<Integrand>,
+    pub strategies: Vec<Strategy>,
+    pub sample_counts: Vec<u32>,
+    pub reps: u32,
+    pub seed: u64,
+}
+
+impl IntegrateConfig {
+    /// Validate raw arguments.
+    pub fn from_args(args: &IntegrateArgs) -> anyhow::Result<Self> {
+        let integrands = if args.integrand.is_empty() {
+            Integrand::DEFAULT.to_vec()
+        } else {
+            args.integrand.iter().map(|s| Integrand::parse(s)).collect::<Result<Vec<_>, _>>()?
+        };
+        let strategies = if args.strategy.is_empty() {
+            Strategy::DEFAULT.to_vec()
+        } else {
+            args.strategy.iter().map(|s| s.parse::<Strategy>()).collect::<Result<Vec<_>, _>>()?
+        };
+        if args.n_min == 0 || args.n_max < args.n_min {
+            bail!("need 1 ≤ --n-min ≤ --n-max (got {} and {})", args.n_min, args.n_max);
+        }
+        if args.reps < 2 {
+            bail!("--reps must be at least 2 to measure an error spread");
+        }
+        let first = args.n_min.next_power_of_two();
+        let sample_counts: Vec<u32> = (0..32)
+            .map(|k| 1u64 << k)
+            .filter(|&n| n >= first as u64 && n <= args.n_max as u64)
+            .map(|n| n as u32)
+            .collect();
+        if sample_counts.is_empty() {
+            bail!("no power of two lies between --n-min {} and --n-max {}", args.n_min, args.n_max);
+        }
+        Ok(IntegrateConfig { integrands, strategies, sample_counts, reps: args.reps, seed: args.seed })
+    }
+}
+
+/// One (integrand, strategy, N) result, averaged over the repetitions.
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    pub integrand: String,
+    pub strategy: String,
+    pub n: u32,
+    /// Mean of the repetitions' estimates.
+    pub estimate: f64,
+    /// RMS over repetitions of the i.i.d. standard error `√(Var[f/p]/N)` of one estimate.
+    pub std_error: f64,
+    pub truth: f64,
+    /// Mean |estimate − truth| over the repetitions.
+    pub abs_error: f64,
+    /// Root-mean-square error over the repetitions.
+    pub rms_error: f64,
+    /// Mean per-sample variance of `f/p`.
+    pub variance: f64,
+    pub reps: u32,
+}
+
+/// One (integrand, strategy) summary: the fitted convergence rate.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub integrand: String,
+    pub strategy: String,
+    /// Least-squares slope of log10(abs_error) against log10(n).
+    pub slope: f64,
+    pub r_squared: f64,
+    /// Per-sample variance of `f/p` at the largest N (for importance-sampling comparisons).
+    pub variance: f64,
+}
+
+/// Run every (integrand, strategy, N) of `config`.
+pub fn study(config: &IntegrateConfig) -> (Vec<Row>, Vec<Summary>) {
+    let mut rows = Vec::new();
+    let mut summaries = Vec::new();
+    for integrand in &config.integrands {
+        for &strategy in &config.strategies {
+            let first = rows.len();
+            for &n in &config.sample_counts {
+                let estimates: Vec<_> = (0..config.reps)
+                    .into_par_iter()
+                    .map(|r| {
+                        let seed = hash_u64s(&[config.seed, r as u64, n as u64]);
+                        integrand.integrate(strategy, seed, n)
+                    })
+                    .collect();
+                let reps = estimates.len() as f64;
+                let truth = integrand.truth();
+                rows.push(Row {
+                    integrand: integrand.name(),
+                    strategy: strategy.name().to_string(),
+                    n,
+                    estimate: estimates.iter().map(|e| e.mean).sum::<f64>() / reps,
+                    std_error: (estimates.iter().map(|e| e.std_error.powi(2)).sum::<f64>() / reps).sqrt(),
+                    truth,
+                    abs_error: estimates.iter().map(|e| (e.mean - truth).abs()).sum::<f64>() / reps,
+                    rms_error: (estimates.iter().map(|e| (e.mean - truth).powi(2)).sum::<f64>() / reps)
+                        .sqrt(),
+                    variance: estimates.iter().map(|e| e.variance).sum::<f64>() / reps,
+                    reps: config.reps,
+                });
+            }
+            let mine = &rows[first..];
+            let ns: Vec<f64> = mine.iter().map(|r| r.n as f64).collect();
+            let errs: Vec<f64> = mine.iter().map(|r| r.abs_error).collect();
+            let fit = fit_loglog(&ns, &errs);
+            summaries.push(Summary {
+                integrand: integrand.name(),
+                strategy: strategy.name().to_string(),
+                slope: fit.map_or(f64::NAN, |f| f.slope),
+                r_squared: fit.map_or(f64::NAN, |f| f.r_squared),
+                variance: mine.last().map_or(f64::NAN, |r| r.variance),
+            });
+        }
+    }
+    (rows, summaries)
+}
+
+fn print_list() {
+    println!("integrands:");
+    for i in Integrand::DEFAULT.iter().chain(&[Integrand::Product(10)]) {
+        println!("  {:<15} {}", i.name(), i.description());
+        println!("  {:<15} importance pdf: {}", "", i.importance_pdf_doc());
+    }
+    println!("  (product-D exists for every D in 1..=10)");
+    println!("strategies:");
+    for s in Strategy::ALL {
+        let what = match s {
+            Strategy::Importance => "independent points warped to the integrand's importance pdf",
+            Strategy::Sampler(crate::sampling::SamplerType::Independent) => {
+                "independent uniform points (PCG32)"
+            }
+            Strategy::Sampler(crate::sampling::SamplerType::Stratified) => {
+                "jittered strata per dimension pair"
+            }
+            Strategy::Sampler(crate::sampling::SamplerType::Lhs) => {
+                "Latin hypercube / correlated multi-jitter (Kensler 2013); alias cmj"
+            }
+            Strategy::Sampler(crate::sampling::SamplerType::Sobol) => "Owen-scrambled Sobol, padded per pair",
+            Strategy::Sampler(crate::sampling::SamplerType::SobolGlobal) => {
+                "Owen-scrambled Sobol, one d-dimensional point per sample"
+            }
+            Strategy::Sampler(crate::sampling::SamplerType::Halton) => {
+                "Halton with random digit permutations"
+            }
+        };
+        println!("  {:<15} {}", s.name(), what);
+    }
+}
+
+/// Run `strata integrate`, printing to stdout.
+pub fn run(args: &IntegrateArgs) -> anyhow::Result<ExitCode> {
+    if args.list {
+        print_list();
+        return Ok(ExitCode::SUCCESS);
+    }
+    let config = IntegrateConfig::from_args(args)?;
+    let (rows, summaries) = study(&config);
+    if args.json {
+        for r in &rows {
+            println!("{}", serde_json::to_string(r)?);
+        }
+        for s in &summaries {
+            println!("{}", serde_json::to_string(s)?);
+        }
+    } else {
+        for integrand in &config.integrands {
+            let name = integrand.name();
+            println!(
+                "{}  (truth {:.10}, {} repetitions)",
+                integrand.description(),
+                integrand.truth(),
+                config.reps
+            );
+            println!(
+                "  {:<13} {:>8} {:>14} {:>12} {:>12}",
+                "strategy", "N", "estimate", "std_error", "|error|"
+            );
+            for r in rows.iter().filter(|r| r.integrand == name) {
+                println!(
+                    "  {:<13} {:>8} {:>14.10} {:>12.3e} {:>12.3e}",
+                    r.strategy, r.n, r.estimate, r.std_error, r.abs_error
+                );
+            }
+            for s in summaries.iter().filter(|s| s.integrand == name) {
+                println!("  slope {:<13} {:+.3}  (r² {:.3})", s.strategy, s.slope, s.r_squared);
+            }
+            println!();
+        }
+    }
+    if let Some(path) = &args.plot {
+        plot(path, &config, &rows, &summaries).with_context(|| format!("writing plot {}", path.display()))?;
+        if !args.json {
+            println!("wrote {}", path.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+// -------------------------------------------------------------------------------------------
+// Plotting
+
+/// Fonts tried in order when `STRATA_FONT` is not set.
+const FONT_CANDIDATES: [&str; 5] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+    "/usr/share/fonts/truetype/noto/NotoSans-Regular.ttf",
+];
+
+/// Register a TrueType font as plotters' "sans-serif" once (plotters' `ab_glyph` backend
+/// needs the font bytes for the life of the process, so they are leaked once).
+fn ensure_font() -> anyhow::Result<()> {
+    static REGISTERED: OnceLock<Result<PathBuf, String>> = OnceLock::new();
+    let result = REGISTERED.get_or_init(|| {
+        let env = std::env::var_os("STRATA_FONT").map(PathBuf::from);
+        let candidates: Vec<PathBuf> =
+            env.into_iter().chain(FONT_CANDIDATES.iter().map(PathBuf::from)).collect();
+        let path = candidates.iter().find(|p| p.is_file()).ok_or_else(|| {
+            format!(
+                "no TrueType font found for the plot (tried {}); set STRATA_FONT=/path/to/font.ttf \
+                 or install fonts-dejavu-core",
+                candidates.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+            )
+        })?;
+        let bytes = std::fs::read(path).map_err(|e| format!("reading font {}: {e}", path.display()))?;
+        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+        plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, bytes)
+            .map_err(|_| format!("{} is not a usable TrueType/OpenType font", path.display()))?;
+        Ok(path.clone())
+    });
+    result.as_ref().map(|_| ()).map_err(|e| anyhow!("{e}"))
+}
+
+fn plot(path: &Path, config: &IntegrateConfig, rows: &[Row], summaries: &[Summary]) -> anyhow::Result<()> {
+    use plotters::prelude::*;
+    ensure_font()?;
+    let panels = config.integrands.len();
+    let cols = if panels > 1 { 2 } else { 1 };
+    let plot_rows = panels.div_ceil(cols);
+    let size = (900 * cols as u32, 650 * plot_rows as u32);
+    match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
+        Some("png") => {
+            let root = BitMapBackend::new(path, size).into_drawing_area();
+            draw(root, plot_rows, cols, config, rows, summaries)
+        }
+        Some("svg") => {
+            let root = SVGBackend::new(path, size).into_drawing_area();
+            draw(root, plot_rows, cols, config, rows, summaries)
+        }
+        _ => bail!("the plot file must end in .png or .svg"),
+    }
+}
+
+fn draw<DB: plotters::prelude::DrawingBackend>(
+    root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    plot_rows: usize,
+    cols: usize,
+    config: &IntegrateConfig,
+    rows: &[Row],
+    summaries: &[Summary],
+) -> anyhow::Result<()> {
+    use plotters::prelude::*;
+    const COLORS: [RGBColor; 8] = [
+        RGBColor(31, 119, 180),
+        RGBColor(255, 127, 14),
+        RGBColor(44, 160, 44),
+        RGBColor(214, 39, 40),
+        RGBColor(148, 103, 189),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(23, 190, 207),
+    ];
+    let err = |e: &dyn std::fmt::Display| anyhow!("plotting failed: {e}");
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let areas = root.split_evenly((plot_rows, cols));
+    for (integrand, area) in config.integrands.iter().zip(areas.iter()) {
+        let name = integrand.name();
+        let mine: Vec<&Row> = rows.iter().filter(|r| r.integrand == name).collect();
+        let positive = mine.iter().map(|r| r.abs_error).filter(|e| *e > 0.0);
+        let y_min = positive.clone().fold(f64::INFINITY, f64::min) / 2.0;
+        let y_max = positive.fold(0.0f64, f64::max) * 3.0;
+        if !(y_min.is_finite() && y_max > y_min) {
+            continue;
+        }
+        let n_lo = *config.sample_counts.first().unwrap_or(&1) as f64;
+        let n_hi = *config.sample_counts.last().unwrap_or(&2) as f64;
+        let (x_lo, x_hi) = (n_lo / 1.3, n_hi * 1.3);
+        let mut chart = ChartBuilder::on(area)
+            .caption(
+                format!("{}: mean |error| over {} reps", integrand.description(), config.reps),
+                ("sans-serif", 22),
+            )
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(80)
+            .build_cartesian_2d((x_lo..x_hi).log_scale(), (y_min..y_max).log_scale())
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc("N (samples)")
+            .y_desc("mean |estimate − truth|")
+            .x_label_formatter(&|x| format!("{}", x.round() as u64))
+            .y_label_formatter(&|y| format!("{y:.0e}"))
+            .label_style(("sans-serif", 16))
+            .axis_desc_style(("sans-serif", 18))
+            .draw()
+            .map_err(|e| err(&e))?;
+        // Reference 1/√N line through the first point of the first strategy.
+        if let Some(first) = mine.first() {
+            let c = first.abs_error * (first.n as f64).sqrt();
+            let grey = RGBColor(120, 120, 120);
+            chart
+                .draw_series(LineSeries::new(
+                    [n_lo, n_hi].into_iter().map(|n| (n, c / n.sqrt())),
+                    grey.stroke_width(2),
+                ))
+                .map_err(|e| err(&e))?
+                .label("reference 1/√N (slope −0.5)")
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(2)));
+        }
+        for (k, &strategy) in config.strategies.iter().enumerate() {
+            let color = COLORS[k % COLORS.len()];
+            let pts: Vec<(f64, f64)> = mine
+                .iter()
+                .filter(|r| r.strategy == strategy.name() && r.abs_error > 0.0)
+                .map(|r| (r.n as f64, r.abs_error))
+                .collect();
+            let slope = summaries
+                .iter()
+                .find(|s| s.integrand == name && s.strategy == strategy.name())
+                .map_or(f64::NAN, |s| s.slope);
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(3)))
+                .map_err(|e| err(&e))?
+                .label(format!("{} (slope {:+.2})", strategy.name(), slope))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3)));
+            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled()))).map_err(|e| err(&e))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 17))
+            .draw()
+            .map_err(|e| err(&e))?;
+    }
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args() -> IntegrateArgs {
+        IntegrateArgs { n_min: 16, n_max: 256, reps: 4, seed: 1, ..Default::default() }
+    }
+
+    #[test]
+    fn validates_arguments() {
+        let c = IntegrateConfig::from_args(&IntegrateArgs { n_min: 10, n_max: 100, ..args() }).unwrap();
+        assert_eq!(c.sample_counts, vec![16, 32, 64]);
+        assert_eq!(c.integrands.len(), 4);
+        assert!(IntegrateConfig::from_args(&IntegrateArgs { n_min: 0, ..args() }).is_err());
+        assert!(IntegrateConfig::from_args(&IntegrateArgs { n_min: 65, n_max: 100, ..args() }).is_err());
+        let bad = IntegrateArgs { strategy: vec!["owen".into()], ..args() };
+        assert!(IntegrateConfig::from_args(&bad).is_err());
+        let bad = IntegrateArgs { integrand: vec!["product-12".into()], ..args() };
+        assert!(IntegrateConfig::from_args(&bad).is_err());
+    }
+
+    #[test]
+    fn study_produces_rows_and_slopes() {
+        let a = IntegrateArgs {
+            integrand: vec!["quarter-circle".into()],
+            strategy: vec!["uniform".into(), "sobol".into()],
+            ..args()
+        };
+        let (rows, sums) = study(&IntegrateConfig::from_args(&a).unwrap());
+        assert_eq!(rows.len(), 2 * 5);
+        assert_eq!(sums.len(), 2);
+        assert!(sums.iter().all(|s| s.slope.is_finite()));
+        let json = serde_json::to_value(&rows[0]).unwrap();
+        for key in ["integrand", "strategy", "n", "estimate", "std_error", "truth", "abs_error", "reps"] {
+            assert!(json.get(key).is_some(), "missing {key}");
+        }
+    }
+
+    #[test]
+    fn plot_rejects_unknown_extensions() {
+        let a = IntegrateArgs { integrand: vec!["disk".into()], plot: Some("x.gif".into()), ..args() };
+        let c = IntegrateConfig::from_args(&a).unwrap();
+        let (rows, sums) = study(&c);
+        assert!(plot(Path::new("x.gif"), &c, &rows, &sums).is_err());
+    }
+}

@@ -97,8 +97,7 @@ impl Distribution1D {
         let o = self.find_bin(u);
         let width = self.cdf[o + 1] - self.cdf[o];
         let du = if width > 0.0 { ((u - self.cdf[o]) / width).clamp(0.0, 1.0) } else { 0.5 };
-        let n = self.func.len() as f32;
-        let x = ((o as f32 + du) / n).min(super::hash::ONE_MINUS_EPSILON);
+        let x = super::hash::stratum_sample(o as u32, du, self.func.len() as u32);
         (x, self.func[o] / self.normaliser(), o)
     }
 
@@ -108,17 +107,17 @@ impl Distribution1D {
         if !(0.0..1.0).contains(&x) {
             return 0.0;
         }
-        let o = ((x * self.func.len() as f32) as usize).min(self.func.len() - 1);
+        let o = ((x as f64 * self.func.len() as f64) as usize).min(self.func.len() - 1);
         self.func[o] / self.normaliser()
     }
 
     /// Inverse of [`Self::sample_continuous`]: the `u` that maps to `x`.
     #[inline]
     pub fn invert(&self, x: f32) -> f32 {
-        let n = self.func.len() as f32;
-        let t = (x.clamp(0.0, 1.0) * n).min(n);
+        let n = self.func.len() as f64;
+        let t = x.clamp(0.0, 1.0) as f64 * n;
         let o = (t as usize).min(self.func.len() - 1);
-        let du = t - o as f32;
+        let du = (t - o as f64) as f32;
         self.cdf[o] + du * (self.cdf[o + 1] - self.cdf[o])
     }
 
@@ -182,7 +181,7 @@ impl Distribution2D {
             return 0.0;
         }
         let nv = self.conditional.len();
-        let row = ((p.y * nv as f32) as usize).min(nv - 1);
+        let row = ((p.y as f64 * nv as f64) as usize).min(nv - 1);
         self.marginal.pdf(p.y) * self.conditional[row].pdf(p.x)
     }
 
@@ -190,7 +189,7 @@ impl Distribution2D {
     #[inline]
     pub fn invert(&self, p: Vec2) -> Vec2 {
         let nv = self.conditional.len();
-        let row = ((p.y.clamp(0.0, 1.0) * nv as f32) as usize).min(nv - 1);
+        let row = ((p.y.clamp(0.0, 1.0) as f64 * nv as f64) as usize).min(nv - 1);
         Vec2::new(self.conditional[row].invert(p.x), self.marginal.invert(p.y))
     }
 }

@@ -101,7 +101,7 @@ impl HaltonSampler {
     #[inline]
     fn coordinate(&self, dimension: u32) -> f32 {
         let base = PRIMES[dimension as usize % HALTON_PRIMES];
-        let key = hash_sample(self.seed, self.pixel.x, self.pixel.y, 0x4a17_0e, dimension);
+        let key = hash_sample(self.seed, self.pixel.x, self.pixel.y, 0x004a_170e, dimension);
         permuted_radical_inverse(self.index, base, key)
     }
 }

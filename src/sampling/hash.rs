@@ -48,10 +48,29 @@ pub fn u32_to_unit_f32(bits: u32) -> f32 {
     (bits >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
 }
 
-/// Map a 32-bit fixed-point fraction `bits / 2^32` to `[0, 1)` with round-down.
+/// Map a 0.32 fixed-point fraction `bits / 2^32` to `[0, 1)`, truncated to 24 bits.
+///
+/// Truncation (not rounding) keeps every point inside the dyadic interval its bits name, so
+/// the net properties of Sobol and Halton points survive the conversion to `f32`.
 #[inline]
 pub fn fixed_to_unit_f32(bits: u32) -> f32 {
-    (bits as f32 * (1.0 / 4_294_967_296.0)).min(ONE_MINUS_EPSILON)
+    u32_to_unit_f32(bits)
+}
+
+/// The point `(stratum + jitter) / strata`, guaranteed to lie in
+/// `[stratum / strata, (stratum + 1) / strata)` despite `f32` rounding.
+#[inline]
+pub fn stratum_sample(stratum: u32, jitter: f32, strata: u32) -> f32 {
+    let n = strata as f64;
+    let (lo, hi) = (stratum as f64 / n, (stratum as f64 + 1.0) / n);
+    let mut x = ((stratum as f64 + jitter as f64) / n) as f32;
+    if x as f64 >= hi {
+        x = f32::from_bits(x.to_bits() - 1);
+    }
+    if (x as f64) < lo {
+        x = f32::from_bits(x.to_bits() + 1);
+    }
+    x.min(ONE_MINUS_EPSILON)
 }
 
 /// The `i`-th element of the permutation of `0..n` selected by `p` (Kensler 2013, `permute`).
@@ -144,6 +163,18 @@ mod tests {
                     let low = (j & (n - 1)) as usize;
                     assert!(!seen[low]);
                     seen[low] = true;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn stratum_samples_stay_in_their_stratum() {
+        for n in [3u32, 7, 10, 1000, 1 << 20, 999_983] {
+            for s in [0, 1, n / 3, n - 1] {
+                for j in [0.0, 0.5, ONE_MINUS_EPSILON] {
+                    let x = stratum_sample(s, j, n) as f64;
+                    assert!((x * n as f64).floor() as u32 == s, "n={n} s={s} j={j}: {x}");
                 }
             }
         }

@@ -17,7 +17,7 @@
 
 use glam::{UVec2, Vec2};
 
-use super::hash::{hash_sample, permutation_element, u32_to_unit_f32, ONE_MINUS_EPSILON};
+use super::hash::{hash_sample, permutation_element, stratum_sample, u32_to_unit_f32};
 use super::{near_square_factors, Sampler};
 
 /// Latin hypercube (1D) / correlated multi-jittered (2D) samples.
@@ -78,7 +78,7 @@ impl Sampler for LhsSampler {
         let count = self.samples_per_pixel;
         let stratum = permutation_element(s, count, h as u32);
         let jitter = u32_to_unit_f32(hash_sample(h, s, 0x1d1d_1d1d, 1, 0) as u32);
-        ((stratum as f32 + jitter) / count as f32).min(ONE_MINUS_EPSILON)
+        stratum_sample(stratum, jitter, count)
     }
 
     #[inline]
@@ -95,9 +95,10 @@ impl Sampler for LhsSampler {
         let j = hash_sample(h, s, 0xc3a5_c85c, 2, 0);
         let jx = u32_to_unit_f32(j as u32);
         let jy = u32_to_unit_f32((j >> 32) as u32);
-        let x = ((s % m) as f32 + (sy as f32 + jx) / n as f32) / m as f32;
-        let y = ((s / m) as f32 + (sx as f32 + jy) / m as f32) / n as f32;
-        Vec2::new(x, y).min(Vec2::splat(ONE_MINUS_EPSILON))
+        // x = (s%m + (sy + jx)/n)/m and y = (s/m + (sx + jy)/m)/n, as fine strata of N.
+        let x = stratum_sample((s % m) * n + sy, jx, count);
+        let y = stratum_sample((s / m) * m + sx, jy, count);
+        Vec2::new(x, y)
     }
 }
 
@@ -115,9 +116,9 @@ mod tests {
             for i in 0..count {
                 sampler.start_pixel_sample_at(UVec2::new(1, 2), i, 4);
                 let p = sampler.next_2d();
-                cols[(p.x * count as f32) as usize] += 1;
-                rows[(p.y * count as f32) as usize] += 1;
-                let (cx, cy) = ((p.x * m as f32) as u32, (p.y * n as f32) as u32);
+                cols[(p.x as f64 * count as f64) as usize] += 1;
+                rows[(p.y as f64 * count as f64) as usize] += 1;
+                let (cx, cy) = ((p.x as f64 * m as f64) as u32, (p.y as f64 * n as f64) as u32);
                 cells[(cy * m + cx) as usize] += 1;
             }
             assert!(rows.iter().all(|&c| c == 1), "N={count} rows {rows:?}");
@@ -133,7 +134,7 @@ mod tests {
         let mut strata = vec![0; count as usize];
         for i in 0..count {
             sampler.start_pixel_sample_at(UVec2::ZERO, i, 3);
-            strata[(sampler.next_1d() * count as f32) as usize] += 1;
+            strata[(sampler.next_1d() as f64 * count as f64) as usize] += 1;
         }
         assert!(strata.iter().all(|&c| c == 1));
     }

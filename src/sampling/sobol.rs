@@ -95,7 +95,7 @@ impl SobolSampler {
 
     #[inline]
     fn hash(&self) -> u64 {
-        hash_sample(self.seed, self.pixel.x, self.pixel.y, 0x50b0_1, self.dimension)
+        hash_sample(self.seed, self.pixel.x, self.pixel.y, 0x0005_0b01, self.dimension)
     }
 
     #[inline]

@@ -17,7 +17,7 @@
 
 use glam::{UVec2, Vec2};
 
-use super::hash::{hash_sample, permutation_element, u32_to_unit_f32};
+use super::hash::{hash_sample, permutation_element, stratum_sample, u32_to_unit_f32};
 use super::{near_square_factors, Sampler};
 
 /// Jittered stratified samples, `N` strata per dimension (pair).
@@ -77,8 +77,7 @@ impl Sampler for StratifiedSampler {
     fn next_1d(&mut self) -> f32 {
         let (s, j) = self.stratum();
         self.dimension += 1;
-        let n = self.samples_per_pixel;
-        ((s as f32 + u32_to_unit_f32(j as u32)) / n as f32).min(super::hash::ONE_MINUS_EPSILON)
+        stratum_sample(s, u32_to_unit_f32(j as u32), self.samples_per_pixel)
     }
 
     #[inline]
@@ -88,8 +87,7 @@ impl Sampler for StratifiedSampler {
         let (x, y) = (s % self.nx, s / self.nx);
         let dx = u32_to_unit_f32(j as u32);
         let dy = u32_to_unit_f32((j >> 32) as u32);
-        Vec2::new((x as f32 + dx) / self.nx as f32, (y as f32 + dy) / self.ny as f32)
-            .min(Vec2::splat(super::hash::ONE_MINUS_EPSILON))
+        Vec2::new(stratum_sample(x, dx, self.nx), stratum_sample(y, dy, self.ny))
     }
 }
 
@@ -114,8 +112,8 @@ mod tests {
             for dim in [0u32, 2, 11] {
                 let mut count = vec![0u32; n as usize];
                 for p in points_2d(n, dim) {
-                    let cx = (p.x * nx as f32) as u32;
-                    let cy = (p.y * ny as f32) as u32;
+                    let cx = (p.x as f64 * nx as f64) as u32;
+                    let cy = (p.y as f64 * ny as f64) as u32;
                     count[(cy * nx + cx) as usize] += 1;
                 }
                 assert!(count.iter().all(|&c| c == 1), "n={n} dim={dim}: {count:?}");
@@ -130,7 +128,7 @@ mod tests {
         let mut count = vec![0u32; n as usize];
         for i in 0..n {
             s.start_pixel_sample_at(UVec2::ZERO, i, 5);
-            count[(s.next_1d() * n as f32) as usize] += 1;
+            count[(s.next_1d() as f64 * n as f64) as usize] += 1;
         }
         assert!(count.iter().all(|&c| c == 1));
     }
