@@ -225,17 +225,31 @@ fn polygon_vertex(k: u32, n_sides: u32) -> Vec2 {
     Vec2::new(c, s)
 }
 
+/// Barycentrics `(b_k, b_k+1)` of `p` in sector `k` (the triangle `0, v_k, v_k+1`).
+#[inline]
+fn sector_barycentrics(p: Vec2, k: u32, n_sides: u32) -> Vec2 {
+    let (a, b) = (polygon_vertex(k, n_sides), polygon_vertex(k + 1, n_sides));
+    // Solve p = s·a + t·b.
+    let det = a.x * b.y - a.y * b.x;
+    Vec2::new((p.x * b.y - p.y * b.x) / det, (a.x * p.y - a.y * p.x) / det)
+}
+
 /// The sector index and its barycentrics `(b_k, b_k+1)` of `p` in the regular `n`-gon.
 #[inline]
 fn polygon_sector(p: Vec2, n_sides: u32) -> (u32, Vec2) {
     let sector = TAU / n_sides as f32;
     let k = ((phi_of(p.x, p.y) / sector) as u32).min(n_sides - 1);
-    let (a, b) = (polygon_vertex(k, n_sides), polygon_vertex(k + 1, n_sides));
-    // Solve p = s·a + t·b.
-    let det = a.x * b.y - a.y * b.x;
-    let s = (p.x * b.y - p.y * b.x) / det;
-    let t = (a.x * p.y - a.y * p.x) / det;
-    (k, Vec2::new(s, t))
+    let b = sector_barycentrics(p, k, n_sides);
+    // Points within rounding of a sector boundary: trust the barycentrics' signs over atan2.
+    if b.y < 0.0 {
+        let k = (k + n_sides - 1) % n_sides;
+        (k, sector_barycentrics(p, k, n_sides))
+    } else if b.x < 0.0 {
+        let k = (k + 1) % n_sides;
+        (k, sector_barycentrics(p, k, n_sides))
+    } else {
+        (k, b)
+    }
 }
 
 /// Uniform point in the regular `n`-gon (`n ≥ 3`) inscribed in the unit circle, vertex 0 at

@@ -4,10 +4,14 @@
 //! Samples are binned on a `res_x × res_y` grid over a [`Domain`]; the expected count of each
 //! cell is the pdf integrated over the cell (a 16 × 16 midpoint rule per cell, fine enough for
 //! pdfs with discontinuities such as a disk's rim) times the sample count. Cells with an
-//! expected count below [`MIN_EXPECTED`] are pooled into one cell, as Mitsuba's
-//! `math::chi2` does, so the χ² approximation holds. Samples in cells whose expected count is
-//! zero, or outside the domain, fail the test outright. The p-value is the upper tail of the
-//! χ² distribution, `Q(dof/2, χ²/2)` ([`chi_square_sf`]).
+//! expected count below [`MIN_EXPECTED`] are pooled into one cell (taking cells in
+//! increasing order of expected count until the pool expects at least that many), as Mitsuba's
+//! `math::chi2` does, so the χ² approximation holds. Samples in cells whose quadrature gives an
+//! expected count of zero go into that pool too (a boundary cell whose sliver of support holds
+//! no quadrature point can legitimately catch a stray sample), but more than
+//! [`ZERO_CELL_TOLERANCE`] of all samples there, or any sample outside the domain, fails the
+//! test outright. The p-value is the upper tail of the χ² distribution, `Q(dof/2, χ²/2)`
+//! ([`chi_square_sf`]).
 //!
 //! Use an odd resolution so that bin edges do not line up with symmetric features of the pdf,
 //! a fixed seed, and a significance level corrected for the number of tests ([`super::sidak_alpha`]).
@@ -22,8 +26,13 @@ use super::special::chi_square_sf;
 /// Cells expected to receive fewer samples than this are pooled.
 pub const MIN_EXPECTED: f64 = 5.0;
 
+/// Largest fraction of the samples that may land in cells with zero expected count.
+pub const ZERO_CELL_TOLERANCE: f64 = 1e-4;
+
 /// Sub-samples per axis used to integrate the pdf over one cell.
 const CELL_QUADRATURE: usize = 16;
+/// Sub-samples per axis for cells that straddle the edge of the pdf's support.
+const EDGE_QUADRATURE: usize = 96;
 
 /// The domain a sampling routine maps to, and the measure its pdf refers to.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -69,6 +78,8 @@ pub struct ChiSquareOutcome {
     pub outside: usize,
     /// Samples in cells whose expected count is zero.
     pub in_zero_cells: f64,
+    /// Total number of samples.
+    pub samples: usize,
     /// The significance level the test was run at.
     pub alpha: f64,
 }
@@ -76,7 +87,9 @@ pub struct ChiSquareOutcome {
 impl ChiSquareOutcome {
     /// Whether the samples are consistent with the pdf at level `alpha`.
     pub fn passed(&self) -> bool {
-        self.outside == 0 && self.in_zero_cells == 0.0 && self.p_value >= self.alpha
+        self.outside == 0
+            && self.in_zero_cells <= ZERO_CELL_TOLERANCE * self.samples as f64
+            && self.p_value >= self.alpha
     }
 }
 
@@ -94,6 +107,24 @@ impl fmt::Display for ChiSquareOutcome {
             self.in_zero_cells
         )
     }
+}
+
+/// Midpoint-rule integral of `pdf` over one cell with `k × k` points, and whether the cell
+/// straddles the edge of the support (some points zero, some positive).
+fn cell_integral(pdf: &dyn Fn(DVec2) -> f64, origin: DVec2, cell: DVec2, k: usize) -> (f64, bool) {
+    let sub = cell / k as f64;
+    let (mut sum, mut zeros) = (0.0, 0usize);
+    for sy in 0..k {
+        for sx in 0..k {
+            let v = pdf(origin + sub * DVec2::new(sx as f64 + 0.5, sy as f64 + 0.5));
+            if v.is_finite() && v > 0.0 {
+                sum += v;
+            } else {
+                zeros += 1;
+            }
+        }
+    }
+    (sum * sub.x * sub.y, zeros > 0 && zeros < k * k)
 }
 
 /// A histogram of samples over a [`Domain`], ready to be tested against a pdf.
@@ -159,23 +190,16 @@ impl ChiSquareTest {
     fn expected(&self, pdf: &dyn Fn(DVec2) -> f64) -> (Vec<f64>, f64) {
         let (min, max) = self.domain.bounds();
         let cell = (max - min) / DVec2::new(self.res[0] as f64, self.res[1] as f64);
-        let sub = cell / CELL_QUADRATURE as f64;
         let mut expected = vec![0.0; self.histogram.len()];
         let mut integral = 0.0;
         for iy in 0..self.res[1] {
             for ix in 0..self.res[0] {
                 let origin = min + cell * DVec2::new(ix as f64, iy as f64);
-                let mut sum = 0.0;
-                for sy in 0..CELL_QUADRATURE {
-                    for sx in 0..CELL_QUADRATURE {
-                        let c = origin + sub * DVec2::new(sx as f64 + 0.5, sy as f64 + 0.5);
-                        let v = pdf(c);
-                        if v.is_finite() && v > 0.0 {
-                            sum += v;
-                        }
-                    }
+                let (mut mass, straddles) = cell_integral(pdf, origin, cell, CELL_QUADRATURE);
+                if straddles {
+                    // The midpoint rule is first-order across a discontinuity: refine there.
+                    mass = cell_integral(pdf, origin, cell, EDGE_QUADRATURE).0;
                 }
-                let mass = sum * sub.x * sub.y;
                 integral += mass;
                 expected[iy * self.res[0] + ix] = mass * self.samples as f64;
             }
@@ -194,9 +218,13 @@ impl ChiSquareTest {
             let (obs, exp) = (self.histogram[i], expected[i]);
             if exp == 0.0 {
                 in_zero_cells += obs;
-                continue;
+                if obs == 0.0 {
+                    continue;
+                }
             }
-            if exp < MIN_EXPECTED {
+            // Cells come in increasing order of expected count: the pool takes them until it
+            // expects at least MIN_EXPECTED samples.
+            if pooled_exp < MIN_EXPECTED {
                 pooled_obs += obs;
                 pooled_exp += exp;
             } else {
@@ -204,12 +232,23 @@ impl ChiSquareTest {
                 cells += 1;
             }
         }
-        if pooled_exp > 0.0 {
-            statistic += (pooled_obs - pooled_exp) * (pooled_obs - pooled_exp) / pooled_exp;
+        if pooled_exp > 0.0 || pooled_obs > 0.0 {
+            // With nothing expected in the pool, any observation there is infinitely unlikely.
+            statistic += if pooled_exp > 0.0 {
+                (pooled_obs - pooled_exp) * (pooled_obs - pooled_exp) / pooled_exp
+            } else {
+                f64::INFINITY
+            };
             cells += 1;
         }
         let dof = cells.saturating_sub(1);
-        let p_value = if dof == 0 { 1.0 } else { chi_square_sf(statistic, dof as f64) };
+        let p_value = if !statistic.is_finite() {
+            0.0
+        } else if dof == 0 {
+            1.0
+        } else {
+            chi_square_sf(statistic, dof as f64)
+        };
         ChiSquareOutcome {
             statistic,
             dof,
@@ -217,6 +256,7 @@ impl ChiSquareTest {
             pdf_integral,
             outside: self.outside,
             in_zero_cells,
+            samples: self.samples,
             alpha,
         }
     }
@@ -261,7 +301,7 @@ mod tests {
             t.add_point(DVec2::new((i as f64 + 0.5) / 1000.0, 0.5));
         }
         let r = t.run_planar(|p| if p.x < 0.6 { 1.0 / 0.6 } else { 0.0 }, 0.01);
-        assert!(r.in_zero_cells > 0.0 && !r.passed());
+        assert!(r.in_zero_cells > 0.0 && !r.passed(), "{r}");
     }
 
     #[test]

@@ -197,8 +197,8 @@ mod tests {
     #[test]
     fn incomplete_gamma_closed_forms() {
         // P(1, x) = 1 − e^−x; χ² with 2 dof: sf(x) = e^(−x/2).
-        for x in [0.1, 1.0, 3.0, 10.0, 40.0] {
-            assert!((regularized_gamma_p(1.0, x) - (1.0 - (-x as f64).exp())).abs() < 1e-12);
+        for x in [0.1f64, 1.0, 3.0, 10.0, 40.0] {
+            assert!((regularized_gamma_p(1.0, x) - (1.0 - (-x).exp())).abs() < 1e-12);
             assert!((chi_square_sf(x, 2.0) - (-x / 2.0f64).exp()).abs() < 1e-12);
         }
         // Known table value: χ²(0.99, 10 dof) = 23.209.
