@@ -354,9 +354,10 @@ fn convergence_rates() {
     let stratified = Strategy::Sampler(SamplerType::Stratified);
     let sobol = Strategy::Sampler(SamplerType::Sobol);
     for integrand in [Integrand::QuarterCircle, Integrand::Smooth2D] {
-        let s_uniform = slope(integrand, uniform, 4, 12, 48);
-        let s_stratified = slope(integrand, stratified, 4, 12, 24);
-        let s_sobol = slope(integrand, sobol, 4, 12, 24);
+        // 64 repetitions keep the fit's noise (≈ ±0.03) well inside the margins below.
+        let s_uniform = slope(integrand, uniform, 4, 13, 64);
+        let s_stratified = slope(integrand, stratified, 4, 13, 64);
+        let s_sobol = slope(integrand, sobol, 4, 13, 32);
         println!(
             "{}: slope uniform {s_uniform:+.3}, stratified {s_stratified:+.3}, sobol {s_sobol:+.3}",
             integrand.name()

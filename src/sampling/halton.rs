@@ -6,7 +6,7 @@
 //! has its own random permutation `π_j` of `0..b`. The permutations are not stored: `π_j(a)` is
 //! Kensler's hash permutation ([`permutation_element`]) keyed by (seed, pixel, dimension, `j`),
 //! and for base 2 a permutation of `{0, 1}` is an XOR with one random bit, so the whole
-//! coordinate is a bit reversal plus an XOR. Digits are taken to 2^−32 precision (trailing zero
+//! coordinate is a bit reversal plus an XOR. Digits are taken to 2^−25 precision (beyond `f32`) (trailing zero
 //! digits are permuted too, which keeps every coordinate uniformly distributed).
 //!
 //! Each pixel gets its own randomised sequence (pbrt-v4 instead spreads one sequence over the
@@ -21,7 +21,9 @@
 
 use glam::{UVec2, Vec2};
 
-use super::hash::{fixed_to_unit_f32, hash_sample, mix_bits, permutation_element, ONE_MINUS_EPSILON};
+use super::hash::{
+    fixed_to_unit_f32, hash_dimension, hash_pixel, mix_bits, permutation_element, ONE_MINUS_EPSILON,
+};
 use super::Sampler;
 
 /// Number of prime bases before they repeat.
@@ -65,7 +67,7 @@ pub fn permuted_radical_inverse(index: u32, base: u32, seed: u64) -> f32 {
     let mut weight = inv_base;
     let mut result = 0.0f64;
     let mut j = 0u64;
-    while weight > 1.0 / 4_294_967_296.0 {
+    while weight > 1.0 / 33_554_432.0 {
         let digit = a % base;
         a /= base;
         let p = mix_bits(seed ^ j.wrapping_mul(0x9e37_79b9_7f4a_7c15)) as u32;
@@ -81,7 +83,7 @@ pub fn permuted_radical_inverse(index: u32, base: u32, seed: u64) -> f32 {
 pub struct HaltonSampler {
     samples_per_pixel: u32,
     seed: u64,
-    pixel: UVec2,
+    pixel_hash: u64,
     index: u32,
     dimension: u32,
 }
@@ -92,7 +94,7 @@ impl HaltonSampler {
         HaltonSampler {
             samples_per_pixel: samples_per_pixel.max(1),
             seed,
-            pixel: UVec2::ZERO,
+            pixel_hash: 0,
             index: 0,
             dimension: 0,
         }
@@ -101,7 +103,7 @@ impl HaltonSampler {
     #[inline]
     fn coordinate(&self, dimension: u32) -> f32 {
         let base = PRIMES[dimension as usize % HALTON_PRIMES];
-        let key = hash_sample(self.seed, self.pixel.x, self.pixel.y, 0x004a_170e, dimension);
+        let key = hash_dimension(self.pixel_hash, dimension, 0x004a_170e);
         permuted_radical_inverse(self.index, base, key)
     }
 }
@@ -113,7 +115,7 @@ impl Sampler for HaltonSampler {
 
     #[inline]
     fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32) {
-        self.pixel = pixel;
+        self.pixel_hash = hash_pixel(self.seed, pixel.x, pixel.y);
         self.index = index;
         self.dimension = dimension;
     }

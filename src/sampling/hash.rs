@@ -36,7 +36,29 @@ pub fn hash_u64s(values: &[u64]) -> u64 {
 /// The hash every sampler uses for one (seed, pixel, extra, dimension) tuple.
 #[inline]
 pub fn hash_sample(seed: u64, px: u32, py: u32, extra: u64, dimension: u32) -> u64 {
-    hash_u64s(&[seed, ((px as u64) << 32) | py as u64, extra, dimension as u64])
+    hash_dimension(hash_pixel(seed, px, py), dimension, extra)
+}
+
+/// Hash of `(seed, pixel)`; samplers compute it once per `start_pixel_sample`.
+#[inline]
+pub fn hash_pixel(seed: u64, px: u32, py: u32) -> u64 {
+    hash_u64s(&[seed, ((px as u64) << 32) | py as u64])
+}
+
+/// One mixing round from a pixel hash to the hash of `(dimension, extra)` within the pixel.
+#[inline]
+pub fn hash_dimension(pixel_hash: u64, dimension: u32, extra: u64) -> u64 {
+    mix_bits(
+        pixel_hash
+            ^ (dimension as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+            ^ extra.wrapping_mul(0xd1b5_4a32_d192_ed03),
+    )
+}
+
+/// 64 random bits for sample `index` under a dimension hash (jitter within a stratum).
+#[inline]
+pub fn hash_index(dimension_hash: u64, index: u32) -> u64 {
+    mix_bits(dimension_hash ^ (index as u64 + 1).wrapping_mul(0xbf58_476d_1ce4_e5b9))
 }
 
 /// The largest `f32` below one: samples are returned in `[0, 1)`.

@@ -17,9 +17,13 @@
 
 use glam::{UVec2, Vec2};
 
-use super::hash::{hash_sample, permutation_element, stratum_sample, u32_to_unit_f32};
+use super::hash::{
+    hash_dimension, hash_index, hash_pixel, permutation_element, stratum_sample, u32_to_unit_f32,
+};
 use super::{near_square_factors, Sampler};
 
+/// Distinguishes this sampler's hashes from the other samplers' (LHS).
+const SALT: u64 = 0x4c48_0000_0000;
 /// Latin hypercube (1D) / correlated multi-jittered (2D) samples.
 #[derive(Clone, Debug)]
 pub struct LhsSampler {
@@ -27,7 +31,7 @@ pub struct LhsSampler {
     m: u32,
     n: u32,
     seed: u64,
-    pixel: UVec2,
+    pixel_hash: u64,
     index: u32,
     dimension: u32,
 }
@@ -37,7 +41,7 @@ impl LhsSampler {
     pub fn new(samples_per_pixel: u32, seed: u64) -> Self {
         let count = samples_per_pixel.max(1);
         let (m, n) = near_square_factors(count);
-        LhsSampler { samples_per_pixel: count, m, n, seed, pixel: UVec2::ZERO, index: 0, dimension: 0 }
+        LhsSampler { samples_per_pixel: count, m, n, seed, pixel_hash: 0, index: 0, dimension: 0 }
     }
 
     /// The coarse multi-jitter grid `(m, n)` used by 2D requests.
@@ -50,7 +54,7 @@ impl LhsSampler {
     fn pattern(&self) -> (u64, u32) {
         let count = self.samples_per_pixel;
         let pass = self.index / count;
-        let h = hash_sample(self.seed, self.pixel.x, self.pixel.y, pass as u64, self.dimension);
+        let h = hash_dimension(self.pixel_hash, self.dimension, pass as u64 | SALT);
         (h, self.index % count)
     }
 }
@@ -62,7 +66,7 @@ impl Sampler for LhsSampler {
 
     #[inline]
     fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32) {
-        self.pixel = pixel;
+        self.pixel_hash = hash_pixel(self.seed, pixel.x, pixel.y);
         self.index = index;
         self.dimension = dimension;
     }
@@ -77,7 +81,7 @@ impl Sampler for LhsSampler {
         self.dimension += 1;
         let count = self.samples_per_pixel;
         let stratum = permutation_element(s, count, h as u32);
-        let jitter = u32_to_unit_f32(hash_sample(h, s, 0x1d1d_1d1d, 1, 0) as u32);
+        let jitter = u32_to_unit_f32(hash_index(h, s) as u32);
         stratum_sample(stratum, jitter, count)
     }
 
@@ -92,7 +96,7 @@ impl Sampler for LhsSampler {
         let s = permutation_element(s, count, p.wrapping_mul(0x5163_3e2d));
         let sx = permutation_element(s % m, m, p.wrapping_mul(0x68bc_21eb));
         let sy = permutation_element(s / m, n, p.wrapping_mul(0x02e5_be93));
-        let j = hash_sample(h, s, 0xc3a5_c85c, 2, 0);
+        let j = hash_index(h, s);
         let jx = u32_to_unit_f32(j as u32);
         let jy = u32_to_unit_f32((j >> 32) as u32);
         // x = (s%m + (sy + jx)/n)/m and y = (s/m + (sx + jy)/m)/n, as fine strata of N.

@@ -27,9 +27,9 @@
 
 use glam::{UVec2, Vec2};
 
-use super::hash::{fixed_to_unit_f32, hash_sample, mix_bits, nested_uniform_scramble};
+use super::hash::{fixed_to_unit_f32, hash_dimension, hash_pixel, mix_bits, nested_uniform_scramble};
 pub use super::sobol_matrices::SOBOL_DIMENSIONS;
-use super::sobol_matrices::SOBOL_MATRICES;
+use super::sobol_matrices::{SOBOL_BYTE_TABLES, SOBOL_MATRICES};
 use super::Sampler;
 
 /// How sample dimensions map onto Sobol dimensions.
@@ -45,15 +45,18 @@ pub enum SobolMode {
 #[inline]
 pub fn sobol_bits(mut index: u32, dimension: usize) -> u32 {
     debug_assert!(dimension < SOBOL_DIMENSIONS);
+    if dimension < SOBOL_BYTE_TABLES.len() {
+        // Dimensions 0 and 1 serve every padded request with a shuffled (full 32-bit) index:
+        // four byte-table lookups instead of up to 32 data-dependent steps.
+        let t = &SOBOL_BYTE_TABLES[dimension];
+        let b = index.to_le_bytes();
+        return t[0][b[0] as usize] ^ t[1][b[1] as usize] ^ t[2][b[2] as usize] ^ t[3][b[3] as usize];
+    }
     let matrix = &SOBOL_MATRICES[dimension];
     let mut x = 0u32;
-    let mut k = 0;
     while index != 0 {
-        if index & 1 == 1 {
-            x ^= matrix[k];
-        }
-        index >>= 1;
-        k += 1;
+        x ^= matrix[index.trailing_zeros() as usize];
+        index &= index - 1;
     }
     x
 }
@@ -70,7 +73,7 @@ pub struct SobolSampler {
     samples_per_pixel: u32,
     seed: u64,
     mode: SobolMode,
-    pixel: UVec2,
+    pixel_hash: u64,
     index: u32,
     dimension: u32,
 }
@@ -82,7 +85,7 @@ impl SobolSampler {
             samples_per_pixel: samples_per_pixel.max(1),
             seed,
             mode,
-            pixel: UVec2::ZERO,
+            pixel_hash: 0,
             index: 0,
             dimension: 0,
         }
@@ -95,7 +98,7 @@ impl SobolSampler {
 
     #[inline]
     fn hash(&self) -> u64 {
-        hash_sample(self.seed, self.pixel.x, self.pixel.y, 0x0005_0b01, self.dimension)
+        hash_dimension(self.pixel_hash, self.dimension, 0x0005_0b01)
     }
 
     #[inline]
@@ -111,7 +114,7 @@ impl Sampler for SobolSampler {
 
     #[inline]
     fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32) {
-        self.pixel = pixel;
+        self.pixel_hash = hash_pixel(self.seed, pixel.x, pixel.y);
         self.index = index;
         self.dimension = dimension;
     }
@@ -201,6 +204,21 @@ mod tests {
                         seen[cell] = true;
                     }
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn byte_tables_match_the_matrices() {
+        for d in 0..2 {
+            for i in [0u32, 1, 2, 255, 256, 0xdead_beef, u32::MAX, 0x8000_0001] {
+                let mut x = 0u32;
+                for k in 0..32 {
+                    if (i >> k) & 1 == 1 {
+                        x ^= SOBOL_MATRICES[d][k];
+                    }
+                }
+                assert_eq!(sobol_bits(i, d), x);
             }
         }
     }

@@ -79,7 +79,7 @@ pub(crate) const JOE_KUO: [(u32, u32, [u32; 9]); SOBOL_DIMENSIONS - 1] = [
 ];
 
 /// Column `k` of dimension `d` is the direction number for bit `k` of the sample index.
-pub(crate) static SOBOL_MATRICES: [[u32; 32]; SOBOL_DIMENSIONS] = expand();
+pub(crate) static SOBOL_MATRICES: [[u32; 32]; SOBOL_DIMENSIONS] = SOBOL_MATRICES_CONST;
 
 const fn expand() -> [[u32; 32]; SOBOL_DIMENSIONS] {
     let mut out = [[0u32; 32]; SOBOL_DIMENSIONS];
@@ -113,3 +113,31 @@ const fn expand() -> [[u32; 32]; SOBOL_DIMENSIONS] {
     }
     out
 }
+
+/// For dimensions 0 and 1: `SOBOL_BYTE_TABLES[d][j][b]` is the XOR of the columns selected by
+/// byte value `b` in byte `j` of the index, so a coordinate is four lookups.
+pub(crate) static SOBOL_BYTE_TABLES: [[[u32; 256]; 4]; 2] = [byte_tables(0), byte_tables(1)];
+
+const fn byte_tables(d: usize) -> [[u32; 256]; 4] {
+    let mut out = [[0u32; 256]; 4];
+    let mut j = 0;
+    while j < 4 {
+        let mut b = 0;
+        while b < 256 {
+            let mut x = 0u32;
+            let mut k = 0;
+            while k < 8 {
+                if (b >> k) & 1 == 1 {
+                    x ^= SOBOL_MATRICES_CONST[d][8 * j + k];
+                }
+                k += 1;
+            }
+            out[j][b] = x;
+            b += 1;
+        }
+        j += 1;
+    }
+    out
+}
+
+const SOBOL_MATRICES_CONST: [[u32; 32]; SOBOL_DIMENSIONS] = expand();

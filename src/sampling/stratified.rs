@@ -17,9 +17,13 @@
 
 use glam::{UVec2, Vec2};
 
-use super::hash::{hash_sample, permutation_element, stratum_sample, u32_to_unit_f32};
+use super::hash::{
+    hash_dimension, hash_index, hash_pixel, permutation_element, stratum_sample, u32_to_unit_f32,
+};
 use super::{near_square_factors, Sampler};
 
+/// Distinguishes this sampler's hashes from the other samplers' (stratified).
+const SALT: u64 = 0x5354_0000_0000;
 /// Jittered stratified samples, `N` strata per dimension (pair).
 #[derive(Clone, Debug)]
 pub struct StratifiedSampler {
@@ -27,7 +31,7 @@ pub struct StratifiedSampler {
     nx: u32,
     ny: u32,
     seed: u64,
-    pixel: UVec2,
+    pixel_hash: u64,
     index: u32,
     dimension: u32,
 }
@@ -37,7 +41,7 @@ impl StratifiedSampler {
     pub fn new(samples_per_pixel: u32, seed: u64) -> Self {
         let n = samples_per_pixel.max(1);
         let (nx, ny) = near_square_factors(n);
-        StratifiedSampler { samples_per_pixel: n, nx, ny, seed, pixel: UVec2::ZERO, index: 0, dimension: 0 }
+        StratifiedSampler { samples_per_pixel: n, nx, ny, seed, pixel_hash: 0, index: 0, dimension: 0 }
     }
 
     /// The 2D strata grid `(nx, ny)`.
@@ -50,9 +54,9 @@ impl StratifiedSampler {
     fn stratum(&self) -> (u32, u64) {
         let n = self.samples_per_pixel;
         let pass = self.index / n;
-        let h = hash_sample(self.seed, self.pixel.x, self.pixel.y, pass as u64, self.dimension);
+        let h = hash_dimension(self.pixel_hash, self.dimension, pass as u64 | SALT);
         let s = permutation_element(self.index % n, n, h as u32);
-        let jitter = hash_sample(h, self.index, 0x5157_7a7e, 1, self.dimension);
+        let jitter = hash_index(h, self.index);
         (s, jitter)
     }
 }
@@ -64,7 +68,7 @@ impl Sampler for StratifiedSampler {
 
     #[inline]
     fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32) {
-        self.pixel = pixel;
+        self.pixel_hash = hash_pixel(self.seed, pixel.x, pixel.y);
         self.index = index;
         self.dimension = dimension;
     }
