@@ -210,14 +210,10 @@ mod tests {
 
     #[test]
     fn byte_tables_match_the_matrices() {
-        for d in 0..2 {
+        for (d, matrix) in SOBOL_MATRICES.iter().take(2).enumerate() {
             for i in [0u32, 1, 2, 255, 256, 0xdead_beef, u32::MAX, 0x8000_0001] {
-                let mut x = 0u32;
-                for k in 0..32 {
-                    if (i >> k) & 1 == 1 {
-                        x ^= SOBOL_MATRICES[d][k];
-                    }
-                }
+                let x =
+                    matrix.iter().enumerate().filter(|(k, _)| (i >> k) & 1 == 1).fold(0, |x, (_, &c)| x ^ c);
                 assert_eq!(sobol_bits(i, d), x);
             }
         }
