@@ -13,4 +13,6 @@ pub mod integrator;
 pub mod light;
 pub mod material;
 pub mod render;
+pub mod sampling;
 pub mod scene;
+pub mod stats;

@@ -7,5 +7,6 @@ mod util;
 mod accel_agreement;
 mod cli;
 mod image_io;
+mod monte_carlo;
 mod motion;
 mod render;

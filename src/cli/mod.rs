@@ -6,6 +6,7 @@ pub mod ab;
 pub mod bench;
 pub mod common;
 pub mod info;
+pub mod integrate;
 pub mod render;
 
 use std::process::ExitCode;
@@ -28,6 +29,9 @@ pub enum Command {
     Ab(ab::AbArgs),
     /// Print the Embree and OpenImageIO versions, the ISA and the thread count.
     Info(info::InfoArgs),
+    /// Integrate built-in functions with known values by each sampling strategy and show the
+    /// error against N (the Monte Carlo core at work).
+    Integrate(integrate::IntegrateArgs),
     /// Measure rays/s of both backends on a ~1M-triangle mesh, and their build times.
     Bench(bench::BenchArgs),
 }
@@ -39,5 +43,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Ab(args) => ab::run(&args),
         Command::Info(args) => info::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Integrate(args) => integrate::run(&args),
     }
 }
