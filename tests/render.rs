@@ -22,7 +22,8 @@ fn render_scene(scene: &Scene, backend: Backend, spp: u32, seed: u64, threads: u
         .unwrap();
     let integrator = Integrator::Path(PathTracer::new(scene.max_depth));
     let progress = AtomicU64::new(0);
-    pool.install(|| render(scene, accel.as_ref(), &integrator, &RenderOptions { spp, seed }, &progress)).0
+    let options = RenderOptions { spp, seed, sampler: scene.film.sampler };
+    pool.install(|| render(scene, accel.as_ref(), &integrator, &options, &progress)).0
 }
 
 /// The image mean and its standard error (pixels are independent estimates).

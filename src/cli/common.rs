@@ -12,6 +12,7 @@ use crate::accel::{self, Accel, Backend};
 use crate::film::Film;
 use crate::integrator::{Integrator, PathTracer};
 use crate::render::{self, RenderOptions, RenderStats};
+use crate::sampling::SamplerType;
 use crate::scene::{self, Scene};
 
 /// Flags every rendering command takes.
@@ -25,6 +26,10 @@ pub struct SceneArgs {
     /// Random seed (overrides the scene's film.seed).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Sample generator: independent, stratified, lhs, sobol, sobol-global, halton
+    /// (overrides film.sampler).
+    #[arg(long)]
+    pub sampler: Option<SamplerType>,
     /// Render threads (default: all cores).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
@@ -67,6 +72,9 @@ pub fn load_scene(args: &SceneArgs) -> anyhow::Result<Scene> {
     if let Some(seed) = args.seed {
         scene.film.seed = seed;
     }
+    if let Some(s) = args.sampler {
+        scene.film.sampler = s;
+    }
     if let Some(d) = args.max_depth {
         scene.max_depth = d;
     }
@@ -106,7 +114,7 @@ pub fn render_with_progress(
     label: &str,
 ) -> (Film, RenderStats, Duration) {
     let integrator = Integrator::Path(PathTracer::new(scene.max_depth));
-    let options = RenderOptions { spp: scene.film.spp, seed: scene.film.seed };
+    let options = RenderOptions { spp: scene.film.spp, seed: scene.film.seed, sampler: scene.film.sampler };
     let total = scene.film.width as u64 * scene.film.height as u64 * options.spp as u64;
     let progress = AtomicU64::new(0);
     let show = !quiet && std::io::stderr().is_terminal();

@@ -8,7 +8,7 @@ use glam::Vec3;
 pub use path::PathTracer;
 
 use crate::accel::{Accel, Ray};
-use crate::render::PixelSampler;
+use crate::sampling::SamplerKind;
 use crate::scene::Scene;
 
 /// The closed set of integrators.
@@ -25,7 +25,7 @@ impl Integrator {
         ray: Ray,
         scene: &Scene,
         accel: &A,
-        sampler: &mut PixelSampler,
+        sampler: &mut SamplerKind,
     ) -> Vec3 {
         match self {
             Integrator::Path(p) => p.li(ray, scene, accel, sampler),

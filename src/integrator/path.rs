@@ -16,7 +16,7 @@ use crate::accel::{Accel, Ray};
 use crate::geometry::offset_origin;
 use crate::light::Light;
 use crate::material::Frame;
-use crate::render::PixelSampler;
+use crate::sampling::{Sampler, SamplerKind};
 use crate::scene::Scene;
 
 /// Path-tracer settings.
@@ -40,7 +40,7 @@ impl PathTracer {
         mut ray: Ray,
         scene: &Scene,
         accel: &A,
-        sampler: &mut PixelSampler,
+        sampler: &mut SamplerKind,
     ) -> Vec3 {
         let mut radiance = Vec3::ZERO;
         let mut throughput = Vec3::ONE;

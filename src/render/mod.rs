@@ -2,18 +2,15 @@
 //! accumulates each pixel's samples in order, so the image depends only on the scene and the
 //! seed — never on the thread count or tile scheduling (pbrt-v4 §1.3.4, `RenderCPU`).
 
-mod temp_sampler;
-
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use glam::{UVec2, Vec2};
 use rayon::prelude::*;
 
-pub use temp_sampler::PixelSampler;
-
 use crate::accel::Accel;
 use crate::film::{Film, PixelStats};
 use crate::integrator::Integrator;
+use crate::sampling::{Sampler, SamplerConfig, SamplerKind, SamplerType};
 use crate::scene::Scene;
 
 /// Tile edge in pixels.
@@ -24,6 +21,7 @@ pub const TILE: u32 = 16;
 pub struct RenderOptions {
     pub spp: u32,
     pub seed: u64,
+    pub sampler: SamplerType,
 }
 
 /// Counts from a render.
@@ -51,7 +49,7 @@ pub fn render<A: Accel + ?Sized>(
     let rendered: Vec<((u32, u32), Vec<PixelStats>)> = tiles
         .par_iter()
         .map(|&(x0, y0)| {
-            let mut sampler = PixelSampler::new(options.seed, options.spp);
+            let mut sampler = SamplerConfig::new(options.sampler, options.spp, options.seed).build();
             let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
             let mut out = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
             let mut bad = 0;
@@ -95,7 +93,7 @@ fn sample<A: Accel + ?Sized>(
     scene: &Scene,
     accel: &A,
     integrator: &Integrator,
-    sampler: &mut PixelSampler,
+    sampler: &mut SamplerKind,
     pixel: UVec2,
     index: u32,
 ) -> glam::Vec3 {

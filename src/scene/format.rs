@@ -102,12 +102,19 @@ pub struct FilmSpec {
     pub spp: u32,
     #[serde(default)]
     pub seed: u64,
+    /// The sample generator: independent, stratified, lhs, sobol (default), sobol-global, halton.
+    #[serde(default = "default_sampler")]
+    pub sampler: String,
 }
 
 impl Default for FilmSpec {
     fn default() -> Self {
-        FilmSpec { resolution: default_resolution(), spp: default_spp(), seed: 0 }
+        FilmSpec { resolution: default_resolution(), spp: default_spp(), seed: 0, sampler: default_sampler() }
     }
+}
+
+fn default_sampler() -> String {
+    "sobol".into()
 }
 
 fn default_resolution() -> [u32; 2] {

@@ -17,6 +17,7 @@ use crate::geometry::{
 };
 use crate::light::{AreaLight, Light, LightSet};
 use crate::material::{Bsdf, Diffuse, Material};
+use crate::sampling::SamplerType;
 use format::{Interpolation, ScaleSpec, SceneFile, ShapeKind, ShapeSpec, TransformSpec};
 
 /// Errors loading a scene, each naming where the problem is.
@@ -39,6 +40,7 @@ pub struct FilmSettings {
     pub height: u32,
     pub spp: u32,
     pub seed: u64,
+    pub sampler: SamplerType,
 }
 
 /// A loaded scene: geometry for the backends, and everything shading needs.
@@ -120,6 +122,11 @@ impl Builder<'_> {
                 self.invalid("render.max_depth", "must be at least 1 (1 = emitters seen by the camera only)")
             );
         }
+        let sampler: SamplerType = file
+            .film
+            .sampler
+            .parse()
+            .map_err(|e: crate::sampling::UnknownSampler| self.invalid("film.sampler", e.to_string()))?;
         let shutter = (file.render.shutter[0].0, file.render.shutter[1].0);
         if shutter.0 > shutter.1 {
             return Err(self.invalid("render.shutter", "open time is after close time"));
@@ -204,7 +211,7 @@ impl Builder<'_> {
             object_names,
             lights: LightSet::new(lights),
             camera,
-            film: FilmSettings { width, height, spp: file.film.spp, seed: file.film.seed },
+            film: FilmSettings { width, height, spp: file.film.spp, seed: file.film.seed, sampler },
             max_depth: file.render.max_depth,
             shutter,
         })
