@@ -11,6 +11,16 @@ use crate::accel::{Accel, Ray};
 use crate::sampling::SamplerKind;
 use crate::scene::Scene;
 
+/// What one camera sample measured: the radiance, and the first hit's albedo, shading normal
+/// (world space, facing the camera) and distance, for AOVs (all zero when the ray escapes).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PathSample {
+    pub radiance: Vec3,
+    pub albedo: Vec3,
+    pub normal: Vec3,
+    pub depth: f32,
+}
+
 /// The closed set of integrators.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Integrator {
@@ -18,7 +28,7 @@ pub enum Integrator {
 }
 
 impl Integrator {
-    /// Radiance along `ray`, taking random numbers from `sampler`.
+    /// Radiance along `ray` (and the first hit's AOVs), taking random numbers from `sampler`.
     #[inline]
     pub fn li<A: Accel + ?Sized>(
         &self,
@@ -26,7 +36,7 @@ impl Integrator {
         scene: &Scene,
         accel: &A,
         sampler: &mut SamplerKind,
-    ) -> Vec3 {
+    ) -> PathSample {
         match self {
             Integrator::Path(p) => p.li(ray, scene, accel, sampler),
         }

@@ -12,6 +12,7 @@
 
 use glam::Vec3;
 
+use super::PathSample;
 use crate::accel::{Accel, Ray};
 use crate::geometry::offset_origin;
 use crate::light::Light;
@@ -34,14 +35,15 @@ impl PathTracer {
         PathTracer { max_depth, rr_depth: 4 }
     }
 
-    /// Radiance along `ray`.
+    /// Radiance along `ray`, with the first hit's AOVs.
     pub fn li<A: Accel + ?Sized>(
         &self,
         mut ray: Ray,
         scene: &Scene,
         accel: &A,
         sampler: &mut SamplerKind,
-    ) -> Vec3 {
+    ) -> PathSample {
+        let mut out = PathSample::default();
         let mut radiance = Vec3::ZERO;
         let mut throughput = Vec3::ONE;
         let mut segment = 1;
@@ -51,6 +53,9 @@ impl PathTracer {
             let wo = -ray.d.normalize();
             if segment == 1 {
                 radiance += throughput * material.emitted(si.ng, wo);
+                out.albedo = material.bsdf.albedo();
+                out.normal = if si.ns.dot(wo) < 0.0 { -si.ns } else { si.ns };
+                out.depth = hit.t * ray.d.length();
             }
             if segment + 1 > self.max_depth || material.bsdf.is_black() {
                 break;
@@ -111,6 +116,7 @@ impl PathTracer {
             }
             ray = Ray::new(offset_origin(si.p, ng, wi), wi, ray.time);
         }
-        radiance
+        out.radiance = radiance;
+        out
     }
 }

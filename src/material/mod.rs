@@ -82,6 +82,13 @@ impl Bsdf {
         }
     }
 
+    /// The BSDF's reflectance colour, for the albedo AOV.
+    pub fn albedo(&self) -> Vec3 {
+        match self {
+            Bsdf::Diffuse(d) => d.albedo,
+        }
+    }
+
     /// Whether the BSDF reflects nothing (then paths end at it).
     pub fn is_black(&self) -> bool {
         match self {

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use crate::accel::Accel;
 use crate::film::{Film, PixelStats};
-use crate::integrator::Integrator;
+use crate::integrator::{Integrator, PathSample};
 use crate::sampling::{Sampler, SamplerConfig, SamplerKind, SamplerType};
 use crate::scene::Scene;
 
@@ -57,7 +57,8 @@ pub fn render<A: Accel + ?Sized>(
                 for x in x0..x1 {
                     let mut stats = PixelStats::default();
                     for index in 0..options.spp {
-                        let value = sample(scene, accel, integrator, &mut sampler, UVec2::new(x, y), index);
+                        let value =
+                            sample(scene, accel, integrator, &mut sampler, UVec2::new(x, y), index).radiance;
                         if value.is_finite() {
                             stats.add(value);
                         } else {
@@ -96,7 +97,7 @@ fn sample<A: Accel + ?Sized>(
     sampler: &mut SamplerKind,
     pixel: UVec2,
     index: u32,
-) -> glam::Vec3 {
+) -> PathSample {
     sampler.start_pixel_sample(pixel, index);
     let film = Vec2::new(pixel.x as f32, pixel.y as f32) + sampler.next_pixel_2d();
     let _lens = sampler.next_2d();
