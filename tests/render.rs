@@ -7,7 +7,7 @@ use std::sync::atomic::AtomicU64;
 use strata::accel::{self, Backend};
 use strata::cli::ab::compare;
 use strata::film::Film;
-use strata::integrator::{Integrator, PathTracer};
+use strata::integrator::Integrator;
 use strata::render::{render, RenderOptions};
 use strata::scene::{self, Scene};
 
@@ -20,7 +20,7 @@ fn render_scene(scene: &Scene, backend: Backend, spp: u32, seed: u64, threads: u
         .start_handler(|_| accel::embree::enable_flush_to_zero())
         .build()
         .unwrap();
-    let integrator = Integrator::Path(PathTracer::new(scene.max_depth));
+    let integrator = Integrator::for_scene(scene);
     let progress = AtomicU64::new(0);
     let options = RenderOptions { spp, seed, sampler: scene.film.sampler };
     pool.install(|| render(scene, accel.as_ref(), &integrator, &options, &progress)).0

@@ -10,7 +10,8 @@ use anyhow::{bail, Context};
 
 use crate::accel::{self, Accel, Backend};
 use crate::film::Film;
-use crate::integrator::{Integrator, PathTracer};
+use crate::integrator::{Integrator, IntegratorType};
+use crate::light::LightSampling;
 use crate::render::{self, RenderOptions, RenderStats};
 use crate::sampling::SamplerType;
 use crate::scene::{self, Scene};
@@ -30,6 +31,13 @@ pub struct SceneArgs {
     /// (overrides film.sampler).
     #[arg(long)]
     pub sampler: Option<SamplerType>,
+    /// Integrator: path (global illumination), direct (soft shadows only) or ao
+    /// (overrides render.integrator).
+    #[arg(long, value_enum)]
+    pub integrator: Option<IntegratorType>,
+    /// Direct-light estimator (overrides render.light_sampling).
+    #[arg(long, value_enum)]
+    pub light_sampling: Option<LightSampling>,
     /// Render threads (default: all cores).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
@@ -72,6 +80,12 @@ pub fn load_scene(args: &SceneArgs) -> anyhow::Result<Scene> {
     if let Some(seed) = args.seed {
         scene.film.seed = seed;
     }
+    if let Some(i) = args.integrator {
+        scene.integrator = i;
+    }
+    if let Some(l) = args.light_sampling {
+        scene.light_sampling = l;
+    }
     if let Some(s) = args.sampler {
         scene.film.sampler = s;
     }
@@ -113,7 +127,7 @@ pub fn render_with_progress(
     quiet: bool,
     label: &str,
 ) -> (Film, RenderStats, Duration) {
-    let integrator = Integrator::Path(PathTracer::new(scene.max_depth));
+    let integrator = Integrator::for_scene(scene);
     let options = RenderOptions { spp: scene.film.spp, seed: scene.film.seed, sampler: scene.film.sampler };
     let total = scene.film.width as u64 * scene.film.height as u64 * options.spp as u64;
     let progress = AtomicU64::new(0);

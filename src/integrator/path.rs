@@ -1,21 +1,22 @@
-//! A unidirectional path tracer with next-event estimation (pbrt-v4 §13.3–13.4; Veach 1997
-//! §8.2). Depth counts path segments, the camera ray being the first, so `max_depth = 2` is
-//! direct lighting only.
+//! A unidirectional path tracer with next-event estimation and MIS (pbrt-v4 §13.3–13.4; Veach
+//! 1997 §8.2, §9.2). Depth counts path segments, the camera ray being the first, so
+//! `max_depth = 2` is direct lighting only (the `direct` integrator).
 //!
-//! Each vertex samples one light (chosen by power) by area for the direct term, then continues
-//! with a BSDF sample; emission found by a continuation ray is not added again (it was counted
-//! by next-event estimation), except on the camera ray. Russian roulette from the fourth
-//! segment on keeps the estimator unbiased.
+//! With `LightSampling::Area` or `SolidAngle`, every vertex samples one light for the direct
+//! term and emission found by a continuation ray is not added again; with `Bsdf`, lights are
+//! found only by BSDF sampling; with `Mis` (the default) both are kept, weighted by the power
+//! heuristic. Russian roulette from the fourth segment on keeps the estimator unbiased.
 //!
 //! Sampler dimensions per vertex, in order: light choice (1), light position (2), BSDF
 //! direction (2), BSDF lobe (1), Russian roulette (1).
 
 use glam::Vec3;
 
+use super::nee::{emission_weight, sample_direct, ShadingPoint};
 use super::PathSample;
 use crate::accel::{Accel, Ray};
 use crate::geometry::offset_origin;
-use crate::light::Light;
+use crate::light::LightSampling;
 use crate::material::Frame;
 use crate::sampling::{Sampler, SamplerKind};
 use crate::scene::Scene;
@@ -27,12 +28,14 @@ pub struct PathTracer {
     pub max_depth: u32,
     /// The segment from which Russian roulette may end paths.
     pub rr_depth: u32,
+    /// How direct light is estimated.
+    pub light_sampling: LightSampling,
 }
 
 impl PathTracer {
-    /// A path tracer with `max_depth` segments and roulette from segment 4.
+    /// A path tracer with `max_depth` segments, MIS, and roulette from segment 4.
     pub fn new(max_depth: u32) -> Self {
-        PathTracer { max_depth, rr_depth: 4 }
+        PathTracer { max_depth, rr_depth: 4, light_sampling: LightSampling::Mis }
     }
 
     /// Radiance along `ray`, with the first hit's AOVs.
@@ -43,16 +46,26 @@ impl PathTracer {
         accel: &A,
         sampler: &mut SamplerKind,
     ) -> PathSample {
+        let strategy = self.light_sampling;
         let mut out = PathSample::default();
         let mut radiance = Vec3::ZERO;
         let mut throughput = Vec3::ONE;
         let mut segment = 1;
+        // The previous vertex and the density its BSDF sample had (for MIS on emission).
+        let mut prev = (ray.o, 0.0f32);
         while let Some(hit) = accel.intersect(&ray) {
             let si = scene.geometry.interaction(&ray, &hit);
             let material = scene.material(hit.geom_id);
             let wo = -ray.d.normalize();
+
+            // Emission: always on the camera ray; after a BSDF bounce, as the strategy says.
+            let le = material.emitted(si.ng, wo);
+            if le != Vec3::ZERO {
+                let w =
+                    if segment == 1 { 1.0 } else { emission_weight(scene, strategy, prev.0, prev.1, &si) };
+                radiance += throughput * le * w;
+            }
             if segment == 1 {
-                radiance += throughput * material.emitted(si.ng, wo);
                 out.albedo = material.bsdf.albedo();
                 out.normal = if si.ns.dot(wo) < 0.0 { -si.ns } else { si.ns };
                 out.depth = hit.t * ray.d.length();
@@ -63,44 +76,25 @@ impl PathTracer {
             // Shade on the side the ray arrived from.
             let (ng, ns) = if si.ng.dot(wo) < 0.0 { (-si.ng, -si.ns) } else { (si.ng, si.ns) };
             let frame = Frame::from_normal(ns);
-            let wo_local = frame.to_local(wo);
+            let sp = ShadingPoint { p: si.p, ng, frame, wo_local: frame.to_local(wo), time: ray.time };
 
-            // Next-event estimation: one light, sampled by area.
+            // Next-event estimation.
             let u_light = sampler.next_1d();
             let u_pos = sampler.next_2d();
-            if let Some((index, p_light, u_tri)) = scene.lights.choose(u_light) {
-                let Light::Area(light) = &scene.lights.lights[index];
-                if let Some(ls) = light.sample(&scene.geometry, si.p, ray.time, u_tri, u_pos) {
-                    let to_light = ls.p - si.p;
-                    let wi = to_light.normalize();
-                    if wi.dot(ng) > 0.0 {
-                        let f = material.bsdf.eval(wo_local, frame.to_local(wi));
-                        let cos = wi.dot(ns).abs();
-                        if f != Vec3::ZERO && cos > 0.0 {
-                            let origin = offset_origin(si.p, ng, wi);
-                            let shadow = Ray {
-                                o: origin,
-                                d: ls.p - origin,
-                                t_min: 0.0,
-                                t_max: 1.0 - 1e-4,
-                                time: ray.time,
-                            };
-                            if !accel.occluded(&shadow) {
-                                radiance += throughput * f * ls.radiance * (cos / (ls.pdf * p_light));
-                            }
-                        }
-                    }
-                }
-            }
+            radiance +=
+                throughput * sample_direct(scene, accel, &material.bsdf, &sp, strategy, u_light, u_pos);
 
-            // Continue the path with a BSDF sample.
+            // Continue the path with a BSDF sample. With light sampling alone, the next segment
+            // only matters if it can still shade (segment + 2 ≤ max depth).
             let u_bsdf = sampler.next_2d();
             let _u_lobe = sampler.next_1d();
             let u_rr = sampler.next_1d();
-            if segment + 2 > self.max_depth {
+            let finds_lights = matches!(strategy, LightSampling::Bsdf | LightSampling::Mis);
+            let needed = if finds_lights { segment + 1 } else { segment + 2 };
+            if needed > self.max_depth {
                 break;
             }
-            let Some(bs) = material.bsdf.sample(wo_local, u_bsdf) else { break };
+            let Some(bs) = material.bsdf.sample(sp.wo_local, u_bsdf) else { break };
             let wi = frame.to_world(bs.wi);
             if wi.dot(ng) <= 0.0 {
                 break;
@@ -114,6 +108,7 @@ impl PathTracer {
                 }
                 throughput /= p;
             }
+            prev = (si.p, bs.pdf);
             ray = Ray::new(offset_origin(si.p, ng, wi), wi, ray.time);
         }
         out.radiance = radiance;

@@ -1,14 +1,63 @@
-//! Area lights over emissive triangles, sampled uniformly by area and converted to solid angle
-//! (pbrt-v4 §12.2 and §6.5.4; the area-to-solid-angle Jacobian is `r² / |cos θ_light|`).
+//! Area lights over emissive triangles (pbrt-v4 §12.2, §6.5.4). Three ways to sample a point
+//! on the light from a shading point `p`, all returning the density in solid angle at `p`:
 //!
-//! A quad is two triangles; choosing a triangle with probability proportional to its area and
-//! then a uniform point in it is exactly uniform sampling of the quad's area. The light's
-//! triangles are evaluated at the shading point's time, so lights move with their objects.
+//! * **area**: a triangle with probability ∝ its area, then a uniform point in it; the density
+//!   `1/A` per area becomes `d² / (A·|cos θ_light|)` per steradian;
+//! * **solid angle**: a rectangle (a quad with perpendicular edges, such as the Cornell box
+//!   light) is sampled uniformly in the solid angle it subtends (Ureña et al. 2013); any other
+//!   emitter picks a triangle ∝ area and samples its spherical triangle uniformly (Arvo 1995).
+//!   When the solid angle is tiny (< 3·10⁻⁴ sr) its warp loses precision, so area sampling is
+//!   used for it instead, as pbrt-v4 does; [`AreaLight::pdf`] follows the same rule, so MIS
+//!   weights stay exact.
+//!
+//! The light's triangles are taken at the shading point's time, so lights move with their
+//! objects. Per-triangle densities treat the light as a set of surface points: a direction that
+//! crosses two triangles of a closed emitter is two different points, each with its own density.
 
 use glam::{Vec2, Vec3};
 
 use super::LightSample;
 use crate::geometry::Geometry;
+use crate::sampling::spherical::{
+    sample_spherical_rectangle, sample_spherical_triangle, spherical_rectangle_area, spherical_triangle_area,
+};
+
+/// Below this solid angle (steradians) the spherical warps fall back to area sampling.
+pub const MIN_SPHERICAL_SOLID_ANGLE: f32 = 3e-4;
+
+/// How a light sample is drawn.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LightSampling {
+    /// Uniform by area, converted to solid angle.
+    Area,
+    /// Uniform in the solid angle subtended (spherical rectangle / triangle).
+    SolidAngle,
+    /// No light sampling: only BSDF-sampled rays find the lights.
+    Bsdf,
+    /// Light (solid-angle) and BSDF sampling combined by the power heuristic.
+    #[default]
+    Mis,
+}
+
+impl LightSampling {
+    /// The name used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            LightSampling::Area => "area",
+            LightSampling::SolidAngle => "solid-angle",
+            LightSampling::Bsdf => "bsdf",
+            LightSampling::Mis => "mis",
+        }
+    }
+
+    /// Parses a scene-file name.
+    pub fn from_name(name: &str) -> Option<LightSampling> {
+        [LightSampling::Area, LightSampling::SolidAngle, LightSampling::Bsdf, LightSampling::Mis]
+            .into_iter()
+            .find(|s| s.name() == name)
+    }
+}
 
 /// An emissive object's triangles.
 #[derive(Clone, Debug)]
@@ -21,6 +70,8 @@ pub struct AreaLight {
     cdf: Vec<f32>,
     /// Total area at time 0.
     area: f32,
+    /// Whether the emitter is one rectangle (triangles (v0,v1,v2), (v0,v2,v3), v1−v0 ⟂ v3−v0).
+    rectangle: bool,
 }
 
 impl AreaLight {
@@ -43,19 +94,82 @@ impl AreaLight {
         if let Some(last) = cdf.last_mut() {
             *last = 1.0;
         }
-        Some(AreaLight { object, radiance, two_sided, cdf, area })
+        let rectangle = mesh.len() == 2 && mesh.indices == [[0, 1, 2], [0, 2, 3]] && {
+            let [v0, v1, v2] = geometry.world_triangle(object, 0, 0.0);
+            let (ex, ey) = (v1 - v0, v2 - v1);
+            let scale = ex.length() * ey.length();
+            ex.dot(ey).abs() <= 1e-5 * scale
+                && (geometry.world_triangle(object, 1, 0.0)[2] - (v0 + ey)).length() <= 1e-5 * scale.sqrt()
+        };
+        Some(AreaLight { object, radiance, two_sided, cdf, area, rectangle })
     }
 
-    /// Emitted power for light selection: `π · A · L` (one side), luminance-weighted.
+    /// Emitted power for light selection: `π · A · L` (per side), luminance-weighted.
     pub fn power(&self) -> f32 {
         let sides = if self.two_sided { 2.0 } else { 1.0 };
         std::f32::consts::PI * self.area * sides * luminance(self.radiance)
     }
 
-    /// Samples a point uniformly on the light's area at `time`, seen from `p`, using one
-    /// number to pick the triangle and two for the point in it.
+    /// Whether the emitter is sampled as one spherical rectangle.
+    pub fn is_rectangle(&self) -> bool {
+        self.rectangle
+    }
+
+    /// Probability of picking triangle `prim` by area.
+    #[inline]
+    fn triangle_probability(&self, prim: usize) -> f32 {
+        self.cdf[prim] - if prim == 0 { 0.0 } else { self.cdf[prim - 1] }
+    }
+
+    /// The rectangle's corner and edges at `time`.
+    #[inline]
+    fn rectangle_at(&self, geometry: &Geometry, time: f32) -> (Vec3, Vec3, Vec3) {
+        let [v0, v1, v2] = geometry.world_triangle(self.object, 0, time);
+        (v0, v1 - v0, v2 - v1)
+    }
+
+    /// Samples a point on the light seen from `p` at `time` with `strategy` (`Area` or
+    /// `SolidAngle`; the others sample by solid angle). `u_tri` picks the triangle, `u` the
+    /// point. `None` when the sample carries no light (behind a one-sided light, degenerate).
     #[inline]
     pub fn sample(
+        &self,
+        geometry: &Geometry,
+        p: Vec3,
+        time: f32,
+        strategy: LightSampling,
+        u_tri: f32,
+        u: Vec2,
+    ) -> Option<LightSample> {
+        if strategy != LightSampling::Area && self.rectangle {
+            let (corner, ex, ey) = self.rectangle_at(geometry, time);
+            let omega = spherical_rectangle_area(p, corner, ex, ey);
+            if omega >= MIN_SPHERICAL_SOLID_ANGLE {
+                let s = sample_spherical_rectangle(p, corner, ex, ey, u)?;
+                let n = ex.cross(ey).normalize();
+                let q = intersect_plane(p, s.w, corner, n)?;
+                return self.finish(p, q, n, |_| s.pdf);
+            }
+            return self.sample_area(geometry, p, time, u_tri, u);
+        }
+        let prim = self.cdf.partition_point(|&c| c <= u_tri).min(self.cdf.len() - 1);
+        let p_tri = self.triangle_probability(prim);
+        let tri = geometry.world_triangle(self.object, prim as u32, time);
+        if strategy != LightSampling::Area {
+            let omega = spherical_triangle_area(tri, p);
+            if omega >= MIN_SPHERICAL_SOLID_ANGLE {
+                let s = sample_spherical_triangle(tri, p, u)?;
+                let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
+                let q = intersect_plane(p, s.w, tri[0], n)?;
+                return self.finish(p, q, n, |_| p_tri * s.pdf);
+            }
+        }
+        self.sample_triangle_area(p, tri, p_tri, u)
+    }
+
+    /// Area sampling over all triangles.
+    #[inline]
+    fn sample_area(
         &self,
         geometry: &Geometry,
         p: Vec3,
@@ -64,36 +178,90 @@ impl AreaLight {
         u: Vec2,
     ) -> Option<LightSample> {
         let prim = self.cdf.partition_point(|&c| c <= u_tri).min(self.cdf.len() - 1);
-        let p_tri = self.cdf[prim] - if prim == 0 { 0.0 } else { self.cdf[prim - 1] };
         let tri = geometry.world_triangle(self.object, prim as u32, time);
+        self.sample_triangle_area(p, tri, self.triangle_probability(prim), u)
+    }
+
+    /// A uniform point in `tri` (picked with probability `p_tri`), density in solid angle.
+    #[inline]
+    fn sample_triangle_area(&self, p: Vec3, tri: [Vec3; 3], p_tri: f32, u: Vec2) -> Option<LightSample> {
         let area = triangle_area(tri);
         if area <= 0.0 || p_tri <= 0.0 {
             return None;
         }
-        // Uniform point in the triangle (pbrt-v4's SampleUniformTriangle, Heitz 2019 variant).
-        let (b0, b1) = if u.x < u.y {
-            let b0 = u.x / 2.0;
-            (b0, u.y - b0)
-        } else {
-            let b1 = u.y / 2.0;
-            (u.x - b1, b1)
-        };
-        let q = tri[0] * b0 + tri[1] * b1 + tri[2] * (1.0 - b0 - b1);
+        let b = crate::sampling::warp::square_to_uniform_triangle(u);
+        let q = tri[0] * b.x + tri[1] * b.y + tri[2] * (1.0 - b.x - b.y);
         let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
+        self.finish(p, q, n, |(d2, cos)| p_tri / area * d2 / cos)
+    }
+
+    /// The sample towards `q` (normal `n`), with its solid-angle density from `pdf((d², |cos|))`.
+    #[inline]
+    fn finish(&self, p: Vec3, q: Vec3, n: Vec3, pdf: impl Fn((f32, f32)) -> f32) -> Option<LightSample> {
         let to_light = q - p;
         let dist2 = to_light.length_squared();
         if dist2 <= 0.0 {
             return None;
         }
-        let wi = to_light / dist2.sqrt();
-        let cos_light = n.dot(-wi);
-        let facing = self.two_sided || cos_light > 0.0;
-        if !facing || cos_light == 0.0 {
+        let cos_light = n.dot(-to_light) / dist2.sqrt();
+        if cos_light == 0.0 || (!self.two_sided && cos_light < 0.0) {
             return None;
         }
-        let pdf_area = p_tri / area;
-        Some(LightSample { p: q, n, radiance: self.radiance, pdf: pdf_area * dist2 / cos_light.abs() })
+        let pdf = pdf((dist2, cos_light.abs()));
+        if !(pdf > 0.0 && pdf.is_finite()) {
+            return None;
+        }
+        Some(LightSample { p: q, n, radiance: self.radiance, pdf })
     }
+
+    /// The solid-angle density at `p` with which `strategy` would have sampled the point `q`
+    /// on triangle `prim` at `time` (what MIS needs when a BSDF ray hits the light).
+    #[inline]
+    pub fn pdf(
+        &self,
+        geometry: &Geometry,
+        p: Vec3,
+        time: f32,
+        strategy: LightSampling,
+        prim: u32,
+        q: Vec3,
+    ) -> f32 {
+        let tri = geometry.world_triangle(self.object, prim, time);
+        let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
+        let to_light = q - p;
+        let dist2 = to_light.length_squared();
+        let cos = (n.dot(to_light) / dist2.sqrt()).abs();
+        if dist2 <= 0.0 || cos == 0.0 {
+            return 0.0;
+        }
+        let area_pdf = |p_tri: f32, area: f32| p_tri / area * dist2 / cos;
+        if strategy != LightSampling::Area && self.rectangle {
+            let (corner, ex, ey) = self.rectangle_at(geometry, time);
+            let omega = spherical_rectangle_area(p, corner, ex, ey);
+            if omega >= MIN_SPHERICAL_SOLID_ANGLE {
+                return 1.0 / omega;
+            }
+        }
+        let p_tri = self.triangle_probability(prim as usize);
+        if strategy != LightSampling::Area && !self.rectangle {
+            let omega = spherical_triangle_area(tri, p);
+            if omega >= MIN_SPHERICAL_SOLID_ANGLE {
+                return p_tri / omega;
+            }
+        }
+        area_pdf(p_tri, triangle_area(tri))
+    }
+}
+
+/// Where the ray `p + t·w` meets the plane through `o` with normal `n` (t > 0).
+#[inline]
+fn intersect_plane(p: Vec3, w: Vec3, o: Vec3, n: Vec3) -> Option<Vec3> {
+    let denom = n.dot(w);
+    if denom == 0.0 {
+        return None;
+    }
+    let t = n.dot(o - p) / denom;
+    (t > 0.0).then(|| p + w * t)
 }
 
 /// Area of a triangle.

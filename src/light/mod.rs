@@ -5,7 +5,7 @@ pub mod area;
 
 use glam::Vec3;
 
-pub use area::AreaLight;
+pub use area::{AreaLight, LightSampling};
 
 /// A light sample seen from a reference point: the point on the light, its normal, the
 /// radiance it sends towards the reference point, and the pdf of the sample in solid angle
@@ -40,11 +40,21 @@ pub struct LightSet {
     /// Probability of choosing each light.
     pub probabilities: Vec<f32>,
     cdf: Vec<f32>,
+    /// The light index of each emissive object (by object index).
+    of_object: Vec<Option<u32>>,
 }
 
 impl LightSet {
-    /// Lights chosen with probability proportional to their power.
-    pub fn new(lights: Vec<Light>) -> LightSet {
+    /// Lights chosen with probability proportional to their power; `objects` is the scene's
+    /// object count (for [`LightSet::light_of`]).
+    pub fn new(lights: Vec<Light>, objects: usize) -> LightSet {
+        let mut of_object = vec![None; objects];
+        for (i, l) in lights.iter().enumerate() {
+            let Light::Area(a) = l;
+            if let Some(slot) = of_object.get_mut(a.object as usize) {
+                *slot = Some(i as u32);
+            }
+        }
         let powers: Vec<f32> = lights.iter().map(|l| l.power().max(0.0)).collect();
         let total: f32 = powers.iter().sum();
         let probabilities: Vec<f32> = if total > 0.0 {
@@ -63,7 +73,13 @@ impl LightSet {
         if let Some(last) = cdf.last_mut() {
             *last = 1.0;
         }
-        LightSet { lights, probabilities, cdf }
+        LightSet { lights, probabilities, cdf, of_object }
+    }
+
+    /// The light that `object` is, if it emits.
+    #[inline]
+    pub fn light_of(&self, object: u32) -> Option<usize> {
+        self.of_object.get(object as usize).copied().flatten().map(|i| i as usize)
     }
 
     /// Whether there is nothing to sample.

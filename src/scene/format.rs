@@ -134,12 +134,34 @@ pub struct RenderSpec {
     /// Shutter open and close times.
     #[serde(default = "default_shutter")]
     pub shutter: [Finite; 2],
+    /// "path" (default), "direct" or "ao".
+    #[serde(default = "default_integrator")]
+    pub integrator: String,
+    /// "area", "solid-angle", "bsdf" or "mis" (default).
+    #[serde(default = "default_light_sampling")]
+    pub light_sampling: String,
+    /// Ambient occlusion's reach (default: unlimited).
+    pub ao_distance: Option<Finite>,
 }
 
 impl Default for RenderSpec {
     fn default() -> Self {
-        RenderSpec { max_depth: default_depth(), shutter: default_shutter() }
+        RenderSpec {
+            max_depth: default_depth(),
+            shutter: default_shutter(),
+            integrator: default_integrator(),
+            light_sampling: default_light_sampling(),
+            ao_distance: None,
+        }
     }
+}
+
+fn default_integrator() -> String {
+    "path".into()
+}
+
+fn default_light_sampling() -> String {
+    "mis".into()
 }
 
 fn default_depth() -> u32 {

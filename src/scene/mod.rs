@@ -15,7 +15,8 @@ use crate::camera::{Camera, Pinhole};
 use crate::geometry::{
     Geometry, InstanceMotion, Object, Placement, QuatDecomposition, TimeRange, TriangleMesh,
 };
-use crate::light::{AreaLight, Light, LightSet};
+use crate::integrator::IntegratorType;
+use crate::light::{AreaLight, Light, LightSampling, LightSet};
 use crate::material::{Bsdf, Diffuse, Material};
 use crate::sampling::SamplerType;
 use format::{Interpolation, ScaleSpec, SceneFile, ShapeKind, ShapeSpec, TransformSpec};
@@ -61,6 +62,10 @@ pub struct Scene {
     pub max_depth: u32,
     /// Shutter open and close times.
     pub shutter: (f32, f32),
+    pub integrator: IntegratorType,
+    pub light_sampling: LightSampling,
+    /// Ambient occlusion's reach.
+    pub ao_distance: f32,
 }
 
 impl Scene {
@@ -128,6 +133,25 @@ impl Builder<'_> {
             .parse()
             .map_err(|e: crate::sampling::UnknownSampler| self.invalid("film.sampler", e.to_string()))?;
         let shutter = (file.render.shutter[0].0, file.render.shutter[1].0);
+        let integrator = IntegratorType::from_name(&file.render.integrator).ok_or_else(|| {
+            self.invalid(
+                "render.integrator",
+                format!("unknown integrator '{}' (known: path, direct, ao)", file.render.integrator),
+            )
+        })?;
+        let light_sampling = LightSampling::from_name(&file.render.light_sampling).ok_or_else(|| {
+            self.invalid(
+                "render.light_sampling",
+                format!(
+                    "unknown strategy '{}' (known: area, solid-angle, bsdf, mis)",
+                    file.render.light_sampling
+                ),
+            )
+        })?;
+        let ao_distance = file.render.ao_distance.map_or(f32::INFINITY, |d| d.0);
+        if ao_distance <= 0.0 {
+            return Err(self.invalid("render.ao_distance", "must be positive"));
+        }
         if shutter.0 > shutter.1 {
             return Err(self.invalid("render.shutter", "open time is after close time"));
         }
@@ -193,6 +217,7 @@ impl Builder<'_> {
         }
 
         // Lights: every emissive object.
+        let object_count = object_materials.len();
         let mut lights = Vec::new();
         for (o, &m) in object_materials.iter().enumerate() {
             let mat = &materials[m as usize];
@@ -209,11 +234,14 @@ impl Builder<'_> {
             materials,
             object_materials,
             object_names,
-            lights: LightSet::new(lights),
+            lights: LightSet::new(lights, object_count),
             camera,
             film: FilmSettings { width, height, spp: file.film.spp, seed: file.film.seed, sampler },
             max_depth: file.render.max_depth,
             shutter,
+            integrator,
+            light_sampling,
+            ao_distance,
         })
     }
 

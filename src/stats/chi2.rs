@@ -190,18 +190,27 @@ impl ChiSquareTest {
     fn expected(&self, pdf: &dyn Fn(DVec2) -> f64) -> (Vec<f64>, f64) {
         let (min, max) = self.domain.bounds();
         let cell = (max - min) / DVec2::new(self.res[0] as f64, self.res[1] as f64);
+        let [rx, ry] = self.res;
+        let origin = |ix: usize, iy: usize| min + cell * DVec2::new(ix as f64, iy as f64);
+        let coarse: Vec<(f64, bool)> =
+            (0..rx * ry).map(|i| cell_integral(pdf, origin(i % rx, i / rx), cell, CELL_QUADRATURE)).collect();
         let mut expected = vec![0.0; self.histogram.len()];
         let mut integral = 0.0;
-        for iy in 0..self.res[1] {
-            for ix in 0..self.res[0] {
-                let origin = min + cell * DVec2::new(ix as f64, iy as f64);
-                let (mut mass, straddles) = cell_integral(pdf, origin, cell, CELL_QUADRATURE);
-                if straddles {
+        for iy in 0..ry {
+            for ix in 0..rx {
+                let (mut mass, straddles) = coarse[iy * rx + ix];
+                // A cell whose neighbours disagree with it about being in the support may hold
+                // a sliver of the support's edge that the coarse points missed.
+                let inside = mass > 0.0;
+                let neighbour_differs = (iy.saturating_sub(1)..(iy + 2).min(ry))
+                    .flat_map(|jy| (ix.saturating_sub(1)..(ix + 2).min(rx)).map(move |jx| (jx, jy)))
+                    .any(|(jx, jy)| (coarse[jy * rx + jx].0 > 0.0) != inside);
+                if straddles || neighbour_differs {
                     // The midpoint rule is first-order across a discontinuity: refine there.
-                    mass = cell_integral(pdf, origin, cell, EDGE_QUADRATURE).0;
+                    mass = cell_integral(pdf, origin(ix, iy), cell, EDGE_QUADRATURE).0;
                 }
                 integral += mass;
-                expected[iy * self.res[0] + ix] = mass * self.samples as f64;
+                expected[iy * rx + ix] = mass * self.samples as f64;
             }
         }
         (expected, integral)

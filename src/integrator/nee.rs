@@ -1,0 +1,102 @@
+//! Next-event estimation and multiple importance sampling, shared by every integrator that
+//! samples lights (Veach 1997 §9.2; pbrt-v4 §13.4; Tungsten's `TraceBase`).
+//!
+//! At a shading point the direct light is estimated with one light sample (a light chosen by
+//! power, a point on it by area or by solid angle) and, for MIS, weighted by the power
+//! heuristic against the density with which BSDF sampling would have found the same point;
+//! [`emission_weight`] is the matching weight for a BSDF-sampled ray that hits a light.
+
+use glam::{Vec2, Vec3};
+
+use crate::accel::{Accel, Ray};
+use crate::geometry::{offset_origin, SurfaceInteraction};
+use crate::light::{Light, LightSampling};
+use crate::material::{Bsdf, Frame};
+use crate::sampling::power_heuristic;
+use crate::scene::Scene;
+
+/// The shading point as the estimators see it.
+#[derive(Clone, Copy, Debug)]
+pub struct ShadingPoint {
+    pub p: Vec3,
+    /// Geometric normal, on the side the path arrived from.
+    pub ng: Vec3,
+    /// The shading frame (its `n` is the shading normal on the arrival side).
+    pub frame: Frame,
+    /// Direction towards the previous vertex, local to `frame`.
+    pub wo_local: Vec3,
+    pub time: f32,
+}
+
+/// The light strategy that MIS pairs with BSDF sampling.
+pub const MIS_LIGHT_STRATEGY: LightSampling = LightSampling::SolidAngle;
+
+/// Direct light at `sp` from one light sample, with the MIS weight when `strategy` is `Mis`.
+/// Uses `u_light` to choose the light (and, remapped, the triangle) and `u_pos` for the point.
+#[inline]
+pub fn sample_direct<A: Accel + ?Sized>(
+    scene: &Scene,
+    accel: &A,
+    bsdf: &Bsdf,
+    sp: &ShadingPoint,
+    strategy: LightSampling,
+    u_light: f32,
+    u_pos: Vec2,
+) -> Vec3 {
+    let light_strategy = match strategy {
+        LightSampling::Bsdf => return Vec3::ZERO,
+        LightSampling::Mis => MIS_LIGHT_STRATEGY,
+        s => s,
+    };
+    let Some((index, p_light, u_tri)) = scene.lights.choose(u_light) else { return Vec3::ZERO };
+    let Light::Area(light) = &scene.lights.lights[index];
+    let Some(ls) = light.sample(&scene.geometry, sp.p, sp.time, light_strategy, u_tri, u_pos) else {
+        return Vec3::ZERO;
+    };
+    let wi = (ls.p - sp.p).normalize();
+    if wi.dot(sp.ng) <= 0.0 {
+        return Vec3::ZERO;
+    }
+    let wi_local = sp.frame.to_local(wi);
+    let f = bsdf.eval(sp.wo_local, wi_local);
+    let cos = wi_local.z.abs();
+    if f == Vec3::ZERO || cos == 0.0 {
+        return Vec3::ZERO;
+    }
+    let origin = offset_origin(sp.p, sp.ng, wi);
+    let shadow = Ray { o: origin, d: ls.p - origin, t_min: 0.0, t_max: 1.0 - 1e-4, time: sp.time };
+    if accel.occluded(&shadow) {
+        return Vec3::ZERO;
+    }
+    let pdf_light = ls.pdf * p_light;
+    let weight = if strategy == LightSampling::Mis {
+        power_heuristic(1, pdf_light, 1, bsdf.pdf(sp.wo_local, wi_local))
+    } else {
+        1.0
+    };
+    f * ls.radiance * (cos * weight / pdf_light)
+}
+
+/// The weight of emission found at `hit` by a BSDF-sampled ray from `prev` (sampled with
+/// solid-angle density `bsdf_pdf`): 1 unless MIS is on, or 0 when next-event estimation alone
+/// accounts for lights.
+#[inline]
+pub fn emission_weight(
+    scene: &Scene,
+    strategy: LightSampling,
+    prev: Vec3,
+    bsdf_pdf: f32,
+    hit: &SurfaceInteraction,
+) -> f32 {
+    match strategy {
+        LightSampling::Bsdf => 1.0,
+        LightSampling::Area | LightSampling::SolidAngle => 0.0,
+        LightSampling::Mis => {
+            let Some(index) = scene.lights.light_of(hit.object) else { return 1.0 };
+            let Light::Area(light) = &scene.lights.lights[index];
+            let pdf_light = scene.lights.probabilities[index]
+                * light.pdf(&scene.geometry, prev, hit.time, MIS_LIGHT_STRATEGY, hit.prim, hit.p);
+            power_heuristic(1, bsdf_pdf, 1, pdf_light)
+        }
+    }
+}

@@ -1,0 +1,296 @@
+//! Light transport: direct lighting against closed forms for every estimator, light-sampling
+//! densities against χ², and agreement of all estimators on the Cornell box.
+
+use std::path::Path;
+use std::sync::atomic::AtomicU64;
+
+use glam::{DVec3, UVec2, Vec2, Vec3};
+use strata::accel::{self, Backend, Ray};
+use strata::film::Film;
+use strata::integrator::{AmbientOcclusion, Integrator, PathTracer};
+use strata::light::{Light, LightSampling};
+use strata::render::{render, RenderOptions};
+use strata::sampling::{Estimator, Sampler, SamplerConfig, SamplerType};
+use strata::scene::{self, Scene};
+use strata::stats::{sidak_alpha, ChiSquareTest, Domain};
+
+use crate::util;
+
+const STRATEGIES: [LightSampling; 4] =
+    [LightSampling::Area, LightSampling::SolidAngle, LightSampling::Bsdf, LightSampling::Mis];
+
+/// Irradiance at `x` (normal `n`) from a polygon of uniform radiance `l` (Lambert 1760; the
+/// form in Arvo 1995, "Applications of irradiance tensors"): E = (L/2) Σ Θᵢ (Γᵢ · n).
+fn polygon_irradiance(x: DVec3, n: DVec3, polygon: &[DVec3], l: f64) -> f64 {
+    let mut sum = 0.0;
+    for i in 0..polygon.len() {
+        let a = (polygon[i] - x).normalize();
+        let b = (polygon[(i + 1) % polygon.len()] - x).normalize();
+        let theta = a.dot(b).clamp(-1.0, 1.0).acos();
+        sum += theta * a.cross(b).normalize().dot(n);
+    }
+    0.5 * l * sum.abs()
+}
+
+/// A white floor (y = 0) under a one-sided square light of half-size `a` at height `h`
+/// facing down, radiance 1.
+fn floor_and_light(a: f32, h: f32) -> (Scene, Vec<DVec3>) {
+    let text = format!(
+        r#"
+        [camera]
+        from = [0, 5, 5]
+        to = [0, 0, 0]
+        fov = 40
+        [render]
+        integrator = "direct"
+        [materials.white]
+        albedo = [1, 1, 1]
+        [materials.light]
+        albedo = [0, 0, 0]
+        emission = [1, 1, 1]
+        [[shapes]]
+        type = "quad"
+        material = "white"
+        vertices = [[-20, 0, 20], [20, 0, 20], [20, 0, -20], [-20, 0, -20]]
+        [[shapes]]
+        type = "quad"
+        material = "light"
+        vertices = [[-{a}, {h}, -{a}], [{a}, {h}, -{a}], [{a}, {h}, {a}], [-{a}, {h}, {a}]]
+        "#
+    );
+    let scene = scene::parse(&text, Path::new("direct.toml"), Path::new(".")).unwrap();
+    let (a, h) = (a as f64, h as f64);
+    let polygon =
+        vec![DVec3::new(-a, h, -a), DVec3::new(a, h, -a), DVec3::new(a, h, a), DVec3::new(-a, h, a)];
+    (scene, polygon)
+}
+
+/// Mean and variance of one-sample estimates of the radiance leaving the floor at `x` upwards.
+fn estimate_at(scene: &Scene, integrator: &Integrator, x: Vec3, n: u32, seed: u64) -> Estimator<f64> {
+    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
+    let mut sampler = SamplerConfig::new(SamplerType::Independent, n, seed).build();
+    let mut est = Estimator::<f64>::new();
+    // Look down at x from just above it, slightly tilted so the ray misses the light.
+    let o = x + Vec3::new(0.0, 0.05, 0.01);
+    let ray = Ray::new(o, (x - o).normalize(), 0.0);
+    for i in 0..n {
+        sampler.start_pixel_sample(UVec2::ZERO, i);
+        est.add(integrator.li(ray, scene, accel.as_ref(), &mut sampler).radiance.x as f64);
+    }
+    est
+}
+
+#[test]
+fn direct_lighting_matches_lamberts_polygon_formula_for_every_estimator() {
+    let (scene, polygon) = floor_and_light(0.5, 1.0);
+    for x in [Vec3::ZERO, Vec3::new(0.8, 0.0, 0.3), Vec3::new(2.5, 0.0, -1.0)] {
+        // Radiance of a white Lambertian floor: E/π.
+        let truth = polygon_irradiance(x.as_dvec3(), DVec3::Y, &polygon, 1.0) / std::f64::consts::PI;
+        for strategy in STRATEGIES {
+            let integrator = Integrator::Path(PathTracer { light_sampling: strategy, ..PathTracer::new(2) });
+            let est = estimate_at(&scene, &integrator, x, 40_000, 3);
+            let z = (est.mean() - truth) / est.std_error();
+            eprintln!(
+                "x {x}: {:<11} {:.5} vs {truth:.5}  (z {z:+.2}, σ {:.2e})",
+                strategy.name(),
+                est.mean(),
+                est.std_error()
+            );
+            assert!(z.abs() < 4.0, "{} at {x}: {} vs {truth} (z = {z})", strategy.name(), est.mean());
+        }
+    }
+}
+
+#[test]
+fn solid_angle_sampling_beats_area_sampling_near_a_large_light() {
+    let (scene, _) = floor_and_light(2.0, 0.3);
+    let var = |strategy| {
+        let integrator = Integrator::Path(PathTracer { light_sampling: strategy, ..PathTracer::new(2) });
+        estimate_at(&scene, &integrator, Vec3::ZERO, 20_000, 5).variance()
+    };
+    let (area, solid) = (var(LightSampling::Area), var(LightSampling::SolidAngle));
+    eprintln!(
+        "variance near a large light: area {area:.3e}, solid angle {solid:.3e} (ratio {:.1})",
+        area / solid
+    );
+    assert!(solid * 10.0 < area, "solid-angle sampling should be far better here: {solid} vs {area}");
+}
+
+#[test]
+fn ambient_occlusion_under_a_square_is_one_minus_its_projected_solid_angle() {
+    let (scene, polygon) = floor_and_light(0.5, 0.5);
+    let ao = Integrator::Ao(AmbientOcclusion { max_distance: f32::INFINITY });
+    for x in [Vec3::ZERO, Vec3::new(0.6, 0.0, 0.0)] {
+        // The open fraction is 1 − (1/π)·(projected solid angle) = 1 − E/π for L = 1.
+        let truth = 1.0 - polygon_irradiance(x.as_dvec3(), DVec3::Y, &polygon, 1.0) / std::f64::consts::PI;
+        let est = estimate_at(&scene, &ao, x, 40_000, 8);
+        let z = (est.mean() - truth) / est.std_error();
+        eprintln!("ao at {x}: {:.5} vs {truth:.5} (z {z:+.2})", est.mean());
+        assert!(z.abs() < 4.0, "ao at {x}: {} vs {truth}", est.mean());
+    }
+    // A short reach sees nothing at height 0.5.
+    let short = Integrator::Ao(AmbientOcclusion { max_distance: 0.4 });
+    assert_eq!(estimate_at(&scene, &short, Vec3::ZERO, 1000, 9).mean(), 1.0);
+}
+
+/// χ² of a light's sampled directions from `p` against the density `AreaLight::pdf` reports.
+fn chi2_light(name: &str, vertices: &str, p: Vec3, strategy: LightSampling) {
+    let text = format!(
+        r#"
+        [camera]
+        from = [0, 0, 5]
+        to = [0, 0, 0]
+        fov = 40
+        [materials.light]
+        albedo = [0, 0, 0]
+        emission = [1, 1, 1]
+        two_sided = true
+        [[shapes]]
+        type = "quad"
+        material = "light"
+        vertices = {vertices}
+        "#
+    );
+    let scene = scene::parse(&text, Path::new("chi2.toml"), Path::new(".")).unwrap();
+    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
+    let Light::Area(light) = &scene.lights.lights[0];
+    let mut sampler = SamplerConfig::new(SamplerType::Independent, 1, 17).build();
+    let mut test = ChiSquareTest::new(Domain::Sphere, 41, 81);
+    for i in 0..400_000 {
+        sampler.start_pixel_sample(UVec2::ZERO, i);
+        let (u_tri, u) = (sampler.next_1d(), sampler.next_2d());
+        match light.sample(&scene.geometry, p, 0.0, strategy, u_tri, u) {
+            Some(s) => test.add_direction((s.p - p).normalize().as_dvec3()),
+            None => test.add_failure(),
+        }
+    }
+    let pdf = |d: DVec3| {
+        let ray = Ray::new(p, d.as_vec3(), 0.0);
+        accel
+            .intersect(&ray)
+            .map(|h| light.pdf(&scene.geometry, p, 0.0, strategy, h.prim_id, ray.at(h.t)) as f64)
+            .unwrap_or(0.0)
+    };
+    let outcome = test.run_spherical(pdf, sidak_alpha(0.01, 6));
+    eprintln!("{name}: {outcome}");
+    assert!(outcome.passed(), "{name}: {outcome}");
+    assert!((outcome.pdf_integral - 1.0).abs() < 0.01, "{name}: pdf integrates to {}", outcome.pdf_integral);
+}
+
+/// A 1 × 0.7 rectangle at y = 1, turned 30° about y (edges parallel to the χ² binning's
+/// z axis would put the support's edge along a bin boundary).
+const RECTANGLE: &str =
+    "[[-0.2580, 1, -0.5031], [0.6080, 1, -0.0031], [0.2580, 1, 0.6031], [-0.6080, 1, 0.1031]]";
+const PARALLELOGRAM: &str = "[[-0.5, 1, -0.3], [0.5, 1.2, -0.3], [0.9, 1.4, 0.4], [-0.1, 1.2, 0.4]]";
+
+#[test]
+fn chi2_rectangle_light_solid_angle() {
+    chi2_light("rectangle, solid angle", RECTANGLE, Vec3::new(0.2, 0.0, 0.1), LightSampling::SolidAngle);
+}
+
+#[test]
+fn chi2_rectangle_light_area() {
+    chi2_light("rectangle, area", RECTANGLE, Vec3::new(0.2, 0.0, 0.1), LightSampling::Area);
+}
+
+#[test]
+fn chi2_parallelogram_light_spherical_triangles() {
+    chi2_light(
+        "parallelogram, solid angle",
+        PARALLELOGRAM,
+        Vec3::new(-0.3, 0.2, 0.0),
+        LightSampling::SolidAngle,
+    );
+}
+
+#[test]
+fn chi2_parallelogram_light_area() {
+    chi2_light("parallelogram, area", PARALLELOGRAM, Vec3::new(-0.3, 0.2, 0.0), LightSampling::Area);
+}
+
+fn render_with(scene: &Scene, strategy: LightSampling, spp: u32) -> Film {
+    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
+    let mut s = scene.clone();
+    s.light_sampling = strategy;
+    let integrator = Integrator::for_scene(&s);
+    let options = RenderOptions { spp, seed: 21, sampler: SamplerType::Independent };
+    render(&s, accel.as_ref(), &integrator, &options, &AtomicU64::new(0)).0
+}
+
+/// Means and variances of the means over `k × k` pixel blocks, summed over channels.
+fn blocks(film: &Film, k: u32) -> Vec<(f64, f64)> {
+    let (bw, bh) = (film.width / k, film.height / k);
+    let mut out = vec![(0.0, 0.0); (bw * bh) as usize];
+    let n = (k * k) as f64;
+    for y in 0..bh * k {
+        for x in 0..bw * k {
+            let p = film.pixel(x, y);
+            let b = &mut out[((y / k) * bw + x / k) as usize];
+            b.0 += p.mean.iter().sum::<f64>() / n;
+            b.1 += p.mean_variance().iter().sum::<f64>() / (n * n);
+        }
+    }
+    out
+}
+
+#[test]
+fn every_estimator_converges_to_the_same_cornell_box() {
+    // Each strategy alone and MIS estimate the same image: z-tests on 8×8-pixel blocks (BSDF
+    // sampling of a small light is heavy-tailed, so single pixels at low spp have unreliable
+    // variance estimates) and on the image mean.
+    let mut scene = scene::load(&util::scene_path("cornell-box")).unwrap();
+    scene.film.width = 64;
+    scene.film.height = 64;
+    scene.camera = scene.camera.resized(64, 64);
+    let reference = render_with(&scene, LightSampling::Mis, 128);
+    let ref_blocks = blocks(&reference, 8);
+    for strategy in [LightSampling::Area, LightSampling::SolidAngle, LightSampling::Bsdf] {
+        let film = render_with(&scene, strategy, 128);
+        let b = blocks(&film, 8);
+        let beyond =
+            b.iter().zip(&ref_blocks).filter(|(a, r)| (a.0 - r.0).abs() > 4.0 * (a.1 + r.1).sqrt()).count();
+        let share = beyond as f64 / b.len() as f64;
+        let mean = |v: &[(f64, f64)]| {
+            let n = v.len() as f64;
+            (v.iter().map(|x| x.0).sum::<f64>() / n, v.iter().map(|x| x.1).sum::<f64>().sqrt() / n)
+        };
+        let ((ma, sa), (mb, sb)) = (mean(&b), mean(&ref_blocks));
+        let z = (ma - mb) / (sa * sa + sb * sb).sqrt();
+        eprintln!(
+            "{}: {:.2}% of blocks beyond 4σ of MIS; means {ma:.5} vs {mb:.5} (z {z:+.2})",
+            strategy.name(),
+            100.0 * share
+        );
+        assert!(share <= 0.02, "{}: {share}", strategy.name());
+        assert!(z.abs() < 4.0, "{}: image mean {ma} vs {mb}", strategy.name());
+    }
+}
+
+#[test]
+fn light_samples_are_stratified_by_the_sampler() {
+    // Direct light at one point with 64 stratified samples beats 64 independent ones.
+    let (scene, _) = floor_and_light(1.0, 0.5);
+    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
+    let integrator =
+        Integrator::Path(PathTracer { light_sampling: LightSampling::SolidAngle, ..PathTracer::new(2) });
+    let o = Vec3::new(0.0, 0.05, 0.01);
+    let ray = Ray::new(o, (Vec3::ZERO - o).normalize(), 0.0);
+    let spread = |kind: SamplerType| {
+        let mut errors = Estimator::<f64>::new();
+        for seed in 0..200 {
+            let mut sampler = SamplerConfig::new(kind, 64, seed).build();
+            let mut est = Estimator::<f64>::new();
+            for i in 0..64 {
+                sampler.start_pixel_sample(UVec2::ZERO, i);
+                let _ = sampler.next_2d();
+                est.add(integrator.li(ray, &scene, accel.as_ref(), &mut sampler).radiance.x as f64);
+            }
+            errors.add(est.mean());
+        }
+        errors.variance()
+    };
+    let (independent, sobol) = (spread(SamplerType::Independent), spread(SamplerType::Sobol));
+    eprintln!("variance of a 64-sample estimate: independent {independent:.3e}, sobol {sobol:.3e}");
+    assert!(sobol * 4.0 < independent, "stratification did not help: {sobol} vs {independent}");
+    let _ = Vec2::ZERO;
+}
