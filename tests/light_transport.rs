@@ -153,14 +153,14 @@ fn chi2_light(name: &str, vertices: &str, p: Vec3, strategy: LightSampling) {
     );
     let scene = scene::parse(&text, Path::new("chi2.toml"), Path::new(".")).unwrap();
     let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
-    let Light::Area(light) = &scene.lights.lights[0];
+    let Light::Area(light) = &scene.lights.lights[0] else { panic!("not an area light") };
     let mut sampler = SamplerConfig::new(SamplerType::Independent, 1, 17).build();
     let mut test = ChiSquareTest::new(Domain::Sphere, 41, 81);
     for i in 0..400_000 {
         sampler.start_pixel_sample(UVec2::ZERO, i);
         let (u_tri, u) = (sampler.next_1d(), sampler.next_2d());
         match light.sample(&scene.geometry, p, 0.0, strategy, u_tri, u) {
-            Some(s) => test.add_direction((s.p - p).normalize().as_dvec3()),
+            Some(s) => test.add_direction(s.wi.as_dvec3()),
             None => test.add_failure(),
         }
     }
@@ -293,4 +293,148 @@ fn light_samples_are_stratified_by_the_sampler() {
     eprintln!("variance of a 64-sample estimate: independent {independent:.3e}, sobol {sobol:.3e}");
     assert!(sobol * 4.0 < independent, "stratification did not help: {sobol} vs {independent}");
     let _ = Vec2::ZERO;
+}
+
+/// A white floor and `lights` (TOML `[[lights]]` tables); no emissive shapes.
+fn floor_with(lights: &str) -> Scene {
+    let text = format!(
+        r#"
+        [camera]
+        from = [0, 5, 5]
+        to = [0, 0, 0]
+        fov = 40
+        [render]
+        integrator = "direct"
+        [materials.white]
+        albedo = [1, 1, 1]
+        [[shapes]]
+        type = "quad"
+        material = "white"
+        vertices = [[-20, 0, 20], [20, 0, 20], [20, 0, -20], [-20, 0, -20]]
+        {lights}
+        "#
+    );
+    scene::parse(&text, Path::new("lights.toml"), Path::new("/")).unwrap()
+}
+
+/// Asserts every estimator gives `truth` for the radiance leaving the floor at `x`: within 4σ,
+/// and within `rel` relatively when the estimator has no variance (delta lights).
+fn assert_all_strategies(scene: &Scene, x: Vec3, truth: f64, name: &str) {
+    for strategy in STRATEGIES {
+        let integrator = Integrator::Path(PathTracer { light_sampling: strategy, ..PathTracer::new(2) });
+        let est = estimate_at(scene, &integrator, x, 20_000, 31);
+        let err = (est.mean() - truth).abs();
+        eprintln!(
+            "{name} at {x}: {:<11} {:.6} vs {truth:.6} (σ {:.2e})",
+            strategy.name(),
+            est.mean(),
+            est.std_error()
+        );
+        assert!(
+            err <= 4.0 * est.std_error() + 1e-5 * truth.abs(),
+            "{name}, {}: {} vs {truth}",
+            strategy.name(),
+            est.mean()
+        );
+    }
+}
+
+#[test]
+fn point_and_spot_lights_follow_the_inverse_square_law() {
+    use std::f64::consts::PI;
+    let scene = floor_with("[[lights]]\ntype = \"point\"\nposition = [0.5, 2, 0]\nintensity = [3, 3, 3]");
+    for x in [Vec3::ZERO, Vec3::new(-1.0, 0.0, 1.0)] {
+        let d = Vec3::new(0.5, 2.0, 0.0) - x;
+        let truth = 3.0 * (d.y / d.length()) as f64 / d.length_squared() as f64 / PI;
+        assert_all_strategies(&scene, x, truth, "point");
+    }
+    let spot = floor_with(
+        "[[lights]]\ntype = \"spot\"\nposition = [0, 2, 0]\nto = [0, 0, 0]\nintensity = [3, 3, 3]\ninner_angle = 20\nouter_angle = 30",
+    );
+    assert_all_strategies(
+        &spot,
+        Vec3::new(0.3, 0.0, 0.0),
+        3.0 * (2.0 / 4.09f64.sqrt()) / 4.09 / PI,
+        "spot inside",
+    );
+    assert_all_strategies(&spot, Vec3::new(1.5, 0.0, 0.0), 0.0, "spot outside");
+}
+
+#[test]
+fn directional_and_sun_lights_give_their_irradiance() {
+    use std::f64::consts::PI;
+    let tilt = 30f32.to_radians();
+    let dir = format!("[{}, {}, 0]", tilt.sin(), -tilt.cos());
+    let directional =
+        floor_with(&format!("[[lights]]\ntype = \"directional\"\ndirection = {dir}\nirradiance = [2, 2, 2]"));
+    assert_all_strategies(&directional, Vec3::ZERO, 2.0 * (tilt.cos() as f64) / PI, "directional");
+    // A sun straight overhead: its irradiance at normal incidence is the given one.
+    let sun =
+        floor_with("[[lights]]\ntype = \"sun\"\ndirection = [0, -1, 0]\nirradiance = [2, 2, 2]\nangle = 20");
+    assert_all_strategies(&sun, Vec3::ZERO, 2.0 / PI, "sun");
+}
+
+#[test]
+fn constant_environment_lights_the_floor_with_pi_l() {
+    // E = π L over the open hemisphere, so a white floor reflects exactly L.
+    let scene = floor_with("[[lights]]\ntype = \"environment\"\nradiance = [0.7, 0.7, 0.7]");
+    assert_all_strategies(&scene, Vec3::ZERO, 0.7, "constant environment");
+}
+
+/// A small lat-long map with structure: a bright band, a hot spot, and a dark half.
+fn test_sky() -> strata::image_io::Image {
+    let (w, h) = (24u32, 12u32);
+    let mut img = strata::image_io::Image::rgb(w, h);
+    for y in 0..h {
+        for x in 0..w {
+            let mut v = if y < h / 2 { 1.0 + 0.5 * (x as f32 / w as f32) } else { 0.05 };
+            if (x, y) == (5, 3) {
+                v = 40.0;
+            }
+            let i = ((y * w + x) * 3) as usize;
+            img.pixels[i..i + 3].copy_from_slice(&[v, v, v]);
+        }
+    }
+    img
+}
+
+#[test]
+fn environment_map_sampling_matches_its_pdf_and_its_irradiance() {
+    use strata::light::environment::uv_to_direction;
+    use strata::light::EnvironmentLight;
+    let sky = test_sky();
+    let env = EnvironmentLight::from_image(&sky, Vec3::ONE).unwrap();
+    // χ² of the sampled directions against the density.
+    let mut sampler = SamplerConfig::new(SamplerType::Independent, 1, 41).build();
+    let mut test = ChiSquareTest::new(Domain::Sphere, 41, 81);
+    for i in 0..400_000 {
+        sampler.start_pixel_sample(UVec2::ZERO, i);
+        match env.sample(sampler.next_2d()) {
+            Some(s) => test.add_direction(s.wi.as_dvec3()),
+            None => test.add_failure(),
+        }
+    }
+    let outcome = test.run_spherical(|d| env.pdf(d.as_vec3()) as f64, sidak_alpha(0.01, 6));
+    eprintln!("environment map: {outcome}");
+    assert!(outcome.passed(), "{outcome}");
+    // Irradiance on an upward floor by quadrature over the texels (each constant).
+    let (w, h) = (sky.width as usize, sky.height as usize);
+    let k = 32;
+    let mut irradiance = 0.0f64;
+    for ty in 0..h * k {
+        for tx in 0..w * k {
+            let uv = Vec2::new((tx as f32 + 0.5) / (w * k) as f32, (ty as f32 + 0.5) / (h * k) as f32);
+            let d = uv_to_direction(uv);
+            let sin = (std::f32::consts::PI * uv.y).sin() as f64;
+            let domega = 2.0 * std::f64::consts::PI * std::f64::consts::PI * sin / ((w * k * h * k) as f64);
+            irradiance += env.emitted(d).x as f64 * (d.y.max(0.0) as f64) * domega;
+        }
+    }
+    let dir = std::env::temp_dir().join(format!("strata-sky-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("sky.exr");
+    strata::image_io::write_image(&file, &sky).unwrap();
+    let scene = floor_with(&format!("[[lights]]\ntype = \"environment\"\nfile = \"{}\"", file.display()));
+    assert_all_strategies(&scene, Vec3::ZERO, irradiance / std::f64::consts::PI, "environment map");
+    std::fs::remove_dir_all(&dir).unwrap();
 }

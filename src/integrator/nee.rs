@@ -43,17 +43,17 @@ pub fn sample_direct<A: Accel + ?Sized>(
     u_light: f32,
     u_pos: Vec2,
 ) -> Vec3 {
-    let light_strategy = match strategy {
-        LightSampling::Bsdf => return Vec3::ZERO,
-        LightSampling::Mis => MIS_LIGHT_STRATEGY,
-        s => s,
-    };
+    let light_strategy = if strategy == LightSampling::Mis { MIS_LIGHT_STRATEGY } else { strategy };
     let Some((index, p_light, u_tri)) = scene.lights.choose(u_light) else { return Vec3::ZERO };
-    let Light::Area(light) = &scene.lights.lights[index];
+    let light = &scene.lights.lights[index];
     let Some(ls) = light.sample(&scene.geometry, sp.p, sp.time, light_strategy, u_tri, u_pos) else {
         return Vec3::ZERO;
     };
-    let wi = (ls.p - sp.p).normalize();
+    // With BSDF sampling alone, only delta lights (which no ray can hit) are sampled here.
+    if strategy == LightSampling::Bsdf && !ls.delta {
+        return Vec3::ZERO;
+    }
+    let wi = ls.wi;
     if wi.dot(sp.ng) <= 0.0 {
         return Vec3::ZERO;
     }
@@ -64,12 +64,16 @@ pub fn sample_direct<A: Accel + ?Sized>(
         return Vec3::ZERO;
     }
     let origin = offset_origin(sp.p, sp.ng, wi);
-    let shadow = Ray { o: origin, d: ls.p - origin, t_min: 0.0, t_max: 1.0 - 1e-4, time: sp.time };
+    let shadow = if ls.dist.is_finite() {
+        Ray { o: origin, d: sp.p + wi * ls.dist - origin, t_min: 0.0, t_max: 1.0 - 1e-4, time: sp.time }
+    } else {
+        Ray::new(origin, wi, sp.time)
+    };
     if accel.occluded(&shadow) {
         return Vec3::ZERO;
     }
     let pdf_light = ls.pdf * p_light;
-    let weight = if strategy == LightSampling::Mis {
+    let weight = if strategy == LightSampling::Mis && !ls.delta {
         power_heuristic(1, pdf_light, 1, bsdf.pdf(sp.wo_local, wi_local))
     } else {
         1.0
@@ -93,10 +97,33 @@ pub fn emission_weight(
         LightSampling::Area | LightSampling::SolidAngle => 0.0,
         LightSampling::Mis => {
             let Some(index) = scene.lights.light_of(hit.object) else { return 1.0 };
-            let Light::Area(light) = &scene.lights.lights[index];
+            let Light::Area(light) = &scene.lights.lights[index] else { return 1.0 };
             let pdf_light = scene.lights.probabilities[index]
                 * light.pdf(&scene.geometry, prev, hit.time, MIS_LIGHT_STRATEGY, hit.prim, hit.p);
             power_heuristic(1, bsdf_pdf, 1, pdf_light)
         }
     }
+}
+
+/// Radiance from the lights at infinity along the escaped direction `w`, weighted for the
+/// strategy: in full on camera rays (`bsdf_pdf = None`) and with BSDF sampling alone, by the
+/// power heuristic with MIS, not at all when next-event estimation alone accounts for lights.
+#[inline]
+pub fn escaped_radiance(scene: &Scene, strategy: LightSampling, w: Vec3, bsdf_pdf: Option<f32>) -> Vec3 {
+    let mut sum = Vec3::ZERO;
+    for &index in &scene.lights.infinite {
+        let (le, pdf) = scene.lights.lights[index].infinite_emission(w);
+        if le == Vec3::ZERO {
+            continue;
+        }
+        let weight = match (bsdf_pdf, strategy) {
+            (None, _) | (_, LightSampling::Bsdf) => 1.0,
+            (Some(_), LightSampling::Area | LightSampling::SolidAngle) => 0.0,
+            (Some(b), LightSampling::Mis) => {
+                power_heuristic(1, b, 1, scene.lights.probabilities[index] * pdf)
+            }
+        };
+        sum += le * weight;
+    }
+    sum
 }

@@ -12,7 +12,7 @@
 
 use glam::Vec3;
 
-use super::nee::{emission_weight, sample_direct, ShadingPoint};
+use super::nee::{emission_weight, escaped_radiance, sample_direct, ShadingPoint};
 use super::PathSample;
 use crate::accel::{Accel, Ray};
 use crate::geometry::offset_origin;
@@ -53,7 +53,12 @@ impl PathTracer {
         let mut segment = 1;
         // The previous vertex and the density its BSDF sample had (for MIS on emission).
         let mut prev = (ray.o, 0.0f32);
-        while let Some(hit) = accel.intersect(&ray) {
+        loop {
+            let Some(hit) = accel.intersect(&ray) else {
+                let bsdf_pdf = (segment > 1).then_some(prev.1);
+                radiance += throughput * escaped_radiance(scene, strategy, ray.d.normalize(), bsdf_pdf);
+                break;
+            };
             let si = scene.geometry.interaction(&ray, &hit);
             let material = scene.material(hit.geom_id);
             let wo = -ray.d.normalize();

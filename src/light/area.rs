@@ -211,7 +211,8 @@ impl AreaLight {
         if !(pdf > 0.0 && pdf.is_finite()) {
             return None;
         }
-        Some(LightSample { p: q, n, radiance: self.radiance, pdf })
+        let dist = dist2.sqrt();
+        Some(LightSample { wi: to_light / dist, dist, radiance: self.radiance, pdf, delta: false })
     }
 
     /// The solid-angle density at `p` with which `strategy` would have sampled the point `q`

@@ -1,34 +1,93 @@
 //! Lights and light selection (pbrt-v4 ch. 12). The closed set of light types is an enum;
 //! [`LightSet`] picks one light per shading point with probability proportional to power.
+//!
+//! | light | domain of its integral | sampling |
+//! |---|---|---|
+//! | [`AreaLight`] (emissive quads, boxes, spheres, meshes) | surface area | by area, or by solid angle (spherical rectangle / triangles) |
+//! | [`PointLight`] (point, spot) | a point (delta) | deterministic |
+//! | [`DistantLight`] (delta directional, or a sun of angular extent) | a direction, or a cone of directions | deterministic, or uniform in the cone |
+//! | [`EnvironmentLight`] (constant or HDR lat-long) | the sphere of directions | uniform, or by the image's 2D distribution |
 
 pub mod area;
+pub mod directional;
+pub mod environment;
+pub mod point;
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 pub use area::{AreaLight, LightSampling};
+pub use directional::DistantLight;
+pub use environment::EnvironmentLight;
+pub use point::{PointLight, SpotCone};
 
-/// A light sample seen from a reference point: the point on the light, its normal, the
-/// radiance it sends towards the reference point, and the pdf of the sample in solid angle
-/// at the reference point (including the light-selection probability).
+use crate::geometry::Geometry;
+
+/// A light sample seen from a reference point: the direction to the light, the distance to the
+/// sampled point (∞ for lights at infinity), the radiance arriving along it, and the pdf in
+/// solid angle (without the light-selection probability). For delta lights `pdf` is 1 and
+/// `radiance` is the arriving irradiance-carrying term (e.g. `I/d²`).
 #[derive(Clone, Copy, Debug)]
 pub struct LightSample {
-    pub p: Vec3,
-    pub n: Vec3,
+    pub wi: Vec3,
+    pub dist: f32,
     pub radiance: Vec3,
     pub pdf: f32,
+    pub delta: bool,
 }
 
 /// The closed set of lights.
 #[derive(Clone, Debug)]
 pub enum Light {
     Area(AreaLight),
+    Point(PointLight),
+    Distant(DistantLight),
+    Environment(EnvironmentLight),
 }
 
 impl Light {
-    /// Total emitted power (a luminance-like scalar, for light selection).
-    pub fn power(&self) -> f32 {
+    /// Emitted power (a luminance-like scalar, for light selection); lights at infinity use
+    /// the scene's bounding radius.
+    pub fn power(&self, scene_radius: f32) -> f32 {
         match self {
             Light::Area(a) => a.power(),
+            Light::Point(p) => p.power(),
+            Light::Distant(d) => d.power(scene_radius),
+            Light::Environment(e) => e.power(scene_radius),
+        }
+    }
+
+    /// Whether the light is at infinity (found by rays that escape the scene).
+    pub fn is_infinite(&self) -> bool {
+        matches!(self, Light::Distant(_) | Light::Environment(_))
+    }
+
+    /// Samples the light from `p` at `time` (`strategy` matters for area lights only).
+    #[inline]
+    pub fn sample(
+        &self,
+        geometry: &Geometry,
+        p: Vec3,
+        time: f32,
+        strategy: LightSampling,
+        u_tri: f32,
+        u: Vec2,
+    ) -> Option<LightSample> {
+        match self {
+            Light::Area(a) => a.sample(geometry, p, time, strategy, u_tri, u),
+            Light::Point(l) => l.sample(p),
+            Light::Distant(d) => d.sample(u),
+            Light::Environment(e) => e.sample(u),
+        }
+    }
+
+    /// For a light at infinity: the radiance arriving along `w` and the solid-angle density of
+    /// sampling `w`.
+    #[inline]
+    pub fn infinite_emission(&self, w: Vec3) -> (Vec3, f32) {
+        match self {
+            Light::Distant(d) => (d.emitted(w), d.pdf(w)),
+            Light::Environment(e) => (e.emitted(w), e.pdf(w)),
+            _ => (Vec3::ZERO, 0.0),
         }
     }
 }
@@ -42,22 +101,32 @@ pub struct LightSet {
     cdf: Vec<f32>,
     /// The light index of each emissive object (by object index).
     of_object: Vec<Option<u32>>,
+    /// Indices of the lights at infinity.
+    pub infinite: Vec<usize>,
 }
 
 impl LightSet {
     /// Lights chosen with probability proportional to their power; `objects` is the scene's
-    /// object count (for [`LightSet::light_of`]).
-    pub fn new(lights: Vec<Light>, objects: usize) -> LightSet {
+    /// object count (for [`LightSet::light_of`]), `scene_radius` sizes lights at infinity.
+    pub fn new(lights: Vec<Light>, objects: usize, scene_radius: f32) -> LightSet {
+        LightSet::with_selection(lights, objects, scene_radius, true)
+    }
+
+    /// As [`LightSet::new`], choosing by power or (`by_power = false`) uniformly.
+    pub fn with_selection(lights: Vec<Light>, objects: usize, scene_radius: f32, by_power: bool) -> LightSet {
         let mut of_object = vec![None; objects];
         for (i, l) in lights.iter().enumerate() {
-            let Light::Area(a) = l;
-            if let Some(slot) = of_object.get_mut(a.object as usize) {
-                *slot = Some(i as u32);
+            if let Light::Area(a) = l {
+                if let Some(slot) = of_object.get_mut(a.object as usize) {
+                    *slot = Some(i as u32);
+                }
             }
         }
-        let powers: Vec<f32> = lights.iter().map(|l| l.power().max(0.0)).collect();
+        let infinite = lights.iter().enumerate().filter(|(_, l)| l.is_infinite()).map(|(i, _)| i).collect();
+        let powers: Vec<f32> =
+            lights.iter().map(|l| if by_power { l.power(scene_radius).max(0.0) } else { 1.0 }).collect();
         let total: f32 = powers.iter().sum();
-        let probabilities: Vec<f32> = if total > 0.0 {
+        let probabilities: Vec<f32> = if total > 0.0 && total.is_finite() {
             powers.iter().map(|p| p / total).collect()
         } else {
             vec![1.0 / lights.len().max(1) as f32; lights.len()]
@@ -73,7 +142,7 @@ impl LightSet {
         if let Some(last) = cdf.last_mut() {
             *last = 1.0;
         }
-        LightSet { lights, probabilities, cdf, of_object }
+        LightSet { lights, probabilities, cdf, of_object, infinite }
     }
 
     /// The light that `object` is, if it emits.

@@ -69,6 +69,46 @@ pub struct SceneFile {
     pub materials: BTreeMap<String, MaterialSpec>,
     #[serde(default)]
     pub shapes: Vec<ShapeSpec>,
+    /// Lights that are not shapes: point, spot, directional, sun, environment.
+    #[serde(default)]
+    pub lights: Vec<LightSpec>,
+}
+
+/// One non-shape light; `type` selects the kind and its keys.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LightSpec {
+    #[serde(rename = "type")]
+    pub kind: LightKind,
+    /// point, spot: where the light is.
+    pub position: Option<V3>,
+    /// point, spot: radiant intensity (W/sr per channel).
+    pub intensity: Option<V3>,
+    /// spot: the point it aims at.
+    pub to: Option<V3>,
+    /// spot: the full-intensity half-angle and the half-angle where it reaches zero, degrees.
+    pub inner_angle: Option<Finite>,
+    pub outer_angle: Option<Finite>,
+    /// directional, sun: the direction the light travels in.
+    pub direction: Option<V3>,
+    /// directional, sun: irradiance at normal incidence.
+    pub irradiance: Option<V3>,
+    /// sun: apparent diameter, degrees (the Sun's is about 0.53).
+    pub angle: Option<Finite>,
+    /// environment: constant radiance, or the scale of `file`'s radiance.
+    pub radiance: Option<V3>,
+    /// environment: a lat-long HDR image (EXR, HDR, ...), relative to the scene file.
+    pub file: Option<String>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LightKind {
+    Point,
+    Spot,
+    Directional,
+    Sun,
+    Environment,
 }
 
 #[derive(Debug, Deserialize)]
@@ -142,6 +182,13 @@ pub struct RenderSpec {
     pub light_sampling: String,
     /// Ambient occlusion's reach (default: unlimited).
     pub ao_distance: Option<Finite>,
+    /// How a light is chosen per shading point: "power" (default) or "uniform".
+    #[serde(default = "default_light_selection")]
+    pub light_selection: String,
+}
+
+fn default_light_selection() -> String {
+    "power".into()
 }
 
 impl Default for RenderSpec {
@@ -152,6 +199,7 @@ impl Default for RenderSpec {
             integrator: default_integrator(),
             light_sampling: default_light_sampling(),
             ao_distance: None,
+            light_selection: default_light_selection(),
         }
     }
 }

@@ -16,10 +16,14 @@ use crate::geometry::{
     Geometry, InstanceMotion, Object, Placement, QuatDecomposition, TimeRange, TriangleMesh,
 };
 use crate::integrator::IntegratorType;
-use crate::light::{AreaLight, Light, LightSampling, LightSet};
+use crate::light::{
+    AreaLight, DistantLight, EnvironmentLight, Light, LightSampling, LightSet, PointLight, SpotCone,
+};
 use crate::material::{Bsdf, Diffuse, Material};
 use crate::sampling::SamplerType;
-use format::{Interpolation, ScaleSpec, SceneFile, ShapeKind, ShapeSpec, TransformSpec};
+use format::{
+    Interpolation, LightKind, LightSpec, ScaleSpec, SceneFile, ShapeKind, ShapeSpec, TransformSpec,
+};
 
 /// Errors loading a scene, each naming where the problem is.
 #[derive(Debug, Error)]
@@ -30,7 +34,7 @@ pub enum SceneError {
     Syntax { path: PathBuf, line: usize, column: usize, message: String },
     #[error("{path}: {key}: {message}")]
     Invalid { path: PathBuf, key: String, message: String },
-    #[error("{path}: {key}: cannot load mesh {file}: {message}")]
+    #[error("{path}: {key}: cannot load {file}: {message}")]
     Mesh { path: PathBuf, key: String, file: PathBuf, message: String },
 }
 
@@ -216,7 +220,17 @@ impl Builder<'_> {
             object_names.push(shape.name.clone().unwrap_or(key));
         }
 
-        // Lights: every emissive object.
+        // Lights: every emissive object, then the others.
+        let by_power = match file.render.light_selection.as_str() {
+            "power" => true,
+            "uniform" => false,
+            other => {
+                return Err(self.invalid(
+                    "render.light_selection",
+                    format!("unknown selection '{other}' (known: power, uniform)"),
+                ))
+            }
+        };
         let object_count = object_materials.len();
         let mut lights = Vec::new();
         for (o, &m) in object_materials.iter().enumerate() {
@@ -228,13 +242,18 @@ impl Builder<'_> {
             }
         }
 
+        for (i, spec) in file.lights.iter().enumerate() {
+            lights.push(self.light(spec, &format!("lights[{i}]"))?);
+        }
+
+        let radius = scene_radius(&geometry);
         Ok(Scene {
             path: self.path.into(),
             geometry,
             materials,
             object_materials,
             object_names,
-            lights: LightSet::new(lights, object_count),
+            lights: LightSet::with_selection(lights, object_count, radius, by_power),
             camera,
             film: FilmSettings { width, height, spp: file.film.spp, seed: file.film.seed, sampler },
             max_depth: file.render.max_depth,
@@ -412,6 +431,103 @@ impl Builder<'_> {
         Ok((mesh, placement, time_range))
     }
 
+    /// One non-shape light.
+    fn light(&self, s: &LightSpec, key: &str) -> Result<Light, SceneError> {
+        let need = |v: Option<format::V3>, name: &str| {
+            v.map(|v| v.0).ok_or_else(|| self.invalid(format!("{key}.{name}"), "required for this light"))
+        };
+        let colour = |v: Vec3, name: &str| {
+            if v.min_element() < 0.0 {
+                Err(self.invalid(format!("{key}.{name}"), "must not be negative"))
+            } else {
+                Ok(v)
+            }
+        };
+        let direction = |v: Vec3, name: &str| {
+            v.try_normalize().ok_or_else(|| self.invalid(format!("{key}.{name}"), "must not be zero"))
+        };
+        let allowed: &[&str] = match s.kind {
+            LightKind::Point => &["position", "intensity"],
+            LightKind::Spot => &["position", "intensity", "to", "inner_angle", "outer_angle"],
+            LightKind::Directional => &["direction", "irradiance"],
+            LightKind::Sun => &["direction", "irradiance", "angle"],
+            LightKind::Environment => &["radiance", "file"],
+        };
+        let given = [
+            ("position", s.position.is_some()),
+            ("intensity", s.intensity.is_some()),
+            ("to", s.to.is_some()),
+            ("inner_angle", s.inner_angle.is_some()),
+            ("outer_angle", s.outer_angle.is_some()),
+            ("direction", s.direction.is_some()),
+            ("irradiance", s.irradiance.is_some()),
+            ("angle", s.angle.is_some()),
+            ("radiance", s.radiance.is_some()),
+            ("file", s.file.is_some()),
+        ];
+        if let Some((k, _)) = given.iter().find(|(k, g)| *g && !allowed.contains(k)) {
+            let kind = format!("{:?}", s.kind).to_lowercase();
+            return Err(self.invalid(format!("{key}.{k}"), format!("not a key of a {kind} light")));
+        }
+        Ok(match s.kind {
+            LightKind::Point | LightKind::Spot => {
+                let position = need(s.position, "position")?;
+                let intensity = colour(need(s.intensity, "intensity")?, "intensity")?;
+                let cone = if s.kind == LightKind::Spot {
+                    let axis = direction(need(s.to, "to")? - position, "to")?;
+                    let outer = s.outer_angle.map_or(30.0, |a| a.0);
+                    let inner = s.inner_angle.map_or(outer * 0.8, |a| a.0);
+                    if !(0.0 < inner && inner <= outer && outer < 180.0) {
+                        return Err(self.invalid(
+                            format!("{key}.outer_angle"),
+                            "need 0 < inner_angle ≤ outer_angle < 180 (degrees)",
+                        ));
+                    }
+                    let (cos_inner, cos_outer) = (inner.to_radians().cos(), outer.to_radians().cos());
+                    Some(SpotCone { axis, cos_inner, cos_outer })
+                } else {
+                    None
+                };
+                Light::Point(PointLight { position, intensity, cone })
+            }
+            LightKind::Directional | LightKind::Sun => {
+                let travel = direction(need(s.direction, "direction")?, "direction")?;
+                let irradiance = colour(need(s.irradiance, "irradiance")?, "irradiance")?;
+                let half_angle = if s.kind == LightKind::Sun {
+                    let a = s.angle.map_or(0.53, |a| a.0);
+                    if !(a > 0.0 && a < 180.0) {
+                        return Err(self.invalid(
+                            format!("{key}.angle"),
+                            "the apparent diameter must be in (0, 180) degrees",
+                        ));
+                    }
+                    0.5 * a.to_radians()
+                } else {
+                    0.0
+                };
+                Light::Distant(DistantLight::new(-travel, irradiance, half_angle))
+            }
+            LightKind::Environment => {
+                let scale = colour(s.radiance.map_or(Vec3::ONE, |v| v.0), "radiance")?;
+                match &s.file {
+                    None => Light::Environment(EnvironmentLight::constant(scale)),
+                    Some(f) => {
+                        let file = self.base.join(f);
+                        let image = crate::image_io::read_image(&file).map_err(|e| SceneError::Mesh {
+                            path: self.path.into(),
+                            key: format!("{key}.file"),
+                            file: file.clone(),
+                            message: e.to_string(),
+                        })?;
+                        let env = EnvironmentLight::from_image(&image, scale)
+                            .map_err(|m| self.invalid(format!("{key}.file"), m))?;
+                        Light::Environment(env)
+                    }
+                }
+            }
+        })
+    }
+
     fn trs(&self, t: &TransformSpec, key: &str) -> Result<(Vec3, Quat, Vec3), SceneError> {
         let translate = t.translate.map(|v| v.0).unwrap_or(Vec3::ZERO);
         let rotate = match &t.rotate {
@@ -439,5 +555,28 @@ impl Builder<'_> {
     fn transform(&self, t: &TransformSpec, key: &str) -> Result<Affine3A, SceneError> {
         let (tr, r, s) = self.trs(t, key)?;
         Ok(Affine3A::from_scale_rotation_translation(s, r, tr))
+    }
+}
+
+/// The radius of a sphere around all geometry (over all time steps), at least 1.
+fn scene_radius(geometry: &Geometry) -> f32 {
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    for obj in &geometry.objects {
+        let (mlo, mhi) = geometry.meshes[obj.mesh as usize].bounds();
+        if !(mlo.is_finite() && mhi.is_finite()) {
+            continue;
+        }
+        let (wlo, whi) = match &obj.placement {
+            Placement::World => (mlo, mhi),
+            Placement::Instance(m) => m.world_bounds(mlo, mhi),
+        };
+        lo = lo.min(wlo);
+        hi = hi.max(whi);
+    }
+    if lo.is_finite() && hi.is_finite() {
+        (0.5 * (hi - lo).length()).max(1.0)
+    } else {
+        1.0
     }
 }
