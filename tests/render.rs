@@ -131,3 +131,10 @@ fn cornell_box_geometry_matches_the_spec_corners() {
         assert!(nearest < 1e-4, "corner {corner} is {nearest} from the mesh");
     }
 }
+
+#[test]
+fn ab_light_transport_scenes() {
+    for name in ["soft-shadows", "lights", "env-map"] {
+        ab_passes(name, 8);
+    }
+}
