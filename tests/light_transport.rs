@@ -438,3 +438,70 @@ fn environment_map_sampling_matches_its_pdf_and_its_irradiance() {
     assert_all_strategies(&scene, Vec3::ZERO, irradiance / std::f64::consts::PI, "environment map");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A white floor under one emissive `shape` (TOML table body) of radiance 1.
+fn floor_under(shape: &str) -> Scene {
+    let text = format!(
+        r#"
+        [camera]
+        from = [0, 5, 5]
+        to = [0, 0, 0]
+        fov = 40
+        [materials.white]
+        albedo = [1, 1, 1]
+        [materials.light]
+        albedo = [0, 0, 0]
+        emission = [1, 1, 1]
+        [[shapes]]
+        type = "quad"
+        material = "white"
+        vertices = [[-20, 0, 20], [20, 0, 20], [20, 0, -20], [-20, 0, -20]]
+        [[shapes]]
+        material = "light"
+        {shape}
+        "#
+    );
+    scene::parse(&text, Path::new("shape-light.toml"), Path::new(".")).unwrap()
+}
+
+/// As [`assert_all_strategies`], allowing a relative tessellation error `tess` on top of 4σ.
+fn assert_all_strategies_within(scene: &Scene, x: Vec3, truth: f64, tess: f64, name: &str) {
+    for strategy in STRATEGIES {
+        let integrator = Integrator::Path(PathTracer { light_sampling: strategy, ..PathTracer::new(2) });
+        let est = estimate_at(scene, &integrator, x, 40_000, 37);
+        let err = (est.mean() - truth).abs();
+        eprintln!(
+            "{name}: {:<11} {:.6} vs {truth:.6} (σ {:.2e})",
+            strategy.name(),
+            est.mean(),
+            est.std_error()
+        );
+        assert!(
+            err <= 4.0 * est.std_error() + tess * truth,
+            "{name}, {}: {} vs {truth}",
+            strategy.name(),
+            est.mean()
+        );
+    }
+}
+
+#[test]
+fn disk_light_on_its_axis() {
+    // E = π L R² / (h² + R²) on the axis; the floor reflects E/π. A 256-gon has 1.0e-4 less
+    // area than its circle.
+    let scene = floor_under("type = \"disk\"\ncenter = [0, 1, 0]\nnormal = [0, -1, 0]\nradius = 0.7");
+    assert_all_strategies_within(&scene, Vec3::ZERO, 0.49 / (1.0 + 0.49), 2e-4, "disk light");
+}
+
+#[test]
+fn sphere_light_gives_pi_l_sin2_alpha_cos_theta() {
+    // A sphere of radius R at distance D, straight above: E = π L (R/D)², radiance L (R/D)².
+    // Its level-6 icosphere loses about 4e-5 of the solid angle at the silhouette.
+    let scene = floor_under("type = \"sphere\"\ncenter = [0, 2, 0]\nradius = 0.5\nsubdivisions = 6");
+    assert_all_strategies_within(&scene, Vec3::ZERO, 0.0625, 3e-4, "sphere light");
+    // Off to the side the sphere is seen at θ from the normal: E = π L sin²α cos θ.
+    let x = Vec3::new(1.5, 0.0, 0.0);
+    let d = (Vec3::new(0.0, 2.0, 0.0) - x).length() as f64;
+    let truth = (0.5 / d).powi(2) * (2.0 / d);
+    assert_all_strategies_within(&scene, x, truth, 3e-4, "sphere light, oblique");
+}

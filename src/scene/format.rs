@@ -257,8 +257,11 @@ pub struct ShapeSpec {
     /// sphere: centre and radius (before `transform`).
     pub center: Option<V3>,
     pub radius: Option<Finite>,
-    /// sphere: tessellation level (icosphere subdivisions; 5 by default).
+    /// sphere: tessellation level (icosphere subdivisions; 5 by default); disk: fan
+    /// segments (256 by default).
     pub subdivisions: Option<u32>,
+    /// disk: the side it faces (its front).
+    pub normal: Option<V3>,
     /// obj: the mesh file (relative to the scene file).
     pub file: Option<String>,
     /// obj: one file per time step (deformation), instead of `file`.
@@ -277,6 +280,7 @@ pub enum ShapeKind {
     Quad,
     Box,
     Sphere,
+    Disk,
     Obj,
 }
 

@@ -270,6 +270,7 @@ impl Builder<'_> {
             ShapeKind::Quad => &["vertices", "vertex_steps"],
             ShapeKind::Box => &[],
             ShapeKind::Sphere => &["center", "radius", "subdivisions"],
+            ShapeKind::Disk => &["center", "radius", "normal", "subdivisions"],
             ShapeKind::Obj => &["file", "files"],
         };
         let given = [
@@ -278,6 +279,7 @@ impl Builder<'_> {
             ("center", s.center.is_some()),
             ("radius", s.radius.is_some()),
             ("subdivisions", s.subdivisions.is_some()),
+            ("normal", s.normal.is_some()),
             ("file", s.file.is_some()),
             ("files", s.files.is_some()),
         ];
@@ -326,6 +328,23 @@ impl Builder<'_> {
                     return Err(self.invalid(format!("{key}.subdivisions"), "at most 8 (1.3M triangles)"));
                 }
                 shapes::sphere(s.center.map(|c| c.0).unwrap_or(Vec3::ZERO), r, level)
+            }
+            ShapeKind::Disk => {
+                let r = s.radius.map(|r| r.0).unwrap_or(1.0);
+                if r <= 0.0 {
+                    return Err(self.invalid(format!("{key}.radius"), "must be positive"));
+                }
+                let n = s.normal.map(|n| n.0).unwrap_or(Vec3::Y);
+                let n = n
+                    .try_normalize()
+                    .ok_or_else(|| self.invalid(format!("{key}.normal"), "must not be zero"))?;
+                let segments = s.subdivisions.unwrap_or(256);
+                if !(3..=65536).contains(&segments) {
+                    return Err(
+                        self.invalid(format!("{key}.subdivisions"), "a disk needs 3 to 65536 segments")
+                    );
+                }
+                shapes::disk(s.center.map(|c| c.0).unwrap_or(Vec3::ZERO), n, r, segments)
             }
             ShapeKind::Obj => {
                 let files: Vec<&String> = match (&s.file, &s.files) {

@@ -13,6 +13,24 @@ pub fn quad(v: &[Vec3]) -> TriangleMesh {
     m
 }
 
+/// A disk of `radius` around `center` facing `normal`, as a fan of `segments` triangles (the
+/// polygon's area is `(n/2π)·sin(2π/n)` of the circle's: 1 − 1.0·10⁻⁴ for 256 segments).
+pub fn disk(center: Vec3, normal: Vec3, radius: f32, segments: u32) -> TriangleMesh {
+    let frame = crate::material::Frame::from_normal(normal.normalize());
+    let mut positions = vec![center];
+    let mut uvs = vec![Vec2::splat(0.5)];
+    for i in 0..segments {
+        let phi = std::f32::consts::TAU * i as f32 / segments as f32;
+        let (s, c) = phi.sin_cos();
+        positions.push(center + (frame.s * c + frame.t * s) * radius);
+        uvs.push(Vec2::new(0.5 + 0.5 * c, 0.5 + 0.5 * s));
+    }
+    let indices = (0..segments).map(|i| [0, 1 + i, 1 + (i + 1) % segments]).collect();
+    let mut m = TriangleMesh::new(positions, indices);
+    m.uvs = Some(uvs);
+    m
+}
+
 /// The cube `[−1, 1]³` with outward-facing triangles, flat-shaded (24 vertices).
 pub fn unit_box() -> TriangleMesh {
     let mut positions = Vec::with_capacity(24);
