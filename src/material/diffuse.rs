@@ -32,7 +32,7 @@ impl Diffuse {
     }
 
     #[inline]
-    pub fn sample(&self, wo: Vec3, u: Vec2) -> Option<BsdfSample> {
+    pub fn sample(&self, wo: Vec3, _u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
         let mut wi = square_to_cosine_hemisphere(u);
         if wo.z < 0.0 {
             wi.z = -wi.z;
@@ -41,6 +41,6 @@ impl Diffuse {
         if pdf <= 0.0 || wo.z == 0.0 {
             return None;
         }
-        Some(BsdfSample { wi, f: self.albedo * FRAC_1_PI, pdf })
+        Some(BsdfSample { wi, f: self.albedo * FRAC_1_PI, pdf, is_specular: false })
     }
 }

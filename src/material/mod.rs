@@ -1,13 +1,39 @@
-//! Materials: a BSDF and an optional emission (pbrt-v4 ch. 9, "Reflection Models").
+//! Materials: a BSDF, an optional colour texture and an optional emission (pbrt-v4 ch. 9,
+//! "Reflection Models", and ch. 10, "Textures and Materials").
 //!
-//! BSDFs work in a local shading frame where the normal is +z ([`Frame`]); closed sets are
-//! enums forwarding by `match`, so the per-sample path dispatches statically.
+//! BSDFs work in a local shading frame where the normal is +z ([`Frame`]); the integrator
+//! builds the frame from the shading normal on the geometric normal's (front) side, so a
+//! dielectric knows `wo.z > 0` is outside. Closed sets are enums forwarding by `match`, so the
+//! per-sample path dispatches statically. BSDFs are plain `Copy` data: a textured material is
+//! resolved into a concrete [`Bsdf`] at each hit by [`Material::bsdf_at`], so evaluation needs
+//! no `uv` and allocates nothing.
+//!
+//! Delta (specular) lobes — mirrors, smooth glass, the plastic coat — have no density: `eval`
+//! and `pdf` return 0 for them and only `sample` produces them, with
+//! [`BsdfSample::is_specular`] set. [`Bsdf::is_specular`] says a BSDF is delta only (next-event
+//! estimation is pointless there). One BSDF per file: [`Diffuse`], [`Conductor`],
+//! [`RoughConductor`], [`Dielectric`], [`RoughDielectric`], [`Plastic`]; Fresnel terms in
+//! [`fresnel`], textures in [`texture`]. Documented with measurements in `docs/materials.md`.
 
+pub mod conductor;
+pub mod dielectric;
 pub mod diffuse;
+pub mod fresnel;
+pub mod plastic;
+pub mod rough_conductor;
+pub mod rough_dielectric;
+pub mod texture;
 
 use glam::{Vec2, Vec3};
 
+pub use conductor::Conductor;
+pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
+pub use fresnel::ConductorFresnel;
+pub use plastic::Plastic;
+pub use rough_conductor::{roughness_to_alpha, RoughConductor, MIN_ALPHA};
+pub use rough_dielectric::RoughDielectric;
+pub use texture::{ImageTexture, Texture};
 
 /// An orthonormal frame around a normal (Duff et al. 2017, "Building an Orthonormal Basis,
 /// Revisited").
@@ -43,64 +69,133 @@ impl Frame {
     }
 }
 
-/// A sampled BSDF direction: `f` is the BSDF value, `pdf` its solid-angle density.
+/// A sampled BSDF direction: `f` is the BSDF value, `pdf` its solid-angle density — or, when
+/// `is_specular`, the discrete probability of choosing that delta lobe, `f` then being the
+/// lobe's weight divided by `|cos θi|` so that `f·|cos θi|/pdf` is the path throughput factor
+/// either way.
 #[derive(Clone, Copy, Debug)]
 pub struct BsdfSample {
     pub wi: Vec3,
     pub f: Vec3,
     pub pdf: f32,
+    /// Whether `wi` came from a delta lobe (then `eval`/`pdf` at `wi` are 0 and light sampling
+    /// cannot find this direction: emission hit next must be counted).
+    pub is_specular: bool,
 }
 
 /// The closed set of BSDFs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Bsdf {
     Diffuse(Diffuse),
+    Conductor(Conductor),
+    RoughConductor(RoughConductor),
+    Dielectric(Dielectric),
+    RoughDielectric(RoughDielectric),
+    Plastic(Plastic),
 }
 
 impl Bsdf {
-    /// BSDF value for local directions `wo`, `wi`.
+    /// BSDF value for local directions `wo`, `wi` (non-delta lobes only).
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Vec3 {
         match self {
-            Bsdf::Diffuse(d) => d.eval(wo, wi),
+            Bsdf::Diffuse(b) => b.eval(wo, wi),
+            Bsdf::Conductor(b) => b.eval(wo, wi),
+            Bsdf::RoughConductor(b) => b.eval(wo, wi),
+            Bsdf::Dielectric(b) => b.eval(wo, wi),
+            Bsdf::RoughDielectric(b) => b.eval(wo, wi),
+            Bsdf::Plastic(b) => b.eval(wo, wi),
         }
     }
 
-    /// Solid-angle pdf of sampling `wi` given `wo`.
+    /// Solid-angle pdf of sampling `wi` given `wo` (non-delta lobes only).
     #[inline]
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         match self {
-            Bsdf::Diffuse(d) => d.pdf(wo, wi),
+            Bsdf::Diffuse(b) => b.pdf(wo, wi),
+            Bsdf::Conductor(b) => b.pdf(wo, wi),
+            Bsdf::RoughConductor(b) => b.pdf(wo, wi),
+            Bsdf::Dielectric(b) => b.pdf(wo, wi),
+            Bsdf::RoughDielectric(b) => b.pdf(wo, wi),
+            Bsdf::Plastic(b) => b.pdf(wo, wi),
         }
     }
 
-    /// Samples `wi` given `wo` from two uniform numbers.
+    /// Samples `wi` given `wo`: `u_lobe` chooses among lobes (reflection / transmission,
+    /// coat / base), `u` the direction within the lobe.
     #[inline]
-    pub fn sample(&self, wo: Vec3, u: Vec2) -> Option<BsdfSample> {
+    pub fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
         match self {
-            Bsdf::Diffuse(d) => d.sample(wo, u),
+            Bsdf::Diffuse(b) => b.sample(wo, u_lobe, u),
+            Bsdf::Conductor(b) => b.sample(wo, u_lobe, u),
+            Bsdf::RoughConductor(b) => b.sample(wo, u_lobe, u),
+            Bsdf::Dielectric(b) => b.sample(wo, u_lobe, u),
+            Bsdf::RoughDielectric(b) => b.sample(wo, u_lobe, u),
+            Bsdf::Plastic(b) => b.sample(wo, u_lobe, u),
         }
     }
 
-    /// The BSDF's reflectance colour, for the albedo AOV.
+    /// Whether every lobe is a delta (mirror, smooth glass): `eval` and `pdf` are 0 everywhere,
+    /// so next-event estimation contributes nothing and can be skipped.
+    #[inline]
+    pub fn is_specular(&self) -> bool {
+        matches!(self, Bsdf::Conductor(_) | Bsdf::Dielectric(_))
+    }
+
+    /// Whether the BSDF transmits (directions below the surface can be sampled).
+    #[inline]
+    pub fn is_transmissive(&self) -> bool {
+        matches!(self, Bsdf::Dielectric(_) | Bsdf::RoughDielectric(_))
+    }
+
+    /// The BSDF's reflectance colour, for the albedo AOV (normal-incidence reflectance for
+    /// conductors, white for dielectrics).
     pub fn albedo(&self) -> Vec3 {
         match self {
-            Bsdf::Diffuse(d) => d.albedo,
+            Bsdf::Diffuse(b) => b.albedo,
+            Bsdf::Conductor(b) => b.fresnel.normal_reflectance(),
+            Bsdf::RoughConductor(b) => b.fresnel.normal_reflectance(),
+            Bsdf::Dielectric(_) | Bsdf::RoughDielectric(_) => Vec3::ONE,
+            Bsdf::Plastic(b) => b.albedo,
         }
     }
 
-    /// Whether the BSDF reflects nothing (then paths end at it).
+    /// Whether the BSDF reflects nothing (then paths end at it). Only a black diffuse surface:
+    /// a Schlick conductor of colour 0 still reflects at grazing angles, plastic has its coat.
     pub fn is_black(&self) -> bool {
+        matches!(self, Bsdf::Diffuse(d) if d.albedo == Vec3::ZERO)
+    }
+
+    /// The same BSDF with its colour parameter replaced by `c` (diffuse and plastic albedo,
+    /// a conductor's artist colour); BSDFs without a colour are returned unchanged.
+    #[inline]
+    pub fn with_colour(self, c: Vec3) -> Bsdf {
         match self {
-            Bsdf::Diffuse(d) => d.albedo == Vec3::ZERO,
+            Bsdf::Diffuse(_) => Bsdf::Diffuse(Diffuse { albedo: c }),
+            Bsdf::Plastic(p) => Bsdf::Plastic(Plastic { albedo: c, ..p }),
+            Bsdf::Conductor(Conductor { fresnel: ConductorFresnel::Schlick { .. } }) => {
+                Bsdf::Conductor(Conductor { fresnel: ConductorFresnel::Schlick { r0: c } })
+            }
+            Bsdf::RoughConductor(r @ RoughConductor { fresnel: ConductorFresnel::Schlick { .. }, .. }) => {
+                Bsdf::RoughConductor(RoughConductor { fresnel: ConductorFresnel::Schlick { r0: c }, ..r })
+            }
+            other => other,
         }
+    }
+
+    /// Whether the BSDF has a colour parameter a texture can drive.
+    pub fn has_colour(&self) -> bool {
+        self.with_colour(Vec3::splat(0.25)) != *self || self.with_colour(Vec3::splat(0.75)) != *self
     }
 }
 
 /// A surface's material: how it scatters and what it emits.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Material {
+    /// The BSDF (with its constant colour when `texture` is `None`).
     pub bsdf: Bsdf,
+    /// A texture for the BSDF's colour parameter (see [`Bsdf::with_colour`]).
+    pub texture: Option<Texture>,
     /// Emitted radiance (linear RGB); zero for non-emitters.
     pub emission: Vec3,
     /// Whether the surface emits from its back side too (the front is the geometric normal's).
@@ -108,6 +203,20 @@ pub struct Material {
 }
 
 impl Material {
+    /// An untextured, non-emissive material.
+    pub fn new(bsdf: Bsdf) -> Self {
+        Material { bsdf, texture: None, emission: Vec3::ZERO, two_sided: false }
+    }
+
+    /// The concrete BSDF at texture coordinates `uv` (the texture resolved).
+    #[inline]
+    pub fn bsdf_at(&self, uv: Vec2) -> Bsdf {
+        match &self.texture {
+            None => self.bsdf,
+            Some(t) => self.bsdf.with_colour(t.eval(uv)),
+        }
+    }
+
     /// Radiance emitted towards `w` (pointing away from the surface) by a surface with
     /// geometric normal `ng`.
     #[inline]

@@ -150,14 +150,27 @@ fn default_shutter() -> [Finite; 2] {
     [Finite(0.0), Finite(1.0)]
 }
 
+/// One material. Which keys apply depends on `type` (checked when the scene is built, so the
+/// message can name the key and the type); every key is optional here.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialSpec {
-    /// Only "diffuse" so far.
+    /// "diffuse" (default), "conductor", "dielectric" or "plastic".
     #[serde(rename = "type", default = "diffuse")]
     pub kind: String,
-    #[serde(default = "grey")]
-    pub albedo: V3,
+    /// diffuse, plastic: the (base) albedo.
+    pub albedo: Option<ColourSpec>,
+    /// conductor: an artist's normal-incidence colour (Schlick's Fresnel).
+    pub reflectance: Option<ColourSpec>,
+    /// conductor: a named metal preset.
+    pub metal: Option<String>,
+    /// conductor: the complex index of refraction `eta + i k` per RGB channel.
+    pub eta: Option<ScalarOrV3>,
+    pub k: Option<ScalarOrV3>,
+    /// dielectric, plastic: index of refraction (inside / outside).
+    pub ior: Option<Finite>,
+    /// conductor, dielectric: perceptual roughness in [0, 1] (alpha = roughness²).
+    pub roughness: Option<Finite>,
     /// Emitted radiance; absent or zero for non-emitters.
     pub emission: Option<V3>,
     #[serde(default)]
@@ -168,8 +181,50 @@ fn diffuse() -> String {
     "diffuse".into()
 }
 
-fn grey() -> V3 {
-    V3(glam::Vec3::splat(0.5))
+/// A number (all channels) or an RGB triple.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(untagged, expecting = "a number or an [r, g, b] array")]
+pub enum ScalarOrV3 {
+    Scalar(Finite),
+    Rgb(V3),
+}
+
+impl ScalarOrV3 {
+    pub fn rgb(self) -> glam::Vec3 {
+        match self {
+            ScalarOrV3::Scalar(x) => glam::Vec3::splat(x.0),
+            ScalarOrV3::Rgb(v) => v.0,
+        }
+    }
+}
+
+/// A colour: `[r, g, b]`, a grey number, `{ checker = { a, b, scale } }` or
+/// `{ texture = "file.png" }`.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "a colour: [r, g, b], a number, { checker = { a = .., b = .., scale = .. } } or { texture = \"file\" }",
+    deny_unknown_fields
+)]
+pub enum ColourSpec {
+    Rgb(V3),
+    Grey(Finite),
+    Checker { checker: CheckerSpec },
+    Texture { texture: String },
+}
+
+/// A checkerboard of colours `a` and `b`, `scale` squares per unit of `u` and `v`.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckerSpec {
+    pub a: ScalarOrV3,
+    pub b: ScalarOrV3,
+    #[serde(default = "default_checks")]
+    pub scale: Finite,
+}
+
+fn default_checks() -> Finite {
+    Finite(8.0)
 }
 
 /// One shape; `type` selects the kind and the kind-specific keys.

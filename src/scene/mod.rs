@@ -8,7 +8,7 @@ pub mod shapes;
 
 use std::path::{Path, PathBuf};
 
-use glam::{Affine3A, Quat, Vec3};
+use glam::{Affine3A, Quat, Vec2, Vec3};
 use thiserror::Error;
 
 use crate::camera::{Camera, Pinhole};
@@ -16,9 +16,15 @@ use crate::geometry::{
     Geometry, InstanceMotion, Object, Placement, QuatDecomposition, TimeRange, TriangleMesh,
 };
 use crate::light::{AreaLight, Light, LightSet};
-use crate::material::{Bsdf, Diffuse, Material};
+use crate::material::fresnel::{metal, METALS};
+use crate::material::{
+    roughness_to_alpha, Bsdf, Conductor, ConductorFresnel, Dielectric, Diffuse, ImageTexture, Material,
+    Plastic, RoughConductor, RoughDielectric, Texture, MIN_ALPHA,
+};
 use crate::sampling::SamplerType;
-use format::{Interpolation, ScaleSpec, SceneFile, ShapeKind, ShapeSpec, TransformSpec};
+use format::{
+    ColourSpec, Interpolation, MaterialSpec, ScaleSpec, SceneFile, ShapeKind, ShapeSpec, TransformSpec,
+};
 
 /// Errors loading a scene, each naming where the problem is.
 #[derive(Debug, Error)]
@@ -150,26 +156,7 @@ impl Builder<'_> {
         let mut materials = Vec::new();
         let mut names = Vec::new();
         for (name, m) in &file.materials {
-            let key = format!("materials.{name}");
-            if m.kind != "diffuse" {
-                return Err(self.invalid(
-                    format!("{key}.type"),
-                    format!("unknown material '{}' (known: diffuse)", m.kind),
-                ));
-            }
-            let albedo = m.albedo.0;
-            if albedo.min_element() < 0.0 || albedo.max_element() > 1.0 {
-                return Err(self.invalid(format!("{key}.albedo"), "each component must be in [0, 1]"));
-            }
-            let emission = m.emission.map(|e| e.0).unwrap_or(Vec3::ZERO);
-            if emission.min_element() < 0.0 {
-                return Err(self.invalid(format!("{key}.emission"), "must not be negative"));
-            }
-            materials.push(Material {
-                bsdf: Bsdf::Diffuse(Diffuse { albedo }),
-                emission,
-                two_sided: m.two_sided,
-            });
+            materials.push(self.material(m, &format!("materials.{name}"))?);
             names.push(name.clone());
         }
 
@@ -214,6 +201,165 @@ impl Builder<'_> {
             film: FilmSettings { width, height, spp: file.film.spp, seed: file.film.seed, sampler },
             max_depth: file.render.max_depth,
             shutter,
+        })
+    }
+
+    /// One material, with its type's keys checked and validated.
+    fn material(&self, m: &MaterialSpec, key: &str) -> Result<Material, SceneError> {
+        // Which keys each type takes.
+        let allowed: &[&str] = match m.kind.as_str() {
+            "diffuse" => &["albedo"],
+            "conductor" => &["reflectance", "metal", "eta", "k", "roughness"],
+            "dielectric" => &["ior", "roughness"],
+            "plastic" => &["albedo", "ior"],
+            other => {
+                return Err(self.invalid(
+                    format!("{key}.type"),
+                    format!("unknown material '{other}' (known: diffuse, conductor, dielectric, plastic)"),
+                ))
+            }
+        };
+        let present = [
+            ("albedo", m.albedo.is_some()),
+            ("reflectance", m.reflectance.is_some()),
+            ("metal", m.metal.is_some()),
+            ("eta", m.eta.is_some()),
+            ("k", m.k.is_some()),
+            ("ior", m.ior.is_some()),
+            ("roughness", m.roughness.is_some()),
+        ];
+        for (name, is_present) in present {
+            if is_present && !allowed.contains(&name) {
+                return Err(self.invalid(
+                    format!("{key}.{name}"),
+                    format!(
+                        "not a key of a '{}' material (its keys: {}, emission, two_sided)",
+                        m.kind,
+                        allowed.join(", ")
+                    ),
+                ));
+            }
+        }
+
+        let roughness = match m.roughness {
+            None => 0.0,
+            Some(r) if (0.0..=1.0).contains(&r.0) => r.0,
+            Some(_) => return Err(self.invalid(format!("{key}.roughness"), "must be in [0, 1]")),
+        };
+        let alpha = roughness_to_alpha(roughness);
+        let ior = match m.ior {
+            None => 1.5,
+            Some(x) if x.0 > 0.0 => x.0,
+            Some(_) => return Err(self.invalid(format!("{key}.ior"), "must be positive")),
+        };
+
+        let mut texture = None;
+        let bsdf = match m.kind.as_str() {
+            "diffuse" | "plastic" => {
+                let (albedo, tex) = match &m.albedo {
+                    None => (Vec3::splat(0.5), None),
+                    Some(c) => self.colour(c, &format!("{key}.albedo"))?,
+                };
+                texture = tex;
+                if m.kind == "diffuse" {
+                    Bsdf::Diffuse(Diffuse { albedo })
+                } else {
+                    Bsdf::Plastic(Plastic::new(albedo, ior))
+                }
+            }
+            "conductor" => {
+                let fresnel = match (&m.reflectance, &m.metal, m.eta, m.k) {
+                    (Some(c), None, None, None) => {
+                        let (r0, tex) = self.colour(c, &format!("{key}.reflectance"))?;
+                        texture = tex;
+                        ConductorFresnel::Schlick { r0 }
+                    }
+                    (None, Some(name), None, None) => {
+                        let preset = metal(name).ok_or_else(|| {
+                            let known: Vec<_> = METALS.iter().map(|m| m.name).collect();
+                            self.invalid(
+                                format!("{key}.metal"),
+                                format!("unknown metal '{name}' (known: {})", known.join(", ")),
+                            )
+                        })?;
+                        ConductorFresnel::Complex { eta: preset.eta, k: preset.k }
+                    }
+                    (None, None, Some(eta), Some(k)) => {
+                        let (eta, k) = (eta.rgb(), k.rgb());
+                        if eta.min_element() <= 0.0 {
+                            return Err(self.invalid(format!("{key}.eta"), "each component must be positive"));
+                        }
+                        if k.min_element() < 0.0 {
+                            return Err(self.invalid(format!("{key}.k"), "must not be negative"));
+                        }
+                        ConductorFresnel::Complex { eta, k }
+                    }
+                    (None, None, Some(_), None) | (None, None, None, Some(_)) => {
+                        return Err(self.invalid(key.to_string(), "a conductor needs both eta and k"))
+                    }
+                    _ => {
+                        return Err(self.invalid(
+                            key.to_string(),
+                            "a conductor takes exactly one of: reflectance (an artist's colour), \
+                             metal (a preset), or eta and k (complex index of refraction)",
+                        ))
+                    }
+                };
+                if alpha < MIN_ALPHA {
+                    Bsdf::Conductor(Conductor { fresnel })
+                } else {
+                    Bsdf::RoughConductor(RoughConductor { fresnel, alpha: Vec2::splat(alpha) })
+                }
+            }
+            _ => {
+                if alpha < MIN_ALPHA {
+                    Bsdf::Dielectric(Dielectric { eta: ior })
+                } else {
+                    Bsdf::RoughDielectric(RoughDielectric { eta: ior, alpha: Vec2::splat(alpha) })
+                }
+            }
+        };
+
+        let emission = m.emission.map(|e| e.0).unwrap_or(Vec3::ZERO);
+        if emission.min_element() < 0.0 {
+            return Err(self.invalid(format!("{key}.emission"), "must not be negative"));
+        }
+        Ok(Material { bsdf, texture, emission, two_sided: m.two_sided })
+    }
+
+    /// A colour key: its constant value, or a placeholder and the texture that replaces it at
+    /// every hit. Every value the colour can take must be in [0, 1].
+    fn colour(&self, c: &ColourSpec, key: &str) -> Result<(Vec3, Option<Texture>), SceneError> {
+        let texture = match c {
+            ColourSpec::Rgb(v) => Texture::Constant(v.0),
+            ColourSpec::Grey(x) => Texture::Constant(Vec3::splat(x.0)),
+            ColourSpec::Checker { checker } => {
+                if checker.scale.0 <= 0.0 {
+                    return Err(self.invalid(format!("{key}.checker.scale"), "must be positive"));
+                }
+                Texture::Checkerboard { a: checker.a.rgb(), b: checker.b.rgb(), scale: checker.scale.0 }
+            }
+            ColourSpec::Texture { texture } => {
+                let path = self.base.join(texture);
+                let image = ImageTexture::load(&path).map_err(|e| {
+                    self.invalid(format!("{key}.texture"), format!("cannot load texture: {e}"))
+                })?;
+                if image.texels.is_empty() {
+                    return Err(self.invalid(format!("{key}.texture"), "the image is empty"));
+                }
+                Texture::Image(std::sync::Arc::new(image))
+            }
+        };
+        let (lo, hi) = (texture.min_component(), texture.max_component());
+        if !(lo >= 0.0 && hi <= 1.0) {
+            return Err(self.invalid(
+                key.to_string(),
+                format!("each component must be in [0, 1] (this colour spans {lo} to {hi})"),
+            ));
+        }
+        Ok(match texture {
+            Texture::Constant(v) => (v, None),
+            t => (Vec3::splat(0.5), Some(t)),
         })
     }
 
