@@ -7,6 +7,7 @@ mod util;
 mod accel_agreement;
 mod cli;
 mod image_io;
+mod materials;
 mod monte_carlo;
 mod motion;
 mod render;
