@@ -493,3 +493,74 @@ fn scene_material_errors_name_the_key() {
         assert!(err.contains(want), "{text}\n  gave: {err}\n  want: {want}");
     }
 }
+
+// -------------------------------------------------------------------------------------------
+// The materials in the path tracer: a furnace render
+
+/// Image mean and standard error of `material` (a sphere of radius 1) seen from inside a
+/// closed, uniformly emitting sphere (radiance 1, both sides), every pixel on the object.
+fn furnace_render(material: &str, max_depth: u32) -> (f64, f64) {
+    use std::sync::atomic::AtomicU64;
+    use strata::accel::{self, Backend};
+    use strata::integrator::{Integrator, PathTracer};
+    use strata::render::{render, RenderOptions};
+    let text = format!(
+        r#"
+        [camera]
+        from = [0, 0, 4]
+        to = [0, 0, 0]
+        fov = 20
+        [film]
+        resolution = [24, 24]
+        [materials.object]
+        {material}
+        [materials.sky]
+        albedo = 0
+        emission = [1, 1, 1]
+        two_sided = true
+        [[shapes]]
+        type = "sphere"
+        material = "object"
+        [[shapes]]
+        type = "sphere"
+        material = "sky"
+        radius = 10
+        subdivisions = 3
+    "#
+    );
+    let scene = strata::scene::parse(&text, "furnace.toml".as_ref(), ".".as_ref()).unwrap();
+    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
+    let integrator = Integrator::Path(PathTracer::new(max_depth));
+    let options = RenderOptions { spp: 32, seed: 3, sampler: scene.film.sampler };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let film = pool.install(|| render(&scene, accel.as_ref(), &integrator, &options, &AtomicU64::new(0))).0;
+    let n = film.pixels.len() as f64;
+    let (mut mean, mut var) = (0.0, 0.0);
+    for p in &film.pixels {
+        mean += p.mean[1] / n;
+        var += p.mean_variance()[1] / (n * n);
+    }
+    (mean, var.sqrt())
+}
+
+/// Through the integrator: a white plastic, a mirror of colour 1 and smooth glass in a white
+/// furnace all return radiance 1 (the glass only once its internal bounces fit in the depth
+/// budget), which needs NEE skipped and emission counted after delta bounces, transmission
+/// handled on both sides, and the `η²` radiance scaling to cancel on the way out.
+#[test]
+fn furnace_render_of_lossless_materials() {
+    let cases = [
+        ("white plastic", "type = \"plastic\"\nalbedo = 1", 3),
+        ("white mirror", "type = \"conductor\"\nreflectance = 1", 3),
+        ("smooth glass", "type = \"dielectric\"", 64),
+    ];
+    for (name, material, depth) in cases {
+        let (mean, se) = furnace_render(material, depth);
+        println!("furnace render {name}: {mean:.5} ± {se:.5}");
+        assert!((mean - 1.0).abs() < 4.0 * se + 2e-3, "{name}: {mean} ± {se}");
+    }
+    // Glass with too few segments for light to get through loses energy (a check that the
+    // test can tell).
+    let (short, _) = furnace_render("type = \"dielectric\"", 2);
+    assert!(short < 0.2, "glass at depth 2: {short}");
+}
