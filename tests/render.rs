@@ -73,6 +73,11 @@ fn ab_motion_blur() {
     ab_passes("motion-blur", 16);
 }
 
+#[test]
+fn ab_materials() {
+    ab_passes("materials", 4);
+}
+
 backend_test!(furnace_enclosure_has_the_geometric_series, |backend| {
     // Inside a closed box whose every surface has albedo a and emits Le (both sides), the
     // radiance with max depth D (segments) is Le·(1 + a + … + a^(D−1)). (Flat faces: shading

@@ -95,7 +95,7 @@ impl RoughConductor {
         }
         let dot = wo_up.dot(wm);
         let pdf = ggx_visible_normal_pdf(wo_up, wm, self.alpha) / (4.0 * dot);
-        if !(pdf > 0.0) || !pdf.is_finite() {
+        if !pdf.is_finite() || pdf <= 0.0 {
             return None;
         }
         let f = self.fresnel.eval(dot.abs())
