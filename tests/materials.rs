@@ -564,3 +564,21 @@ fn furnace_render_of_lossless_materials() {
     let (short, _) = furnace_render("type = \"dielectric\"", 2);
     assert!(short < 0.2, "glass at depth 2: {short}");
 }
+
+/// The shipped scene's poster: an sRGB PNG read through OpenImageIO, oriented with `u = 0` at
+/// the image's left (red) and `v = 1` at its top (bright).
+#[test]
+fn materials_scene_image_texture() {
+    let scene = strata::scene::load(&crate::util::scene_path("materials")).unwrap();
+    let poster = scene.object_names.iter().position(|n| n == "poster").unwrap();
+    let material = scene.material(poster as u32);
+    let Some(Texture::Image(image)) = &material.texture else { panic!("{:?}", material.texture) };
+    assert_eq!((image.width, image.height), (128, 64));
+    let top_left = material.bsdf_at(Vec2::new(0.05, 0.9)).albedo();
+    assert!(top_left.x > 0.8 && top_left.x > 4.0 * top_left.z, "red, bright: {top_left}");
+    let bottom_right = material.bsdf_at(Vec2::new(0.95, 0.1)).albedo();
+    assert!(
+        bottom_right.z > bottom_right.y && bottom_right.max_element() < 0.3,
+        "dark violet: {bottom_right}"
+    );
+}

@@ -182,11 +182,6 @@ impl Bsdf {
             other => other,
         }
     }
-
-    /// Whether the BSDF has a colour parameter a texture can drive.
-    pub fn has_colour(&self) -> bool {
-        self.with_colour(Vec3::splat(0.25)) != *self || self.with_colour(Vec3::splat(0.75)) != *self
-    }
 }
 
 /// A surface's material: how it scatters and what it emits.
