@@ -8,6 +8,7 @@ mod accel_agreement;
 mod cli;
 mod image_io;
 mod light_transport;
+mod materials;
 mod monte_carlo;
 mod motion;
 mod render;

@@ -19,13 +19,28 @@ use crate::scene::Scene;
 #[derive(Clone, Copy, Debug)]
 pub struct ShadingPoint {
     pub p: Vec3,
-    /// Geometric normal, on the side the path arrived from.
+    /// Geometric normal (the front side).
     pub ng: Vec3,
-    /// The shading frame (its `n` is the shading normal on the arrival side).
+    /// The shading frame (its `n` is the shading normal, on the front side).
     pub frame: Frame,
     /// Direction towards the previous vertex, local to `frame`.
     pub wo_local: Vec3,
+    /// `ng · wo`: negative when the path arrived from the back.
+    pub wo_ng: f32,
+    /// Whether the BSDF transmits (then both sides are allowed).
+    pub transmissive: bool,
     pub time: f32,
+}
+
+impl ShadingPoint {
+    /// Whether direction `wi` (world; `wi_local_z` in the shading frame) may carry light here:
+    /// geometric and shading normals agree on its side, and a BSDF that does not transmit
+    /// only sees the side the path arrived from.
+    #[inline]
+    pub fn accepts(&self, wi: Vec3, wi_local_z: f32) -> bool {
+        let gi = wi.dot(self.ng);
+        gi * wi_local_z > 0.0 && (self.transmissive || gi * self.wo_ng > 0.0)
+    }
 }
 
 /// The light strategy that MIS pairs with BSDF sampling.
@@ -54,10 +69,10 @@ pub fn sample_direct<A: Accel + ?Sized>(
         return Vec3::ZERO;
     }
     let wi = ls.wi;
-    if wi.dot(sp.ng) <= 0.0 {
+    let wi_local = sp.frame.to_local(wi);
+    if !sp.accepts(wi, wi_local.z) {
         return Vec3::ZERO;
     }
-    let wi_local = sp.frame.to_local(wi);
     let f = bsdf.eval(sp.wo_local, wi_local);
     let cos = wi_local.z.abs();
     if f == Vec3::ZERO || cos == 0.0 {

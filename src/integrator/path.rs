@@ -5,7 +5,14 @@
 //! With `LightSampling::Area` or `SolidAngle`, every vertex samples one light for the direct
 //! term and emission found by a continuation ray is not added again; with `Bsdf`, lights are
 //! found only by BSDF sampling; with `Mis` (the default) both are kept, weighted by the power
-//! heuristic. Russian roulette from the fourth segment on keeps the estimator unbiased.
+//! heuristic. Emission found right after a specular (delta-lobe) sample always counts in full,
+//! since light sampling cannot produce it; vertices whose BSDF is specular only skip next-event
+//! estimation (its dimensions are still drawn). Russian roulette from the fourth segment on
+//! keeps the estimator unbiased.
+//!
+//! The shading frame's `+z` is the shading normal on the geometric normal's (front) side, so
+//! `wo.z < 0` when the ray arrives from the back; BSDFs are two-sided where they should be,
+//! and dielectrics use the sign to tell entering from leaving (see [`ShadingPoint::accepts`]).
 //!
 //! Sampler dimensions per vertex, in order: light choice (1), light position (2), BSDF
 //! direction (2), BSDF lobe (1), Russian roulette (1).
@@ -51,57 +58,72 @@ impl PathTracer {
         let mut radiance = Vec3::ZERO;
         let mut throughput = Vec3::ONE;
         let mut segment = 1;
-        // The previous vertex and the density its BSDF sample had (for MIS on emission).
-        let mut prev = (ray.o, 0.0f32);
+        // The previous vertex, the density of its BSDF sample, and whether it was a delta lobe
+        // (for MIS on the emission that the sample finds).
+        let mut prev = (ray.o, 0.0f32, false);
         loop {
             let Some(hit) = accel.intersect(&ray) else {
-                let bsdf_pdf = (segment > 1).then_some(prev.1);
+                // Delta bounces count in full, like camera rays.
+                let bsdf_pdf = (segment > 1 && !prev.2).then_some(prev.1);
                 radiance += throughput * escaped_radiance(scene, strategy, ray.d.normalize(), bsdf_pdf);
                 break;
             };
             let si = scene.geometry.interaction(&ray, &hit);
             let material = scene.material(hit.geom_id);
+            let bsdf = material.bsdf_at(si.uv);
             let wo = -ray.d.normalize();
 
-            // Emission: always on the camera ray; after a BSDF bounce, as the strategy says.
+            // Emission: always on the camera ray and after a delta bounce; otherwise as the
+            // strategy says.
             let le = material.emitted(si.ng, wo);
             if le != Vec3::ZERO {
-                let w =
-                    if segment == 1 { 1.0 } else { emission_weight(scene, strategy, prev.0, prev.1, &si) };
+                let w = if segment == 1 || prev.2 {
+                    1.0
+                } else {
+                    emission_weight(scene, strategy, prev.0, prev.1, &si)
+                };
                 radiance += throughput * le * w;
             }
             if segment == 1 {
-                out.albedo = material.bsdf.albedo();
+                out.albedo = bsdf.albedo();
                 out.normal = if si.ns.dot(wo) < 0.0 { -si.ns } else { si.ns };
                 out.depth = hit.t * ray.d.length();
             }
-            if segment + 1 > self.max_depth || material.bsdf.is_black() {
+            if segment + 1 > self.max_depth || bsdf.is_black() {
                 break;
             }
-            // Shade on the side the ray arrived from.
-            let (ng, ns) = if si.ng.dot(wo) < 0.0 { (-si.ng, -si.ns) } else { (si.ng, si.ns) };
-            let frame = Frame::from_normal(ns);
-            let sp = ShadingPoint { p: si.p, ng, frame, wo_local: frame.to_local(wo), time: ray.time };
+            let frame = Frame::from_normal(si.ns);
+            let sp = ShadingPoint {
+                p: si.p,
+                ng: si.ng,
+                frame,
+                wo_local: frame.to_local(wo),
+                wo_ng: si.ng.dot(wo),
+                transmissive: bsdf.is_transmissive(),
+                time: ray.time,
+            };
 
-            // Next-event estimation.
+            // Next-event estimation (not at specular-only vertices; the numbers are drawn anyway).
             let u_light = sampler.next_1d();
             let u_pos = sampler.next_2d();
-            radiance +=
-                throughput * sample_direct(scene, accel, &material.bsdf, &sp, strategy, u_light, u_pos);
+            if !bsdf.is_specular() {
+                radiance += throughput * sample_direct(scene, accel, &bsdf, &sp, strategy, u_light, u_pos);
+            }
 
-            // Continue the path with a BSDF sample. With light sampling alone, the next segment
-            // only matters if it can still shade (segment + 2 ≤ max depth).
+            // Continue the path with a BSDF sample. With light sampling alone, a non-specular
+            // vertex's next segment only matters if it can still shade (segment + 2 ≤ max depth).
             let u_bsdf = sampler.next_2d();
-            let _u_lobe = sampler.next_1d();
+            let u_lobe = sampler.next_1d();
             let u_rr = sampler.next_1d();
-            let finds_lights = matches!(strategy, LightSampling::Bsdf | LightSampling::Mis);
+            let finds_lights =
+                bsdf.is_specular() || matches!(strategy, LightSampling::Bsdf | LightSampling::Mis);
             let needed = if finds_lights { segment + 1 } else { segment + 2 };
             if needed > self.max_depth {
                 break;
             }
-            let Some(bs) = material.bsdf.sample(sp.wo_local, u_bsdf) else { break };
+            let Some(bs) = bsdf.sample(sp.wo_local, u_lobe, u_bsdf) else { break };
             let wi = frame.to_world(bs.wi);
-            if wi.dot(ng) <= 0.0 {
+            if !sp.accepts(wi, bs.wi.z) {
                 break;
             }
             throughput *= bs.f * (bs.wi.z.abs() / bs.pdf);
@@ -113,8 +135,8 @@ impl PathTracer {
                 }
                 throughput /= p;
             }
-            prev = (si.p, bs.pdf);
-            ray = Ray::new(offset_origin(si.p, ng, wi), wi, ray.time);
+            prev = (si.p, bs.pdf, bs.is_specular);
+            ray = Ray::new(offset_origin(si.p, si.ng, wi), wi, ray.time);
         }
         out.radiance = radiance;
         out
