@@ -3,19 +3,19 @@
 //! Raster position `(x, y)` maps to `sx = 2x/w − 1` (right), `sy = 1 − 2y/h` (up), and the ray
 //! direction is `f + sx·aspect·tan(fov/2)·r + sy·tan(fov/2)·u` with `f = normalize(target −
 //! origin)`, `r = normalize(f × up)`, `u = r × f` — the convention of the Cornell box
-//! specification shared with other renderers.
+//! specification shared with other renderers. In camera space (looking down −z) that is the
+//! direction `(sx·aspect·tan(fov/2), sy·tan(fov/2), −1)`, rotated by the camera's motion at
+//! the ray's time.
 
 use glam::{Vec2, Vec3};
 
+use super::motion::{CameraKey, CameraMotion};
 use crate::accel::Ray;
 
 /// A pinhole camera.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Pinhole {
-    pub origin: Vec3,
-    forward: Vec3,
-    right: Vec3,
-    up: Vec3,
+    pub motion: CameraMotion,
     /// `tan(fov/2)` vertically.
     tan_half: f32,
     aspect: f32,
@@ -34,22 +34,32 @@ impl Pinhole {
         width: u32,
         height: u32,
     ) -> Option<Pinhole> {
-        let forward = (target - origin).try_normalize()?;
-        let right = forward.cross(up).try_normalize()?;
-        let up = right.cross(forward);
+        let key = CameraKey::look_at(0.0, origin, target, up)?;
+        Pinhole::new(CameraMotion::fixed(key), fov_deg, width, height)
+    }
+
+    /// A camera moving along `motion`. `None` if the fov is not in (0°, 180°) or the film empty.
+    pub fn new(motion: CameraMotion, fov_deg: f32, width: u32, height: u32) -> Option<Pinhole> {
         if !(fov_deg > 0.0 && fov_deg < 180.0) || width == 0 || height == 0 {
             return None;
         }
         Some(Pinhole {
-            origin,
-            forward,
-            right,
-            up,
+            motion,
             tan_half: (fov_deg.to_radians() * 0.5).tan(),
             aspect: width as f32 / height as f32,
             width: width as f32,
             height: height as f32,
         })
+    }
+
+    /// `tan(fov/2)` of the vertical field of view.
+    pub fn tan_half_fov(&self) -> f32 {
+        self.tan_half
+    }
+
+    /// Film height in pixels.
+    pub fn height(&self) -> f32 {
+        self.height
     }
 
     /// The same camera for a film of `width × height` pixels (same vertical field of view).
@@ -62,15 +72,19 @@ impl Pinhole {
         }
     }
 
-    /// The ray through raster position `film` at `time` (unnormalised direction is fine for
-    /// the backends, but we normalise so `t` is a distance).
+    /// The camera-space direction through raster position `film` (its z is −1).
+    #[inline]
+    pub fn camera_direction(&self, film: Vec2) -> Vec3 {
+        let s = super::screen(film, self.width, self.height);
+        Vec3::new(s.x * self.aspect * self.tan_half, s.y * self.tan_half, -1.0)
+    }
+
+    /// The ray through raster position `film` at `time` (direction normalised, so `t` is a
+    /// distance).
     #[inline]
     pub fn generate_ray(&self, film: Vec2, time: f32) -> Ray {
-        let sx = 2.0 * film.x / self.width - 1.0;
-        let sy = 1.0 - 2.0 * film.y / self.height;
-        let d =
-            self.forward + self.right * (sx * self.aspect * self.tan_half) + self.up * (sy * self.tan_half);
-        Ray::new(self.origin, d.normalize(), time)
+        let (r, o) = self.motion.at(time);
+        Ray::new(o, (r * self.camera_direction(film)).normalize(), time)
     }
 }
 

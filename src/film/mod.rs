@@ -1,11 +1,16 @@
 //! The film: per-pixel running mean and variance of the radiance samples (Welford's algorithm
 //! in f64, as pbrt-v4's `VarianceEstimator`), so every render also knows its own standard error.
 //!
-//! Each pixel is the plain mean of its samples (a box filter one pixel wide, with samples
-//! uniform over the pixel): the estimate of the pixel integral is unbiased and its variance
-//! is the sample variance over the sample count.
+//! Each pixel is the plain mean of its own samples, each already weighted by the pixel filter's
+//! importance-sampling weight ([`filter`]: `sign(f)·∫|f|/∫f`, exactly 1 for positive filters):
+//! the estimate of the filtered pixel integral is unbiased and its variance is the sample
+//! variance over the sample count.
+
+pub mod filter;
 
 use glam::Vec3;
+
+pub use filter::{Filter, FilterKind, FilterSample};
 
 use crate::image_io::Image;
 

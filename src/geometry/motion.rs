@@ -237,6 +237,112 @@ impl InstanceMotion {
     }
 }
 
+/// Most time steps a geometry may have (Embree's `RTC_MAX_TIME_STEP_COUNT` is 129).
+pub const MAX_TIME_STEPS: usize = 129;
+
+/// How keys at arbitrary times were mapped to uniform time steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Resampling {
+    /// Uniform time steps over the range (segments + 1).
+    pub steps: usize,
+    /// Whether every key time inside the range lies on a step, so that the uniform steps
+    /// reproduce the keyed motion exactly.
+    pub exact: bool,
+}
+
+/// Chooses uniform time steps over `range` for keys at `times` (sorted, any spacing).
+///
+/// Rule: the smallest segment count `n ≤ 128` such that every key time inside the range and
+/// the range ends land on the grid `start + k·span/n` (within 2·10⁻⁵ of a step, relative to the
+/// step width — key times that are rational with a denominator dividing `n`, such as 0, 0.3,
+/// 0.45, 1 with `n = 20`). Piecewise-linear motion between keys is then represented exactly by
+/// Embree's linear interpolation between neighbouring steps (a slerp restricted to a sub-arc is
+/// the slerp between the sub-arc's ends). Otherwise the full 128 segments are used
+/// (`exact = false`): the error is confined to the steps that straddle a key, and is at most
+/// `h/4 ·` the jump in velocity at that key, with `h = span/128`.
+pub fn resample_times(times: &[f32], range: &TimeRange) -> Resampling {
+    let span = (range.end - range.start) as f64;
+    let inner: Vec<f64> = times
+        .iter()
+        .map(|&t| (t as f64 - range.start as f64) / span)
+        .filter(|&x| x > 0.0 && x < 1.0)
+        .collect();
+    let max_segments = MAX_TIME_STEPS - 1;
+    for n in 1..=max_segments {
+        let on_grid = inner.iter().all(|&x| {
+            let g = x * n as f64;
+            (g - g.round()).abs() < 2e-5
+        });
+        if on_grid {
+            return Resampling { steps: n + 1, exact: true };
+        }
+    }
+    Resampling { steps: max_segments + 1, exact: false }
+}
+
+/// The value of keys `values` at `times` (sorted, strictly increasing) at `time`: held before
+/// the first and after the last, `interp(a, b, f)` in between.
+pub fn eval_keys<T: Copy>(times: &[f32], values: &[T], time: f32, interp: impl Fn(&T, &T, f32) -> T) -> T {
+    debug_assert_eq!(times.len(), values.len());
+    let n = times.len();
+    if n == 1 || time <= times[0] {
+        return values[0];
+    }
+    if time >= times[n - 1] {
+        return values[n - 1];
+    }
+    let i = times.windows(2).position(|w| time < w[1]).unwrap_or(n - 2);
+    let f = (time - times[i]) / (times[i + 1] - times[i]);
+    interp(&values[i], &values[i + 1], f)
+}
+
+/// The times of `steps` uniform steps over `range`.
+pub fn step_times(range: &TimeRange, steps: usize) -> Vec<f32> {
+    if steps == 1 {
+        return vec![range.start];
+    }
+    (0..steps)
+        .map(|k| {
+            let x = k as f64 / (steps - 1) as f64;
+            (range.start as f64 + x * (range.end - range.start) as f64) as f32
+        })
+        .collect()
+}
+
+impl InstanceMotion {
+    /// Instance motion for keys at arbitrary `times` (strictly increasing), resampled onto
+    /// uniform time steps over `range` by [`resample_times`]'s rule.
+    pub fn from_timed_keys(
+        times: &[f32],
+        keys: &InstanceMotion,
+        range: &TimeRange,
+    ) -> (InstanceMotion, Resampling) {
+        let r = resample_times(times, range);
+        let at = step_times(range, r.steps);
+        let motion = match keys {
+            InstanceMotion::Static(m) => InstanceMotion::Static(*m),
+            InstanceMotion::Matrices(k) => InstanceMotion::Matrices(
+                at.iter().map(|&t| eval_keys(times, k, t, |a, b, f| lerp_affine(a, b, f))).collect(),
+            ),
+            InstanceMotion::Quaternions(k) => InstanceMotion::Quaternions(
+                at.iter().map(|&t| eval_keys(times, k, t, |a, b, f| a.interpolate(b, f))).collect(),
+            ),
+        };
+        (motion, r)
+    }
+}
+
+/// Vertex positions per time step for a mesh whose vertices move at constant `velocities`
+/// (scene units per unit time, one per vertex, or one for all): positions `p + v·t` at the
+/// two ends of `range` (exact: the motion is linear). `positions` are the vertices at time 0.
+pub fn velocity_steps(positions: &[Vec3], velocities: &[Vec3], range: &TimeRange) -> Vec<Vec<Vec3>> {
+    let v = |i: usize| if velocities.len() == 1 { velocities[0] } else { velocities[i] };
+    [range.start, range.end]
+        .iter()
+        .map(|&t| positions.iter().enumerate().map(|(i, p)| *p + v(i) * t).collect())
+        .collect()
+}
+
 /// The eight corners of a box.
 pub fn box_corners(lo: Vec3, hi: Vec3) -> [Vec3; 8] {
     std::array::from_fn(|i| {
@@ -301,5 +407,44 @@ mod tests {
                 assert!(p.cmpge(lo - 1e-4).all() && p.cmple(hi + 1e-4).all());
             }
         }
+    }
+
+    #[test]
+    fn timed_keys_resample_exactly_on_a_common_grid() {
+        let r = TimeRange::FULL;
+        assert_eq!(resample_times(&[0.0, 1.0], &r), Resampling { steps: 2, exact: true });
+        assert_eq!(resample_times(&[0.0, 0.3, 0.45, 1.0], &r), Resampling { steps: 21, exact: true });
+        assert_eq!(resample_times(&[0.0, 1.0 / 3.0], &r), Resampling { steps: 4, exact: true });
+        assert!(!resample_times(&[0.0, 0.5377, 1.0], &r).exact);
+        // Keyed translation 0 → 1 at t = 0.3, then back to 0.5 at t = 1: the resampled uniform
+        // steps reproduce it at every time.
+        let times = [0.0, 0.3, 1.0];
+        let keys = InstanceMotion::Quaternions(
+            [0.0, 1.0, 0.5]
+                .map(|x| {
+                    QuatDecomposition::from_trs(
+                        Vec3::new(x, 0.0, 0.0),
+                        Quat::from_rotation_z(x * 2.0),
+                        Vec3::ONE,
+                    )
+                })
+                .to_vec(),
+        );
+        let (m, res) = InstanceMotion::from_timed_keys(&times, &keys, &r);
+        assert_eq!(res, Resampling { steps: 11, exact: true });
+        let InstanceMotion::Quaternions(k) = &keys else { unreachable!() };
+        for i in 0..=200 {
+            let t = i as f32 / 200.0;
+            let want = eval_keys(&times, k, t, |a, b, f| a.interpolate(b, f)).to_affine();
+            let got = m.at(&r, t);
+            let p = Vec3::new(0.3, 0.7, 0.1);
+            assert!((want.transform_point3(p) - got.transform_point3(p)).length() < 1e-5, "t = {t}");
+        }
+    }
+
+    #[test]
+    fn velocity_steps_are_linear() {
+        let s = velocity_steps(&[Vec3::ZERO, Vec3::X], &[Vec3::Y], &TimeRange { start: 0.0, end: 0.5 });
+        assert_eq!(s[1], vec![Vec3::new(0.0, 0.5, 0.0), Vec3::new(1.0, 0.5, 0.0)]);
     }
 }

@@ -88,7 +88,10 @@ pub fn render<A: Accel + ?Sized>(
     (film, stats)
 }
 
-/// One radiance sample of `pixel`: film position, time, then the integrator's dimensions.
+/// One radiance sample of `pixel`, in the documented dimension order: film position (2, warped
+/// by the pixel filter's importance sampling), lens (2), time (1), then the integrator's
+/// dimensions. The radiance is multiplied by the filter weight (`±∫|f|/∫f`, 1 for positive
+/// filters), so the pixel mean is an unbiased estimate of the filtered pixel value.
 #[inline]
 fn sample<A: Accel + ?Sized>(
     scene: &Scene,
@@ -99,10 +102,13 @@ fn sample<A: Accel + ?Sized>(
     index: u32,
 ) -> PathSample {
     sampler.start_pixel_sample(pixel, index);
-    let film = Vec2::new(pixel.x as f32, pixel.y as f32) + sampler.next_pixel_2d();
-    let _lens = sampler.next_2d();
+    let fs = scene.filter.sample(sampler.next_pixel_2d());
+    let film = Vec2::new(pixel.x as f32 + 0.5, pixel.y as f32 + 0.5) + fs.offset;
+    let lens = sampler.next_2d();
     let u_time = sampler.next_1d();
     let time = scene.shutter.0 + (scene.shutter.1 - scene.shutter.0) * u_time;
-    let ray = scene.camera.generate_ray(film, time);
-    integrator.li(ray, scene, accel, sampler)
+    let ray = scene.camera.generate_ray(film, lens, time);
+    let mut s = integrator.li(ray, scene, accel, sampler);
+    s.radiance *= fs.weight;
+    s
 }

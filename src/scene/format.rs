@@ -51,6 +51,8 @@ pub struct RotateSpec {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TransformSpec {
+    /// Motion keys only: the key's time (all keys or none; without, keys spread uniformly).
+    pub time: Option<Finite>,
     pub translate: Option<V3>,
     pub rotate: Option<RotateSpec>,
     pub scale: Option<ScaleSpec>,
@@ -74,15 +76,66 @@ pub struct SceneFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraSpec {
-    /// Only "pinhole" so far.
+    /// "pinhole" (default), "thin_lens" or "orthographic".
     #[serde(rename = "type", default = "pinhole")]
     pub kind: String,
+    /// The eye and the point looked at (required unless `keys` is given).
+    pub from: Option<V3>,
+    pub to: Option<V3>,
+    #[serde(default = "y_up")]
+    pub up: V3,
+    /// Vertical field of view, degrees (pinhole and thin lens).
+    pub fov: Option<Finite>,
+    /// orthographic: the view height in scene units.
+    pub height: Option<Finite>,
+    /// thin lens: the aperture radius (scene units), or `f_number` with `focal_length`.
+    pub aperture_radius: Option<Finite>,
+    pub f_number: Option<Finite>,
+    pub focal_length: Option<Finite>,
+    /// thin lens: the distance in focus along the view direction, or a point in focus;
+    /// default `|to − from|`.
+    pub focus_distance: Option<Finite>,
+    pub focus_point: Option<V3>,
+    /// thin lens: aperture blades (0 = a circle, else ≥ 3) and their rotation in degrees.
+    pub blades: Option<u32>,
+    pub blade_rotation: Option<Finite>,
+    /// Camera motion: keys `{ time, from, to, up }` at increasing times (instead of from/to).
+    pub keys: Option<Vec<CameraKeySpec>>,
+}
+
+/// One camera keyframe.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraKeySpec {
+    pub time: Finite,
     pub from: V3,
     pub to: V3,
     #[serde(default = "y_up")]
     pub up: V3,
-    /// Vertical field of view, degrees.
-    pub fov: Finite,
+}
+
+/// The pixel filter: `{ type = "gaussian", radius = 1.5, sigma = 0.5 }` and the like.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FilterSpec {
+    /// box, tent, gaussian, mitchell, blackman-harris.
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// Radius in pixels (default: box 0.5, tent 1, gaussian 1.5, mitchell 2, blackman-harris 2).
+    pub radius: Option<Finite>,
+    /// gaussian: standard deviation in pixels (default 0.5).
+    pub sigma: Option<Finite>,
+    /// mitchell: B and C (default 1/3 each).
+    pub b: Option<Finite>,
+    pub c: Option<Finite>,
+}
+
+/// Vertex velocities: one vector for every vertex, or one per vertex.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum VelocitySpec {
+    One(V3),
+    PerVertex(Vec<V3>),
 }
 
 fn pinhole() -> String {
@@ -105,11 +158,19 @@ pub struct FilmSpec {
     /// The sample generator: independent, stratified, lhs, sobol (default), sobol-global, halton.
     #[serde(default = "default_sampler")]
     pub sampler: String,
+    /// The pixel filter (default: Gaussian, radius 1.5, σ 0.5).
+    pub filter: Option<FilterSpec>,
 }
 
 impl Default for FilmSpec {
     fn default() -> Self {
-        FilmSpec { resolution: default_resolution(), spp: default_spp(), seed: 0, sampler: default_sampler() }
+        FilmSpec {
+            resolution: default_resolution(),
+            spp: default_spp(),
+            seed: 0,
+            sampler: default_sampler(),
+            filter: None,
+        }
     }
 }
 
@@ -197,6 +258,8 @@ pub struct ShapeSpec {
     pub transform: Option<TransformSpec>,
     /// Rigid motion: keys spread uniformly over `time_range`.
     pub motion: Option<MotionSpec>,
+    /// Deformation by constant vertex velocities (instead of steps): vertices `p + v·t`.
+    pub velocity: Option<VelocitySpec>,
     /// When the shape exists, within the shutter; `[0, 1]` by default.
     pub time_range: Option<[Finite; 2]>,
 }

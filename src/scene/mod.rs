@@ -11,14 +11,20 @@ use std::path::{Path, PathBuf};
 use glam::{Affine3A, Quat, Vec3};
 use thiserror::Error;
 
-use crate::camera::{Camera, Pinhole};
+use crate::camera::{
+    Aperture, ApertureShape, Camera, CameraKey, CameraMotion, Orthographic, Pinhole, ThinLens,
+};
+use crate::film::{Filter, FilterKind};
 use crate::geometry::{
     Geometry, InstanceMotion, Object, Placement, QuatDecomposition, TimeRange, TriangleMesh,
 };
 use crate::light::{AreaLight, Light, LightSet};
 use crate::material::{Bsdf, Diffuse, Material};
 use crate::sampling::SamplerType;
-use format::{Interpolation, ScaleSpec, SceneFile, ShapeKind, ShapeSpec, TransformSpec};
+use format::{
+    CameraSpec, FilterSpec, Interpolation, ScaleSpec, SceneFile, ShapeKind, ShapeSpec, TransformSpec,
+    VelocitySpec,
+};
 
 /// Errors loading a scene, each naming where the problem is.
 #[derive(Debug, Error)]
@@ -57,6 +63,8 @@ pub struct Scene {
     pub lights: LightSet,
     pub camera: Camera,
     pub film: FilmSettings,
+    /// The pixel filter (importance-sampled; `docs/camera.md`).
+    pub filter: Filter,
     /// Maximum path segments, the camera ray being the first.
     pub max_depth: u32,
     /// Shutter open and close times.
@@ -86,6 +94,19 @@ pub fn parse(text: &str, path: &Path, base: &Path) -> Result<Scene, SceneError> 
         SceneError::Syntax { path: path.into(), line, column, message: e.message().trim().replace('\n', " ") }
     })?;
     Builder { path, base, text }.build(file)
+}
+
+/// Area-weighted vertex normals of a triangle mesh (for per-vertex velocity deformation).
+fn vertex_normals(positions: &[Vec3], indices: &[[u32; 3]]) -> Vec<Vec3> {
+    let mut n = vec![Vec3::ZERO; positions.len()];
+    for t in indices {
+        let [a, b, c] = t.map(|i| positions[i as usize]);
+        let face = (b - a).cross(c - a);
+        for &i in t {
+            n[i as usize] += face;
+        }
+    }
+    n.into_iter().map(|v| v.normalize_or_zero()).collect()
 }
 
 /// 1-based line and column of byte `offset`.
@@ -132,19 +153,9 @@ impl Builder<'_> {
             return Err(self.invalid("render.shutter", "open time is after close time"));
         }
 
-        // Camera.
-        let c = &file.camera;
-        if c.kind != "pinhole" {
-            return Err(self.invalid("camera.type", format!("unknown camera '{}' (known: pinhole)", c.kind)));
-        }
-        let camera = Pinhole::look_at(c.from.0, c.to.0, c.up.0, c.fov.0, width, height)
-            .map(Camera::Pinhole)
-            .ok_or_else(|| {
-                self.invalid(
-                    "camera",
-                    "degenerate camera: from = to, up parallel to the view, or fov not in (0, 180)",
-                )
-            })?;
+        // Camera and pixel filter.
+        let camera = self.camera(&file.camera, width, height)?;
+        let filter = self.filter(file.film.filter.as_ref())?;
 
         // Materials.
         let mut materials = Vec::new();
@@ -212,8 +223,163 @@ impl Builder<'_> {
             lights: LightSet::new(lights),
             camera,
             film: FilmSettings { width, height, spp: file.film.spp, seed: file.film.seed, sampler },
+            filter,
             max_depth: file.render.max_depth,
             shutter,
+        })
+    }
+
+    /// The `[camera]` section.
+    fn camera(&self, c: &CameraSpec, width: u32, height: u32) -> Result<Camera, SceneError> {
+        // The frame: fixed (from/to/up) or keyed.
+        let motion = match (&c.keys, c.from, c.to) {
+            (None, Some(from), Some(to)) => {
+                CameraKey::look_at(0.0, from.0, to.0, c.up.0).map(CameraMotion::fixed).ok_or_else(|| {
+                    self.invalid("camera", "degenerate camera: from = to, or up parallel to the view")
+                })?
+            }
+            (Some(keys), None, None) => {
+                let mut ks = Vec::new();
+                for (i, k) in keys.iter().enumerate() {
+                    ks.push(CameraKey::look_at(k.time.0, k.from.0, k.to.0, k.up.0).ok_or_else(|| {
+                        self.invalid(
+                            format!("camera.keys[{i}]"),
+                            "degenerate key: from = to, or up parallel to the view",
+                        )
+                    })?);
+                }
+                CameraMotion::keyed(ks).ok_or_else(|| {
+                    self.invalid("camera.keys", "needs at least one key, at strictly increasing times")
+                })?
+            }
+            _ => return Err(self.invalid("camera", "give either `from` and `to`, or `keys` (not both)")),
+        };
+        let focus_target = c.to.map(|t| t.0).or_else(|| c.keys.as_ref().map(|k| k[0].to.0));
+        let eye = motion.keys()[0].position;
+        let forward = motion.keys()[0].rotation * Vec3::NEG_Z;
+        let lens_keys = [
+            ("aperture_radius", c.aperture_radius.is_some()),
+            ("f_number", c.f_number.is_some()),
+            ("focal_length", c.focal_length.is_some()),
+            ("focus_distance", c.focus_distance.is_some()),
+            ("focus_point", c.focus_point.is_some()),
+            ("blades", c.blades.is_some()),
+            ("blade_rotation", c.blade_rotation.is_some()),
+        ];
+        let not_for = |kind: &str, keys: &[(&str, bool)]| -> Result<(), SceneError> {
+            if let Some((k, _)) = keys.iter().find(|(_, g)| *g) {
+                return Err(self.invalid(format!("camera.{k}"), format!("not a key of a {kind} camera")));
+            }
+            Ok(())
+        };
+        let fov =
+            || c.fov.map(|f| f.0).ok_or_else(|| self.invalid("camera.fov", "required for this camera type"));
+        let pinhole = |fov: f32| {
+            Pinhole::new(motion.clone(), fov, width, height)
+                .ok_or_else(|| self.invalid("camera.fov", "must be in (0, 180) degrees"))
+        };
+        match c.kind.as_str() {
+            "pinhole" => {
+                not_for("pinhole", &lens_keys)?;
+                not_for("pinhole", &[("height", c.height.is_some())])?;
+                Ok(Camera::Pinhole(pinhole(fov()?)?))
+            }
+            "orthographic" => {
+                not_for("orthographic", &lens_keys)?;
+                not_for("orthographic", &[("fov", c.fov.is_some())])?;
+                let h = c.height.ok_or_else(|| self.invalid("camera.height", "required (view height)"))?;
+                Orthographic::new(motion, h.0, width, height)
+                    .map(Camera::Orthographic)
+                    .ok_or_else(|| self.invalid("camera.height", "must be positive"))
+            }
+            "thin_lens" => {
+                not_for("thin_lens", &[("height", c.height.is_some())])?;
+                let radius = match (c.aperture_radius, c.f_number, c.focal_length) {
+                    (Some(r), None, None) => r.0,
+                    (None, Some(n), Some(f)) => {
+                        if !(n.0 > 0.0 && f.0 > 0.0) {
+                            return Err(
+                                self.invalid("camera.f_number", "f_number and focal_length must be positive")
+                            );
+                        }
+                        f.0 / (2.0 * n.0)
+                    }
+                    _ => {
+                        return Err(self.invalid(
+                            "camera",
+                            "a thin lens needs `aperture_radius`, or `f_number` with `focal_length`",
+                        ))
+                    }
+                };
+                if radius < 0.0 {
+                    return Err(self.invalid("camera.aperture_radius", "must not be negative"));
+                }
+                let focus_distance = match (c.focus_distance, c.focus_point) {
+                    (Some(d), None) => d.0,
+                    (None, Some(p)) => (p.0 - eye).dot(forward),
+                    (None, None) => focus_target.map(|t| (t - eye).dot(forward)).unwrap_or(1.0),
+                    _ => {
+                        return Err(self.invalid("camera", "give `focus_distance` or `focus_point`, not both"))
+                    }
+                };
+                if !(focus_distance > 0.0) {
+                    return Err(
+                        self.invalid("camera.focus_distance", "the focus must be in front of the camera")
+                    );
+                }
+                let shape = match c.blades.unwrap_or(0) {
+                    0 => ApertureShape::Circle,
+                    n if n >= 3 => ApertureShape::Polygon {
+                        blades: n,
+                        rotation: c.blade_rotation.map(|r| r.0).unwrap_or(0.0).to_radians(),
+                    },
+                    _ => return Err(self.invalid("camera.blades", "0 (a circle) or at least 3")),
+                };
+                ThinLens::new(pinhole(fov()?)?, Aperture { radius, shape }, focus_distance)
+                    .map(Camera::ThinLens)
+                    .ok_or_else(|| self.invalid("camera", "invalid thin lens"))
+            }
+            other => Err(self.invalid(
+                "camera.type",
+                format!("unknown camera '{other}' (known: pinhole, thin_lens, orthographic)"),
+            )),
+        }
+    }
+
+    /// The `[film] filter` key.
+    fn filter(&self, spec: Option<&FilterSpec>) -> Result<Filter, SceneError> {
+        let Some(f) = spec else { return Ok(Filter::default()) };
+        let (kind, radius) =
+            match f.kind.as_str() {
+                "box" => (FilterKind::Box, 0.5),
+                "tent" => (FilterKind::Tent, 1.0),
+                "gaussian" => (FilterKind::Gaussian { sigma: f.sigma.map(|s| s.0).unwrap_or(0.5) }, 1.5),
+                "mitchell" => (
+                    FilterKind::Mitchell {
+                        b: f.b.map(|b| b.0).unwrap_or(1.0 / 3.0),
+                        c: f.c.map(|c| c.0).unwrap_or(1.0 / 3.0),
+                    },
+                    2.0,
+                ),
+                "blackman-harris" => (FilterKind::BlackmanHarris, 2.0),
+                other => return Err(self.invalid(
+                    "film.filter.type",
+                    format!(
+                        "unknown filter '{other}' (known: box, tent, gaussian, mitchell, blackman-harris)"
+                    ),
+                )),
+            };
+        if f.sigma.is_some() && !matches!(kind, FilterKind::Gaussian { .. }) {
+            return Err(self.invalid("film.filter.sigma", "only for the gaussian filter"));
+        }
+        if (f.b.is_some() || f.c.is_some()) && !matches!(kind, FilterKind::Mitchell { .. }) {
+            return Err(self.invalid("film.filter.b", "b and c are only for the mitchell filter"));
+        }
+        Filter::new(kind, f.radius.map(|r| r.0).unwrap_or(radius)).ok_or_else(|| {
+            self.invalid(
+                "film.filter",
+                "radius and sigma must be positive (and a mitchell filter's integral too)",
+            )
         })
     }
 
@@ -321,6 +487,9 @@ impl Builder<'_> {
 
         // Bake the static transform into the vertices (and normals).
         if let Some(t) = &s.transform {
+            if t.time.is_some() {
+                return Err(self.invalid(format!("{key}.transform.time"), "only motion keys have times"));
+            }
             let x = self.transform(t, &format!("{key}.transform"))?;
             if x.matrix3.determinant().abs() < 1e-12 {
                 return Err(
@@ -381,6 +550,51 @@ impl Builder<'_> {
                 }
             }
         };
+        let placement = match (&s.motion, placement) {
+            (Some(m), Placement::Instance(keys)) if m.keys.iter().any(|k| k.time.is_some()) => {
+                // Keys at given times: resampled onto uniform steps over the time range.
+                let ks = format!("{key}.motion.keys");
+                let mut times = Vec::new();
+                for (k, t) in m.keys.iter().enumerate() {
+                    let time = t.time.ok_or_else(|| {
+                        self.invalid(format!("{ks}[{k}].time"), "give every key a time, or none")
+                    })?;
+                    if times.last().is_some_and(|&l| l >= time.0) {
+                        return Err(
+                            self.invalid(format!("{ks}[{k}].time"), "key times must strictly increase")
+                        );
+                    }
+                    times.push(time.0);
+                }
+                Placement::Instance(InstanceMotion::from_timed_keys(&times, &keys, &time_range).0)
+            }
+            (_, p) => p,
+        };
+
+        // Deformation by vertex velocities.
+        if let Some(v) = &s.velocity {
+            let vel: Vec<Vec3> = match v {
+                VelocitySpec::One(v) => vec![v.0],
+                VelocitySpec::PerVertex(vs) => vs.iter().map(|v| v.0).collect(),
+            };
+            if mesh.steps() != 1 {
+                return Err(self.invalid(format!("{key}.velocity"), "cannot be combined with time steps"));
+            }
+            if vel.len() != 1 && vel.len() != mesh.positions[0].len() {
+                return Err(self.invalid(
+                    format!("{key}.velocity"),
+                    format!("one vector, or one per vertex ({} here)", mesh.positions[0].len()),
+                ));
+            }
+            mesh.positions = crate::geometry::motion::velocity_steps(&mesh.positions[0], &vel, &time_range);
+            if let Some(n) = &mut mesh.normals {
+                if vel.len() == 1 {
+                    n.push(n[0].clone());
+                } else {
+                    *n = mesh.positions.iter().map(|p| vertex_normals(p, &mesh.indices)).collect();
+                }
+            }
+        }
         Ok((mesh, placement, time_range))
     }
 
