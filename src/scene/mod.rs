@@ -349,26 +349,27 @@ impl Builder<'_> {
     /// The `[film] filter` key.
     fn filter(&self, spec: Option<&FilterSpec>) -> Result<Filter, SceneError> {
         let Some(f) = spec else { return Ok(Filter::default()) };
-        let (kind, radius) =
-            match f.kind.as_str() {
-                "box" => (FilterKind::Box, 0.5),
-                "tent" => (FilterKind::Tent, 1.0),
-                "gaussian" => (FilterKind::Gaussian { sigma: f.sigma.map(|s| s.0).unwrap_or(0.5) }, 1.5),
-                "mitchell" => (
-                    FilterKind::Mitchell {
-                        b: f.b.map(|b| b.0).unwrap_or(1.0 / 3.0),
-                        c: f.c.map(|c| c.0).unwrap_or(1.0 / 3.0),
-                    },
-                    2.0,
-                ),
-                "blackman-harris" => (FilterKind::BlackmanHarris, 2.0),
-                other => return Err(self.invalid(
+        let (kind, radius) = match f.kind.as_str() {
+            "box" => (FilterKind::Box, 0.5),
+            "tent" => (FilterKind::Tent, 1.0),
+            "gaussian" => (FilterKind::Gaussian { sigma: f.sigma.map(|s| s.0).unwrap_or(0.5) }, 1.5),
+            "mitchell" => (
+                FilterKind::Mitchell {
+                    b: f.b.map(|b| b.0).unwrap_or(1.0 / 3.0),
+                    c: f.c.map(|c| c.0).unwrap_or(1.0 / 3.0),
+                },
+                2.0,
+            ),
+            "blackman-harris" => (FilterKind::BlackmanHarris, 2.0),
+            other => {
+                return Err(self.invalid(
                     "film.filter.type",
                     format!(
                         "unknown filter '{other}' (known: box, tent, gaussian, mitchell, blackman-harris)"
                     ),
-                )),
-            };
+                ))
+            }
+        };
         if f.sigma.is_some() && !matches!(kind, FilterKind::Gaussian { .. }) {
             return Err(self.invalid("film.filter.sigma", "only for the gaussian filter"));
         }
