@@ -45,7 +45,7 @@ impl CameraMotion {
 
     /// Keys at strictly increasing times; `None` if empty or out of order.
     pub fn keyed(keys: Vec<CameraKey>) -> Option<CameraMotion> {
-        if keys.is_empty() || keys.windows(2).any(|w| !(w[0].time < w[1].time)) {
+        if keys.is_empty() || keys.windows(2).any(|w| w[0].time >= w[1].time || w[1].time.is_nan()) {
             return None;
         }
         Some(CameraMotion { keys })

@@ -20,7 +20,7 @@ pub struct Orthographic {
 impl Orthographic {
     /// `None` unless `view_height > 0` and the film is non-empty.
     pub fn new(motion: CameraMotion, view_height: f32, width: u32, height: u32) -> Option<Orthographic> {
-        if !(view_height > 0.0) || width == 0 || height == 0 {
+        if view_height.is_nan() || view_height <= 0.0 || width == 0 || height == 0 {
             return None;
         }
         Some(Orthographic {

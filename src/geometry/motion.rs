@@ -321,9 +321,9 @@ impl InstanceMotion {
         let at = step_times(range, r.steps);
         let motion = match keys {
             InstanceMotion::Static(m) => InstanceMotion::Static(*m),
-            InstanceMotion::Matrices(k) => InstanceMotion::Matrices(
-                at.iter().map(|&t| eval_keys(times, k, t, |a, b, f| lerp_affine(a, b, f))).collect(),
-            ),
+            InstanceMotion::Matrices(k) => {
+                InstanceMotion::Matrices(at.iter().map(|&t| eval_keys(times, k, t, lerp_affine)).collect())
+            }
             InstanceMotion::Quaternions(k) => InstanceMotion::Quaternions(
                 at.iter().map(|&t| eval_keys(times, k, t, |a, b, f| a.interpolate(b, f))).collect(),
             ),

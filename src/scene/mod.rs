@@ -322,7 +322,7 @@ impl Builder<'_> {
                         return Err(self.invalid("camera", "give `focus_distance` or `focus_point`, not both"))
                     }
                 };
-                if !(focus_distance > 0.0) {
+                if focus_distance.is_nan() || focus_distance <= 0.0 {
                     return Err(
                         self.invalid("camera.focus_distance", "the focus must be in front of the camera")
                     );
