@@ -440,7 +440,7 @@ pub fn stratification_errors(
 
 /// The DOF scene without its four background lamps (see the test below).
 pub fn lamps_off(text: String) -> String {
-    text.replace("emission = [16, 12, 7]", "emission = [0, 0, 0]")
+    text.replace("emission = [90, 68, 40]", "emission = [0, 0, 0]")
 }
 
 #[test]
@@ -522,20 +522,21 @@ fn camera_keys_and_filters_are_validated() {
 fn previews() {
     use strata::image_io::write_image;
     let out = util::root().join("docs/img");
-    let jobs: [(&str, &str, &str, u32, u32); 6] = [
+    let jobs: [(&str, &str, &str, u32, u32); 7] = [
         ("dof", "scene.toml", "dof", 480, 270),
         ("dof", "round.toml", "dof-round", 480, 270),
         ("motion-blur", "scene.toml", "motion-blur", 320, 240),
+        ("motion-blur", "scene.toml", "motion-blur-pair", 160, 120),
         ("aa-edges", "scene.toml", "aa-edges", 256, 256),
         ("aa-edges", "box-1spp.toml", "aa-edges-box-1spp", 256, 256),
-        ("dof", "scene.toml", "dof-pair", 240, 135),
+        ("dof", "scene.toml", "dof-pair", 192, 108),
     ];
     for (name, file, stem, w, h) in jobs {
         let mut scene = scene::load(&util::root().join("scenes").join(name).join(file)).unwrap();
         scene.film.width = w;
         scene.film.height = h;
         scene.camera = scene.camera.resized(w, h);
-        if stem.ends_with("-pair") || stem == "motion-blur" {
+        if stem.ends_with("-pair") {
             // Independent vs Sobol at 16 spp, errors against 1024 spp.
             let stem = stem.trim_end_matches("-pair");
             let reference = render_with(&scene, Backend::Embree, 1024, 99, SamplerType::Sobol);
@@ -544,7 +545,7 @@ fn previews() {
                 println!("{stem} 16 spp {tag}: RMSE {:.5}", rmse(&film, &reference));
                 write_image(&out.join(format!("{stem}-16spp-{tag}.png")), &film.to_image()).unwrap();
             }
-            write_image(&out.join(format!("{stem}.png")), &reference.to_image()).unwrap();
+            write_image(&out.join(format!("{stem}-1024spp.png")), &reference.to_image()).unwrap();
         } else {
             let film = render_with(&scene, Backend::Embree, scene.film.spp, 0, scene.film.sampler);
             write_image(&out.join(format!("{stem}.png")), &film.to_image()).unwrap();
