@@ -505,3 +505,55 @@ fn sphere_light_gives_pi_l_sin2_alpha_cos_theta() {
     let truth = (0.5 / d).powi(2) * (2.0 / d);
     assert_all_strategies_within(&scene, x, truth, 3e-4, "sphere light, oblique");
 }
+
+#[test]
+fn veach_scene_every_strategy_agrees_and_mis_has_the_least_variance() {
+    // scenes/mis: glossy plates of four roughnesses under four spheres of four sizes, with the
+    // extremes narrowed (roughness 0.25–0.6 instead of 0.08–0.5, radii 0.3–0.7 instead of
+    // 0.05–1): at the shipped extremes one strategy alone finds some highlights with a
+    // probability so small that at any affordable sample count its sample mean and variance
+    // are both near zero there, and no z-test can be valid. MIS, by design, has no such
+    // regions. The z-tests use 8×8-pixel blocks at 1024 spp.
+    let path = util::scene_path("mis");
+    let mut text = std::fs::read_to_string(&path).unwrap();
+    for (from, to) in [("0.08", "0.25"), ("0.15", "0.35"), ("0.3", "0.45"), ("0.5", "0.6")] {
+        text = text.replace(&format!("roughness = {from}\n"), &format!("roughness = {to}\n"));
+    }
+    // Equal power: radiance 0.25 / r².
+    for (radius, emission, new_radius) in
+        [("0.05", "100", 0.3f32), ("0.15", "11.11", 0.4), ("0.4", "1.562", 0.5), ("1.0", "0.25", 0.7)]
+    {
+        let e = 0.25 / (new_radius * new_radius);
+        text = text.replace(&format!("radius = {radius}\n"), &format!("radius = {new_radius}\n"));
+        text = text.replace(
+            &format!("emission = [{emission}, {emission}, {emission}]"),
+            &format!("emission = [{e}, {e}, {e}]"),
+        );
+    }
+    assert_eq!(text.matches("radius = 0.").count() + text.matches("radius = 1").count(), 4);
+    let mut scene = scene::parse(&text, &path, path.parent().unwrap()).unwrap();
+    scene.film.width = 96;
+    scene.film.height = 64;
+    scene.camera = scene.camera.resized(96, 64);
+    let reference = render_with(&scene, LightSampling::Mis, 1024);
+    let ref_blocks = blocks(&reference, 8);
+    let total_variance =
+        |film: &Film| -> f64 { film.pixels.iter().map(|p| p.variance().iter().sum::<f64>()).sum() };
+    let mis = total_variance(&render_with(&scene, LightSampling::Mis, 64));
+    for strategy in [LightSampling::Area, LightSampling::SolidAngle, LightSampling::Bsdf] {
+        let film = render_with(&scene, strategy, 1024);
+        let b = blocks(&film, 8);
+        let beyond =
+            b.iter().zip(&ref_blocks).filter(|(a, r)| (a.0 - r.0).abs() > 4.0 * (a.1 + r.1).sqrt()).count();
+        let share = beyond as f64 / b.len() as f64;
+        let v = total_variance(&render_with(&scene, strategy, 64));
+        eprintln!(
+            "{}: {:.1}% of blocks beyond 4σ of MIS; total variance {v:.3e} vs MIS {mis:.3e} ({:.1}×)",
+            strategy.name(),
+            100.0 * share,
+            v / mis
+        );
+        assert!(share <= 0.02, "{}: {share}", strategy.name());
+        assert!(v > 1.5 * mis, "{}: variance {v} not above MIS's {mis}", strategy.name());
+    }
+}
