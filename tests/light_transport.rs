@@ -557,3 +557,57 @@ fn veach_scene_every_strategy_agrees_and_mis_has_the_least_variance() {
         assert!(v > 1.5 * mis, "{}: variance {v} not above MIS's {mis}", strategy.name());
     }
 }
+
+#[test]
+fn line_light_matches_its_line_integral() {
+    // A thin emissive tube (radius r ≪ distance) along x at height 1: each length element
+    // shows a projected width 2r·sin ψ, so E = ∫ L 2r sin ψ cos θ / d² dl, here by quadrature.
+    // Tessellation (64 facets) and thickness errors are below 1e-3.
+    let r = 0.005f64;
+    let scene = floor_under(&format!("type = \"tube\"\nfrom = [-1, 1, 0]\nto = [1, 1, 0]\nradius = {r}"));
+    let x = DVec3::new(0.3, 0.0, 0.2);
+    let n = 20_000;
+    let mut e = 0.0;
+    for i in 0..n {
+        let l = -1.0 + 2.0 * (i as f64 + 0.5) / n as f64;
+        let to_x = x - DVec3::new(l, 1.0, 0.0);
+        let d2 = to_x.length_squared();
+        let w = to_x / d2.sqrt();
+        let sin_psi = w.cross(DVec3::X).length();
+        e += 2.0 * r * sin_psi * (-w.y) / d2 * (2.0 / n as f64);
+    }
+    assert_all_strategies_within(&scene, x.as_vec3(), e / std::f64::consts::PI, 1e-3, "line light");
+}
+
+#[test]
+fn chi2_sun_cone() {
+    use strata::light::DistantLight;
+    let sun = DistantLight::new(Vec3::new(0.3, 1.0, -0.2), Vec3::ONE, 12f32.to_radians());
+    let mut sampler = SamplerConfig::new(SamplerType::Independent, 1, 43).build();
+    let mut test = ChiSquareTest::new(Domain::Sphere, 41, 81);
+    for i in 0..200_000 {
+        sampler.start_pixel_sample(UVec2::ZERO, i);
+        match sun.sample(sampler.next_2d()) {
+            Some(s) => test.add_direction(s.wi.as_dvec3()),
+            None => test.add_failure(),
+        }
+    }
+    let outcome = test.run_spherical(|d| sun.pdf(d.as_vec3()) as f64, sidak_alpha(0.01, 6));
+    eprintln!("sun cone: {outcome}");
+    assert!(outcome.passed(), "{outcome}");
+}
+
+#[test]
+fn clamping_bounds_every_sample_and_is_off_by_default() {
+    let mut scene = scene::load(&util::scene_path("cornell-box")).unwrap();
+    assert_eq!(scene.clamp, None, "clamping must be off unless asked for");
+    scene.film.width = 32;
+    scene.film.height = 32;
+    scene.camera = scene.camera.resized(32, 32);
+    let free = render_with(&scene, LightSampling::Mis, 16);
+    scene.clamp = Some(0.5);
+    let clamped = render_with(&scene, LightSampling::Mis, 16);
+    let max = clamped.pixels.iter().flat_map(|p| p.mean).fold(0.0f64, f64::max);
+    assert!(max <= 0.5 + 1e-6, "a pixel mean exceeds the clamp: {max}");
+    assert!(clamped.mean().0 < free.mean().0, "clamping should remove energy here");
+}

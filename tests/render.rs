@@ -139,7 +139,7 @@ fn cornell_box_geometry_matches_the_spec_corners() {
 
 #[test]
 fn ab_light_transport_scenes() {
-    for name in ["soft-shadows", "lights", "env-map"] {
+    for name in ["soft-shadows", "lights", "env-map", "mis"] {
         ab_passes(name, 8);
     }
 }

@@ -38,6 +38,9 @@ pub struct SceneArgs {
     /// Direct-light estimator (overrides render.light_sampling).
     #[arg(long, value_enum)]
     pub light_sampling: Option<LightSampling>,
+    /// Clamp each sample's radiance to at most this per channel (biased; off by default).
+    #[arg(long, value_parser = parse_positive)]
+    pub clamp: Option<f32>,
     /// Render threads (default: all cores).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
@@ -50,6 +53,13 @@ pub struct SceneArgs {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+fn parse_positive(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!("'{s}' is not a positive number")),
+    }
 }
 
 fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
@@ -82,6 +92,9 @@ pub fn load_scene(args: &SceneArgs) -> anyhow::Result<Scene> {
     }
     if let Some(i) = args.integrator {
         scene.integrator = i;
+    }
+    if let Some(c) = args.clamp {
+        scene.clamp = Some(c);
     }
     if let Some(l) = args.light_sampling {
         scene.light_sampling = l;

@@ -68,6 +68,7 @@ impl Integrator {
         let path = |max_depth| {
             Integrator::Path(PathTracer {
                 light_sampling: scene.light_sampling,
+                clamp: scene.clamp,
                 ..PathTracer::new(max_depth)
             })
         };

@@ -37,12 +37,15 @@ pub struct PathTracer {
     pub rr_depth: u32,
     /// How direct light is estimated.
     pub light_sampling: LightSampling,
+    /// If set, each sample's radiance is scaled down so no channel exceeds it (biased: it trades
+    /// fireflies for energy; off by default).
+    pub clamp: Option<f32>,
 }
 
 impl PathTracer {
     /// A path tracer with `max_depth` segments, MIS, and roulette from segment 4.
     pub fn new(max_depth: u32) -> Self {
-        PathTracer { max_depth, rr_depth: 4, light_sampling: LightSampling::Mis }
+        PathTracer { max_depth, rr_depth: 4, light_sampling: LightSampling::Mis, clamp: None }
     }
 
     /// Radiance along `ray`, with the first hit's AOVs.
@@ -138,7 +141,10 @@ impl PathTracer {
             prev = (si.p, bs.pdf, bs.is_specular);
             ray = Ray::new(offset_origin(si.p, si.ng, wi), wi, ray.time);
         }
-        out.radiance = radiance;
+        out.radiance = match self.clamp {
+            Some(c) if radiance.max_element() > c => radiance * (c / radiance.max_element()),
+            _ => radiance,
+        };
         out
     }
 }

@@ -243,6 +243,8 @@ pub struct RenderSpec {
     pub light_sampling: String,
     /// Ambient occlusion's reach (default: unlimited).
     pub ao_distance: Option<Finite>,
+    /// Largest radiance a sample may carry (per channel); off by default (unbiased).
+    pub clamp: Option<Finite>,
     /// How a light is chosen per shading point: "power" (default) or "uniform".
     #[serde(default = "default_light_selection")]
     pub light_selection: String,
@@ -260,6 +262,7 @@ impl Default for RenderSpec {
             integrator: default_integrator(),
             light_sampling: default_light_sampling(),
             ao_distance: None,
+            clamp: None,
             light_selection: default_light_selection(),
         }
     }
@@ -378,6 +381,9 @@ pub struct ShapeSpec {
     pub subdivisions: Option<u32>,
     /// disk: the side it faces (its front).
     pub normal: Option<V3>,
+    /// tube: the segment's ends.
+    pub from: Option<V3>,
+    pub to: Option<V3>,
     /// obj: the mesh file (relative to the scene file).
     pub file: Option<String>,
     /// obj: one file per time step (deformation), instead of `file`.
@@ -399,6 +405,7 @@ pub enum ShapeKind {
     Box,
     Sphere,
     Disk,
+    Tube,
     Obj,
 }
 

@@ -80,6 +80,8 @@ pub struct Scene {
     pub light_sampling: LightSampling,
     /// Ambient occlusion's reach.
     pub ao_distance: f32,
+    /// Per-sample radiance clamp (off: `None`).
+    pub clamp: Option<f32>,
 }
 
 impl Scene {
@@ -175,6 +177,15 @@ impl Builder<'_> {
                 ),
             )
         })?;
+        let clamp = match file.render.clamp {
+            None => None,
+            Some(c) if c.0 > 0.0 => Some(c.0),
+            Some(_) => {
+                return Err(
+                    self.invalid("render.clamp", "must be positive (leave it out to turn clamping off)")
+                )
+            }
+        };
         let ao_distance = file.render.ao_distance.map_or(f32::INFINITY, |d| d.0);
         if ao_distance <= 0.0 {
             return Err(self.invalid("render.ao_distance", "must be positive"));
@@ -256,6 +267,7 @@ impl Builder<'_> {
             integrator,
             light_sampling,
             ao_distance,
+            clamp,
         })
     }
 
@@ -580,6 +592,7 @@ impl Builder<'_> {
             ShapeKind::Box => &[],
             ShapeKind::Sphere => &["center", "radius", "subdivisions"],
             ShapeKind::Disk => &["center", "radius", "normal", "subdivisions"],
+            ShapeKind::Tube => &["from", "to", "radius", "subdivisions"],
             ShapeKind::Obj => &["file", "files"],
         };
         let given = [
@@ -589,6 +602,8 @@ impl Builder<'_> {
             ("radius", s.radius.is_some()),
             ("subdivisions", s.subdivisions.is_some()),
             ("normal", s.normal.is_some()),
+            ("from", s.from.is_some()),
+            ("to", s.to.is_some()),
             ("file", s.file.is_some()),
             ("files", s.files.is_some()),
         ];
@@ -654,6 +669,23 @@ impl Builder<'_> {
                     );
                 }
                 shapes::disk(s.center.map(|c| c.0).unwrap_or(Vec3::ZERO), n, r, segments)
+            }
+            ShapeKind::Tube => {
+                let (Some(from), Some(to)) = (s.from, s.to) else {
+                    return Err(self.invalid(key, "a tube needs `from` and `to`"));
+                };
+                if (to.0 - from.0).length() <= 0.0 {
+                    return Err(self.invalid(format!("{key}.to"), "the tube has zero length"));
+                }
+                let r = s.radius.map(|r| r.0).unwrap_or(0.01);
+                if r <= 0.0 {
+                    return Err(self.invalid(format!("{key}.radius"), "must be positive"));
+                }
+                let segments = s.subdivisions.unwrap_or(64);
+                if !(3..=65536).contains(&segments) {
+                    return Err(self.invalid(format!("{key}.subdivisions"), "a tube needs 3 to 65536 facets"));
+                }
+                shapes::tube(from.0, to.0, r, segments)
             }
             ShapeKind::Obj => {
                 let files: Vec<&String> = match (&s.file, &s.files) {

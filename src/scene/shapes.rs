@@ -31,6 +31,33 @@ pub fn disk(center: Vec3, normal: Vec3, radius: f32, segments: u32) -> TriangleM
     m
 }
 
+/// An open tube (a line light's emitter): a cylinder of `radius` around the segment
+/// `from → to`, `segments` facets around, outward-facing; its area element is `r dφ · ℓ dt`,
+/// so area sampling is exactly uniform sampling of the line parameter `t` and the angle `φ`.
+pub fn tube(from: Vec3, to: Vec3, radius: f32, segments: u32) -> TriangleMesh {
+    let axis = to - from;
+    let frame = crate::material::Frame::from_normal(axis.normalize());
+    let mut positions = Vec::with_capacity(2 * segments as usize);
+    let mut normals = Vec::with_capacity(2 * segments as usize);
+    for i in 0..segments {
+        let phi = std::f32::consts::TAU * i as f32 / segments as f32;
+        let (s, c) = phi.sin_cos();
+        let n = frame.s * c + frame.t * s;
+        positions.extend([from + n * radius, to + n * radius]);
+        normals.extend([n, n]);
+    }
+    let mut indices = Vec::with_capacity(2 * segments as usize);
+    for i in 0..segments {
+        let (a, b) = (2 * i, 2 * ((i + 1) % segments));
+        // Wound so that (v1 − v0) × (v2 − v0) points outwards.
+        indices.push([a, b, b + 1]);
+        indices.push([a, b + 1, a + 1]);
+    }
+    let mut m = TriangleMesh::new(positions, indices);
+    m.normals = Some(vec![normals]);
+    m
+}
+
 /// The cube `[−1, 1]³` with outward-facing triangles, flat-shaded (24 vertices).
 pub fn unit_box() -> TriangleMesh {
     let mut positions = Vec::with_capacity(24);
