@@ -26,7 +26,8 @@ OIIO::TypeDesc type_from(rust::Str format) {
 
 void oiio_write(rust::Str path, std::uint32_t width, std::uint32_t height,
                 const rust::Vec<rust::String>& names, rust::Slice<const float> pixels,
-                rust::Str format, rust::Str color_space) {
+                rust::Str format, rust::Str color_space,
+                const rust::Vec<rust::String>& attributes) {
     const std::string filename(path);
     const int channels = static_cast<int>(names.size());
     if (pixels.size() != std::size_t(width) * height * channels)
@@ -43,6 +44,9 @@ void oiio_write(rust::Str path, std::uint32_t width, std::uint32_t height,
     for (int c = 0; c < channels; ++c)
         if (spec.channelnames[c] == "A") spec.alpha_channel = c;
     if (!color_space.empty()) spec.attribute("oiio:ColorSpace", std::string(color_space));
+    if (attributes.size() % 2 != 0) throw std::runtime_error("attributes must come in key, value pairs");
+    for (std::size_t i = 0; i + 1 < attributes.size(); i += 2)
+        spec.attribute(std::string(attributes[i]), std::string(attributes[i + 1]));
     if (!out->open(filename, spec)) throw std::runtime_error(out->geterror());
     if (!out->write_image(OIIO::TypeDesc::FLOAT, pixels.data())) {
         std::string err = out->geterror();
@@ -64,6 +68,12 @@ ImageData oiio_read(rust::Str path) {
     data.width = std::uint32_t(spec.width);
     data.height = std::uint32_t(spec.height);
     for (const auto& n : spec.channelnames) data.channel_names.push_back(rust::String(n));
+    for (const auto& p : spec.extra_attribs) {
+        const std::string name = p.name().string();
+        if (name.rfind("strata:", 0) != 0 || p.type() != OIIO::TypeDesc::STRING) continue;
+        data.attributes.push_back(rust::String(name));
+        data.attributes.push_back(rust::String(std::string(p.get_string())));
+    }
     const std::size_t count = std::size_t(spec.width) * spec.height * spec.nchannels;
     std::vector<float> pixels(count);
     if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, pixels.data())) {

@@ -9,4 +9,5 @@ mod cli;
 mod image_io;
 mod monte_carlo;
 mod motion;
+mod production;
 mod render;

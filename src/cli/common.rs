@@ -3,7 +3,7 @@
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
@@ -11,7 +11,7 @@ use anyhow::{bail, Context};
 use crate::accel::{self, Accel, Backend};
 use crate::film::Film;
 use crate::integrator::{Integrator, PathTracer};
-use crate::render::{self, RenderOptions, RenderStats};
+use crate::render::{self, RenderJob, RenderOptions, RenderStats};
 use crate::sampling::SamplerType;
 use crate::scene::{self, Scene};
 
@@ -39,9 +39,19 @@ pub struct SceneArgs {
     /// Image size as WIDTHxHEIGHT (overrides film.resolution).
     #[arg(long, value_parser = parse_resolution)]
     pub resolution: Option<(u32, u32)>,
-    /// No progress bar.
+    /// No progress output at all (bar on a terminal, periodic lines otherwise).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Seconds between plain progress lines when stderr is not a terminal.
+    #[arg(long, default_value_t = 10.0, value_parser = parse_positive)]
+    pub progress_every: f64,
+}
+
+fn parse_positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("expected a positive number, got '{s}'")),
+    }
 }
 
 fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
@@ -113,37 +123,89 @@ pub fn render_with_progress(
     quiet: bool,
     label: &str,
 ) -> (Film, RenderStats, Duration) {
-    let integrator = Integrator::Path(PathTracer::new(scene.max_depth));
     let options = RenderOptions { spp: scene.film.spp, seed: scene.film.seed, sampler: scene.film.sampler };
-    let total = scene.film.width as u64 * scene.film.height as u64 * options.spp as u64;
+    let show = if quiet { Progress::Quiet } else { Progress::Auto(10.0) };
+    run_job(scene, accel, pool, &RenderJob::new(options), show, label, &AtomicBool::new(false))
+}
+
+/// How to show progress.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Progress {
+    Quiet,
+    /// A bar on a terminal; otherwise a plain line every this many seconds.
+    Auto(f64),
+}
+
+/// Runs `job` on `pool`, showing progress: an `indicatif` bar with samples/s and ETA when
+/// stderr is a terminal, plain periodic lines when it is not. `stop` ends the render at the
+/// last whole pass.
+pub fn run_job(
+    scene: &Scene,
+    accel: &dyn Accel,
+    pool: &rayon::ThreadPool,
+    job: &RenderJob,
+    show: Progress,
+    label: &str,
+    stop: &AtomicBool,
+) -> (Film, RenderStats, Duration) {
+    let integrator = Integrator::Path(PathTracer::new(scene.max_depth));
+    let area = job.crop.map_or(scene.film.width as u64 * scene.film.height as u64, |w| w.area());
+    let range = job.sample_range.clone().unwrap_or(0..job.options.spp);
+    let pilot = job.adaptive.map_or(0, |a| a.min_spp as u64);
+    let total = area * (range.end - range.start) as u64 + area * pilot;
     let progress = AtomicU64::new(0);
-    let show = !quiet && std::io::stderr().is_terminal();
     let start = Instant::now();
-    let done = std::sync::atomic::AtomicBool::new(false);
+    let done = AtomicBool::new(false);
     let result = std::thread::scope(|s| {
-        let watcher = show.then(|| {
-            let bar = indicatif::ProgressBar::new(total);
-            bar.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{prefix} [{bar:40}] {percent:>3}%  {per_sec} samples  ETA {eta}",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-                .progress_chars("=> "),
-            );
-            bar.set_prefix(label.to_string());
-            let (bar_ref, progress, done) = (bar.clone(), &progress, &done);
-            s.spawn(move || {
-                while !done.load(Ordering::Relaxed) {
-                    bar_ref.set_position(progress.load(Ordering::Relaxed));
-                    std::thread::sleep(Duration::from_millis(100));
-                }
-                bar_ref.finish_and_clear();
-            });
-            bar
-        });
-        let r = pool.install(|| render::render(scene, accel, &integrator, &options, &progress));
+        if let Progress::Auto(every) = show {
+            let (progress, done) = (&progress, &done);
+            let limit = job.time_limit;
+            if std::io::stderr().is_terminal() {
+                let bar = indicatif::ProgressBar::new(total);
+                bar.set_style(
+                    indicatif::ProgressStyle::with_template(
+                        "{prefix} [{bar:40}] {percent:>3}%  {per_sec} samples  ETA {eta}",
+                    )
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                    .progress_chars("=> "),
+                );
+                bar.set_prefix(label.to_string());
+                s.spawn(move || {
+                    while !done.load(Ordering::Relaxed) {
+                        bar.set_position(progress.load(Ordering::Relaxed));
+                        std::thread::sleep(Duration::from_millis(100));
+                    }
+                    bar.finish_and_clear();
+                });
+            } else {
+                let label = label.to_string();
+                s.spawn(move || {
+                    let mut last = Instant::now();
+                    while !done.load(Ordering::Relaxed) {
+                        std::thread::sleep(Duration::from_millis(50));
+                        if last.elapsed().as_secs_f64() < every {
+                            continue;
+                        }
+                        last = Instant::now();
+                        let n = progress.load(Ordering::Relaxed);
+                        let t = start.elapsed();
+                        let per = n as f64 / t.as_secs_f64().max(1e-9);
+                        let mut eta = (total.saturating_sub(n)) as f64 / per.max(1e-9);
+                        if let Some(l) = limit {
+                            eta = eta.min(l.saturating_sub(t).as_secs_f64());
+                        }
+                        eprintln!(
+                            "{label}: {:5.1}%  {n} samples  {}samples/s  ETA {:.0} s",
+                            100.0 * n as f64 / total.max(1) as f64,
+                            rate(n, t),
+                            eta
+                        );
+                    }
+                });
+            }
+        }
+        let r = pool.install(|| render::render_job(scene, accel, &integrator, job, &progress, stop));
         done.store(true, Ordering::Relaxed);
-        drop(watcher);
         r
     });
     (result.0, result.1, start.elapsed())

@@ -3,10 +3,12 @@
 //! here only.
 
 pub mod ab;
+pub mod assets;
 pub mod bench;
 pub mod common;
 pub mod info;
 pub mod integrate;
+pub mod merge;
 pub mod render;
 
 use std::process::ExitCode;
@@ -34,6 +36,11 @@ pub enum Command {
     Integrate(integrate::IntegrateArgs),
     /// Measure rays/s of both backends on a ~1M-triangle mesh, and their build times.
     Bench(bench::BenchArgs),
+    /// Combine partial renders (crop windows, sample ranges) into the full image.
+    Merge(merge::MergeArgs),
+    /// Write the man page and shell completions generated from this command line (packaging).
+    #[command(hide = true)]
+    Assets(assets::AssetsArgs),
 }
 
 /// Runs the parsed command line.
@@ -44,5 +51,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Info(args) => info::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Integrate(args) => integrate::run(&args),
+        Command::Merge(args) => merge::run(&args),
+        Command::Assets(args) => assets::run(&args),
     }
 }

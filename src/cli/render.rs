@@ -1,13 +1,21 @@
-//! `strata render`: render a scene to one or more image files.
+//! `strata render`: render a scene to one or more image files: the whole frame or a crop
+//! window, every sample or a sample-index range (for render farms, see docs/render-farm.md),
+//! uniformly or adaptively, until done, a time limit, or Ctrl-C.
 
+use std::ops::Range;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 
-use anyhow::Context;
+use anyhow::{bail, Context};
 
-use super::common::{self, SceneArgs};
+use super::common::{self, Progress, SceneArgs};
 use crate::accel::Backend;
+use crate::film::Aov;
 use crate::image_io;
+use crate::render::{Adaptive, RenderJob, RenderOptions, RenderStats, Window};
+use crate::scene::Scene;
 
 #[derive(Debug, clap::Args)]
 pub struct RenderArgs {
@@ -20,10 +28,171 @@ pub struct RenderArgs {
     /// Ray-tracing backend.
     #[arg(long, value_enum, default_value_t = Backend::Embree)]
     pub accel: Backend,
+    /// Extra EXR layers, comma-separated: albedo, normal, depth, samples, variance, stderr,
+    /// merge (what `strata merge` needs), or all.
+    #[arg(long, value_delimiter = ',', value_parser = parse_aov)]
+    pub aov: Vec<AovChoice>,
+    /// Render only the pixel window [X0, X1) x [Y0, Y1) (pixels outside get no samples).
+    #[arg(long, num_args = 4, value_names = ["X0", "Y0", "X1", "Y1"])]
+    pub crop: Option<Vec<u32>>,
+    /// Render only sample indices A..B of each pixel (of 0..spp): partial renders of the same
+    /// scene and seed add up, with `strata merge`, to the full render.
+    #[arg(long, value_parser = parse_range, value_name = "A..B")]
+    pub sample_range: Option<Range<u32>>,
+    /// Adaptive sampling: keep sampling each pixel until its relative standard error reaches
+    /// E (or --max-spp).
+    #[arg(long, value_name = "E", value_parser = parse_fraction)]
+    pub target_error: Option<f64>,
+    /// The most samples per pixel under --target-error (default: the scene's spp).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..), requires = "target_error")]
+    pub max_spp: Option<u32>,
+    /// Pilot samples per pixel (and the least samples) under --target-error.
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(2..), requires = "target_error")]
+    pub min_spp: u32,
+    /// Brightness floor of the relative error under --target-error: pixels darker than this
+    /// aim at an absolute error of E x floor.
+    #[arg(long, default_value_t = 0.01, value_parser = parse_fraction, requires = "target_error")]
+    pub error_floor: f64,
+    /// Stop at the last whole pass before this time (e.g. 30s, 5m, 1.5h, 500ms).
+    #[arg(long, value_parser = parse_duration, value_name = "TIME")]
+    pub time_limit: Option<Duration>,
+}
+
+/// One `--aov` value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AovChoice {
+    One(Aov),
+    All,
+}
+
+fn parse_aov(s: &str) -> Result<AovChoice, String> {
+    use clap::ValueEnum;
+    if s.eq_ignore_ascii_case("all") {
+        return Ok(AovChoice::All);
+    }
+    Aov::from_str(s, true).map(AovChoice::One).map_err(|_| {
+        format!("unknown AOV '{s}' (use albedo, normal, depth, samples, variance, stderr, merge or all)")
+    })
+}
+
+fn parse_range(s: &str) -> Result<Range<u32>, String> {
+    let (a, b) = s.split_once("..").ok_or("expected A..B, e.g. 0..64")?;
+    let a: u32 = a.trim().parse().map_err(|_| format!("bad start '{a}'"))?;
+    let b: u32 = b.trim().parse().map_err(|_| format!("bad end '{b}'"))?;
+    if a >= b {
+        return Err(format!("empty range {a}..{b}"));
+    }
+    Ok(a..b)
+}
+
+fn parse_fraction(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("expected a positive number, got '{s}'")),
+    }
+}
+
+/// `30s`, `5m`, `1.5h`, `500ms`, or plain seconds.
+pub fn parse_duration(s: &str) -> Result<Duration, String> {
+    let t = s.trim();
+    let (num, scale) = if let Some(n) = t.strip_suffix("ms") {
+        (n, 1e-3)
+    } else if let Some(n) = t.strip_suffix('s') {
+        (n, 1.0)
+    } else if let Some(n) = t.strip_suffix('m') {
+        (n, 60.0)
+    } else if let Some(n) = t.strip_suffix('h') {
+        (n, 3600.0)
+    } else {
+        (t, 1.0)
+    };
+    match num.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v * scale < 1e9 => Ok(Duration::from_secs_f64(v * scale)),
+        _ => Err(format!("expected a time such as 30s, 5m or 1.5h, got '{s}'")),
+    }
+}
+
+/// Set by Ctrl-C (SIGINT); a second Ctrl-C exits at once.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Validated job settings and the AOVs to write.
+fn job(args: &RenderArgs, scene: &Scene) -> anyhow::Result<(RenderJob, Vec<Aov>)> {
+    let spp = match args.target_error {
+        Some(_) => args.max_spp.unwrap_or(scene.film.spp),
+        None => scene.film.spp,
+    };
+    let options = RenderOptions { spp, seed: scene.film.seed, sampler: scene.film.sampler };
+    let mut job = RenderJob::new(options);
+    let (w, h) = (scene.film.width, scene.film.height);
+    if let Some(c) = &args.crop {
+        let win = Window { x0: c[0], y0: c[1], x1: c[2], y1: c[3] };
+        if win.x0 >= win.x1 || win.y0 >= win.y1 || win.x1 > w || win.y1 > h {
+            bail!(
+                "--crop {} {} {} {}: need X0 < X1 <= {w} and Y0 < Y1 <= {h} (the film is {w}x{h})",
+                c[0],
+                c[1],
+                c[2],
+                c[3]
+            );
+        }
+        job.crop = Some(win);
+    }
+    if let Some(r) = &args.sample_range {
+        if r.end > spp {
+            bail!(
+                "--sample-range {}..{}: the scene has {spp} samples per pixel (indices 0..{spp})",
+                r.start,
+                r.end
+            );
+        }
+        job.sample_range = Some(r.clone());
+    }
+    if let Some(target) = args.target_error {
+        job.adaptive = Some(Adaptive { target, floor: args.error_floor, min_spp: args.min_spp.min(spp) });
+    }
+    job.time_limit = args.time_limit;
+    let mut aovs = Vec::new();
+    for a in &args.aov {
+        match a {
+            AovChoice::All => aovs.extend(Aov::ALL),
+            AovChoice::One(a) => aovs.push(*a),
+        }
+    }
+    if job.crop.is_some() || job.sample_range.is_some() {
+        aovs.push(Aov::Merge);
+    }
+    if job.adaptive.is_some() {
+        aovs.push(Aov::Samples);
+    }
+    Ok((job, aovs))
+}
+
+/// The `strata:*` EXR attributes describing what a file holds.
+fn attributes(scene: &Scene, job: &RenderJob, stats: &RenderStats) -> Vec<(String, String)> {
+    let (w, h) = (scene.film.width, scene.film.height);
+    let crop = job.crop.unwrap_or(Window { x0: 0, y0: 0, x1: w, y1: h });
+    let mut a = vec![
+        ("strata:spp", stats.spp_done.to_string()),
+        ("strata:sample_range", format!("{}..{}", stats.range_start, stats.range_start + stats.spp_done)),
+        ("strata:crop", format!("{} {} {} {}", crop.x0, crop.y0, crop.x1, crop.y1)),
+        ("strata:seed", job.options.seed.to_string()),
+        ("strata:sampler", job.options.sampler.to_string()),
+        ("strata:complete", stats.complete.to_string()),
+        ("strata:invalid_samples", stats.invalid_samples.to_string()),
+        ("strata:scene", scene.path.display().to_string()),
+    ];
+    if let Some(ad) = job.adaptive {
+        a.push((
+            "strata:adaptive",
+            format!("target={} floor={} min_spp={}", ad.target, ad.floor, ad.min_spp),
+        ));
+    }
+    a.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
 }
 
 pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     let scene = common::load_scene(&args.scene)?;
+    let (job, aovs) = job(args, &scene)?;
     let outputs = if args.outputs.is_empty() {
         let name = scene
             .path
@@ -37,27 +206,54 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
         args.outputs.clone()
     };
     common::check_outputs(&outputs)?;
+    // Ctrl-C: finish at the last whole pass and write it; a second Ctrl-C exits at once.
+    ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    })
+    .context("cannot install the Ctrl-C handler")?;
     let pool = common::thread_pool(args.scene.threads)?;
     let (accel, build_time) = common::build_accel(args.accel, &scene)?;
-    let (film, stats, time) =
-        common::render_with_progress(&scene, accel.as_ref(), &pool, args.scene.quiet, "render");
-    let image = film.to_image();
+    let show = if args.scene.quiet { Progress::Quiet } else { Progress::Auto(args.scene.progress_every) };
+    let (film, stats, time) = common::run_job(&scene, accel.as_ref(), &pool, &job, show, "render", &STOP);
+    let interrupted = STOP.load(Ordering::SeqCst);
+    if stats.spp_done == 0 {
+        bail!(
+            "{} before the first pass finished; no image written",
+            if interrupted { "interrupted" } else { "time limit reached" }
+        );
+    }
+    let image = film.to_image_with(&aovs);
+    let attrs = attributes(&scene, &job, &stats);
     for out in &outputs {
-        image_io::write_image(out, &image).with_context(|| format!("writing {}", out.display()))?;
+        image_io::write_image_with(out, &image, &attrs)
+            .with_context(|| format!("writing {}", out.display()))?;
     }
     if stats.invalid_samples > 0 {
         eprintln!(
-            "strata: warning: {} of {} samples were NaN or infinite and were left out",
+            "strata: warning: {} of {} samples were NaN or infinite and were left out of the image",
             stats.invalid_samples, stats.samples
         );
     }
     let (mean, _) = film.mean();
+    let spp_text = match job.adaptive {
+        Some(_) => {
+            let area = job.crop.map_or(film.pixels.len() as u64, |w| w.area());
+            format!(
+                "adaptive {:.1} spp mean of max {} (+{} pilot)",
+                stats.samples as f64 / area.max(1) as f64,
+                job.options.spp,
+                job.adaptive.map_or(0, |a| a.min_spp)
+            )
+        }
+        None => format!("{} spp", stats.spp_done),
+    };
     println!(
-        "rendered {} ({}x{}, {} spp, {}, {} threads) in {:.2} s (+{:.2} s build): {}samples/s, mean {:.5} -> {}",
+        "rendered {} ({}x{}, {spp_text}, {}, {} threads) in {:.2} s (+{:.2} s build): {}samples/s, mean {:.5} -> {}",
         scene.path.display(),
         scene.film.width,
         scene.film.height,
-        scene.film.spp,
         args.accel,
         pool.current_num_threads(),
         time.as_secs_f64(),
@@ -66,5 +262,33 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
         mean,
         outputs.iter().map(|o| o.display().to_string()).collect::<Vec<_>>().join(", ")
     );
-    Ok(ExitCode::SUCCESS)
+    if !stats.complete {
+        let why = if interrupted { "interrupted" } else { "time limit reached" };
+        println!(
+            "{why}: the image holds sample indices {}..{} ({} spp) of {}",
+            stats.range_start,
+            stats.range_start + stats.spp_done,
+            stats.spp_done,
+            job.sample_range
+                .as_ref()
+                .map_or(format!("0..{}", job.options.spp), |r| format!("{}..{}", r.start, r.end))
+        );
+    }
+    Ok(if interrupted { ExitCode::from(130) } else { ExitCode::SUCCESS })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_durations_and_ranges() {
+        assert_eq!(parse_duration("30s"), Ok(Duration::from_secs(30)));
+        assert_eq!(parse_duration("2m"), Ok(Duration::from_secs(120)));
+        assert_eq!(parse_duration("500ms"), Ok(Duration::from_millis(500)));
+        assert_eq!(parse_duration("1.5h"), Ok(Duration::from_secs(5400)));
+        assert!(parse_duration("-1s").is_err() && parse_duration("soon").is_err());
+        assert_eq!(parse_range("0..64"), Ok(0..64));
+        assert!(parse_range("5..5").is_err() && parse_range("7").is_err());
+    }
 }

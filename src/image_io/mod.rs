@@ -99,6 +99,16 @@ pub fn linear_to_srgb(x: f32) -> f32 {
 
 /// Writes `image` to `path`; the format follows the extension (see the module doc).
 pub fn write_image(path: &Path, image: &Image) -> Result<(), ImageIoError> {
+    write_image_with(path, image, &[])
+}
+
+/// Writes `image` with string metadata `attributes` (names should start with `strata:` so
+/// [`read_image_with`] returns them; formats without metadata drop them).
+pub fn write_image_with(
+    path: &Path,
+    image: &Image,
+    attributes: &[(String, String)],
+) -> Result<(), ImageIoError> {
     let expected = image.width as usize * image.height as usize * image.channels.len();
     if image.pixels.len() != expected {
         return Err(ImageIoError::BadBuffer { got: image.pixels.len(), expected });
@@ -132,6 +142,7 @@ pub fn write_image(path: &Path, image: &Image) -> Result<(), ImageIoError> {
         &pixels,
         format,
         space,
+        &attributes.iter().flat_map(|(k, v)| [k.clone(), v.clone()]).collect(),
     )
     .map_err(|e| ImageIoError::Oiio { path: path.to_path_buf(), message: clean(e.what()) })
     .and_then(|()| {
@@ -145,6 +156,11 @@ pub fn write_image(path: &Path, image: &Image) -> Result<(), ImageIoError> {
 
 /// Reads every channel of `path` as float.
 pub fn read_image(path: &Path) -> Result<Image, ImageIoError> {
+    read_image_with(path).map(|(image, _)| image)
+}
+
+/// Reads every channel of `path` as float, and its `strata:*` string attributes.
+pub fn read_image_with(path: &Path) -> Result<(Image, Vec<(String, String)>), ImageIoError> {
     if !path.exists() {
         return Err(ImageIoError::Io {
             path: path.to_path_buf(),
@@ -153,7 +169,11 @@ pub fn read_image(path: &Path) -> Result<Image, ImageIoError> {
     }
     let data = oiio::ffi::oiio_read(&path.to_string_lossy())
         .map_err(|e| ImageIoError::Oiio { path: path.to_path_buf(), message: clean(e.what()) })?;
-    Ok(Image { width: data.width, height: data.height, channels: data.channel_names, pixels: data.pixels })
+    let attributes = data.attributes.chunks_exact(2).map(|kv| (kv[0].clone(), kv[1].clone())).collect();
+    Ok((
+        Image { width: data.width, height: data.height, channels: data.channel_names, pixels: data.pixels },
+        attributes,
+    ))
 }
 
 /// OpenImageIO's version, e.g. "2.4.7".

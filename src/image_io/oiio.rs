@@ -3,6 +3,7 @@
 #![allow(unsafe_code)] // reason: cxx's bridge declares its C++ functions in an `unsafe extern` block.
 
 #[cxx::bridge(namespace = "strata")]
+#[allow(clippy::too_many_arguments)] // reason: one coarse C++ call per image, as the design asks.
 pub(crate) mod ffi {
     /// An image as OpenImageIO read it: interleaved float pixels and channel names.
     struct ImageData {
@@ -10,6 +11,8 @@ pub(crate) mod ffi {
         height: u32,
         channel_names: Vec<String>,
         pixels: Vec<f32>,
+        /// String metadata as key, value, key, value, …
+        attributes: Vec<String>,
     }
 
     // SAFETY: these C++ functions take only cxx-checked value and slice types, hold no pointer
@@ -25,6 +28,7 @@ pub(crate) mod ffi {
             pixels: &[f32],
             format: &str,
             color_space: &str,
+            attributes: &Vec<String>,
         ) -> Result<()>;
         fn oiio_read(path: &str) -> Result<ImageData>;
         fn oiio_version() -> String;

@@ -1,0 +1,409 @@
+//! Production features end to end: AOV layers, crop windows and sample ranges that merge into
+//! the single render, adaptive sampling, time limits, Ctrl-C, progress output, NaN counting.
+
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+use std::sync::atomic::{AtomicBool, AtomicU64};
+use std::time::{Duration, Instant};
+
+use strata::accel::{self, Backend};
+use strata::film::{self, Film};
+use strata::image_io::{self, Image};
+use strata::integrator::{Integrator, PathTracer};
+use strata::render::{render_job, Adaptive, RenderJob, RenderOptions, Window};
+use strata::scene::{self, Scene};
+
+use crate::util;
+
+fn strata(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_strata")).args(args).current_dir(dir).output().expect("runs strata")
+}
+
+fn ok(out: &Output) -> String {
+    let (so, se) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "strata failed ({:?}): {so} {se}", out.status);
+    format!("{so}{se}")
+}
+
+fn cornell(size: u32) -> Scene {
+    let mut scene = scene::load(&util::scene_path("cornell-box")).unwrap();
+    scene.film.width = size;
+    scene.film.height = size;
+    scene.camera = scene.camera.resized(size, size);
+    scene
+}
+
+fn run(scene: &Scene, job: &RenderJob) -> (Film, strata::render::RenderStats) {
+    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let integrator = Integrator::Path(PathTracer::new(scene.max_depth));
+    pool.install(|| {
+        render_job(scene, accel.as_ref(), &integrator, job, &AtomicU64::new(0), &AtomicBool::new(false))
+    })
+}
+
+fn attr<'a>(attrs: &'a [(String, String)], key: &str) -> &'a str {
+    attrs
+        .iter()
+        .find(|(k, _)| k == key)
+        .map(|(_, v)| v.as_str())
+        .unwrap_or_else(|| panic!("no {key} in {attrs:?}"))
+}
+
+fn channel(img: &Image, name: &str) -> Vec<f32> {
+    let c = img.channel(name).unwrap_or_else(|| panic!("no {name} in {:?}", img.channels));
+    img.pixels.chunks_exact(img.channels.len()).map(|p| p[c]).collect()
+}
+
+#[test]
+fn progressive_passes_equal_one_pass_and_sample_ranges_merge_exactly() {
+    let scene = cornell(32);
+    let options = RenderOptions { spp: 24, seed: 3, sampler: scene.film.sampler };
+    let (full, stats) = run(&scene, &RenderJob::new(options));
+    assert_eq!((stats.spp_done, stats.complete), (24, true));
+    assert!(stats.passes > 1, "the render should be progressive");
+    // The same samples one by one, no passes: bit-identical.
+    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
+    let one = strata::render::render(
+        &scene,
+        accel.as_ref(),
+        &Integrator::Path(PathTracer::new(8)),
+        &options,
+        &AtomicU64::new(0),
+    )
+    .0;
+    assert_eq!(one.pixels, full.pixels);
+    // Three sample ranges times two crop halves, merged in order.
+    let mut merged = Film::new(32, 32);
+    for range in [0..7, 7..8, 8..24] {
+        for crop in [Window { x0: 0, y0: 0, x1: 32, y1: 13 }, Window { x0: 0, y0: 13, x1: 32, y1: 32 }] {
+            let job =
+                RenderJob { crop: Some(crop), sample_range: Some(range.clone()), ..RenderJob::new(options) };
+            merged.merge(&run(&scene, &job).0);
+        }
+    }
+    for (a, b) in full.pixels.iter().zip(&merged.pixels) {
+        // The estimate is an exact sum over the count: bit-identical, in f64 already.
+        assert_eq!((a.count, a.sum, a.estimate()), (b.count, b.sum, b.estimate()));
+        for c in 0..3 {
+            // Welford's variance merges within f64 rounding.
+            assert!((a.m2[c] - b.m2[c]).abs() <= 1e-9 * a.m2[c].abs().max(1e-6), "{a:?} vs {b:?}");
+        }
+    }
+    assert_eq!(full.to_image().pixels, merged.to_image().pixels);
+    for (a, b) in full.aovs.iter().zip(&merged.aovs) {
+        assert!((a.depth - b.depth).abs() <= 1e-9 * a.depth.max(1.0));
+        assert!((0..3).all(|c| (a.albedo[c] - b.albedo[c]).abs() <= 1e-12));
+    }
+}
+
+#[test]
+fn split_render_merges_to_the_single_render_through_the_binary() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = util::scene_path("cornell-box");
+    let s = scene.to_str().unwrap();
+    let common = ["--resolution", "40x30", "--spp", "12", "--seed", "7", "--quiet"];
+    let full =
+        [&["render", s, "-o", "full.exr", "--aov", "merge,albedo,normal,depth,stderr"][..], &common].concat();
+    ok(&strata(&full, dir.path()));
+    // Sample ranges of two crop windows (the farm's two axes at once), listed out of order.
+    let mut parts = Vec::new();
+    for (i, (range, crop)) in [
+        ("4..12", ["0", "0", "40", "17"]),
+        ("0..4", ["0", "0", "40", "17"]),
+        ("0..12", ["0", "17", "40", "30"]),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let name = format!("part{i}.exr");
+        let mut args =
+            vec!["render", s, "-o", &name, "--sample-range", range, "--aov", "albedo,normal,depth,stderr"];
+        args.push("--crop");
+        args.extend(crop);
+        args.extend(common);
+        ok(&strata(&args, dir.path()));
+        parts.push(name);
+    }
+    let mut args = vec!["merge"];
+    args.extend(parts.iter().map(String::as_str));
+    args.extend(["-o", "merged.exr"]);
+    assert!(ok(&strata(&args, dir.path())).contains("merged 3 parts"));
+    let (a, _) = image_io::read_image_with(&dir.path().join("full.exr")).unwrap();
+    let (b, battrs) = image_io::read_image_with(&dir.path().join("merged.exr")).unwrap();
+    assert_eq!(attr(&battrs, "strata:spp"), "12");
+    for name in ["R", "G", "B", "samples.Y"] {
+        assert_eq!(channel(&a, name), channel(&b, name), "{name} is not bit-identical");
+    }
+    for name in ["variance.R", "stderr.G", "albedo.B", "normal.Y", "depth.Z"] {
+        for (x, y) in channel(&a, name).iter().zip(channel(&b, name)) {
+            assert!((x - y).abs() <= 4e-6 * x.abs().max(1e-3), "{name}: {x} vs {y}");
+        }
+    }
+    // Overlapping parts would count samples twice.
+    let out = strata(&["merge", "part0.exr", "part0.exr", "-o", "twice.exr"], dir.path());
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("overlap"));
+    // A plain image cannot be merged.
+    ok(&strata(&[&["render", s, "-o", "plain.exr"][..], &common].concat(), dir.path()));
+    let out = strata(&["merge", "plain.exr", "-o", "x.exr"], dir.path());
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("samples.Y"));
+}
+
+#[test]
+fn aovs_are_layers_with_channel_names_and_metadata() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = util::scene_path("cornell-box");
+    ok(&strata(
+        &[
+            "render",
+            s.to_str().unwrap(),
+            "--resolution",
+            "24x24",
+            "--spp",
+            "8",
+            "--aov",
+            "all",
+            "-o",
+            "a.exr",
+            "-q",
+        ],
+        dir.path(),
+    ));
+    let (img, attrs) = image_io::read_image_with(&dir.path().join("a.exr")).unwrap();
+    for name in [
+        "R",
+        "G",
+        "B",
+        "albedo.R",
+        "albedo.G",
+        "albedo.B",
+        "normal.X",
+        "normal.Y",
+        "normal.Z",
+        "depth.Z",
+        "samples.Y",
+        "variance.R",
+        "variance.G",
+        "variance.B",
+        "stderr.R",
+        "stderr.G",
+        "stderr.B",
+        "merge.R0",
+    ] {
+        assert!(img.channel(name).is_some(), "{name} missing from {:?}", img.channels);
+    }
+    assert_eq!(attr(&attrs, "strata:spp"), "8");
+    assert_eq!(attr(&attrs, "strata:complete"), "true");
+    assert!(channel(&img, "samples.Y").iter().all(|&n| n == 8.0));
+    // The Cornell box is closed behind the camera's view: every pixel hits something.
+    let depth = channel(&img, "depth.Z");
+    assert!(depth.iter().all(|&d| d > 0.5 && d < 10.0), "{depth:?}");
+    let (nx, ny, nz) = (channel(&img, "normal.X"), channel(&img, "normal.Y"), channel(&img, "normal.Z"));
+    // Mean unit normals: length 1 inside a face, shorter where a pixel straddles an edge.
+    let mut lens: Vec<f32> =
+        (0..nx.len()).map(|i| (nx[i] * nx[i] + ny[i] * ny[i] + nz[i] * nz[i]).sqrt()).collect();
+    assert!(lens.iter().all(|&l| l > 0.0 && l <= 1.0 + 1e-4), "{lens:?}");
+    lens.sort_by(f32::total_cmp);
+    assert!(lens[lens.len() / 2] > 0.999, "median normal length {}", lens[lens.len() / 2]);
+    let (var, err) = (channel(&img, "variance.G"), channel(&img, "stderr.G"));
+    for (v, e) in var.iter().zip(&err) {
+        assert!((e - (v / 8.0).sqrt()).abs() <= 1e-5 * e.max(1e-3));
+    }
+    let albedo = channel(&img, "albedo.R");
+    assert!(albedo.iter().all(|&a| (0.0..=1.0).contains(&a)) && albedo.iter().any(|&a| a > 0.3));
+}
+
+#[test]
+fn adaptive_sampling_reaches_the_target_or_max_spp_and_saves_samples() {
+    let scene = cornell(32);
+    let options = RenderOptions { spp: 1024, seed: 1, sampler: scene.film.sampler };
+    let a = Adaptive { target: 0.1, floor: 0.01, min_spp: 16 };
+    let (film, stats) = run(&scene, &RenderJob { adaptive: Some(a), ..RenderJob::new(options) });
+    let n = film.pixels.len();
+    let mut reached = 0;
+    let mut capped = 0;
+    for p in &film.pixels {
+        if p.count >= options.spp {
+            capped += 1;
+        } else if film::relative_error(p, a.floor) <= 1.25 * a.target {
+            reached += 1;
+        }
+    }
+    let mean_spp = stats.samples as f64 / n as f64;
+    let mut ratios: Vec<f64> = film
+        .pixels
+        .iter()
+        .filter(|p| p.count < options.spp)
+        .map(|p| film::relative_error(p, a.floor) / a.target)
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    eprintln!(
+        "error/target quantiles 10..99%: {:.2?}",
+        [0.1, 0.5, 0.9, 0.99].map(|q| ratios[(q * ratios.len() as f64) as usize])
+    );
+    eprintln!(
+        "adaptive: {reached} reached, {capped} capped of {n}; {mean_spp:.1} spp mean of max 1024, {} pilot",
+        stats.pilot_samples
+    );
+    // The count is predicted from a pilot, and each pixel's own error estimate is noisy too:
+    // the median pixel reaches the target and nine in ten come within 35% of it (or cap).
+    let q = |f: f64| ratios[((f * ratios.len() as f64) as usize).min(ratios.len() - 1)];
+    assert!(q(0.5) <= 1.0 && q(0.9) <= 1.35, "error / target quantiles {} {}", q(0.5), q(0.9));
+    assert!(reached + capped >= n * 8 / 10, "{reached} + {capped} of {n}");
+    let spent = mean_spp + stats.pilot_samples as f64 / n as f64;
+    assert!(spent < 0.5 * options.spp as f64, "no savings: {spent} spp with the pilot");
+    let counts: Vec<u32> = film.pixels.iter().map(|p| p.count).collect();
+    assert!(counts.iter().max() > counts.iter().min(), "every pixel got the same count");
+    // Unbiased: the image mean agrees with a uniform render within its noise.
+    let (uniform, _) = run(&scene, &RenderJob::new(RenderOptions { spp: 256, seed: 2, ..options }));
+    let (ma, mb) = (film.mean().0, uniform.mean().0);
+    assert!((ma / mb - 1.0).abs() < 0.01, "adaptive mean {ma} vs uniform {mb}");
+}
+
+#[test]
+fn adaptive_sample_ranges_merge_like_uniform_ones() {
+    let scene = cornell(16);
+    let options = RenderOptions { spp: 128, seed: 4, sampler: scene.film.sampler };
+    let a = Some(Adaptive { target: 0.1, floor: 0.01, min_spp: 8 });
+    let (full, _) = run(&scene, &RenderJob { adaptive: a, ..RenderJob::new(options) });
+    let mut merged = Film::new(16, 16);
+    for r in [0..40, 40..128] {
+        merged.merge(
+            &run(&scene, &RenderJob { adaptive: a, sample_range: Some(r), ..RenderJob::new(options) }).0,
+        );
+    }
+    for (x, y) in full.pixels.iter().zip(&merged.pixels) {
+        assert_eq!((x.count, x.estimate()), (y.count, y.estimate()));
+    }
+}
+
+#[test]
+fn time_limit_stops_with_a_valid_image() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = util::scene_path("cornell-box");
+    let start = Instant::now();
+    let out = strata(
+        &[
+            "render",
+            s.to_str().unwrap(),
+            "--spp",
+            "100000",
+            "--time-limit",
+            "1.5s",
+            "-o",
+            "t.exr",
+            "-o",
+            "t.png",
+            "-q",
+        ],
+        dir.path(),
+    );
+    let took = start.elapsed();
+    let text = ok(&out);
+    assert!(took < Duration::from_secs(8), "took {took:?}");
+    assert!(text.contains("time limit reached"), "{text}");
+    let (img, attrs) = image_io::read_image_with(&dir.path().join("t.exr")).unwrap();
+    let spp: u32 = attr(&attrs, "strata:spp").parse().unwrap();
+    assert!((1..100000).contains(&spp));
+    assert_eq!(attr(&attrs, "strata:complete"), "false");
+    assert_eq!(attr(&attrs, "strata:sample_range"), format!("0..{spp}"));
+    assert!(img.pixels.iter().all(|v| v.is_finite()) && img.pixels.iter().any(|&v| v > 0.0));
+    assert!(dir.path().join("t.png").is_file());
+}
+
+#[test]
+fn sigint_writes_the_image_so_far_marked_with_its_sample_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = util::scene_path("cornell-box");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_strata"))
+        .args([
+            "render",
+            s.to_str().unwrap(),
+            "--spp",
+            "100000",
+            "-o",
+            "i.exr",
+            "--aov",
+            "samples",
+            "--progress-every",
+            "0.2",
+        ])
+        .current_dir(dir.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Let it render a few passes, then send a real SIGINT.
+    std::thread::sleep(Duration::from_millis(2500));
+    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let start = Instant::now();
+    let out = loop {
+        if let Some(_status) = child.try_wait().unwrap() {
+            break child.wait_with_output().unwrap();
+        }
+        assert!(start.elapsed() < Duration::from_secs(20), "strata did not stop after SIGINT");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let (so, se) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert_eq!(out.status.code(), Some(130), "{so} {se}");
+    assert!(so.contains("interrupted"), "{so}");
+    // Not a terminal: plain periodic progress lines with the rate and an ETA.
+    assert!(
+        se.lines().any(|l| l.starts_with("render:") && l.contains("samples/s") && l.contains("ETA")),
+        "{se}"
+    );
+    let (img, attrs) = image_io::read_image_with(&dir.path().join("i.exr")).unwrap();
+    let spp: u32 = attr(&attrs, "strata:spp").parse().unwrap();
+    assert!((1..100000).contains(&spp));
+    assert_eq!(attr(&attrs, "strata:complete"), "false");
+    assert!(channel(&img, "samples.Y").iter().all(|&n| n == spp as f32));
+    assert!(img.pixels.iter().all(|v| v.is_finite()));
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left.len(), 1, "temporary files left: {left:?}");
+}
+
+#[test]
+fn quiet_prints_no_progress() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = util::scene_path("cornell-box");
+    let out = strata(
+        &[
+            "render",
+            s.to_str().unwrap(),
+            "--spp",
+            "64",
+            "--resolution",
+            "64x64",
+            "-o",
+            "q.exr",
+            "--progress-every",
+            "0.01",
+            "-q",
+        ],
+        dir.path(),
+    );
+    ok(&out);
+    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn bad_production_flags_are_rejected() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = util::scene_path("cornell-box");
+    let s = s.to_str().unwrap();
+    for (args, needle) in [
+        (&["render", s, "--crop", "0", "0", "300", "10"][..], "--crop"),
+        (&["render", s, "--crop", "5", "5", "5", "10"], "--crop"),
+        (&["render", s, "--spp", "8", "--sample-range", "4..9"], "8 samples per pixel"),
+        (&["render", s, "--sample-range", "4..4"], "empty range"),
+        (&["render", s, "--max-spp", "8"], "--target-error"),
+        (&["render", s, "--time-limit", "soon"], "time"),
+        (&["render", s, "--aov", "beauty"], "unknown AOV"),
+    ] {
+        let out = strata(args, dir.path());
+        let se = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && se.contains(needle) && !se.contains("panicked"), "{args:?}: {se}");
+    }
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
