@@ -407,3 +407,79 @@ fn bad_production_flags_are_rejected() {
     }
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }
+
+/// A floor under a square light the camera does not see: smooth, no fireflies.
+const LIT_FLOOR: &str = r#"
+[camera]
+from = [0, 2, 3]
+to = [0, 0, 0]
+fov = 50
+[film]
+resolution = [32, 32]
+spp = 4
+[materials.white]
+albedo = [0.7, 0.6, 0.5]
+[materials.light]
+albedo = [0, 0, 0]
+emission = [4, 4, 4]
+two_sided = true
+[[shapes]]
+type = "quad"
+material = "white"
+vertices = [[-3, 0, -3], [-3, 0, 3], [3, 0, 3], [3, 0, -3]]
+[[shapes]]
+type = "quad"
+material = "light"
+vertices = [[-1, 2.5, -1], [1, 2.5, -1], [1, 2.5, 1], [-1, 2.5, 1]]
+"#;
+
+#[test]
+fn converge_reports_the_inverse_square_root_slope_with_json_and_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.toml"), LIT_FLOOR).unwrap();
+    let out = strata(
+        &[
+            "converge",
+            "scene.toml",
+            "--reference-spp",
+            "4096",
+            "--max-spp",
+            "64",
+            "--samplers",
+            "independent,stratified",
+            "--json",
+            "c.json",
+            "--plot",
+            "c.png",
+            "-q",
+        ],
+        dir.path(),
+    );
+    let text = ok(&out);
+    assert!(text.contains("RMSE slope"), "{text}");
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("c.json")).unwrap()).unwrap();
+    assert_eq!(v["rows"].as_array().unwrap().len(), 2 * 7, "spp 1..64 for two samplers");
+    let fits = v["fits"].as_array().unwrap();
+    let slope =
+        |name: &str| fits.iter().find(|f| f["sampler"] == name).unwrap()["rmse_slope"].as_f64().unwrap();
+    let (ind, strat) = (slope("independent"), slope("stratified"));
+    eprintln!("RMSE slopes: independent {ind:.3}, stratified {strat:.3}");
+    assert!((ind + 0.5).abs() < 0.08, "independent slope {ind}");
+    assert!(strat < ind, "stratification should converge faster: {strat} vs {ind}");
+    assert!(v["reference_mse"].as_f64().unwrap() > 0.0);
+    let png = std::fs::read(dir.path().join("c.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG") && png.len() > 10_000);
+    // A given reference works too, and must match the resolution.
+    ok(&strata(&["render", "scene.toml", "--spp", "256", "-o", "ref.exr", "-q"], dir.path()));
+    let text = ok(&strata(
+        &["converge", "scene.toml", "--reference", "ref.exr", "--max-spp", "4", "-q"],
+        dir.path(),
+    ));
+    assert!(text.contains("ref.exr"));
+    let out = strata(
+        &["converge", "scene.toml", "--reference", "ref.exr", "--resolution", "8x8", "-q"],
+        dir.path(),
+    );
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("32x32"));
+}

@@ -219,6 +219,13 @@ pub fn check_outputs(outputs: &[PathBuf]) -> anyhow::Result<()> {
         if !matches!(ext.as_deref(), Some("exr" | "png" | "jpg" | "jpeg" | "hdr" | "tif" | "tiff" | "pfm")) {
             bail!("{}: unsupported output extension (use .exr, .png, .jpg, .hdr or .tif)", out.display());
         }
+    }
+    check_outputs_any(outputs)
+}
+
+/// Checks that each output's folder exists and is writable (any file type).
+pub fn check_outputs_any(outputs: &[PathBuf]) -> anyhow::Result<()> {
+    for out in outputs {
         let dir = match out.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),

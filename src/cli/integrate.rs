@@ -272,7 +272,7 @@ const FONT_CANDIDATES: [&str; 5] = [
 
 /// Register a TrueType font as plotters' "sans-serif" once (plotters' `ab_glyph` backend
 /// needs the font bytes for the life of the process, so they are leaked once).
-fn ensure_font() -> anyhow::Result<()> {
+pub(crate) fn ensure_font() -> anyhow::Result<()> {
     static REGISTERED: OnceLock<Result<PathBuf, String>> = OnceLock::new();
     let result = REGISTERED.get_or_init(|| {
         let env = std::env::var_os("STRATA_FONT").map(PathBuf::from);

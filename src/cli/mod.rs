@@ -6,6 +6,7 @@ pub mod ab;
 pub mod assets;
 pub mod bench;
 pub mod common;
+pub mod converge;
 pub mod info;
 pub mod integrate;
 pub mod merge;
@@ -36,6 +37,9 @@ pub enum Command {
     Integrate(integrate::IntegrateArgs),
     /// Measure rays/s of both backends on a ~1M-triangle mesh, and their build times.
     Bench(bench::BenchArgs),
+    /// Render at spp = 1, 2, 4, … and report RMSE / relative MSE against a reference, the
+    /// fitted log-log slope, JSON and a plot.
+    Converge(converge::ConvergeArgs),
     /// Combine partial renders (crop windows, sample ranges) into the full image.
     Merge(merge::MergeArgs),
     /// Write the man page and shell completions generated from this command line (packaging).
@@ -52,6 +56,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Bench(args) => bench::run(&args),
         Command::Integrate(args) => integrate::run(&args),
         Command::Merge(args) => merge::run(&args),
+        Command::Converge(args) => converge::run(&args),
         Command::Assets(args) => assets::run(&args),
     }
 }

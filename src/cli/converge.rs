@@ -1,0 +1,315 @@
+//! `strata converge`: how fast a scene's renders converge. Renders at spp = 1, 2, 4, … for
+//! each sampler asked for, measures the RMSE and the relative MSE against a reference (an EXR
+//! given with `--reference`, or a high-spp render with an independent seed), fits the log–log
+//! slope of RMSE against spp (−0.5 for independent samples: error ∝ 1/√N), and writes a
+//! table, JSON and a PNG/SVG plot.
+//!
+//! The relative MSE is the mean over pixels and channels of (x − r)² / (r² + 0.01) (the
+//! 0.01 keeps black pixels from dominating, as in Rousselle et al. 2011). When Strata renders
+//! the reference itself, its own variance (known per pixel) is also reported, because the
+//! measured MSE includes it: the reference should have many more samples than `--max-spp`.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{anyhow, bail, Context};
+use serde::Serialize;
+
+use super::common::{self, Progress, SceneArgs};
+use crate::accel::Backend;
+use crate::film::Film;
+use crate::image_io;
+use crate::render::{RenderJob, RenderOptions};
+use crate::sampling::SamplerType;
+use crate::stats;
+
+#[derive(Debug, clap::Args)]
+pub struct ConvergeArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Reference image (EXR with R,G,B of the scene's resolution). Default: render one.
+    #[arg(long)]
+    pub reference: Option<PathBuf>,
+    /// Samples per pixel of the reference Strata renders when --reference is not given.
+    #[arg(long, default_value_t = 4096, value_parser = clap::value_parser!(u32).range(1..))]
+    pub reference_spp: u32,
+    /// Largest spp of the sweep (rounded down to a power of two).
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=1 << 20))]
+    pub max_spp: u32,
+    /// Samplers to compare, comma-separated (default: the scene's).
+    #[arg(long, value_delimiter = ',')]
+    pub samplers: Vec<SamplerType>,
+    /// Write the report as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write a log–log plot of RMSE against spp here (.png or .svg).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Ray-tracing backend.
+    #[arg(long, value_enum, default_value_t = Backend::Embree)]
+    pub accel: Backend,
+}
+
+/// One render of the sweep.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    pub sampler: String,
+    pub spp: u32,
+    pub rmse: f64,
+    pub rel_mse: f64,
+    pub seconds: f64,
+}
+
+/// The fitted convergence of one sampler.
+#[derive(Debug, Clone, Serialize)]
+pub struct Fit {
+    pub sampler: String,
+    /// Slope of log RMSE against log spp (−0.5 for independent sampling).
+    pub rmse_slope: f64,
+    pub rmse_r_squared: f64,
+    /// Slope of log relative MSE against log spp (−1 for independent sampling).
+    pub rel_mse_slope: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct Report {
+    scene: String,
+    resolution: [u32; 2],
+    reference: String,
+    /// Mean over pixels and channels of the reference's own variance of the mean (only when
+    /// Strata rendered it): a floor under every MSE below.
+    reference_mse: Option<f64>,
+    rows: Vec<Row>,
+    fits: Vec<Fit>,
+}
+
+/// RMSE and relative MSE of `film` against `reference` (interleaved RGB).
+pub fn errors(film: &Film, reference: &[[f32; 3]]) -> (f64, f64) {
+    let (mut sq, mut rel) = (0.0, 0.0);
+    for (p, r) in film.pixels.iter().zip(reference) {
+        let x = p.estimate();
+        for c in 0..3 {
+            let (d, rc) = (x[c] - r[c] as f64, r[c] as f64);
+            sq += d * d;
+            rel += d * d / (rc * rc + 0.01);
+        }
+    }
+    let n = 3.0 * film.pixels.len().max(1) as f64;
+    ((sq / n).sqrt(), rel / n)
+}
+
+pub fn run(args: &ConvergeArgs) -> anyhow::Result<ExitCode> {
+    let scene = common::load_scene(&args.scene)?;
+    let outputs: Vec<PathBuf> = args.json.iter().chain(&args.plot).cloned().collect();
+    common::check_outputs_any(&outputs)?;
+    if let Some(p) = &args.plot {
+        if !matches!(p.extension().and_then(|e| e.to_str()), Some("png" | "svg")) {
+            bail!("{}: the plot file must end in .png or .svg", p.display());
+        }
+    }
+    let pool = common::thread_pool(args.scene.threads)?;
+    let (accel, _) = common::build_accel(args.accel, &scene)?;
+    let show = if args.scene.quiet { Progress::Quiet } else { Progress::Auto(args.scene.progress_every) };
+    let (w, h) = (scene.film.width, scene.film.height);
+    let stop = std::sync::atomic::AtomicBool::new(false);
+
+    // The reference: a file, or an independent high-spp render.
+    let (reference, reference_name, reference_mse) = match &args.reference {
+        Some(path) => {
+            let img = image_io::read_image(path)
+                .with_context(|| format!("reading the reference {}", path.display()))?;
+            if (img.width, img.height) != (w, h) {
+                bail!("{}: is {}x{}, the scene renders {w}x{h}", path.display(), img.width, img.height);
+            }
+            (img.rgb_pixels()?, path.display().to_string(), None)
+        }
+        None => {
+            let options = RenderOptions {
+                spp: args.reference_spp,
+                seed: scene.film.seed ^ 0xC0FF_EE00_D00D_F00D,
+                sampler: scene.film.sampler,
+            };
+            let (film, _, _) = common::run_job(
+                &scene,
+                accel.as_ref(),
+                &pool,
+                &RenderJob::new(options),
+                show,
+                "reference",
+                &stop,
+            );
+            let mse = film.pixels.iter().map(|p| p.mean_variance().iter().sum::<f64>()).sum::<f64>()
+                / (3.0 * film.pixels.len().max(1) as f64);
+            let rgb = film.pixels.iter().map(|p| p.estimate().map(|v| v as f32)).collect();
+            (
+                rgb,
+                format!("rendered at {} spp ({}, independent seed)", args.reference_spp, scene.film.sampler),
+                Some(mse),
+            )
+        }
+    };
+
+    let samplers = if args.samplers.is_empty() { vec![scene.film.sampler] } else { args.samplers.clone() };
+    let mut counts = vec![1u32];
+    while counts.last().unwrap() * 2 <= args.max_spp {
+        counts.push(counts.last().unwrap() * 2);
+    }
+    let mut rows = Vec::new();
+    let mut fits = Vec::new();
+    for &sampler in &samplers {
+        let mut mine = Vec::new();
+        for &spp in &counts {
+            let options = RenderOptions { spp, seed: scene.film.seed, sampler };
+            let label = format!("{sampler} {spp} spp");
+            let (film, _, time) =
+                common::run_job(&scene, accel.as_ref(), &pool, &RenderJob::new(options), show, &label, &stop);
+            let (rmse, rel_mse) = errors(&film, &reference);
+            mine.push(Row { sampler: sampler.to_string(), spp, rmse, rel_mse, seconds: time.as_secs_f64() });
+        }
+        let xs: Vec<f64> = mine.iter().map(|r| r.spp as f64).collect();
+        let rmse: Vec<f64> = mine.iter().map(|r| r.rmse).collect();
+        let rel: Vec<f64> = mine.iter().map(|r| r.rel_mse).collect();
+        let a = stats::fit_loglog(&xs, &rmse);
+        let b = stats::fit_loglog(&xs, &rel);
+        fits.push(Fit {
+            sampler: sampler.to_string(),
+            rmse_slope: a.as_ref().map_or(f64::NAN, |f| f.slope),
+            rmse_r_squared: a.as_ref().map_or(f64::NAN, |f| f.r_squared),
+            rel_mse_slope: b.as_ref().map_or(f64::NAN, |f| f.slope),
+        });
+        rows.extend(mine);
+    }
+
+    println!("scene      {} ({w}x{h})", scene.path.display());
+    println!("reference  {reference_name}");
+    println!("{:<14} {:>7} {:>12} {:>12} {:>9}", "sampler", "spp", "rmse", "rel_mse", "seconds");
+    for r in &rows {
+        println!("{:<14} {:>7} {:>12.4e} {:>12.4e} {:>9.3}", r.sampler, r.spp, r.rmse, r.rel_mse, r.seconds);
+    }
+    for f in &fits {
+        println!(
+            "{:<14} RMSE slope {:+.3} (r² {:.3}), relative MSE slope {:+.3}",
+            f.sampler, f.rmse_slope, f.rmse_r_squared, f.rel_mse_slope
+        );
+    }
+    let report = Report {
+        scene: scene.path.display().to_string(),
+        resolution: [w, h],
+        reference: reference_name,
+        reference_mse,
+        rows,
+        fits,
+    };
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&report)?;
+        write_atomic(path, text.as_bytes())?;
+    }
+    if let Some(path) = &args.plot {
+        plot(path, &report)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Writes `bytes` to a temporary file next to `path`, then renames it over `path`.
+fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let tmp = path.with_file_name(format!(
+        ".{}.strata-tmp-{}",
+        path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+        std::process::id()
+    ));
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
+}
+
+fn plot(path: &Path, report: &Report) -> anyhow::Result<()> {
+    use plotters::prelude::*;
+    super::integrate::ensure_font()?;
+    // Render next to the destination, then rename (a crash never leaves half a plot).
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("png").to_string();
+    let tmp = path.with_file_name(format!(".strata-plot-{}.{ext}", std::process::id()));
+    let size = (900, 650);
+    let r = if ext == "svg" {
+        draw(SVGBackend::new(&tmp, size).into_drawing_area(), report)
+    } else {
+        draw(BitMapBackend::new(&tmp, size).into_drawing_area(), report)
+    };
+    if let Err(e) = r {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
+}
+
+fn draw<DB: plotters::prelude::DrawingBackend>(
+    root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    report: &Report,
+) -> anyhow::Result<()> {
+    use plotters::prelude::*;
+    const COLORS: [RGBColor; 6] = [
+        RGBColor(31, 119, 180),
+        RGBColor(255, 127, 14),
+        RGBColor(44, 160, 44),
+        RGBColor(214, 39, 40),
+        RGBColor(148, 103, 189),
+        RGBColor(140, 86, 75),
+    ];
+    let err = |e: &dyn std::fmt::Display| anyhow!("plotting failed: {e}");
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let ok: Vec<&Row> = report.rows.iter().filter(|r| r.rmse > 0.0 && r.rmse.is_finite()).collect();
+    let (y_lo, y_hi) =
+        ok.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| (lo.min(r.rmse), hi.max(r.rmse)));
+    if ok.is_empty() || y_hi <= 0.0 {
+        bail!("nothing to plot: every RMSE is zero");
+    }
+    let x_hi = ok.iter().map(|r| r.spp).max().unwrap_or(2).max(2) as f64;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("RMSE against spp: {}", report.scene), ("sans-serif", 20))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(80)
+        .build_cartesian_2d((0.8..x_hi * 1.25).log_scale(), (y_lo / 2.0..y_hi * 2.0).log_scale())
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("samples per pixel")
+        .y_desc("RMSE against the reference")
+        .x_label_formatter(&|x| format!("{}", x.round() as u64))
+        .y_label_formatter(&|y| format!("{y:.0e}"))
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 18))
+        .draw()
+        .map_err(|e| err(&e))?;
+    if let Some(first) = ok.first() {
+        let c = first.rmse * (first.spp as f64).sqrt();
+        let grey = RGBColor(120, 120, 120);
+        chart
+            .draw_series(LineSeries::new(
+                [1.0, x_hi].into_iter().map(|n| (n, c / n.sqrt())),
+                grey.stroke_width(2),
+            ))
+            .map_err(|e| err(&e))?
+            .label("1/√N (slope −0.5)")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(2)));
+    }
+    for (k, fit) in report.fits.iter().enumerate() {
+        let color = COLORS[k % COLORS.len()];
+        let pts: Vec<(f64, f64)> =
+            ok.iter().filter(|r| r.sampler == fit.sampler).map(|r| (r.spp as f64, r.rmse)).collect();
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(3)))
+            .map_err(|e| err(&e))?
+            .label(format!("{} (slope {:+.2})", fit.sampler, fit.rmse_slope))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3)));
+        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled()))).map_err(|e| err(&e))?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 17))
+        .draw()
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
