@@ -2,7 +2,7 @@
 CARGO ?= cargo
 OUT ?= out
 
-.PHONY: deps build render test test-embree4 lint bench clean
+.PHONY: deps build render test test-deb fuzz test-embree4 lint bench clean
 
 deps:
 	scripts/install-deps
@@ -23,6 +23,14 @@ lint: deps
 # statistical tests take many samples), and the benchmarks' code compiled as tests.
 test: lint
 	$(CARGO) test --release --all-targets
+
+# Build the Debian package, install it, render an installed scene, remove it (needs root/sudo).
+test-deb: deps
+	scripts/test-deb
+
+# Fuzz the scene parser and mesh loaders for a bounded time (FUZZ_SECONDS, default 60).
+fuzz: deps
+	scripts/fuzz
 
 # Stretch CI pass: the same tests against Embree 4 (headers from Debian 13, library from PyPI).
 test-embree4: deps

@@ -11,3 +11,4 @@ mod monte_carlo;
 mod motion;
 mod production;
 mod render;
+mod scene_fuzz;
