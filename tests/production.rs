@@ -483,3 +483,25 @@ fn converge_reports_the_inverse_square_root_slope_with_json_and_plot() {
     );
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("32x32"));
 }
+
+#[test]
+fn nan_and_inf_samples_are_counted_reported_and_kept_out() {
+    // A light so bright that next-event estimates overflow f32.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.toml"), LIT_FLOOR.replace("[4, 4, 4]", "[3e38, 3e38, 3e38]"))
+        .unwrap();
+    let out =
+        strata(&["render", "scene.toml", "--spp", "4", "--aov", "samples", "-o", "n.exr", "-q"], dir.path());
+    let text = ok(&out);
+    let warning = text.lines().find(|l| l.contains("NaN or infinite")).unwrap_or_else(|| panic!("{text}"));
+    let (img, attrs) = image_io::read_image_with(&dir.path().join("n.exr")).unwrap();
+    let invalid: u64 = attr(&attrs, "strata:invalid_samples").parse().unwrap();
+    assert!(invalid > 0 && warning.contains(&format!("{invalid} of 4096")), "{warning} / {invalid}");
+    assert!(img.pixels.iter().all(|v| v.is_finite()), "a non-finite value reached the image");
+    let counts = channel(&img, "samples.Y");
+    assert_eq!(
+        counts.iter().map(|&c| 4 - c as u64).sum::<u64>(),
+        invalid,
+        "dropped samples = missing counts"
+    );
+}
