@@ -144,7 +144,7 @@ pub fn render_job<A: Accel + ?Sized>(
     // Adaptive sampling: each pixel's sample count is decided from a pilot stream only.
     let mut caps: Option<Vec<u32>> = None;
     if let Some(a) = job.adaptive {
-        match pilot(scene, accel, integrator, job, &a, &tiles, progress, stop) {
+        match pilot(scene, accel, integrator, job, &a, &tiles, progress, &should_stop) {
             Some((c, pilot_samples)) => {
                 caps = Some(c);
                 stats.pilot_samples = pilot_samples;
@@ -218,17 +218,16 @@ fn pilot<A: Accel + ?Sized>(
     a: &Adaptive,
     tiles: &[Window],
     progress: &AtomicU64,
-    stop: &AtomicBool,
+    stop: &(dyn Fn() -> bool + Sync),
 ) -> Option<(Vec<u32>, u64)> {
     let max = job.options.spp;
     let opts = RenderOptions { seed: job.options.seed ^ PILOT_SALT, ..job.options };
     let mut film = Film::new(scene.film.width, scene.film.height);
     let mut want = vec![a.min_spp.min(max); film.pixels.len()];
     let (mut from, mut to) = (0, a.min_spp.min(max));
-    let stop = || stop.load(Ordering::Relaxed);
     loop {
         let mut next = film.clone();
-        pass(scene, accel, integrator, &opts, tiles, &mut next, from..to, Some(&want), progress, &stop)?;
+        pass(scene, accel, integrator, &opts, tiles, &mut next, from..to, Some(&want), progress, stop)?;
         film = next;
         let mut grow = false;
         for (w, p) in want.iter_mut().zip(&film.pixels) {
