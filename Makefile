@@ -28,7 +28,7 @@ test: lint
 test-deb: deps
 	scripts/test-deb
 
-# Fuzz the scene parser and mesh loaders for a bounded time (FUZZ_SECONDS, default 60).
+# Fuzz the scene parser and mesh loaders for a bounded time (FUZZ_SECONDS, default 30).
 fuzz: deps
 	scripts/fuzz
 
