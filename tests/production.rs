@@ -505,3 +505,25 @@ fn nan_and_inf_samples_are_counted_reported_and_kept_out() {
         "dropped samples = missing counts"
     );
 }
+
+#[test]
+fn assets_writes_man_pages_and_completions_from_the_cli() {
+    let dir = tempfile::tempdir().unwrap();
+    ok(&strata(&["assets", "out"], dir.path()));
+    let read = |f: &str| std::fs::read_to_string(dir.path().join("out").join(f)).unwrap();
+    let man = read("strata.1");
+    assert!(man.starts_with(".ie") || man.contains(".TH strata 1"), "{}", &man[..200.min(man.len())]);
+    for cmd in ["render", "merge", "converge"] {
+        assert!(man.contains(cmd), "strata.1 does not mention {cmd}");
+    }
+    let render = read("strata-render.1");
+    for flag in ["sample\\-range", "target\\-error", "time\\-limit", "aov"] {
+        assert!(render.contains(flag), "strata-render.1 lacks --{flag}");
+    }
+    assert!(read("strata.bash").contains("--sample-range"));
+    assert!(read("_strata").contains("#compdef strata"));
+    assert!(read("strata.fish").contains("complete -c strata"));
+    // Hidden from the help, not from the completions' concern.
+    let help = ok(&strata(&["--help"], dir.path()));
+    assert!(!help.contains("assets") && help.contains("merge") && help.contains("converge"));
+}
