@@ -313,6 +313,15 @@ fn time_limit_stops_with_a_valid_image() {
 
 #[test]
 fn sigint_writes_the_image_so_far_marked_with_its_sample_count() {
+    interrupted_by("-INT");
+}
+
+#[test]
+fn sigterm_as_from_a_batch_scheduler_does_the_same() {
+    interrupted_by("-TERM");
+}
+
+fn interrupted_by(signal: &str) {
     let dir = tempfile::tempdir().unwrap();
     let s = util::scene_path("cornell-box");
     let mut child = Command::new(env!("CARGO_BIN_EXE_strata"))
@@ -335,7 +344,7 @@ fn sigint_writes_the_image_so_far_marked_with_its_sample_count() {
         .unwrap();
     // Let it render a few passes, then send a real SIGINT.
     std::thread::sleep(Duration::from_millis(2500));
-    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let kill = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
     assert!(kill.success());
     let start = Instant::now();
     let out = loop {

@@ -112,7 +112,8 @@ pub fn parse_duration(s: &str) -> Result<Duration, String> {
     }
 }
 
-/// Set by Ctrl-C (SIGINT); a second Ctrl-C exits at once.
+/// Set by Ctrl-C (SIGINT), SIGTERM or SIGHUP (Slurm's time limit sends SIGTERM); a second
+/// signal exits at once.
 static STOP: AtomicBool = AtomicBool::new(false);
 
 /// Validated job settings and the AOVs to write.
@@ -206,7 +207,8 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
         args.outputs.clone()
     };
     common::check_outputs(&outputs)?;
-    // Ctrl-C: finish at the last whole pass and write it; a second Ctrl-C exits at once.
+    // Ctrl-C / SIGTERM / SIGHUP: finish at the last whole pass and write it; a second one
+    // exits at once.
     ctrlc::set_handler(|| {
         if STOP.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
