@@ -12,4 +12,6 @@ mod light_transport;
 mod materials;
 mod monte_carlo;
 mod motion;
+mod production;
 mod render;
+mod scene_fuzz;
