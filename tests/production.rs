@@ -539,3 +539,38 @@ fn assets_writes_man_pages_and_completions_from_the_cli() {
     let help = ok(&strata(&["--help"], dir.path()));
     assert!(!help.contains("assets") && help.contains("merge") && help.contains("converge"));
 }
+
+#[test]
+fn converge_compares_light_sampling_strategies() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.toml"), LIT_FLOOR).unwrap();
+    let out = strata(
+        &[
+            "converge",
+            "scene.toml",
+            "--strategies",
+            "area,bsdf,mis",
+            "--max-spp",
+            "8",
+            "--reference-spp",
+            "256",
+            "--json",
+            "s.json",
+            "-q",
+        ],
+        dir.path(),
+    );
+    ok(&out);
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("s.json")).unwrap()).unwrap();
+    let fits = v["fits"].as_array().unwrap();
+    let strategies: Vec<&str> = fits.iter().map(|f| f["strategy"].as_str().unwrap()).collect();
+    assert_eq!(strategies, ["area", "bsdf", "mis"]);
+    let rmse_at_8 = |s: &str| {
+        v["rows"].as_array().unwrap().iter().find(|r| r["strategy"] == s && r["spp"] == 8).unwrap()["rmse"]
+            .as_f64()
+            .unwrap()
+    };
+    // BSDF sampling alone of a 2 × 2 light is the worst of the three here.
+    assert!(rmse_at_8("bsdf") > rmse_at_8("mis"), "bsdf {} vs mis {}", rmse_at_8("bsdf"), rmse_at_8("mis"));
+}

@@ -19,6 +19,7 @@ use super::common::{self, Progress, SceneArgs};
 use crate::accel::Backend;
 use crate::film::Film;
 use crate::image_io;
+use crate::light::LightSampling;
 use crate::render::{RenderJob, RenderOptions};
 use crate::sampling::SamplerType;
 use crate::stats;
@@ -39,6 +40,10 @@ pub struct ConvergeArgs {
     /// Samplers to compare, comma-separated (default: the scene's).
     #[arg(long, value_delimiter = ',')]
     pub samplers: Vec<SamplerType>,
+    /// Direct-light strategies to compare, comma-separated: area, solid-angle, bsdf, mis
+    /// (default: the scene's). Every sampler is run with every strategy.
+    #[arg(long, value_delimiter = ',', value_enum)]
+    pub strategies: Vec<LightSampling>,
     /// Write the report as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -54,6 +59,7 @@ pub struct ConvergeArgs {
 #[derive(Debug, Clone, Serialize)]
 pub struct Row {
     pub sampler: String,
+    pub strategy: String,
     pub spp: u32,
     pub rmse: f64,
     pub rel_mse: f64,
@@ -64,6 +70,7 @@ pub struct Row {
 #[derive(Debug, Clone, Serialize)]
 pub struct Fit {
     pub sampler: String,
+    pub strategy: String,
     /// Slope of log RMSE against log spp (−0.5 for independent sampling).
     pub rmse_slope: f64,
     pub rmse_r_squared: f64,
@@ -156,15 +163,29 @@ pub fn run(args: &ConvergeArgs) -> anyhow::Result<ExitCode> {
     }
     let mut rows = Vec::new();
     let mut fits = Vec::new();
-    for &sampler in &samplers {
+    let strategies =
+        if args.strategies.is_empty() { vec![scene.light_sampling] } else { args.strategies.clone() };
+    let combos: Vec<(SamplerType, LightSampling)> =
+        samplers.iter().flat_map(|&s| strategies.iter().map(move |&l| (s, l))).collect();
+    for &(sampler, strategy) in &combos {
         let mut mine = Vec::new();
+        let mut variant = scene.clone();
+        variant.light_sampling = strategy;
         for &spp in &counts {
             let options = RenderOptions { spp, seed: scene.film.seed, sampler };
-            let label = format!("{sampler} {spp} spp");
-            let (film, _, time) =
-                common::run_job(&scene, accel.as_ref(), &pool, &RenderJob::new(options), show, &label, &stop);
+            let label = format!("{sampler} {} {spp} spp", strategy.name());
+            let (film, _, time) = common::run_job(
+                &variant,
+                accel.as_ref(),
+                &pool,
+                &RenderJob::new(options),
+                show,
+                &label,
+                &stop,
+            );
             let (rmse, rel_mse) = errors(&film, &reference);
-            mine.push(Row { sampler: sampler.to_string(), spp, rmse, rel_mse, seconds: time.as_secs_f64() });
+            let (sampler, strategy) = (sampler.to_string(), strategy.name().to_string());
+            mine.push(Row { sampler, strategy, spp, rmse, rel_mse, seconds: time.as_secs_f64() });
         }
         let xs: Vec<f64> = mine.iter().map(|r| r.spp as f64).collect();
         let rmse: Vec<f64> = mine.iter().map(|r| r.rmse).collect();
@@ -173,6 +194,7 @@ pub fn run(args: &ConvergeArgs) -> anyhow::Result<ExitCode> {
         let b = stats::fit_loglog(&xs, &rel);
         fits.push(Fit {
             sampler: sampler.to_string(),
+            strategy: strategy.name().to_string(),
             rmse_slope: a.as_ref().map_or(f64::NAN, |f| f.slope),
             rmse_r_squared: a.as_ref().map_or(f64::NAN, |f| f.r_squared),
             rel_mse_slope: b.as_ref().map_or(f64::NAN, |f| f.slope),
@@ -182,14 +204,20 @@ pub fn run(args: &ConvergeArgs) -> anyhow::Result<ExitCode> {
 
     println!("scene      {} ({w}x{h})", scene.path.display());
     println!("reference  {reference_name}");
-    println!("{:<14} {:>7} {:>12} {:>12} {:>9}", "sampler", "spp", "rmse", "rel_mse", "seconds");
+    println!(
+        "{:<14} {:<12} {:>7} {:>12} {:>12} {:>9}",
+        "sampler", "strategy", "spp", "rmse", "rel_mse", "seconds"
+    );
     for r in &rows {
-        println!("{:<14} {:>7} {:>12.4e} {:>12.4e} {:>9.3}", r.sampler, r.spp, r.rmse, r.rel_mse, r.seconds);
+        println!(
+            "{:<14} {:<12} {:>7} {:>12.4e} {:>12.4e} {:>9.3}",
+            r.sampler, r.strategy, r.spp, r.rmse, r.rel_mse, r.seconds
+        );
     }
     for f in &fits {
         println!(
-            "{:<14} RMSE slope {:+.3} (r² {:.3}), relative MSE slope {:+.3}",
-            f.sampler, f.rmse_slope, f.rmse_r_squared, f.rel_mse_slope
+            "{:<14} {:<12} RMSE slope {:+.3} (r² {:.3}), relative MSE slope {:+.3}",
+            f.sampler, f.strategy, f.rmse_slope, f.rmse_r_squared, f.rel_mse_slope
         );
     }
     let report = Report {
@@ -293,12 +321,15 @@ fn draw<DB: plotters::prelude::DrawingBackend>(
     }
     for (k, fit) in report.fits.iter().enumerate() {
         let color = COLORS[k % COLORS.len()];
-        let pts: Vec<(f64, f64)> =
-            ok.iter().filter(|r| r.sampler == fit.sampler).map(|r| (r.spp as f64, r.rmse)).collect();
+        let pts: Vec<(f64, f64)> = ok
+            .iter()
+            .filter(|r| r.sampler == fit.sampler && r.strategy == fit.strategy)
+            .map(|r| (r.spp as f64, r.rmse))
+            .collect();
         chart
             .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(3)))
             .map_err(|e| err(&e))?
-            .label(format!("{} (slope {:+.2})", fit.sampler, fit.rmse_slope))
+            .label(format!("{} {} (slope {:+.2})", fit.sampler, fit.strategy, fit.rmse_slope))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3)));
         chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled()))).map_err(|e| err(&e))?;
     }
