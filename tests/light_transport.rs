@@ -611,3 +611,17 @@ fn clamping_bounds_every_sample_and_is_off_by_default() {
     assert!(max <= 0.5 + 1e-6, "a pixel mean exceeds the clamp: {max}");
     assert!(clamped.mean().0 < free.mean().0, "clamping should remove energy here");
 }
+
+#[test]
+fn sphere_lights_are_sampled_by_their_cone() {
+    // Cone sampling (solid angle) of a sphere light beats area sampling of its triangles, which
+    // wastes the far half and cannot use spherical triangles this small.
+    let scene = floor_under("type = \"sphere\"\ncenter = [0, 2, 0]\nradius = 0.5\nsubdivisions = 6");
+    let var = |strategy| {
+        let integrator = Integrator::Path(PathTracer { light_sampling: strategy, ..PathTracer::new(2) });
+        estimate_at(&scene, &integrator, Vec3::new(0.7, 0.0, 0.0), 20_000, 5).variance()
+    };
+    let (area, cone) = (var(LightSampling::Area), var(LightSampling::SolidAngle));
+    eprintln!("sphere light variance: area {area:.3e}, cone {cone:.3e} (ratio {:.0})", area / cone);
+    assert!(cone * 100.0 < area, "cone sampling should be far better: {cone} vs {area}");
+}

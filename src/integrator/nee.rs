@@ -79,12 +79,28 @@ pub fn sample_direct<A: Accel + ?Sized>(
         return Vec3::ZERO;
     }
     let origin = offset_origin(sp.p, sp.ng, wi);
-    let shadow = if ls.dist.is_finite() {
-        Ray { o: origin, d: sp.p + wi * ls.dist - origin, t_min: 0.0, t_max: 1.0 - 1e-4, time: sp.time }
+    let mut radiance = ls.radiance;
+    if let Some(object) = ls.first_hit {
+        // A direction-only sample: it sees the light where the first surface is the light.
+        let probe = Ray::new(origin, wi, sp.time);
+        let Some(hit) = accel.intersect(&probe) else { return Vec3::ZERO };
+        if hit.geom_id != object {
+            return Vec3::ZERO;
+        }
+        let at = scene.geometry.interaction(&probe, &hit);
+        radiance = scene.material(object).emitted(at.ng, -wi);
+        if radiance == Vec3::ZERO {
+            return Vec3::ZERO;
+        }
+    }
+    let shadow = if ls.first_hit.is_some() {
+        None
+    } else if ls.dist.is_finite() {
+        Some(Ray { o: origin, d: sp.p + wi * ls.dist - origin, t_min: 0.0, t_max: 1.0 - 1e-4, time: sp.time })
     } else {
-        Ray::new(origin, wi, sp.time)
+        Some(Ray::new(origin, wi, sp.time))
     };
-    if accel.occluded(&shadow) {
+    if shadow.is_some_and(|s| accel.occluded(&s)) {
         return Vec3::ZERO;
     }
     let pdf_light = ls.pdf * p_light;
@@ -93,7 +109,7 @@ pub fn sample_direct<A: Accel + ?Sized>(
     } else {
         1.0
     };
-    f * ls.radiance * (cos * weight / pdf_light)
+    f * radiance * (cos * weight / pdf_light)
 }
 
 /// The weight of emission found at `hit` by a BSDF-sampled ray from `prev` (sampled with

@@ -10,6 +10,12 @@
 //!   used for it instead, as pbrt-v4 does; [`AreaLight::pdf`] follows the same rule, so MIS
 //!   weights stay exact.
 //!
+//! A static emitter whose vertices all lie on one sphere (a `sphere` shape) is sampled by solid
+//! angle differently: a direction uniform in the cone that the sphere subtends (pbrt-v4
+//! §6.2.4), whose sample sees the light when the first surface along it is the emitter. The
+//! tessellation is inscribed in the sphere, so the cone holds all of it, and the density
+//! `1/Ω_cone` is exact for every direction that reaches the light.
+//!
 //! The light's triangles are taken at the shading point's time, so lights move with their
 //! objects. Per-triangle densities treat the light as a set of surface points: a direction that
 //! crosses two triangles of a closed emitter is two different points, each with its own density.
@@ -17,10 +23,11 @@
 use glam::{Vec2, Vec3};
 
 use super::LightSample;
-use crate::geometry::Geometry;
+use crate::geometry::{Geometry, Placement};
 use crate::sampling::spherical::{
     sample_spherical_rectangle, sample_spherical_triangle, spherical_rectangle_area, spherical_triangle_area,
 };
+use crate::sampling::warp::{square_to_uniform_cone, square_to_uniform_cone_pdf};
 
 /// Below this solid angle (steradians) the spherical warps fall back to area sampling.
 pub const MIN_SPHERICAL_SOLID_ANGLE: f32 = 3e-4;
@@ -72,6 +79,8 @@ pub struct AreaLight {
     area: f32,
     /// Whether the emitter is one rectangle (triangles (v0,v1,v2), (v0,v2,v3), v1−v0 ⟂ v3−v0).
     rectangle: bool,
+    /// Centre and radius when the (static) emitter's vertices all lie on one sphere.
+    sphere: Option<(Vec3, f32)>,
 }
 
 impl AreaLight {
@@ -101,7 +110,8 @@ impl AreaLight {
             ex.dot(ey).abs() <= 1e-5 * scale
                 && (geometry.world_triangle(object, 1, 0.0)[2] - (v0 + ey)).length() <= 1e-5 * scale.sqrt()
         };
-        Some(AreaLight { object, radiance, two_sided, cdf, area, rectangle })
+        let sphere = circumsphere(geometry, object);
+        Some(AreaLight { object, radiance, two_sided, cdf, area, rectangle, sphere })
     }
 
     /// Emitted power for light selection: `π · A · L` (per side), luminance-weighted.
@@ -113,6 +123,19 @@ impl AreaLight {
     /// Whether the emitter is sampled as one spherical rectangle.
     pub fn is_rectangle(&self) -> bool {
         self.rectangle
+    }
+
+    /// The cone from `p` that holds the sphere emitter: its axis, `cos θ_max` and distance to
+    /// the centre; `None` when the emitter is no sphere or `p` is not well outside it.
+    #[inline]
+    fn cone(&self, p: Vec3) -> Option<(Vec3, f32)> {
+        let (c, r) = self.sphere?;
+        let d = (c - p).length();
+        if d <= r * 1.001 {
+            return None;
+        }
+        let sin = r / d;
+        Some(((c - p) / d, (1.0 - sin * sin).max(0.0).sqrt()))
     }
 
     /// Probability of picking triangle `prim` by area.
@@ -141,6 +164,21 @@ impl AreaLight {
         u_tri: f32,
         u: Vec2,
     ) -> Option<LightSample> {
+        if strategy != LightSampling::Area {
+            if let Some((axis, cos_max)) = self.cone(p) {
+                let local = square_to_uniform_cone(u, cos_max);
+                let pdf = square_to_uniform_cone_pdf(local, cos_max);
+                let wi = crate::material::Frame::from_normal(axis).to_world(local);
+                return Some(LightSample {
+                    wi,
+                    dist: f32::INFINITY,
+                    radiance: self.radiance,
+                    pdf,
+                    delta: false,
+                    first_hit: Some(self.object),
+                });
+            }
+        }
         if strategy != LightSampling::Area && self.rectangle {
             let (corner, ex, ey) = self.rectangle_at(geometry, time);
             let omega = spherical_rectangle_area(p, corner, ex, ey);
@@ -212,7 +250,14 @@ impl AreaLight {
             return None;
         }
         let dist = dist2.sqrt();
-        Some(LightSample { wi: to_light / dist, dist, radiance: self.radiance, pdf, delta: false })
+        Some(LightSample {
+            wi: to_light / dist,
+            dist,
+            radiance: self.radiance,
+            pdf,
+            delta: false,
+            first_hit: None,
+        })
     }
 
     /// The solid-angle density at `p` with which `strategy` would have sampled the point `q`
@@ -236,6 +281,11 @@ impl AreaLight {
             return 0.0;
         }
         let area_pdf = |p_tri: f32, area: f32| p_tri / area * dist2 / cos;
+        if strategy != LightSampling::Area {
+            if let Some((_, cos_max)) = self.cone(p) {
+                return 1.0 / (std::f32::consts::TAU * (1.0 - cos_max));
+            }
+        }
         if strategy != LightSampling::Area && self.rectangle {
             let (corner, ex, ey) = self.rectangle_at(geometry, time);
             let omega = spherical_rectangle_area(p, corner, ex, ey);
@@ -252,6 +302,21 @@ impl AreaLight {
         }
         area_pdf(p_tri, triangle_area(tri))
     }
+}
+
+/// The sphere through every vertex of a static, world-space emitter, if there is one: the
+/// vertices' centroid as centre, all within 10⁻⁴ (relative) of one radius, at least 20 triangles.
+fn circumsphere(geometry: &Geometry, object: u32) -> Option<(Vec3, f32)> {
+    let o = &geometry.objects[object as usize];
+    let mesh = &geometry.meshes[o.mesh as usize];
+    if o.placement != Placement::World || mesh.steps() != 1 || mesh.len() < 20 {
+        return None;
+    }
+    let v = &mesh.positions[0];
+    let centre = v.iter().fold(Vec3::ZERO, |a, p| a + *p) / v.len() as f32;
+    let radius = v.iter().map(|p| (*p - centre).length()).sum::<f32>() / v.len() as f32;
+    let round = radius > 0.0 && v.iter().all(|p| ((*p - centre).length() - radius).abs() <= 1e-4 * radius);
+    round.then_some((centre, radius))
 }
 
 /// Where the ray `p + t·w` meets the plane through `o` with normal `n` (t > 0).

@@ -48,6 +48,7 @@ impl DistantLight {
                 radiance: self.irradiance,
                 pdf: 1.0,
                 delta: true,
+                first_hit: None,
             }),
             Some(c) => {
                 let local = square_to_uniform_cone(u, c);
@@ -58,6 +59,7 @@ impl DistantLight {
                     radiance: self.radiance(),
                     pdf,
                     delta: false,
+                    first_hit: None,
                 })
             }
         }

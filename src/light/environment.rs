@@ -111,6 +111,7 @@ impl EnvironmentLight {
             radiance,
             pdf,
             delta: false,
+            first_hit: None,
         })
     }
 

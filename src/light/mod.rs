@@ -33,6 +33,9 @@ pub struct LightSample {
     pub radiance: Vec3,
     pub pdf: f32,
     pub delta: bool,
+    /// When set, the sample is a direction only: it sees the light if the first surface along
+    /// `wi` is this object (on its emitting side), and the radiance is then that surface's.
+    pub first_hit: Option<u32>,
 }
 
 /// The closed set of lights.

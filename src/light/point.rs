@@ -54,7 +54,14 @@ impl PointLight {
         if f == 0.0 {
             return None;
         }
-        Some(LightSample { wi, dist, radiance: self.intensity * (f / d2), pdf: 1.0, delta: true })
+        Some(LightSample {
+            wi,
+            dist,
+            radiance: self.intensity * (f / d2),
+            pdf: 1.0,
+            delta: true,
+            first_hit: None,
+        })
     }
 
     /// Emitted power (luminance-weighted), for light selection.
