@@ -133,6 +133,30 @@ fn ambient_occlusion_under_a_square_is_one_minus_its_projected_solid_angle() {
     assert_eq!(estimate_at(&scene, &short, Vec3::ZERO, 1000, 9).mean(), 1.0);
 }
 
+/// χ² of `n` directions drawn by `sample` (from a fixed-seed independent sampler) against the
+/// solid-angle density `pdf`, at α = 0.01 with a Šidák correction over the file's six tests.
+fn chi2_directions(
+    name: &str,
+    n: u32,
+    seed: u64,
+    mut sample: impl FnMut(&mut strata::sampling::SamplerKind) -> Option<Vec3>,
+    pdf: impl Fn(DVec3) -> f64,
+) -> strata::stats::ChiSquareOutcome {
+    let mut sampler = SamplerConfig::new(SamplerType::Independent, 1, seed).build();
+    let mut test = ChiSquareTest::new(Domain::Sphere, 41, 81);
+    for i in 0..n {
+        sampler.start_pixel_sample(UVec2::ZERO, i);
+        match sample(&mut sampler) {
+            Some(w) => test.add_direction(w.as_dvec3()),
+            None => test.add_failure(),
+        }
+    }
+    let outcome = test.run_spherical(pdf, sidak_alpha(0.01, 6));
+    eprintln!("{name}: {outcome}");
+    assert!(outcome.passed(), "{name}: {outcome}");
+    outcome
+}
+
 /// χ² of a light's sampled directions from `p` against the density `AreaLight::pdf` reports.
 fn chi2_light(name: &str, vertices: &str, p: Vec3, strategy: LightSampling) {
     let text = format!(
@@ -154,16 +178,6 @@ fn chi2_light(name: &str, vertices: &str, p: Vec3, strategy: LightSampling) {
     let scene = scene::parse(&text, Path::new("chi2.toml"), Path::new(".")).unwrap();
     let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
     let Light::Area(light) = &scene.lights.lights[0] else { panic!("not an area light") };
-    let mut sampler = SamplerConfig::new(SamplerType::Independent, 1, 17).build();
-    let mut test = ChiSquareTest::new(Domain::Sphere, 41, 81);
-    for i in 0..400_000 {
-        sampler.start_pixel_sample(UVec2::ZERO, i);
-        let (u_tri, u) = (sampler.next_1d(), sampler.next_2d());
-        match light.sample(&scene.geometry, p, 0.0, strategy, u_tri, u) {
-            Some(s) => test.add_direction(s.wi.as_dvec3()),
-            None => test.add_failure(),
-        }
-    }
     let pdf = |d: DVec3| {
         let ray = Ray::new(p, d.as_vec3(), 0.0);
         accel
@@ -171,9 +185,11 @@ fn chi2_light(name: &str, vertices: &str, p: Vec3, strategy: LightSampling) {
             .map(|h| light.pdf(&scene.geometry, p, 0.0, strategy, h.prim_id, ray.at(h.t)) as f64)
             .unwrap_or(0.0)
     };
-    let outcome = test.run_spherical(pdf, sidak_alpha(0.01, 6));
-    eprintln!("{name}: {outcome}");
-    assert!(outcome.passed(), "{name}: {outcome}");
+    let sample = |s: &mut strata::sampling::SamplerKind| {
+        let (u_tri, u) = (s.next_1d(), s.next_2d());
+        light.sample(&scene.geometry, p, 0.0, strategy, u_tri, u).map(|l| l.wi)
+    };
+    let outcome = chi2_directions(name, 400_000, 17, sample, pdf);
     assert!((outcome.pdf_integral - 1.0).abs() < 0.01, "{name}: pdf integrates to {}", outcome.pdf_integral);
 }
 
@@ -405,18 +421,8 @@ fn environment_map_sampling_matches_its_pdf_and_its_irradiance() {
     let sky = test_sky();
     let env = EnvironmentLight::from_image(&sky, Vec3::ONE).unwrap();
     // χ² of the sampled directions against the density.
-    let mut sampler = SamplerConfig::new(SamplerType::Independent, 1, 41).build();
-    let mut test = ChiSquareTest::new(Domain::Sphere, 41, 81);
-    for i in 0..400_000 {
-        sampler.start_pixel_sample(UVec2::ZERO, i);
-        match env.sample(sampler.next_2d()) {
-            Some(s) => test.add_direction(s.wi.as_dvec3()),
-            None => test.add_failure(),
-        }
-    }
-    let outcome = test.run_spherical(|d| env.pdf(d.as_vec3()) as f64, sidak_alpha(0.01, 6));
-    eprintln!("environment map: {outcome}");
-    assert!(outcome.passed(), "{outcome}");
+    let sample = |s: &mut strata::sampling::SamplerKind| env.sample(s.next_2d()).map(|l| l.wi);
+    chi2_directions("environment map", 400_000, 41, sample, |d| env.pdf(d.as_vec3()) as f64);
     // Irradiance on an upward floor by quadrature over the texels (each constant).
     let (w, h) = (sky.width as usize, sky.height as usize);
     let k = 32;
@@ -583,18 +589,8 @@ fn line_light_matches_its_line_integral() {
 fn chi2_sun_cone() {
     use strata::light::DistantLight;
     let sun = DistantLight::new(Vec3::new(0.3, 1.0, -0.2), Vec3::ONE, 12f32.to_radians());
-    let mut sampler = SamplerConfig::new(SamplerType::Independent, 1, 43).build();
-    let mut test = ChiSquareTest::new(Domain::Sphere, 41, 81);
-    for i in 0..200_000 {
-        sampler.start_pixel_sample(UVec2::ZERO, i);
-        match sun.sample(sampler.next_2d()) {
-            Some(s) => test.add_direction(s.wi.as_dvec3()),
-            None => test.add_failure(),
-        }
-    }
-    let outcome = test.run_spherical(|d| sun.pdf(d.as_vec3()) as f64, sidak_alpha(0.01, 6));
-    eprintln!("sun cone: {outcome}");
-    assert!(outcome.passed(), "{outcome}");
+    let sample = |s: &mut strata::sampling::SamplerKind| sun.sample(s.next_2d()).map(|l| l.wi);
+    chi2_directions("sun cone", 200_000, 43, sample, |d| sun.pdf(d.as_vec3()) as f64);
 }
 
 #[test]

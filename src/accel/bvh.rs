@@ -578,65 +578,11 @@ mod tests {
         TriangleMesh::new(positions, indices)
     }
 
-    /// A unit icosphere: an icosahedron subdivided `levels` times, with welded vertices.
+    /// A unit icosphere (the scene loader's), with welded vertices and no shading normals.
     fn icosphere(levels: u32) -> TriangleMesh {
-        let t = (1.0 + 5.0f32.sqrt()) / 2.0;
-        let mut positions: Vec<Vec3> = [
-            (-1.0, t, 0.0),
-            (1.0, t, 0.0),
-            (-1.0, -t, 0.0),
-            (1.0, -t, 0.0),
-            (0.0, -1.0, t),
-            (0.0, 1.0, t),
-            (0.0, -1.0, -t),
-            (0.0, 1.0, -t),
-            (t, 0.0, -1.0),
-            (t, 0.0, 1.0),
-            (-t, 0.0, -1.0),
-            (-t, 0.0, 1.0),
-        ]
-        .iter()
-        .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
-        .collect();
-        let mut indices: Vec<[u32; 3]> = vec![
-            [0, 11, 5],
-            [0, 5, 1],
-            [0, 1, 7],
-            [0, 7, 10],
-            [0, 10, 11],
-            [1, 5, 9],
-            [5, 11, 4],
-            [11, 10, 2],
-            [10, 7, 6],
-            [7, 1, 8],
-            [3, 9, 4],
-            [3, 4, 2],
-            [3, 2, 6],
-            [3, 6, 8],
-            [3, 8, 9],
-            [4, 9, 5],
-            [2, 4, 11],
-            [6, 2, 10],
-            [8, 6, 7],
-            [9, 8, 1],
-        ];
-        for _ in 0..levels {
-            let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
-            let mut midpoint = |a: u32, b: u32| {
-                *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                    positions.push(((positions[a as usize] + positions[b as usize]) * 0.5).normalize());
-                    positions.len() as u32 - 1
-                })
-            };
-            indices = indices
-                .iter()
-                .flat_map(|&[a, b, c]| {
-                    let (ab, bc, ca) = (midpoint(a, b), midpoint(b, c), midpoint(c, a));
-                    [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
-                })
-                .collect();
-        }
-        TriangleMesh::new(positions, indices)
+        let mut m = crate::scene::shapes::sphere(Vec3::ZERO, 1.0, levels);
+        m.normals = None;
+        m
     }
 
     fn unit_vector(rng: &mut Pcg64Mcg) -> Vec3 {
