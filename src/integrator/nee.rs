@@ -61,13 +61,13 @@ pub fn sample_direct<A: Accel + ?Sized>(
     let light_strategy = if strategy == LightSampling::Mis { MIS_LIGHT_STRATEGY } else { strategy };
     let Some((index, p_light, u_tri)) = scene.lights.choose(u_light) else { return Vec3::ZERO };
     let light = &scene.lights.lights[index];
+    // With BSDF sampling alone, only delta lights (which no ray can hit) are sampled here.
+    if strategy == LightSampling::Bsdf && !light.is_delta() {
+        return Vec3::ZERO;
+    }
     let Some(ls) = light.sample(&scene.geometry, sp.p, sp.time, light_strategy, u_tri, u_pos) else {
         return Vec3::ZERO;
     };
-    // With BSDF sampling alone, only delta lights (which no ray can hit) are sampled here.
-    if strategy == LightSampling::Bsdf && !ls.delta {
-        return Vec3::ZERO;
-    }
     let wi = ls.wi;
     let wi_local = sp.frame.to_local(wi);
     if !sp.accepts(wi, wi_local.z) {

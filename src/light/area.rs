@@ -181,14 +181,15 @@ impl AreaLight {
         }
         if strategy != LightSampling::Area && self.rectangle {
             let (corner, ex, ey) = self.rectangle_at(geometry, time);
-            let omega = spherical_rectangle_area(p, corner, ex, ey);
-            if omega >= MIN_SPHERICAL_SOLID_ANGLE {
-                let s = sample_spherical_rectangle(p, corner, ex, ey, u)?;
-                let n = ex.cross(ey).normalize();
-                let q = intersect_plane(p, s.w, corner, n)?;
-                return self.finish(p, q, n, |_| s.pdf);
+            // The sample's density is 1/Ω: its solid angle decides between the two warps.
+            match sample_spherical_rectangle(p, corner, ex, ey, u) {
+                Some(s) if s.pdf * MIN_SPHERICAL_SOLID_ANGLE <= 1.0 => {
+                    let n = ex.cross(ey).normalize();
+                    let q = intersect_plane(p, s.w, corner, n)?;
+                    return self.finish(p, q, n, |_| s.pdf);
+                }
+                _ => return self.sample_area(geometry, p, time, u_tri, u),
             }
-            return self.sample_area(geometry, p, time, u_tri, u);
         }
         let prim = self.cdf.partition_point(|&c| c <= u_tri).min(self.cdf.len() - 1);
         let p_tri = self.triangle_probability(prim);

@@ -59,6 +59,15 @@ impl Light {
         }
     }
 
+    /// Whether the light is a delta light, which no ray can hit and only light sampling finds.
+    pub fn is_delta(&self) -> bool {
+        match self {
+            Light::Point(_) => true,
+            Light::Distant(d) => d.cos_half_angle.is_none(),
+            Light::Area(_) | Light::Environment(_) => false,
+        }
+    }
+
     /// Whether the light is at infinity (found by rays that escape the scene).
     pub fn is_infinite(&self) -> bool {
         matches!(self, Light::Distant(_) | Light::Environment(_))
