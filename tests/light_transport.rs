@@ -32,9 +32,9 @@ fn polygon_irradiance(x: DVec3, n: DVec3, polygon: &[DVec3], l: f64) -> f64 {
     0.5 * l * sum.abs()
 }
 
-/// A white floor (y = 0) under a one-sided square light of half-size `a` at height `h`
-/// facing down, radiance 1.
-fn floor_and_light(a: f32, h: f32) -> (Scene, Vec<DVec3>) {
+/// A white floor (y = 0, 40 × 40) seen from above, plus `extra` TOML (shapes or lights); a
+/// material `light` (black, emitting radiance 1) is defined for `extra` to use.
+fn floor_scene(extra: &str) -> Scene {
     let text = format!(
         r#"
         [camera]
@@ -52,13 +52,18 @@ fn floor_and_light(a: f32, h: f32) -> (Scene, Vec<DVec3>) {
         type = "quad"
         material = "white"
         vertices = [[-20, 0, 20], [20, 0, 20], [20, 0, -20], [-20, 0, -20]]
-        [[shapes]]
-        type = "quad"
-        material = "light"
-        vertices = [[-{a}, {h}, -{a}], [{a}, {h}, -{a}], [{a}, {h}, {a}], [-{a}, {h}, {a}]]
+        {extra}
         "#
     );
-    let scene = scene::parse(&text, Path::new("direct.toml"), Path::new(".")).unwrap();
+    scene::parse(&text, Path::new("floor.toml"), Path::new(".")).unwrap()
+}
+
+/// The floor under a one-sided square light of half-size `a` at height `h` facing down,
+/// radiance 1, and the light's polygon.
+fn floor_and_light(a: f32, h: f32) -> (Scene, Vec<DVec3>) {
+    let scene = floor_under(&format!(
+        "type = \"quad\"\nvertices = [[-{a}, {h}, -{a}], [{a}, {h}, -{a}], [{a}, {h}, {a}], [-{a}, {h}, {a}]]"
+    ));
     let (a, h) = (a as f64, h as f64);
     let polygon =
         vec![DVec3::new(-a, h, -a), DVec3::new(a, h, -a), DVec3::new(a, h, a), DVec3::new(-a, h, a)];
@@ -311,34 +316,18 @@ fn light_samples_are_stratified_by_the_sampler() {
     let _ = Vec2::ZERO;
 }
 
-/// A white floor and `lights` (TOML `[[lights]]` tables); no emissive shapes.
+/// The floor and `lights` (TOML `[[lights]]` tables); no emissive shapes.
 fn floor_with(lights: &str) -> Scene {
-    let text = format!(
-        r#"
-        [camera]
-        from = [0, 5, 5]
-        to = [0, 0, 0]
-        fov = 40
-        [render]
-        integrator = "direct"
-        [materials.white]
-        albedo = [1, 1, 1]
-        [[shapes]]
-        type = "quad"
-        material = "white"
-        vertices = [[-20, 0, 20], [20, 0, 20], [20, 0, -20], [-20, 0, -20]]
-        {lights}
-        "#
-    );
-    scene::parse(&text, Path::new("lights.toml"), Path::new("/")).unwrap()
+    floor_scene(lights)
 }
 
-/// Asserts every estimator gives `truth` for the radiance leaving the floor at `x`: within 4σ,
-/// and within `rel` relatively when the estimator has no variance (delta lights).
-fn assert_all_strategies(scene: &Scene, x: Vec3, truth: f64, name: &str) {
+/// Asserts every estimator gives `truth` for the radiance leaving the floor at `x`: within 4σ
+/// plus `rel · truth` (for tessellation, or exactly for delta lights, whose estimators have no
+/// variance), from `samples` samples with `seed`.
+fn check_strategies(scene: &Scene, x: Vec3, truth: f64, rel: f64, samples: u32, seed: u64, name: &str) {
     for strategy in STRATEGIES {
         let integrator = Integrator::Path(PathTracer { light_sampling: strategy, ..PathTracer::new(2) });
-        let est = estimate_at(scene, &integrator, x, 20_000, 31);
+        let est = estimate_at(scene, &integrator, x, samples, seed);
         let err = (est.mean() - truth).abs();
         eprintln!(
             "{name} at {x}: {:<11} {:.6} vs {truth:.6} (σ {:.2e})",
@@ -347,12 +336,17 @@ fn assert_all_strategies(scene: &Scene, x: Vec3, truth: f64, name: &str) {
             est.std_error()
         );
         assert!(
-            err <= 4.0 * est.std_error() + 1e-5 * truth.abs(),
+            err <= 4.0 * est.std_error() + rel * truth.abs(),
             "{name}, {}: {} vs {truth}",
             strategy.name(),
             est.mean()
         );
     }
+}
+
+/// [`check_strategies`] for lights without tessellation error.
+fn assert_all_strategies(scene: &Scene, x: Vec3, truth: f64, name: &str) {
+    check_strategies(scene, x, truth, 1e-5, 20_000, 31, name);
 }
 
 #[test]
@@ -445,50 +439,14 @@ fn environment_map_sampling_matches_its_pdf_and_its_irradiance() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// A white floor under one emissive `shape` (TOML table body) of radiance 1.
+/// The floor under one emissive `shape` (TOML table body, material `light`) of radiance 1.
 fn floor_under(shape: &str) -> Scene {
-    let text = format!(
-        r#"
-        [camera]
-        from = [0, 5, 5]
-        to = [0, 0, 0]
-        fov = 40
-        [materials.white]
-        albedo = [1, 1, 1]
-        [materials.light]
-        albedo = [0, 0, 0]
-        emission = [1, 1, 1]
-        [[shapes]]
-        type = "quad"
-        material = "white"
-        vertices = [[-20, 0, 20], [20, 0, 20], [20, 0, -20], [-20, 0, -20]]
-        [[shapes]]
-        material = "light"
-        {shape}
-        "#
-    );
-    scene::parse(&text, Path::new("shape-light.toml"), Path::new(".")).unwrap()
+    floor_scene(&format!("[[shapes]]\nmaterial = \"light\"\n{shape}"))
 }
 
-/// As [`assert_all_strategies`], allowing a relative tessellation error `tess` on top of 4σ.
+/// [`check_strategies`] allowing a relative tessellation error `tess`.
 fn assert_all_strategies_within(scene: &Scene, x: Vec3, truth: f64, tess: f64, name: &str) {
-    for strategy in STRATEGIES {
-        let integrator = Integrator::Path(PathTracer { light_sampling: strategy, ..PathTracer::new(2) });
-        let est = estimate_at(scene, &integrator, x, 40_000, 37);
-        let err = (est.mean() - truth).abs();
-        eprintln!(
-            "{name}: {:<11} {:.6} vs {truth:.6} (σ {:.2e})",
-            strategy.name(),
-            est.mean(),
-            est.std_error()
-        );
-        assert!(
-            err <= 4.0 * est.std_error() + tess * truth,
-            "{name}, {}: {} vs {truth}",
-            strategy.name(),
-            est.mean()
-        );
-    }
+    check_strategies(scene, x, truth, tess, 40_000, 37, name);
 }
 
 #[test]
