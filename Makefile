@@ -1,8 +1,12 @@
 # The two commands of the README: `make render` and `make test`. Both install what is missing.
 CARGO ?= cargo
+# With no cargo/rustc >= Cargo.toml's rust-version on the PATH, scripts/install-deps installs
+# Debian's cargo-web/rustc-web into /usr/bin, so /usr/bin goes first (a new enough rustup
+# toolchain on the PATH is kept as it is).
+export PATH := $(shell scripts/install-deps --path)
 OUT ?= out
 
-.PHONY: deps build render test test-deb fuzz test-embree4 lint bench clean
+.PHONY: deps build render test test-deb test-debian13 fuzz lint bench clean
 
 deps:
 	scripts/install-deps
@@ -24,17 +28,19 @@ lint: deps
 test: lint
 	$(CARGO) test --release --all-targets
 
-# Build the Debian package, install it, render an installed scene, remove it (needs root/sudo).
+# The Debian source package built with dpkg-buildpackage on this machine (Debian 12 or 13) by
+# Debian's Rust, lintian-clean, installed, every shipped scene rendered, removed (root/sudo).
 test-deb: deps
 	scripts/test-deb
+
+# The whole test suite and the Debian package in a Debian 13 chroot: Debian's Rust, Embree 4.3.3,
+# OpenImageIO 2.5 (root/sudo; the chroot is cached in /var/cache/strata).
+test-debian13:
+	scripts/test-debian13
 
 # Fuzz the scene parser and mesh loaders for a bounded time (FUZZ_SECONDS, default 30).
 fuzz: deps
 	scripts/fuzz
-
-# Stretch CI pass: the same tests against Embree 4 (headers from Debian 13, library from PyPI).
-test-embree4: deps
-	scripts/test-embree4
 
 bench: build
 	./target/release/strata bench
