@@ -35,7 +35,7 @@ test-deb: deps
 
 # The whole test suite and the Debian package in a Debian 13 chroot: Debian's Rust, Embree 4.3.3,
 # OpenImageIO 2.5 (root/sudo; the chroot is cached in /var/cache/strata).
-test-debian13:
+test-debian13: deps
 	scripts/test-debian13
 
 # Fuzz the scene parser and mesh loaders for a bounded time (FUZZ_SECONDS, default 30).
