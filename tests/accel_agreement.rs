@@ -3,9 +3,10 @@
 use glam::Vec3;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
-use strata::accel::{self, Backend, Ray};
+use strata::accel::{self, Backend};
+use strata::geometry::shapes;
+use strata::geometry::Ray;
 use strata::geometry::{Placement, TimeRange};
-use strata::scene::shapes;
 
 use crate::util;
 

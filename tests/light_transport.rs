@@ -5,8 +5,9 @@ use std::path::Path;
 use std::sync::atomic::AtomicU64;
 
 use glam::{DVec3, UVec2, Vec2, Vec3};
-use strata::accel::{self, Backend, Ray};
+use strata::accel::{self, Backend};
 use strata::film::Film;
+use strata::geometry::Ray;
 use strata::integrator::{AmbientOcclusion, Integrator, PathTracer};
 use strata::light::{Light, LightSampling};
 use strata::render::{render, RenderOptions};

@@ -1,11 +1,12 @@
 //! Motion: a ray at time t hits where the analytic moving object is at t, on both backends.
 
 use glam::{Affine3A, Quat, Vec3};
-use strata::accel::{self, Ray};
+use strata::accel;
+use strata::geometry::shapes;
+use strata::geometry::Ray;
 use strata::geometry::{
     Geometry, InstanceMotion, Object, Placement, QuatDecomposition, TimeRange, TriangleMesh,
 };
-use strata::scene::shapes;
 
 use crate::util;
 

@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 
 use glam::Vec3;
+use strata::geometry::shapes;
 use strata::geometry::{Geometry, InstanceMotion, Object, Placement, TimeRange, TriangleMesh};
-use strata::scene::shapes;
 
 /// The repository root.
 pub fn root() -> PathBuf {

@@ -580,7 +580,7 @@ mod tests {
 
     /// A unit icosphere (the scene loader's), with welded vertices and no shading normals.
     fn icosphere(levels: u32) -> TriangleMesh {
-        let mut m = crate::scene::shapes::sphere(Vec3::ZERO, 1.0, levels);
+        let mut m = crate::geometry::shapes::sphere(Vec3::ZERO, 1.0, levels);
         m.normals = None;
         m
     }

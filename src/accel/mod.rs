@@ -8,45 +8,11 @@
 pub mod bvh;
 pub mod embree;
 
-use glam::Vec3;
 use thiserror::Error;
 
 use crate::geometry::Geometry;
-
-/// A ray `o + t·d` for `t` in `[t_min, t_max]`, at shutter time `time`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Ray {
-    pub o: Vec3,
-    pub d: Vec3,
-    pub t_min: f32,
-    pub t_max: f32,
-    pub time: f32,
-}
-
-impl Ray {
-    /// A ray from `o` along `d` with `t` in `[0, ∞)` at `time`.
-    #[inline]
-    pub fn new(o: Vec3, d: Vec3, time: f32) -> Self {
-        Ray { o, d, t_min: 0.0, t_max: f32::INFINITY, time }
-    }
-
-    /// The point at parameter `t`.
-    #[inline]
-    pub fn at(&self, t: f32) -> Vec3 {
-        self.o + self.d * t
-    }
-}
-
-/// The closest hit along a ray: distance, object (index into `Geometry::objects`), triangle,
-/// and the barycentrics of the hit point (`p = (1−u−v)·v0 + u·v1 + v·v2`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Hit {
-    pub t: f32,
-    pub geom_id: u32,
-    pub prim_id: u32,
-    pub u: f32,
-    pub v: f32,
-}
+// The types of the trait's signature, defined in the leaf `geometry::ray`.
+pub use crate::geometry::{Hit, Ray};
 
 /// A built acceleration structure. Queries are thread-safe.
 pub trait Accel: Send + Sync {

@@ -20,7 +20,7 @@ pub use orthographic::Orthographic;
 pub use pinhole::Pinhole;
 pub use thin_lens::ThinLens;
 
-use crate::accel::Ray;
+use crate::geometry::Ray;
 
 /// The closed set of cameras.
 #[derive(Clone, Debug, PartialEq)]

@@ -4,7 +4,7 @@
 use glam::{Vec2, Vec3};
 
 use super::motion::CameraMotion;
-use crate::accel::Ray;
+use crate::geometry::Ray;
 
 /// An orthographic camera.
 #[derive(Clone, Debug, PartialEq)]

@@ -10,7 +10,7 @@
 use glam::{Vec2, Vec3};
 
 use super::motion::{CameraKey, CameraMotion};
-use crate::accel::Ray;
+use crate::geometry::Ray;
 
 /// A pinhole camera.
 #[derive(Clone, Debug, PartialEq)]

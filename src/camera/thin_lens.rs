@@ -9,7 +9,7 @@ use glam::{Vec2, Vec3};
 
 use super::aperture::Aperture;
 use super::pinhole::Pinhole;
-use crate::accel::Ray;
+use crate::geometry::Ray;
 
 /// A thin-lens camera.
 #[derive(Clone, Debug, PartialEq)]

@@ -11,9 +11,10 @@ use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::accel::{self, Accel, Backend, Ray};
+use crate::accel::{self, Accel, Backend};
+use crate::geometry::shapes;
+use crate::geometry::Ray;
 use crate::geometry::{Geometry, Object, Placement, TimeRange};
-use crate::scene::shapes;
 
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {

@@ -4,8 +4,8 @@
 
 use glam::{Vec2, Vec3};
 
+use super::ray::{Hit, Ray};
 use super::{Geometry, Placement};
-use crate::accel::{Hit, Ray};
 
 /// Position, normals and texture coordinates of a surface point.
 #[derive(Clone, Copy, Debug)]

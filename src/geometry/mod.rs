@@ -2,17 +2,22 @@
 //! details computed from a backend's preliminary hit (pbrt-v4 §6.1, "Shapes"; §3.9.8 for motion).
 //!
 //! Both ray-tracing backends are built from a [`Geometry`] and return the same
-//! [`crate::accel::Hit`]; everything after the hit is computed here, once.
+//! [`Hit`] ([`ray`], shared with `crate::accel`); everything after the hit is computed here, once.
 
+pub mod frame;
 pub mod interaction;
 pub mod mesh;
 pub mod motion;
+pub mod ray;
+pub mod shapes;
 
 use glam::{Affine3A, Vec3};
 
+pub use frame::Frame;
 pub use interaction::{offset_origin, SurfaceInteraction};
 pub use mesh::TriangleMesh;
 pub use motion::{InstanceMotion, QuatDecomposition, TimeRange};
+pub use ray::{Hit, Ray};
 
 /// Index of a mesh in [`Geometry::meshes`].
 pub type MeshId = u32;

@@ -6,9 +6,10 @@
 use glam::Vec3;
 
 use super::PathSample;
-use crate::accel::{Accel, Ray};
+use crate::accel::Accel;
 use crate::geometry::offset_origin;
-use crate::material::Frame;
+use crate::geometry::Frame;
+use crate::geometry::Ray;
 use crate::sampling::warp::square_to_cosine_hemisphere;
 use crate::sampling::{Sampler, SamplerKind};
 use crate::scene::Scene;

@@ -11,7 +11,8 @@ use glam::Vec3;
 pub use ao::AmbientOcclusion;
 pub use path::PathTracer;
 
-use crate::accel::{Accel, Ray};
+use crate::accel::Accel;
+use crate::geometry::Ray;
 use crate::sampling::SamplerKind;
 use crate::scene::Scene;
 

@@ -8,10 +8,12 @@
 
 use glam::{Vec2, Vec3};
 
-use crate::accel::{Accel, Ray};
+use crate::accel::Accel;
+use crate::geometry::Frame;
+use crate::geometry::Ray;
 use crate::geometry::{offset_origin, SurfaceInteraction};
 use crate::light::{Light, LightSampling};
-use crate::material::{Bsdf, Frame};
+use crate::material::Bsdf;
 use crate::sampling::power_heuristic;
 use crate::scene::Scene;
 

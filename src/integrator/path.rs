@@ -21,10 +21,11 @@ use glam::Vec3;
 
 use super::nee::{emission_weight, escaped_radiance, sample_direct, ShadingPoint};
 use super::PathSample;
-use crate::accel::{Accel, Ray};
+use crate::accel::Accel;
 use crate::geometry::offset_origin;
+use crate::geometry::Frame;
+use crate::geometry::Ray;
 use crate::light::LightSampling;
-use crate::material::Frame;
 use crate::sampling::{Sampler, SamplerKind};
 use crate::scene::Scene;
 

@@ -168,7 +168,7 @@ impl AreaLight {
             if let Some((axis, cos_max)) = self.cone(p) {
                 let local = square_to_uniform_cone(u, cos_max);
                 let pdf = square_to_uniform_cone_pdf(local, cos_max);
-                let wi = crate::material::Frame::from_normal(axis).to_world(local);
+                let wi = crate::geometry::Frame::from_normal(axis).to_world(local);
                 return Some(LightSample {
                     wi,
                     dist: f32::INFINITY,

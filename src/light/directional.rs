@@ -6,7 +6,7 @@
 use glam::{Vec2, Vec3};
 
 use super::LightSample;
-use crate::material::Frame;
+use crate::geometry::Frame;
 use crate::sampling::warp::{square_to_uniform_cone, square_to_uniform_cone_pdf};
 
 /// A distant light arriving from direction `to_light` (unit, pointing at the light).
