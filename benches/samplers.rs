@@ -31,7 +31,7 @@ fn samplers(c: &mut Criterion) {
     group.throughput(Throughput::Elements(SAMPLES as u64));
     for kind in SamplerType::ALL {
         let mut sampler = SamplerConfig::new(kind, 64, 7).build();
-        group.bench_function(kind.name(), |b| {
+        group.bench_function(kind.to_string(), |b| {
             b.iter(|| {
                 let mut acc = 0.0f32;
                 for i in 0..SAMPLES {
@@ -47,7 +47,7 @@ fn samplers(c: &mut Criterion) {
     group.throughput(Throughput::Elements(SAMPLES as u64));
     for kind in SamplerType::ALL {
         let mut sampler = SamplerConfig::new(kind, 64, 7).build();
-        group.bench_function(kind.name(), |b| {
+        group.bench_function(kind.to_string(), |b| {
             b.iter(|| {
                 sampler.start_pixel_sample(black_box(UVec2::new(3, 4)), 5);
                 let mut acc = 0.0f32;

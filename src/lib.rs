@@ -5,7 +5,8 @@
 
 pub mod accel;
 pub mod camera;
-pub mod cli;
+pub mod compare;
+pub mod context;
 pub mod film;
 pub mod geometry;
 pub mod image_io;
@@ -16,3 +17,4 @@ pub mod render;
 pub mod sampling;
 pub mod scene;
 pub mod stats;
+pub mod world;

@@ -5,37 +5,28 @@
 //! ranges), stratification of the camera dimensions, and Embree/obvhs agreement on the new
 //! scenes. Fixed seeds; tolerances are 4 standard errors unless stated.
 
-use std::path::Path;
-use std::sync::atomic::AtomicU64;
-
 use glam::{DVec2, UVec2, Vec2};
-use strata::accel::{self, Backend};
+use strata::accel::Backend;
 use strata::camera::Camera;
-use strata::cli::ab::compare;
+use strata::compare::compare;
 use strata::film::{Film, Filter, FilterKind};
-use strata::integrator::{Integrator, PathTracer};
-use strata::render::{render, RenderOptions};
 use strata::sampling::{IndependentSampler, Sampler, SamplerType};
-use strata::scene::{self, Scene};
+use strata::scene::{self, LoadedScene};
 use strata::stats::{sidak_alpha, ChiSquareTest, Domain};
 
 use crate::util;
 
-fn render_with(scene: &Scene, backend: Backend, spp: u32, seed: u64, sampler: SamplerType) -> Film {
-    let accel = accel::build(backend, &scene.geometry).unwrap();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .start_handler(|_| accel::embree::enable_flush_to_zero())
-        .build()
-        .unwrap();
-    let integrator = Integrator::Path(PathTracer::new(scene.max_depth));
-    let progress = AtomicU64::new(0);
-    let options = RenderOptions { spp, seed, sampler };
-    pool.install(|| render(scene, accel.as_ref(), &integrator, &options, &progress)).0
+/// Renders `scene` on `backend` with `spp`, `seed` and `sampler` (its other settings as loaded).
+fn render_with(scene: &LoadedScene, backend: Backend, spp: u32, seed: u64, sampler: SamplerType) -> Film {
+    let mut s = scene.clone();
+    s.settings.film.spp = spp;
+    s.settings.film.seed = seed;
+    s.settings.film.sampler = sampler;
+    util::render(&s, backend)
 }
 
-fn parse(text: &str) -> Scene {
-    scene::parse(text, Path::new("test.toml"), Path::new(".")).unwrap()
+fn parse(text: &str) -> LoadedScene {
+    util::parse(text)
 }
 
 /// Mean of channel 0 and its standard error at pixel `(x, y)`.
@@ -248,7 +239,7 @@ fn filter_weights_give_an_unbiased_filtered_value() {
 
 /// A 0.3 × 0.3 emissive square at depth `z` seen by a thin lens (fov 30°, 96 × 96 pixels)
 /// focused at distance 4, aperture radius 0.5, `blades` (0 = round).
-fn dof_scene(z: f64, blades: u32) -> Scene {
+fn dof_scene(z: f64, blades: u32) -> LoadedScene {
     let s = 0.15;
     parse(&format!(
         r#"
@@ -304,7 +295,7 @@ fn dof_blur_disk_matches_the_circle_of_confusion() {
         [(0u32, std::f64::consts::PI / 4.0, 5.0), (6, 3.0 * 3f64.sqrt() / 8.0, 4.0)]
     {
         let scene = dof_scene(8.0, blades);
-        let Camera::ThinLens(lens) = &scene.camera else { panic!("not a thin lens") };
+        let Camera::ThinLens(lens) = &scene.world.camera else { panic!("not a thin lens") };
         // c = 2R·|z − d|/z · h / (2 d tan(fov/2)).
         let formula = 2.0 * 0.5 * (8.0 - 4.0) / 8.0 * 96.0 / (2.0 * 4.0 * (15f64).to_radians().tan());
         assert!((lens.circle_of_confusion(8.0) as f64 - formula).abs() < 1e-3);
@@ -466,10 +457,8 @@ pub fn stratification_errors(
     let path = util::scene_path(name);
     let text = edit(std::fs::read_to_string(&path).unwrap());
     let mut scene = scene::parse(&text, &path, path.parent().unwrap()).unwrap();
-    scene.film.width = w;
-    scene.film.height = h;
-    scene.camera = scene.camera.resized(w, h);
-    scene.max_depth = 2;
+    scene.set_resolution(w, h);
+    scene.settings.max_depth = 2;
     let reference = render_with(&scene, Backend::Embree, 1024, 99, SamplerType::Sobol);
     [SamplerType::Independent, SamplerType::Stratified, SamplerType::Sobol].map(|s| {
         let film = render_with(&scene, Backend::Embree, spp, 1, s);
@@ -516,8 +505,8 @@ fn stratified_camera_dimensions_beat_independent_sampling() {
 
 fn ab_passes(name: &str, file: &str, spp: u32) {
     let scene = scene::load(&util::root().join("scenes").join(name).join(file)).unwrap();
-    let a = render_with(&scene, Backend::Embree, spp, 1, scene.film.sampler);
-    let b = render_with(&scene, Backend::Bvh, spp, 1, scene.film.sampler);
+    let a = render_with(&scene, Backend::Embree, spp, 1, scene.settings.film.sampler);
+    let b = render_with(&scene, Backend::Bvh, spp, 1, scene.settings.film.sampler);
     let c = compare(&a, &b);
     eprintln!("{name}/{file}: {c:?}");
     assert!(c.differing_pixels_percent <= 0.5, "{name}/{file}: {c:?}");
@@ -540,8 +529,8 @@ fn motion_blur_scene_resamples_timed_keys_and_velocities() {
     use strata::geometry::{InstanceMotion, Placement};
     let scene = scene::load(&util::scene_path("motion-blur")).unwrap();
     let object = |name: &str| {
-        let i = scene.object_names.iter().position(|n| n == name).unwrap();
-        &scene.geometry.objects[i]
+        let i = scene.world.object_names.iter().position(|n| n == name).unwrap();
+        &scene.world.geometry.objects[i]
     };
     // Keys at t = 0, 0.2, 1 land on a 5-segment grid: 6 uniform steps.
     let Placement::Instance(m @ InstanceMotion::Quaternions(_)) =
@@ -551,8 +540,8 @@ fn motion_blur_scene_resamples_timed_keys_and_velocities() {
     };
     assert_eq!(m.steps(), 6);
     let quad = object("quad moving by vertex velocity");
-    assert_eq!(scene.geometry.meshes[quad.mesh as usize].steps(), 2);
-    assert!(scene.camera.motion().is_moving());
+    assert_eq!(scene.world.geometry.meshes[quad.mesh as usize].steps(), 2);
+    assert!(scene.world.camera.motion().is_moving());
 }
 
 #[test]
@@ -569,7 +558,7 @@ fn camera_keys_and_filters_are_validated() {
         ),
     ];
     for (text, key) in bad {
-        let e = scene::parse(&text, Path::new("t.toml"), Path::new(".")).unwrap_err().to_string();
+        let e = util::try_parse(&text, "t.toml").unwrap_err().to_string();
         assert!(e.contains(key), "{text}\n→ {e}");
     }
 }
@@ -592,9 +581,7 @@ fn previews() {
     ];
     for (name, file, stem, w, h) in jobs {
         let mut scene = scene::load(&util::root().join("scenes").join(name).join(file)).unwrap();
-        scene.film.width = w;
-        scene.film.height = h;
-        scene.camera = scene.camera.resized(w, h);
+        scene.set_resolution(w, h);
         if stem.ends_with("-pair") {
             // Independent vs Sobol at 16 spp, errors against 1024 spp.
             let stem = stem.trim_end_matches("-pair");
@@ -606,7 +593,8 @@ fn previews() {
             }
             write_image(&out.join(format!("{stem}-1024spp.png")), &reference.to_image()).unwrap();
         } else {
-            let film = render_with(&scene, Backend::Embree, scene.film.spp, 0, scene.film.sampler);
+            let film =
+                render_with(&scene, Backend::Embree, scene.settings.film.spp, 0, scene.settings.film.sampler);
             write_image(&out.join(format!("{stem}.png")), &film.to_image()).unwrap();
         }
     }

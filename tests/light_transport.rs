@@ -1,18 +1,16 @@
 //! Light transport: direct lighting against closed forms for every estimator, light-sampling
 //! densities against χ², and agreement of all estimators on the Cornell box.
 
-use std::path::Path;
-use std::sync::atomic::AtomicU64;
-
 use glam::{DVec3, UVec2, Vec2, Vec3};
-use strata::accel::{self, Backend};
+use strata::accel::Backend;
+use strata::context::RenderContext;
 use strata::film::Film;
 use strata::geometry::Ray;
-use strata::integrator::{AmbientOcclusion, Integrator, PathTracer};
+use strata::integrator::IntegratorType;
 use strata::light::{Light, LightSampling};
-use strata::render::{render, RenderOptions};
+use strata::render::Renderer;
 use strata::sampling::{Estimator, Sampler, SamplerConfig, SamplerType};
-use strata::scene::{self, Scene};
+use strata::scene::LoadedScene;
 use strata::stats::{sidak_alpha, ChiSquareTest, Domain};
 
 use crate::util;
@@ -33,35 +31,9 @@ fn polygon_irradiance(x: DVec3, n: DVec3, polygon: &[DVec3], l: f64) -> f64 {
     0.5 * l * sum.abs()
 }
 
-/// A white floor (y = 0, 40 × 40) seen from above, plus `extra` TOML (shapes or lights); a
-/// material `light` (black, emitting radiance 1) is defined for `extra` to use.
-fn floor_scene(extra: &str) -> Scene {
-    let text = format!(
-        r#"
-        [camera]
-        from = [0, 5, 5]
-        to = [0, 0, 0]
-        fov = 40
-        [render]
-        integrator = "direct"
-        [materials.white]
-        albedo = [1, 1, 1]
-        [materials.light]
-        albedo = [0, 0, 0]
-        emission = [1, 1, 1]
-        [[shapes]]
-        type = "quad"
-        material = "white"
-        vertices = [[-20, 0, 20], [20, 0, 20], [20, 0, -20], [-20, 0, -20]]
-        {extra}
-        "#
-    );
-    scene::parse(&text, Path::new("floor.toml"), Path::new(".")).unwrap()
-}
-
 /// The floor under a one-sided square light of half-size `a` at height `h` facing down,
 /// radiance 1, and the light's polygon.
-fn floor_and_light(a: f32, h: f32) -> (Scene, Vec<DVec3>) {
+fn floor_and_light(a: f32, h: f32) -> (LoadedScene, Vec<DVec3>) {
     let scene = floor_under(&format!(
         "type = \"quad\"\nvertices = [[-{a}, {h}, -{a}], [{a}, {h}, -{a}], [{a}, {h}, {a}], [-{a}, {h}, {a}]]"
     ));
@@ -71,9 +43,30 @@ fn floor_and_light(a: f32, h: f32) -> (Scene, Vec<DVec3>) {
     (scene, polygon)
 }
 
-/// Mean and variance of one-sample estimates of the radiance leaving the floor at `x` upwards.
-fn estimate_at(scene: &Scene, integrator: &Integrator, x: Vec3, n: u32, seed: u64) -> Estimator<f64> {
-    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
+/// The renderer of `scene` with the two-segment path tracer (direct light) and `strategy`.
+fn direct(scene: &LoadedScene, strategy: LightSampling) -> Renderer {
+    let mut s = scene.clone();
+    s.settings.integrator = IntegratorType::Direct;
+    s.settings.light_sampling = strategy;
+    util::renderer(&s, Backend::Embree)
+}
+
+/// The renderer of `scene` with ambient occlusion of reach `distance`.
+fn ambient_occlusion(scene: &LoadedScene, distance: f32) -> Renderer {
+    let mut s = scene.clone();
+    s.settings.integrator = IntegratorType::Ao;
+    s.settings.ao_distance = distance;
+    util::renderer(&s, Backend::Embree)
+}
+
+/// Mean and variance of one-sample estimates of the radiance leaving the floor at `x` upwards,
+/// by `renderer`'s integrator on one of its render threads.
+fn estimate_at(renderer: &Renderer, x: Vec3, n: u32, seed: u64) -> Estimator<f64> {
+    renderer.install(|| estimate_at_here(renderer, x, n, seed))
+}
+
+fn estimate_at_here(renderer: &Renderer, x: Vec3, n: u32, seed: u64) -> Estimator<f64> {
+    let (integrator, ctx) = (renderer.integrator(), renderer.context());
     let mut sampler = SamplerConfig::new(SamplerType::Independent, n, seed).build();
     let mut est = Estimator::<f64>::new();
     // Look down at x from just above it, slightly tilted so the ray misses the light.
@@ -81,7 +74,7 @@ fn estimate_at(scene: &Scene, integrator: &Integrator, x: Vec3, n: u32, seed: u6
     let ray = Ray::new(o, (x - o).normalize(), 0.0);
     for i in 0..n {
         sampler.start_pixel_sample(UVec2::ZERO, i);
-        est.add(integrator.li(ray, scene, accel.as_ref(), &mut sampler).radiance.x as f64);
+        est.add(integrator.li(ray, ctx, &mut sampler).radiance.x as f64);
     }
     est
 }
@@ -93,16 +86,15 @@ fn direct_lighting_matches_lamberts_polygon_formula_for_every_estimator() {
         // Radiance of a white Lambertian floor: E/π.
         let truth = polygon_irradiance(x.as_dvec3(), DVec3::Y, &polygon, 1.0) / std::f64::consts::PI;
         for strategy in STRATEGIES {
-            let integrator = Integrator::Path(PathTracer { light_sampling: strategy, ..PathTracer::new(2) });
-            let est = estimate_at(&scene, &integrator, x, 40_000, 3);
+            let est = estimate_at(&direct(&scene, strategy), x, 40_000, 3);
             let z = (est.mean() - truth) / est.std_error();
             eprintln!(
                 "x {x}: {:<11} {:.5} vs {truth:.5}  (z {z:+.2}, σ {:.2e})",
-                strategy.name(),
+                strategy,
                 est.mean(),
                 est.std_error()
             );
-            assert!(z.abs() < 4.0, "{} at {x}: {} vs {truth} (z = {z})", strategy.name(), est.mean());
+            assert!(z.abs() < 4.0, "{} at {x}: {} vs {truth} (z = {z})", strategy, est.mean());
         }
     }
 }
@@ -110,10 +102,7 @@ fn direct_lighting_matches_lamberts_polygon_formula_for_every_estimator() {
 #[test]
 fn solid_angle_sampling_beats_area_sampling_near_a_large_light() {
     let (scene, _) = floor_and_light(2.0, 0.3);
-    let var = |strategy| {
-        let integrator = Integrator::Path(PathTracer { light_sampling: strategy, ..PathTracer::new(2) });
-        estimate_at(&scene, &integrator, Vec3::ZERO, 20_000, 5).variance()
-    };
+    let var = |strategy| estimate_at(&direct(&scene, strategy), Vec3::ZERO, 20_000, 5).variance();
     let (area, solid) = (var(LightSampling::Area), var(LightSampling::SolidAngle));
     eprintln!(
         "variance near a large light: area {area:.3e}, solid angle {solid:.3e} (ratio {:.1})",
@@ -125,18 +114,18 @@ fn solid_angle_sampling_beats_area_sampling_near_a_large_light() {
 #[test]
 fn ambient_occlusion_under_a_square_is_one_minus_its_projected_solid_angle() {
     let (scene, polygon) = floor_and_light(0.5, 0.5);
-    let ao = Integrator::Ao(AmbientOcclusion { max_distance: f32::INFINITY });
+    let ao = ambient_occlusion(&scene, f32::INFINITY);
     for x in [Vec3::ZERO, Vec3::new(0.6, 0.0, 0.0)] {
         // The open fraction is 1 − (1/π)·(projected solid angle) = 1 − E/π for L = 1.
         let truth = 1.0 - polygon_irradiance(x.as_dvec3(), DVec3::Y, &polygon, 1.0) / std::f64::consts::PI;
-        let est = estimate_at(&scene, &ao, x, 40_000, 8);
+        let est = estimate_at(&ao, x, 40_000, 8);
         let z = (est.mean() - truth) / est.std_error();
         eprintln!("ao at {x}: {:.5} vs {truth:.5} (z {z:+.2})", est.mean());
         assert!(z.abs() < 4.0, "ao at {x}: {} vs {truth}", est.mean());
     }
     // A short reach sees nothing at height 0.5.
-    let short = Integrator::Ao(AmbientOcclusion { max_distance: 0.4 });
-    assert_eq!(estimate_at(&scene, &short, Vec3::ZERO, 1000, 9).mean(), 1.0);
+    let short = ambient_occlusion(&scene, 0.4);
+    assert_eq!(estimate_at(&short, Vec3::ZERO, 1000, 9).mean(), 1.0);
 }
 
 /// χ² of `n` directions drawn by `sample` (from a fixed-seed independent sampler) against the
@@ -181,13 +170,12 @@ fn chi2_light(name: &str, vertices: &str, p: Vec3, strategy: LightSampling) {
         vertices = {vertices}
         "#
     );
-    let scene = scene::parse(&text, Path::new("chi2.toml"), Path::new(".")).unwrap();
-    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
+    let scene = util::parse_named(&text, "chi2.toml").world;
+    let ctx = RenderContext::new(scene.clone(), Backend::Embree).unwrap();
     let Light::Area(light) = &scene.lights.lights[0] else { panic!("not an area light") };
     let pdf = |d: DVec3| {
         let ray = Ray::new(p, d.as_vec3(), 0.0);
-        accel
-            .intersect(&ray)
+        ctx.intersect(&ray)
             .map(|h| light.pdf(&scene.geometry, p, 0.0, strategy, h.prim_id, ray.at(h.t)) as f64)
             .unwrap_or(0.0)
     };
@@ -230,13 +218,13 @@ fn chi2_parallelogram_light_area() {
     chi2_light("parallelogram, area", PARALLELOGRAM, Vec3::new(-0.3, 0.2, 0.0), LightSampling::Area);
 }
 
-fn render_with(scene: &Scene, strategy: LightSampling, spp: u32) -> Film {
-    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
+fn render_with(scene: &LoadedScene, strategy: LightSampling, spp: u32) -> Film {
     let mut s = scene.clone();
-    s.light_sampling = strategy;
-    let integrator = Integrator::for_scene(&s);
-    let options = RenderOptions { spp, seed: 21, sampler: SamplerType::Independent };
-    render(&s, accel.as_ref(), &integrator, &options, &AtomicU64::new(0)).0
+    s.settings.light_sampling = strategy;
+    s.settings.film.spp = spp;
+    s.settings.film.seed = 21;
+    s.settings.film.sampler = SamplerType::Independent;
+    util::render(&s, Backend::Embree)
 }
 
 /// Means and variances of the means over `k × k` pixel blocks, summed over channels.
@@ -260,10 +248,8 @@ fn every_estimator_converges_to_the_same_cornell_box() {
     // Each strategy alone and MIS estimate the same image: z-tests on 8×8-pixel blocks (BSDF
     // sampling of a small light is heavy-tailed, so single pixels at low spp have unreliable
     // variance estimates) and on the image mean.
-    let mut scene = scene::load(&util::scene_path("cornell-box")).unwrap();
-    scene.film.width = 64;
-    scene.film.height = 64;
-    scene.camera = scene.camera.resized(64, 64);
+    let mut scene = util::load("cornell-box");
+    scene.set_resolution(64, 64);
     let reference = render_with(&scene, LightSampling::Mis, 128);
     let ref_blocks = blocks(&reference, 8);
     for strategy in [LightSampling::Area, LightSampling::SolidAngle, LightSampling::Bsdf] {
@@ -280,11 +266,11 @@ fn every_estimator_converges_to_the_same_cornell_box() {
         let z = (ma - mb) / (sa * sa + sb * sb).sqrt();
         eprintln!(
             "{}: {:.2}% of blocks beyond 4σ of MIS; means {ma:.5} vs {mb:.5} (z {z:+.2})",
-            strategy.name(),
+            strategy,
             100.0 * share
         );
-        assert!(share <= 0.02, "{}: {share}", strategy.name());
-        assert!(z.abs() < 4.0, "{}: image mean {ma} vs {mb}", strategy.name());
+        assert!(share <= 0.02, "{}: {share}", strategy);
+        assert!(z.abs() < 4.0, "{}: image mean {ma} vs {mb}", strategy);
     }
 }
 
@@ -292,9 +278,8 @@ fn every_estimator_converges_to_the_same_cornell_box() {
 fn light_samples_are_stratified_by_the_sampler() {
     // Direct light at one point with 64 stratified samples beats 64 independent ones.
     let (scene, _) = floor_and_light(1.0, 0.5);
-    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
-    let integrator =
-        Integrator::Path(PathTracer { light_sampling: LightSampling::SolidAngle, ..PathTracer::new(2) });
+    let renderer = direct(&scene, LightSampling::SolidAngle);
+    let (integrator, ctx) = (renderer.integrator(), renderer.context());
     let o = Vec3::new(0.0, 0.05, 0.01);
     let ray = Ray::new(o, (Vec3::ZERO - o).normalize(), 0.0);
     let spread = |kind: SamplerType| {
@@ -305,48 +290,48 @@ fn light_samples_are_stratified_by_the_sampler() {
             for i in 0..64 {
                 sampler.start_pixel_sample(UVec2::ZERO, i);
                 let _ = sampler.next_2d();
-                est.add(integrator.li(ray, &scene, accel.as_ref(), &mut sampler).radiance.x as f64);
+                est.add(integrator.li(ray, ctx, &mut sampler).radiance.x as f64);
             }
             errors.add(est.mean());
         }
         errors.variance()
     };
-    let (independent, sobol) = (spread(SamplerType::Independent), spread(SamplerType::Sobol));
+    let (independent, sobol) =
+        renderer.install(|| (spread(SamplerType::Independent), spread(SamplerType::Sobol)));
     eprintln!("variance of a 64-sample estimate: independent {independent:.3e}, sobol {sobol:.3e}");
     assert!(sobol * 4.0 < independent, "stratification did not help: {sobol} vs {independent}");
     let _ = Vec2::ZERO;
 }
 
 /// The floor and `lights` (TOML `[[lights]]` tables); no emissive shapes.
-fn floor_with(lights: &str) -> Scene {
-    floor_scene(lights)
+fn floor_with(lights: &str) -> LoadedScene {
+    util::floor_scene(lights)
 }
 
 /// Asserts every estimator gives `truth` for the radiance leaving the floor at `x`: within 4σ
 /// plus `rel · truth` (for tessellation, or exactly for delta lights, whose estimators have no
 /// variance), from `samples` samples with `seed`.
-fn check_strategies(scene: &Scene, x: Vec3, truth: f64, rel: f64, samples: u32, seed: u64, name: &str) {
+fn check_strategies(scene: &LoadedScene, x: Vec3, truth: f64, rel: f64, samples: u32, seed: u64, name: &str) {
     for strategy in STRATEGIES {
-        let integrator = Integrator::Path(PathTracer { light_sampling: strategy, ..PathTracer::new(2) });
-        let est = estimate_at(scene, &integrator, x, samples, seed);
+        let est = estimate_at(&direct(scene, strategy), x, samples, seed);
         let err = (est.mean() - truth).abs();
         eprintln!(
             "{name} at {x}: {:<11} {:.6} vs {truth:.6} (σ {:.2e})",
-            strategy.name(),
+            strategy,
             est.mean(),
             est.std_error()
         );
         assert!(
             err <= 4.0 * est.std_error() + rel * truth.abs(),
             "{name}, {}: {} vs {truth}",
-            strategy.name(),
+            strategy,
             est.mean()
         );
     }
 }
 
 /// [`check_strategies`] for lights without tessellation error.
-fn assert_all_strategies(scene: &Scene, x: Vec3, truth: f64, name: &str) {
+fn assert_all_strategies(scene: &LoadedScene, x: Vec3, truth: f64, name: &str) {
     check_strategies(scene, x, truth, 1e-5, 20_000, 31, name);
 }
 
@@ -441,12 +426,12 @@ fn environment_map_sampling_matches_its_pdf_and_its_irradiance() {
 }
 
 /// The floor under one emissive `shape` (TOML table body, material `light`) of radiance 1.
-fn floor_under(shape: &str) -> Scene {
-    floor_scene(&format!("[[shapes]]\nmaterial = \"light\"\n{shape}"))
+fn floor_under(shape: &str) -> LoadedScene {
+    util::floor_scene(&format!("[[shapes]]\nmaterial = \"light\"\n{shape}"))
 }
 
 /// [`check_strategies`] allowing a relative tessellation error `tess`.
-fn assert_all_strategies_within(scene: &Scene, x: Vec3, truth: f64, tess: f64, name: &str) {
+fn assert_all_strategies_within(scene: &LoadedScene, x: Vec3, truth: f64, tess: f64, name: &str) {
     check_strategies(scene, x, truth, tess, 40_000, 37, name);
 }
 
@@ -496,10 +481,8 @@ fn veach_scene_every_strategy_agrees_and_mis_has_the_least_variance() {
         );
     }
     assert_eq!(text.matches("radius = 0.").count() + text.matches("radius = 1").count(), 4);
-    let mut scene = scene::parse(&text, &path, path.parent().unwrap()).unwrap();
-    scene.film.width = 96;
-    scene.film.height = 64;
-    scene.camera = scene.camera.resized(96, 64);
+    let mut scene = strata::scene::parse(&text, &path, path.parent().unwrap()).unwrap();
+    scene.set_resolution(96, 64);
     let reference = render_with(&scene, LightSampling::Mis, 1024);
     let ref_blocks = blocks(&reference, 8);
     let total_variance =
@@ -514,12 +497,12 @@ fn veach_scene_every_strategy_agrees_and_mis_has_the_least_variance() {
         let v = total_variance(&render_with(&scene, strategy, 64));
         eprintln!(
             "{}: {:.1}% of blocks beyond 4σ of MIS; total variance {v:.3e} vs MIS {mis:.3e} ({:.1}×)",
-            strategy.name(),
+            strategy,
             100.0 * share,
             v / mis
         );
-        assert!(share <= 0.02, "{}: {share}", strategy.name());
-        assert!(v > 1.5 * mis, "{}: variance {v} not above MIS's {mis}", strategy.name());
+        assert!(share <= 0.02, "{}: {share}", strategy);
+        assert!(v > 1.5 * mis, "{}: variance {v} not above MIS's {mis}", strategy);
     }
 }
 
@@ -554,13 +537,11 @@ fn chi2_sun_cone() {
 
 #[test]
 fn clamping_bounds_every_sample_and_is_off_by_default() {
-    let mut scene = scene::load(&util::scene_path("cornell-box")).unwrap();
-    assert_eq!(scene.clamp, None, "clamping must be off unless asked for");
-    scene.film.width = 32;
-    scene.film.height = 32;
-    scene.camera = scene.camera.resized(32, 32);
+    let mut scene = util::load("cornell-box");
+    assert_eq!(scene.settings.clamp, None, "clamping must be off unless asked for");
+    scene.set_resolution(32, 32);
     let free = render_with(&scene, LightSampling::Mis, 16);
-    scene.clamp = Some(0.5);
+    scene.settings.clamp = Some(0.5);
     let clamped = render_with(&scene, LightSampling::Mis, 16);
     let max = clamped.pixels.iter().flat_map(|p| p.mean).fold(0.0f64, f64::max);
     assert!(max <= 0.5 + 1e-6, "a pixel mean exceeds the clamp: {max}");
@@ -572,10 +553,8 @@ fn sphere_lights_are_sampled_by_their_cone() {
     // Cone sampling (solid angle) of a sphere light beats area sampling of its triangles, which
     // wastes the far half and cannot use spherical triangles this small.
     let scene = floor_under("type = \"sphere\"\ncenter = [0, 2, 0]\nradius = 0.5\nsubdivisions = 6");
-    let var = |strategy| {
-        let integrator = Integrator::Path(PathTracer { light_sampling: strategy, ..PathTracer::new(2) });
-        estimate_at(&scene, &integrator, Vec3::new(0.7, 0.0, 0.0), 20_000, 5).variance()
-    };
+    let var =
+        |strategy| estimate_at(&direct(&scene, strategy), Vec3::new(0.7, 0.0, 0.0), 20_000, 5).variance();
     let (area, cone) = (var(LightSampling::Area), var(LightSampling::SolidAngle));
     eprintln!("sphere light variance: area {area:.3e}, cone {cone:.3e} (ratio {:.0})", area / cone);
     assert!(cone * 100.0 < area, "cone sampling should be far better: {cone} vs {area}");

@@ -394,17 +394,18 @@ fn textured_material_resolves_at_uv() {
         reflectance = { checker = { a = 0.9, b = 0.4 } }
         roughness = 0.5
     "#;
-    let scene = strata::scene::parse(text, "t.toml".as_ref(), ".".as_ref()).unwrap();
+    let scene = crate::util::parse_named(text, "t.toml").world;
     let floor = &scene.materials[0];
-    assert!(matches!(floor.texture, Some(Texture::Checkerboard { .. })));
+    assert!(matches!(floor.texture(), Some(Texture::Checkerboard { .. })));
     assert_eq!(floor.bsdf_at(Vec2::new(0.1, 0.1)).albedo(), Vec3::splat(0.8));
     assert_eq!(floor.bsdf_at(Vec2::new(0.6, 0.1)).albedo(), Vec3::splat(0.1));
-    let plastic = scene.materials.iter().find(|m| matches!(m.bsdf, Bsdf::Plastic(_))).unwrap();
+    let plastic = scene.materials.iter().find(|m| matches!(m.bsdf_at(Vec2::ZERO), Bsdf::Plastic(_))).unwrap();
     match plastic.bsdf_at(Vec2::new(0.3, 0.1)) {
         Bsdf::Plastic(p) => assert!(p.albedo == Vec3::new(0.2, 0.3, 0.4) && p.eta == 1.6),
         b => panic!("{b:?}"),
     }
-    let tinted = scene.materials.iter().find(|m| matches!(m.bsdf, Bsdf::RoughConductor(_))).unwrap();
+    let tinted =
+        scene.materials.iter().find(|m| matches!(m.bsdf_at(Vec2::ZERO), Bsdf::RoughConductor(_))).unwrap();
     match tinted.bsdf_at(Vec2::new(0.01, 0.01)) {
         Bsdf::RoughConductor(c) => {
             assert_eq!(c.fresnel, schlick(0.9));
@@ -417,7 +418,7 @@ fn textured_material_resolves_at_uv() {
 // -------------------------------------------------------------------------------------------
 // Scene keys
 
-fn parse_materials(materials: &str) -> Result<strata::scene::Scene, String> {
+fn parse_materials(materials: &str) -> Result<strata::scene::LoadedScene, String> {
     let text = format!("[camera]\nfrom = [0, 0, 1]\nto = [0, 0, 0]\nfov = 40\n{materials}");
     strata::scene::parse(&text, "t.toml".as_ref(), ".".as_ref()).map_err(|e| e.to_string())
 }
@@ -449,7 +450,7 @@ fn scene_material_types() {
     "#,
     )
     .unwrap();
-    let m: Vec<Bsdf> = scene.materials.iter().map(|m| m.bsdf).collect();
+    let m: Vec<Bsdf> = scene.world.materials.iter().map(|m| m.bsdf_at(Vec2::ZERO)).collect();
     assert!(matches!(m[0], Bsdf::Conductor(_)));
     assert!(matches!(m[1], Bsdf::RoughConductor(r) if (r.alpha.x - 0.09).abs() < 1e-6));
     assert!(
@@ -500,10 +501,7 @@ fn scene_material_errors_name_the_key() {
 /// Image mean and standard error of `material` (a sphere of radius 1) seen from inside a
 /// closed, uniformly emitting sphere (radiance 1, both sides), every pixel on the object.
 fn furnace_render(material: &str, max_depth: u32) -> (f64, f64) {
-    use std::sync::atomic::AtomicU64;
-    use strata::accel::{self, Backend};
-    use strata::integrator::{Integrator, PathTracer};
-    use strata::render::{render, RenderOptions};
+    use strata::accel::Backend;
     let text = format!(
         r#"
         [camera]
@@ -528,12 +526,11 @@ fn furnace_render(material: &str, max_depth: u32) -> (f64, f64) {
         subdivisions = 3
     "#
     );
-    let scene = strata::scene::parse(&text, "furnace.toml".as_ref(), ".".as_ref()).unwrap();
-    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
-    let integrator = Integrator::Path(PathTracer::new(max_depth));
-    let options = RenderOptions { spp: 32, seed: 3, sampler: scene.film.sampler };
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-    let film = pool.install(|| render(&scene, accel.as_ref(), &integrator, &options, &AtomicU64::new(0))).0;
+    let mut scene = crate::util::parse_named(&text, "furnace.toml");
+    scene.settings.max_depth = max_depth;
+    scene.settings.film.spp = 32;
+    scene.settings.film.seed = 3;
+    let film = crate::util::render(&scene, Backend::Embree);
     let n = film.pixels.len() as f64;
     let (mut mean, mut var) = (0.0, 0.0);
     for p in &film.pixels {
@@ -569,10 +566,10 @@ fn furnace_render_of_lossless_materials() {
 /// the image's left (red) and `v = 1` at its top (bright).
 #[test]
 fn materials_scene_image_texture() {
-    let scene = strata::scene::load(&crate::util::scene_path("materials")).unwrap();
+    let scene = crate::util::load("materials").world;
     let poster = scene.object_names.iter().position(|n| n == "poster").unwrap();
     let material = scene.material(poster as u32);
-    let Some(Texture::Image(image)) = &material.texture else { panic!("{:?}", material.texture) };
+    let Some(Texture::Image(image)) = material.texture() else { panic!("{:?}", material.texture()) };
     assert_eq!((image.width, image.height), (128, 64));
     let top_left = material.bsdf_at(Vec2::new(0.05, 0.9)).albedo();
     assert!(top_left.x > 0.8 && top_left.x > 4.0 * top_left.z, "red, bright: {top_left}");

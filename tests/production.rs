@@ -3,15 +3,14 @@
 
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
-use std::sync::atomic::{AtomicBool, AtomicU64};
+use std::sync::atomic::AtomicU64;
 use std::time::{Duration, Instant};
 
-use strata::accel::{self, Backend};
+use strata::accel::Backend;
 use strata::film::{self, Film};
 use strata::image_io::{self, Image};
-use strata::integrator::{Integrator, PathTracer};
-use strata::render::{render_job, Adaptive, RenderJob, RenderOptions, Window};
-use strata::scene::{self, Scene};
+use strata::render::{Adaptive, RenderJob, RenderStats, Window};
+use strata::scene::LoadedScene;
 
 use crate::util;
 
@@ -25,21 +24,22 @@ fn ok(out: &Output) -> String {
     format!("{so}{se}")
 }
 
-fn cornell(size: u32) -> Scene {
-    let mut scene = scene::load(&util::scene_path("cornell-box")).unwrap();
-    scene.film.width = size;
-    scene.film.height = size;
-    scene.camera = scene.camera.resized(size, size);
+fn cornell(size: u32) -> LoadedScene {
+    let mut scene = util::load("cornell-box");
+    scene.set_resolution(size, size);
     scene
 }
 
-fn run(scene: &Scene, job: &RenderJob) -> (Film, strata::render::RenderStats) {
-    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-    let integrator = Integrator::Path(PathTracer::new(scene.max_depth));
-    pool.install(|| {
-        render_job(scene, accel.as_ref(), &integrator, job, &AtomicU64::new(0), &AtomicBool::new(false))
-    })
+/// `scene` with `spp` samples per pixel and `seed`.
+fn with(scene: &LoadedScene, spp: u32, seed: u64) -> LoadedScene {
+    let mut s = scene.clone();
+    s.settings.film.spp = spp;
+    s.settings.film.seed = seed;
+    s
+}
+
+fn run(scene: &LoadedScene, job: &RenderJob) -> (Film, RenderStats) {
+    util::render_job(scene, job)
 }
 
 fn attr<'a>(attrs: &'a [(String, String)], key: &str) -> &'a str {
@@ -57,28 +57,19 @@ fn channel(img: &Image, name: &str) -> Vec<f32> {
 
 #[test]
 fn progressive_passes_equal_one_pass_and_sample_ranges_merge_exactly() {
-    let scene = cornell(32);
-    let options = RenderOptions { spp: 24, seed: 3, sampler: scene.film.sampler };
-    let (full, stats) = run(&scene, &RenderJob::new(options));
+    let scene = with(&cornell(32), 24, 3);
+    let (full, stats) = run(&scene, &RenderJob::default());
     assert_eq!((stats.spp_done, stats.complete), (24, true));
     assert!(stats.passes > 1, "the render should be progressive");
     // The same samples one by one, no passes: bit-identical.
-    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
-    let one = strata::render::render(
-        &scene,
-        accel.as_ref(),
-        &Integrator::Path(PathTracer::new(8)),
-        &options,
-        &AtomicU64::new(0),
-    )
-    .0;
+    let one = util::renderer_with_threads(&scene, Backend::Embree, 1).render(&AtomicU64::new(0)).0;
     assert_eq!(one.pixels, full.pixels);
     // Three sample ranges times two crop halves, merged in order.
     let mut merged = Film::new(32, 32);
     for range in [0..7, 7..8, 8..24] {
         for crop in [Window { x0: 0, y0: 0, x1: 32, y1: 13 }, Window { x0: 0, y0: 13, x1: 32, y1: 32 }] {
             let job =
-                RenderJob { crop: Some(crop), sample_range: Some(range.clone()), ..RenderJob::new(options) };
+                RenderJob { crop: Some(crop), sample_range: Some(range.clone()), ..RenderJob::default() };
             merged.merge(&run(&scene, &job).0);
         }
     }
@@ -215,15 +206,15 @@ fn aovs_are_layers_with_channel_names_and_metadata() {
 
 #[test]
 fn adaptive_sampling_reaches_the_target_or_max_spp_and_saves_samples() {
-    let scene = cornell(32);
-    let options = RenderOptions { spp: 1024, seed: 1, sampler: scene.film.sampler };
+    let max_spp = 1024;
+    let scene = with(&cornell(32), max_spp, 1);
     let a = Adaptive { target: 0.1, floor: 0.01, min_spp: 16 };
-    let (film, stats) = run(&scene, &RenderJob { adaptive: Some(a), ..RenderJob::new(options) });
+    let (film, stats) = run(&scene, &RenderJob { adaptive: Some(a), ..RenderJob::default() });
     let n = film.pixels.len();
     let mut reached = 0;
     let mut capped = 0;
     for p in &film.pixels {
-        if p.count >= options.spp {
+        if p.count >= max_spp {
             capped += 1;
         } else if film::relative_error(p, a.floor) <= 1.25 * a.target {
             reached += 1;
@@ -233,7 +224,7 @@ fn adaptive_sampling_reaches_the_target_or_max_spp_and_saves_samples() {
     let mut ratios: Vec<f64> = film
         .pixels
         .iter()
-        .filter(|p| p.count < options.spp)
+        .filter(|p| p.count < max_spp)
         .map(|p| film::relative_error(p, a.floor) / a.target)
         .collect();
     ratios.sort_by(f64::total_cmp);
@@ -251,26 +242,24 @@ fn adaptive_sampling_reaches_the_target_or_max_spp_and_saves_samples() {
     assert!(q(0.5) <= 1.0 && q(0.9) <= 1.35, "error / target quantiles {} {}", q(0.5), q(0.9));
     assert!(reached + capped >= n * 8 / 10, "{reached} + {capped} of {n}");
     let spent = mean_spp + stats.pilot_samples as f64 / n as f64;
-    assert!(spent < 0.5 * options.spp as f64, "no savings: {spent} spp with the pilot");
+    assert!(spent < 0.5 * max_spp as f64, "no savings: {spent} spp with the pilot");
     let counts: Vec<u32> = film.pixels.iter().map(|p| p.count).collect();
     assert!(counts.iter().max() > counts.iter().min(), "every pixel got the same count");
     // Unbiased: the image mean agrees with a uniform render within its noise.
-    let (uniform, _) = run(&scene, &RenderJob::new(RenderOptions { spp: 256, seed: 2, ..options }));
+    let (uniform, _) = run(&with(&scene, 256, 2), &RenderJob::default());
     let (ma, mb) = (film.mean().0, uniform.mean().0);
     assert!((ma / mb - 1.0).abs() < 0.01, "adaptive mean {ma} vs uniform {mb}");
 }
 
 #[test]
 fn adaptive_sample_ranges_merge_like_uniform_ones() {
-    let scene = cornell(16);
-    let options = RenderOptions { spp: 128, seed: 4, sampler: scene.film.sampler };
+    let scene = with(&cornell(16), 128, 4);
     let a = Some(Adaptive { target: 0.1, floor: 0.01, min_spp: 8 });
-    let (full, _) = run(&scene, &RenderJob { adaptive: a, ..RenderJob::new(options) });
+    let (full, _) = run(&scene, &RenderJob { adaptive: a, ..RenderJob::default() });
     let mut merged = Film::new(16, 16);
     for r in [0..40, 40..128] {
-        merged.merge(
-            &run(&scene, &RenderJob { adaptive: a, sample_range: Some(r), ..RenderJob::new(options) }).0,
-        );
+        merged
+            .merge(&run(&scene, &RenderJob { adaptive: a, sample_range: Some(r), ..RenderJob::default() }).0);
     }
     for (x, y) in full.pixels.iter().zip(&merged.pixels) {
         assert_eq!((x.count, x.estimate()), (y.count, y.estimate()));

@@ -1,29 +1,19 @@
 //! The renderer end to end: determinism, backend A/B on the shipped scenes, a furnace test
 //! with a closed-form answer, and the Cornell box against its converged reference.
 
-use std::path::Path;
-use std::sync::atomic::AtomicU64;
-
-use strata::accel::{self, Backend};
-use strata::cli::ab::compare;
+use strata::accel::Backend;
+use strata::compare::compare;
 use strata::film::Film;
-use strata::integrator::Integrator;
-use strata::render::{render, RenderOptions};
-use strata::scene::{self, Scene};
+use strata::scene::LoadedScene;
 
 use crate::util;
 
-fn render_scene(scene: &Scene, backend: Backend, spp: u32, seed: u64, threads: usize) -> Film {
-    let accel = accel::build(backend, &scene.geometry).unwrap();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .start_handler(|_| accel::embree::enable_flush_to_zero())
-        .build()
-        .unwrap();
-    let integrator = Integrator::for_scene(scene);
-    let progress = AtomicU64::new(0);
-    let options = RenderOptions { spp, seed, sampler: scene.film.sampler };
-    pool.install(|| render(scene, accel.as_ref(), &integrator, &options, &progress)).0
+/// Renders `scene` on `backend` with `spp` and `seed` on `threads` render threads.
+fn render_scene(scene: &LoadedScene, backend: Backend, spp: u32, seed: u64, threads: usize) -> Film {
+    let mut s = scene.clone();
+    s.settings.film.spp = spp;
+    s.settings.film.seed = seed;
+    util::renderer_with_threads(&s, backend, threads).render(&std::sync::atomic::AtomicU64::new(0)).0
 }
 
 /// The image mean and its standard error (pixels are independent estimates).
@@ -43,10 +33,8 @@ fn mean_and_error(film: &Film) -> ([f64; 3], [f64; 3]) {
 
 #[test]
 fn same_seed_same_image_at_any_thread_count() {
-    let mut scene = scene::load(&util::scene_path("cornell-box")).unwrap();
-    scene.film.width = 40;
-    scene.film.height = 40;
-    scene.camera = scene.camera.resized(40, 40);
+    let mut scene = util::load("cornell-box");
+    scene.set_resolution(40, 40);
     let one = render_scene(&scene, Backend::Embree, 8, 5, 1);
     let two = render_scene(&scene, Backend::Embree, 8, 5, 2);
     assert_eq!(one, two, "thread count changed the image");
@@ -55,7 +43,7 @@ fn same_seed_same_image_at_any_thread_count() {
 }
 
 fn ab_passes(name: &str, spp: u32) {
-    let scene = scene::load(&util::scene_path(name)).unwrap();
+    let scene = util::load(name);
     let a = render_scene(&scene, Backend::Embree, spp, 1, 2);
     let b = render_scene(&scene, Backend::Bvh, spp, 1, 2);
     let c = compare(&a, &b);
@@ -100,7 +88,7 @@ backend_test!(furnace_enclosure_has_the_geometric_series, |backend| {
         material = "wall"
         transform = { scale = [2, 1.5, 3] }
     "#;
-    let scene = scene::parse(text, Path::new("furnace.toml"), Path::new(".")).unwrap();
+    let scene = util::parse_named(text, "furnace.toml");
     let film = render_scene(&scene, backend, 64, 9, 2);
     let (mean, err) = mean_and_error(&film);
     for (c, a) in [0.5f64, 0.8, 0.95].into_iter().enumerate() {
@@ -114,8 +102,9 @@ backend_test!(furnace_enclosure_has_the_geometric_series, |backend| {
 #[test]
 fn cornell_box_matches_the_converged_reference() {
     // ../shared/docs/cornell-box.md: Mitsuba 3 at 32768 spp, mean 0.11788, R 0.1924, G 0.1253, B 0.0359.
-    let scene = scene::load(&util::scene_path("cornell-box")).unwrap();
-    assert_eq!((scene.film.width, scene.film.height, scene.max_depth), (256, 256, 8));
+    let scene = util::load("cornell-box");
+    let s = &scene.settings;
+    assert_eq!((s.film.width, s.film.height, s.max_depth), (256, 256, 8));
     let film = render_scene(&scene, Backend::Embree, 256, 0, 2);
     let (mean, per) = film.mean();
     eprintln!("cornell box: mean {mean:.5}, per channel {per:.4?}");
@@ -128,7 +117,7 @@ fn cornell_box_matches_the_converged_reference() {
 #[test]
 fn cornell_box_geometry_matches_the_spec_corners() {
     // The small box's world-space corners from the spec, local signs −−− and +++.
-    let scene = scene::load(&util::scene_path("cornell-box")).unwrap();
+    let scene = util::load("cornell-box").world;
     let idx = scene.object_names.iter().position(|n| n == "small box").unwrap();
     let mesh = &scene.geometry.meshes[scene.geometry.objects[idx].mesh as usize];
     for corner in [glam::Vec3::new(0.13582, -1.0, 0.005_397_06), glam::Vec3::new(0.53418, -0.4, 0.754_603)] {
@@ -142,4 +131,47 @@ fn ab_light_transport_scenes() {
     for name in ["soft-shadows", "lights", "env-map", "mis"] {
         ab_passes(name, 8);
     }
+}
+
+/// The albedo AOV of ambient occlusion shows a material's texture, as the path tracer's does:
+/// both report `bsdf_at(uv)` at the first hit of the same camera rays, so the layers are
+/// identical, and a checkerboard of 0.9 and 0.1 shows both colours (the old placeholder colour
+/// was 0.5 everywhere).
+#[test]
+fn ambient_occlusion_albedo_shows_the_texture() {
+    let text = r#"
+        [camera]
+        from = [0, 0, 3]
+        to = [0, 0, 0]
+        fov = 40
+        [film]
+        resolution = [32, 32]
+        spp = 4
+        [materials.board]
+        albedo = { checker = { a = 0.9, b = 0.1, scale = 4 } }
+        [[shapes]]
+        type = "quad"
+        material = "board"
+        vertices = [[-2, -2, 0], [2, -2, 0], [2, 2, 0], [-2, 2, 0]]
+    "#;
+    let mut scene = util::parse(text);
+    let path = util::render(&scene, Backend::Embree);
+    scene.settings.integrator = strata::integrator::IntegratorType::Ao;
+    let ao = util::render(&scene, Backend::Embree);
+    assert_eq!(ao.aovs, path.aovs, "AO and path tracing disagree on the first-hit AOVs");
+    let albedo: Vec<f64> = ao.aovs.iter().map(|a| a.albedo[0]).collect();
+    let (lo, hi) = albedo.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &a| (lo.min(a), hi.max(a)));
+    assert!(lo < 0.1 + 1e-6 && hi > 0.9 - 1e-6, "the albedo AOV does not show the checkerboard: {lo}..{hi}");
+}
+
+/// `render.max_depth` is capped as `--max-depth` is (issue 15: unbounded depth is unbounded
+/// work per sample), with an error naming the key.
+#[test]
+fn scene_max_depth_is_capped_like_the_command_line() {
+    let text =
+        |d: u32| format!("[camera]\nfrom = [0, 0, 1]\nto = [0, 0, 0]\nfov = 40\n[render]\nmax_depth = {d}\n");
+    let limit = strata::render::MAX_DEPTH_LIMIT;
+    assert_eq!(util::parse(&text(limit)).settings.max_depth, limit);
+    let e = util::try_parse(&text(limit + 1), "t.toml").unwrap_err().to_string();
+    assert!(e.contains("render.max_depth") && e.contains("1024"), "{e}");
 }

@@ -5,6 +5,7 @@ mod macros;
 mod util;
 
 mod accel_agreement;
+mod architecture;
 mod camera;
 mod cli;
 mod image_io;

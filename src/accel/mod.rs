@@ -25,7 +25,7 @@ pub trait Accel: Send + Sync {
 }
 
 /// The ray-tracing backend, chosen at run time (`--accel embree|bvh`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Backend {
     /// Intel Embree (the system's Embree 3 or 4).
@@ -33,6 +33,23 @@ pub enum Backend {
     Embree,
     /// The pure-Rust obvhs compressed wide BVH.
     Bvh,
+}
+
+impl Backend {
+    /// Both backends.
+    pub const ALL: [Backend; 2] = [Backend::Embree, Backend::Bvh];
+}
+
+/// A backend name that is neither `embree` nor `bvh`.
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+#[error("unknown backend '{0}' (known: embree, bvh)")]
+pub struct UnknownBackend(pub String);
+
+impl std::str::FromStr for Backend {
+    type Err = UnknownBackend;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Backend::ALL.into_iter().find(|b| b.to_string() == s).ok_or_else(|| UnknownBackend(s.into()))
+    }
 }
 
 impl std::fmt::Display for Backend {
@@ -95,7 +112,10 @@ pub fn validate(geometry: &Geometry) -> Result<(), AccelError> {
             for k in 0..m.steps() {
                 let x = m.key(k);
                 let det = x.matrix3.determinant();
-                if !(x.is_finite() && det.is_finite() && det.abs() > 1e-20) {
+                if !(x.is_finite()
+                    && det.is_finite()
+                    && det.abs() >= crate::geometry::MIN_INVERTIBLE_DETERMINANT)
+                {
                     return Err(AccelError::InvalidGeometry(format!(
                         "object {i}: instance key {k} is not finite or not invertible"
                     )));

@@ -11,10 +11,10 @@ use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::accel::{self, Accel, Backend};
-use crate::geometry::shapes;
-use crate::geometry::Ray;
-use crate::geometry::{Geometry, Object, Placement, TimeRange};
+use strata::accel::{self, Accel, Backend};
+use strata::geometry::shapes;
+use strata::geometry::Ray;
+use strata::geometry::{Geometry, Object, Placement, TimeRange};
 
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
@@ -103,7 +103,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
         let accel = accel::build(backend, &geometry)?;
         let build = start.elapsed().as_secs_f64();
         for &threads in &args.threads {
-            let pool = super::common::thread_pool(Some(threads))?;
+            let pool = strata::render::thread_pool(Some(threads as usize))?;
             let p = measure(accel.as_ref(), &primary_rays, &pool);
             let q = measure(accel.as_ref(), &incoherent_rays, &pool);
             if args.json {

@@ -1,5 +1,5 @@
-//! Pieces shared by the commands: loading and overriding a scene, building the backend, the
-//! thread pool, progress display, and checking output paths before a long render.
+//! Pieces shared by the commands: loading and overriding a scene, building the renderer,
+//! progress display, and checking output paths before a long render.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -8,13 +8,15 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
 
-use crate::accel::{self, Accel, Backend};
-use crate::film::Film;
-use crate::integrator::{Integrator, IntegratorType};
-use crate::light::LightSampling;
-use crate::render::{self, RenderJob, RenderOptions, RenderStats};
-use crate::sampling::SamplerType;
-use crate::scene::{self, Scene};
+use strata::accel::Backend;
+use strata::film::Film;
+use strata::integrator::IntegratorType;
+use strata::light::LightSampling;
+use strata::render::{RenderJob, RenderStats, Renderer, MAX_DEPTH_LIMIT};
+use strata::sampling::SamplerType;
+use strata::scene::{self, LoadedScene};
+
+use super::names::enum_parser;
 
 /// Flags every rendering command takes.
 #[derive(Debug, Clone, clap::Args)]
@@ -29,14 +31,14 @@ pub struct SceneArgs {
     pub seed: Option<u64>,
     /// Sample generator: independent, stratified, lhs, sobol, sobol-global, halton
     /// (overrides film.sampler).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(SamplerType))]
     pub sampler: Option<SamplerType>,
     /// Integrator: path (global illumination), direct (soft shadows only) or ao
     /// (overrides render.integrator).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = enum_parser(&IntegratorType::ALL))]
     pub integrator: Option<IntegratorType>,
     /// Direct-light estimator (overrides render.light_sampling).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = enum_parser(&LightSampling::ALL))]
     pub light_sampling: Option<LightSampling>,
     /// Clamp each sample's radiance to at most this per channel (biased; off by default).
     #[arg(long, value_parser = parse_positive)]
@@ -45,7 +47,7 @@ pub struct SceneArgs {
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
     /// Maximum path segments, camera ray = 1 (overrides render.max_depth).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_DEPTH_LIMIT as i64))]
     pub max_depth: Option<u32>,
     /// Image size as WIDTHxHEIGHT (overrides film.resolution).
     #[arg(long, value_parser = parse_resolution)]
@@ -84,68 +86,50 @@ pub fn scene_file(path: &Path) -> PathBuf {
     }
 }
 
-/// Loads the scene and applies the command-line overrides.
-pub fn load_scene(args: &SceneArgs) -> anyhow::Result<Scene> {
+/// Loads the scene and applies the command-line overrides to its settings.
+pub fn load_scene(args: &SceneArgs) -> anyhow::Result<LoadedScene> {
     let mut scene = scene::load(&scene_file(&args.scene))?;
+    let s = &mut scene.settings;
     if let Some(spp) = args.spp {
-        scene.film.spp = spp;
+        s.film.spp = spp;
     }
     if let Some(seed) = args.seed {
-        scene.film.seed = seed;
+        s.film.seed = seed;
     }
     if let Some(i) = args.integrator {
-        scene.integrator = i;
+        s.integrator = i;
     }
     if let Some(c) = args.clamp {
-        scene.clamp = Some(c as f32);
+        s.clamp = Some(c as f32);
     }
     if let Some(l) = args.light_sampling {
-        scene.light_sampling = l;
+        s.light_sampling = l;
     }
-    if let Some(s) = args.sampler {
-        scene.film.sampler = s;
+    if let Some(sm) = args.sampler {
+        s.film.sampler = sm;
     }
     if let Some(d) = args.max_depth {
-        scene.max_depth = d;
+        s.max_depth = d;
     }
     if let Some((w, h)) = args.resolution {
-        scene.film.width = w;
-        scene.film.height = h;
-        scene.camera = scene.camera.resized(w, h);
+        scene.set_resolution(w, h);
     }
     Ok(scene)
 }
 
-/// A rayon pool of `threads` workers (default: all cores), each with flush-to-zero set.
-pub fn thread_pool(threads: Option<u32>) -> anyhow::Result<rayon::ThreadPool> {
-    let mut b = rayon::ThreadPoolBuilder::new().start_handler(|_| accel::embree::enable_flush_to_zero());
-    if let Some(n) = threads {
-        b = b.num_threads(n as usize);
-    }
-    b.build().context("cannot start the render threads")
+/// The renderer for `scene` on `backend` with `threads` render threads (default: all cores):
+/// the acceleration structure is built here (`Renderer::build_time` says how long it took).
+pub fn renderer(scene: LoadedScene, backend: Backend, threads: Option<u32>) -> anyhow::Result<Renderer> {
+    let path = scene.world.path.display().to_string();
+    Renderer::new(scene.world, scene.settings, backend, threads.map(|n| n as usize))
+        .with_context(|| path.to_string())
 }
 
-/// Builds the acceleration structure, timing it.
-pub fn build_accel(backend: Backend, scene: &Scene) -> anyhow::Result<(Box<dyn Accel>, Duration)> {
-    let start = Instant::now();
-    let accel = accel::build(backend, &scene.geometry).with_context(|| {
-        format!("{}: building the {backend} acceleration structure", scene.path.display())
-    })?;
-    Ok((accel, start.elapsed()))
-}
-
-/// Renders with a progress bar on a terminal (unless `quiet`), returning the film, the counts
-/// and the render time.
-pub fn render_with_progress(
-    scene: &Scene,
-    accel: &dyn Accel,
-    pool: &rayon::ThreadPool,
-    quiet: bool,
-    label: &str,
-) -> (Film, RenderStats, Duration) {
-    let options = RenderOptions { spp: scene.film.spp, seed: scene.film.seed, sampler: scene.film.sampler };
+/// Renders the whole film with a progress bar on a terminal (unless `quiet`), returning the
+/// film, the counts and the render time.
+pub fn render_with_progress(renderer: &Renderer, quiet: bool, label: &str) -> (Film, RenderStats, Duration) {
     let show = if quiet { Progress::Quiet } else { Progress::Auto(10.0) };
-    run_job(scene, accel, pool, &RenderJob::new(options), show, label, &AtomicBool::new(false))
+    run_job(renderer, &RenderJob::default(), show, label, &AtomicBool::new(false))
 }
 
 /// How to show progress.
@@ -160,17 +144,15 @@ pub enum Progress {
 /// stderr is a terminal, plain periodic lines when it is not. `stop` ends the render at the
 /// last whole pass.
 pub fn run_job(
-    scene: &Scene,
-    accel: &dyn Accel,
-    pool: &rayon::ThreadPool,
+    renderer: &Renderer,
     job: &RenderJob,
     show: Progress,
     label: &str,
     stop: &AtomicBool,
 ) -> (Film, RenderStats, Duration) {
-    let integrator = Integrator::for_scene(scene);
-    let area = job.crop.map_or(scene.film.width as u64 * scene.film.height as u64, |w| w.area());
-    let range = job.sample_range.clone().unwrap_or(0..job.options.spp);
+    let film = &renderer.settings().film;
+    let area = job.crop.map_or(film.width as u64 * film.height as u64, |w| w.area());
+    let range = job.sample_range.clone().unwrap_or(0..film.spp);
     let pilot = job.adaptive.map_or(0, |a| a.min_spp as u64);
     let total = area * (range.end - range.start) as u64 + area * pilot;
     let progress = AtomicU64::new(0);
@@ -224,7 +206,7 @@ pub fn run_job(
                 });
             }
         }
-        let r = pool.install(|| render::render_job(scene, accel, &integrator, job, &progress, stop));
+        let r = renderer.render_job(job, &progress, stop);
         done.store(true, Ordering::Relaxed);
         r
     });

@@ -16,13 +16,14 @@ use anyhow::{anyhow, bail, Context};
 use serde::Serialize;
 
 use super::common::{self, Progress, SceneArgs};
-use crate::accel::Backend;
-use crate::film::Film;
-use crate::image_io;
-use crate::light::LightSampling;
-use crate::render::{RenderJob, RenderOptions};
-use crate::sampling::SamplerType;
-use crate::stats;
+use super::names::enum_parser;
+use strata::accel::Backend;
+use strata::film::Film;
+use strata::image_io;
+use strata::light::LightSampling;
+use strata::render::RenderJob;
+use strata::sampling::SamplerType;
+use strata::stats;
 
 #[derive(Debug, clap::Args)]
 pub struct ConvergeArgs {
@@ -42,7 +43,7 @@ pub struct ConvergeArgs {
     pub samplers: Vec<SamplerType>,
     /// Direct-light strategies to compare, comma-separated: area, solid-angle, bsdf, mis
     /// (default: the scene's). Every sampler is run with every strategy.
-    #[arg(long, value_delimiter = ',', value_enum)]
+    #[arg(long, value_delimiter = ',', value_parser = enum_parser(&LightSampling::ALL))]
     pub strategies: Vec<LightSampling>,
     /// Write the report as JSON here.
     #[arg(long)]
@@ -51,7 +52,7 @@ pub struct ConvergeArgs {
     #[arg(long)]
     pub plot: Option<PathBuf>,
     /// Ray-tracing backend.
-    #[arg(long, value_enum, default_value_t = Backend::Embree)]
+    #[arg(long, value_parser = enum_parser(&Backend::ALL), default_value_t = Backend::Embree)]
     pub accel: Backend,
 }
 
@@ -114,10 +115,11 @@ pub fn run(args: &ConvergeArgs) -> anyhow::Result<ExitCode> {
             bail!("{}: the plot file must end in .png or .svg", p.display());
         }
     }
-    let pool = common::thread_pool(args.scene.threads)?;
-    let (accel, _) = common::build_accel(args.accel, &scene)?;
+    let base = scene.settings.clone();
+    let path = scene.world.path.display().to_string();
+    let mut renderer = common::renderer(scene, args.accel, args.scene.threads)?;
     let show = if args.scene.quiet { Progress::Quiet } else { Progress::Auto(args.scene.progress_every) };
-    let (w, h) = (scene.film.width, scene.film.height);
+    let (w, h) = (base.film.width, base.film.height);
     let stop = std::sync::atomic::AtomicBool::new(false);
 
     // The reference: a file, or an independent high-spp render.
@@ -131,32 +133,23 @@ pub fn run(args: &ConvergeArgs) -> anyhow::Result<ExitCode> {
             (img.rgb_pixels()?, path.display().to_string(), None)
         }
         None => {
-            let options = RenderOptions {
-                spp: args.reference_spp,
-                seed: scene.film.seed ^ 0xC0FF_EE00_D00D_F00D,
-                sampler: scene.film.sampler,
-            };
-            let (film, _, _) = common::run_job(
-                &scene,
-                accel.as_ref(),
-                &pool,
-                &RenderJob::new(options),
-                show,
-                "reference",
-                &stop,
-            );
+            let mut reference = base.clone();
+            reference.film.spp = args.reference_spp;
+            reference.film.seed = base.film.seed ^ 0xC0FF_EE00_D00D_F00D;
+            renderer.set_settings(reference);
+            let (film, _, _) = common::run_job(&renderer, &RenderJob::default(), show, "reference", &stop);
             let mse = film.pixels.iter().map(|p| p.mean_variance().iter().sum::<f64>()).sum::<f64>()
                 / (3.0 * film.pixels.len().max(1) as f64);
             let rgb = film.pixels.iter().map(|p| p.estimate().map(|v| v as f32)).collect();
             (
                 rgb,
-                format!("rendered at {} spp ({}, independent seed)", args.reference_spp, scene.film.sampler),
+                format!("rendered at {} spp ({}, independent seed)", args.reference_spp, base.film.sampler),
                 Some(mse),
             )
         }
     };
 
-    let samplers = if args.samplers.is_empty() { vec![scene.film.sampler] } else { args.samplers.clone() };
+    let samplers = if args.samplers.is_empty() { vec![base.film.sampler] } else { args.samplers.clone() };
     let mut counts = vec![1u32];
     while counts.last().unwrap() * 2 <= args.max_spp {
         counts.push(counts.last().unwrap() * 2);
@@ -164,27 +157,23 @@ pub fn run(args: &ConvergeArgs) -> anyhow::Result<ExitCode> {
     let mut rows = Vec::new();
     let mut fits = Vec::new();
     let strategies =
-        if args.strategies.is_empty() { vec![scene.light_sampling] } else { args.strategies.clone() };
+        if args.strategies.is_empty() { vec![base.light_sampling] } else { args.strategies.clone() };
     let combos: Vec<(SamplerType, LightSampling)> =
         samplers.iter().flat_map(|&s| strategies.iter().map(move |&l| (s, l))).collect();
     for &(sampler, strategy) in &combos {
         let mut mine = Vec::new();
-        let mut variant = scene.clone();
-        variant.light_sampling = strategy;
         for &spp in &counts {
-            let options = RenderOptions { spp, seed: scene.film.seed, sampler };
-            let label = format!("{sampler} {} {spp} spp", strategy.name());
-            let (film, _, time) = common::run_job(
-                &variant,
-                accel.as_ref(),
-                &pool,
-                &RenderJob::new(options),
-                show,
-                &label,
-                &stop,
-            );
+            // Only the settings change between renders: the world and its acceleration
+            // structure are built once.
+            let mut settings = base.clone();
+            settings.light_sampling = strategy;
+            settings.film.spp = spp;
+            settings.film.sampler = sampler;
+            renderer.set_settings(settings);
+            let label = format!("{sampler} {strategy} {spp} spp");
+            let (film, _, time) = common::run_job(&renderer, &RenderJob::default(), show, &label, &stop);
             let (rmse, rel_mse) = errors(&film, &reference);
-            let (sampler, strategy) = (sampler.to_string(), strategy.name().to_string());
+            let (sampler, strategy) = (sampler.to_string(), strategy.to_string());
             mine.push(Row { sampler, strategy, spp, rmse, rel_mse, seconds: time.as_secs_f64() });
         }
         let xs: Vec<f64> = mine.iter().map(|r| r.spp as f64).collect();
@@ -194,7 +183,7 @@ pub fn run(args: &ConvergeArgs) -> anyhow::Result<ExitCode> {
         let b = stats::fit_loglog(&xs, &rel);
         fits.push(Fit {
             sampler: sampler.to_string(),
-            strategy: strategy.name().to_string(),
+            strategy: strategy.to_string(),
             rmse_slope: a.as_ref().map_or(f64::NAN, |f| f.slope),
             rmse_r_squared: a.as_ref().map_or(f64::NAN, |f| f.r_squared),
             rel_mse_slope: b.as_ref().map_or(f64::NAN, |f| f.slope),
@@ -202,7 +191,7 @@ pub fn run(args: &ConvergeArgs) -> anyhow::Result<ExitCode> {
         rows.extend(mine);
     }
 
-    println!("scene      {} ({w}x{h})", scene.path.display());
+    println!("scene      {path} ({w}x{h})");
     println!("reference  {reference_name}");
     println!(
         "{:<14} {:<12} {:>7} {:>12} {:>12} {:>9}",
@@ -220,14 +209,8 @@ pub fn run(args: &ConvergeArgs) -> anyhow::Result<ExitCode> {
             f.sampler, f.strategy, f.rmse_slope, f.rmse_r_squared, f.rel_mse_slope
         );
     }
-    let report = Report {
-        scene: scene.path.display().to_string(),
-        resolution: [w, h],
-        reference: reference_name,
-        reference_mse,
-        rows,
-        fits,
-    };
+    let report =
+        Report { scene: path, resolution: [w, h], reference: reference_name, reference_mse, rows, fits };
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&report)?;
         write_atomic(path, text.as_bytes())?;

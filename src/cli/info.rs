@@ -2,8 +2,8 @@
 
 use std::process::ExitCode;
 
-use crate::accel::embree;
-use crate::image_io;
+use strata::accel::embree;
+use strata::image_io;
 
 #[derive(Debug, clap::Args)]
 pub struct InfoArgs {

@@ -18,9 +18,9 @@ use anyhow::{anyhow, bail, Context};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::sampling::hash::hash_u64s;
-use crate::sampling::integrate::{Integrand, Strategy};
-use crate::stats::fit_loglog;
+use strata::sampling::hash::hash_u64s;
+use strata::sampling::integrate::{Integrand, Strategy};
+use strata::stats::fit_loglog;
 
 /// Arguments of `strata integrate`.
 #[derive(clap::Args, Debug, Clone, Default)]
@@ -149,7 +149,7 @@ pub fn study(config: &IntegrateConfig) -> (Vec<Row>, Vec<Summary>) {
                 let truth = integrand.truth();
                 rows.push(Row {
                     integrand: integrand.name(),
-                    strategy: strategy.name().to_string(),
+                    strategy: strategy.to_string(),
                     n,
                     estimate: estimates.iter().map(|e| e.mean).sum::<f64>() / reps,
                     std_error: (estimates.iter().map(|e| e.std_error.powi(2)).sum::<f64>() / reps).sqrt(),
@@ -167,7 +167,7 @@ pub fn study(config: &IntegrateConfig) -> (Vec<Row>, Vec<Summary>) {
             let fit = fit_loglog(&ns, &errs);
             summaries.push(Summary {
                 integrand: integrand.name(),
-                strategy: strategy.name().to_string(),
+                strategy: strategy.to_string(),
                 slope: fit.map_or(f64::NAN, |f| f.slope),
                 r_squared: fit.map_or(f64::NAN, |f| f.r_squared),
                 variance: mine.last().map_or(f64::NAN, |r| r.variance),
@@ -188,24 +188,26 @@ fn print_list() {
     for s in Strategy::ALL {
         let what = match s {
             Strategy::Importance => "independent points warped to the integrand's importance pdf",
-            Strategy::Sampler(crate::sampling::SamplerType::Independent) => {
+            Strategy::Sampler(strata::sampling::SamplerType::Independent) => {
                 "independent uniform points (PCG32)"
             }
-            Strategy::Sampler(crate::sampling::SamplerType::Stratified) => {
+            Strategy::Sampler(strata::sampling::SamplerType::Stratified) => {
                 "jittered strata per dimension pair"
             }
-            Strategy::Sampler(crate::sampling::SamplerType::Lhs) => {
+            Strategy::Sampler(strata::sampling::SamplerType::Lhs) => {
                 "Latin hypercube / correlated multi-jitter (Kensler 2013); alias cmj"
             }
-            Strategy::Sampler(crate::sampling::SamplerType::Sobol) => "Owen-scrambled Sobol, padded per pair",
-            Strategy::Sampler(crate::sampling::SamplerType::SobolGlobal) => {
+            Strategy::Sampler(strata::sampling::SamplerType::Sobol) => {
+                "Owen-scrambled Sobol, padded per pair"
+            }
+            Strategy::Sampler(strata::sampling::SamplerType::SobolGlobal) => {
                 "Owen-scrambled Sobol, one d-dimensional point per sample"
             }
-            Strategy::Sampler(crate::sampling::SamplerType::Halton) => {
+            Strategy::Sampler(strata::sampling::SamplerType::Halton) => {
                 "Halton with random digit permutations"
             }
         };
-        println!("  {:<15} {}", s.name(), what);
+        println!("  {:<15} {}", s, what);
     }
 }
 
@@ -385,17 +387,17 @@ fn draw<DB: plotters::prelude::DrawingBackend>(
             let color = COLORS[k % COLORS.len()];
             let pts: Vec<(f64, f64)> = mine
                 .iter()
-                .filter(|r| r.strategy == strategy.name() && r.abs_error > 0.0)
+                .filter(|r| r.strategy == strategy.to_string() && r.abs_error > 0.0)
                 .map(|r| (r.n as f64, r.abs_error))
                 .collect();
             let slope = summaries
                 .iter()
-                .find(|s| s.integrand == name && s.strategy == strategy.name())
+                .find(|s| s.integrand == name && s.strategy == strategy.to_string())
                 .map_or(f64::NAN, |s| s.slope);
             chart
                 .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(3)))
                 .map_err(|e| err(&e))?
-                .label(format!("{} (slope {:+.2})", strategy.name(), slope))
+                .label(format!("{} (slope {:+.2})", strategy, slope))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3)));
             chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled()))).map_err(|e| err(&e))?;
         }

@@ -14,8 +14,8 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Context};
 
-use crate::film::{Aov, Film};
-use crate::image_io;
+use strata::film::{Aov, Film};
+use strata::image_io;
 
 #[derive(Debug, clap::Args)]
 pub struct MergeArgs {

@@ -1,6 +1,7 @@
-//! The command line (`clap`): raw flags are validated into settings before anything runs, and
-//! every failure becomes one `strata: error: …` line and a non-zero exit. `anyhow` is used
-//! here only.
+//! The command line (`clap`), a module of the `strata` binary, not of the library: raw flags
+//! are validated into settings before anything runs, and every failure becomes one
+//! `strata: error: …` line and a non-zero exit. `clap`, `anyhow`, `indicatif`, `ctrlc` and
+//! `plotters` are used here only.
 
 pub mod ab;
 pub mod assets;
@@ -10,6 +11,7 @@ pub mod converge;
 pub mod info;
 pub mod integrate;
 pub mod merge;
+pub mod names;
 pub mod render;
 
 use std::process::ExitCode;

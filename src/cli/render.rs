@@ -11,11 +11,12 @@ use std::time::Duration;
 use anyhow::{bail, Context};
 
 use super::common::{self, Progress, SceneArgs};
-use crate::accel::Backend;
-use crate::film::Aov;
-use crate::image_io;
-use crate::render::{Adaptive, RenderJob, RenderOptions, RenderStats, Window};
-use crate::scene::Scene;
+use super::names::enum_parser;
+use strata::accel::Backend;
+use strata::film::Aov;
+use strata::image_io;
+use strata::render::{Adaptive, RenderJob, RenderStats, Renderer, Window};
+use strata::scene::LoadedScene;
 
 #[derive(Debug, clap::Args)]
 pub struct RenderArgs {
@@ -26,7 +27,7 @@ pub struct RenderArgs {
     #[arg(short, long = "output")]
     pub outputs: Vec<PathBuf>,
     /// Ray-tracing backend.
-    #[arg(long, value_enum, default_value_t = Backend::Embree)]
+    #[arg(long, value_parser = enum_parser(&Backend::ALL), default_value_t = Backend::Embree)]
     pub accel: Backend,
     /// Extra EXR layers, comma-separated: albedo, normal, depth, samples, variance, stderr,
     /// merge (what `strata merge` needs), or all.
@@ -66,13 +67,10 @@ pub enum AovChoice {
 }
 
 fn parse_aov(s: &str) -> Result<AovChoice, String> {
-    use clap::ValueEnum;
     if s.eq_ignore_ascii_case("all") {
         return Ok(AovChoice::All);
     }
-    Aov::from_str(s, true).map(AovChoice::One).map_err(|_| {
-        format!("unknown AOV '{s}' (use albedo, normal, depth, samples, variance, stderr, merge or all)")
-    })
+    s.parse().map(AovChoice::One).map_err(|e: strata::film::UnknownAov| e.to_string())
 }
 
 fn parse_range(s: &str) -> Result<Range<u32>, String> {
@@ -116,15 +114,18 @@ pub fn parse_duration(s: &str) -> Result<Duration, String> {
 /// signal exits at once.
 static STOP: AtomicBool = AtomicBool::new(false);
 
-/// Validated job settings and the AOVs to write.
-fn job(args: &RenderArgs, scene: &Scene) -> anyhow::Result<(RenderJob, Vec<Aov>)> {
-    let spp = match args.target_error {
-        Some(_) => args.max_spp.unwrap_or(scene.film.spp),
-        None => scene.film.spp,
-    };
-    let options = RenderOptions { spp, seed: scene.film.seed, sampler: scene.film.sampler };
-    let mut job = RenderJob::new(options);
-    let (w, h) = (scene.film.width, scene.film.height);
+/// Validated job settings and the AOVs to write; under adaptive sampling the scene's spp
+/// becomes `--max-spp`.
+fn job(args: &RenderArgs, scene: &mut LoadedScene) -> anyhow::Result<(RenderJob, Vec<Aov>)> {
+    if args.target_error.is_some() {
+        if let Some(max) = args.max_spp {
+            scene.settings.film.spp = max;
+        }
+    }
+    let f = scene.settings.film;
+    let spp = f.spp;
+    let mut job = RenderJob::default();
+    let (w, h) = (f.width, f.height);
     if let Some(c) = &args.crop {
         let win = Window { x0: c[0], y0: c[1], x1: c[2], y1: c[3] };
         if win.x0 >= win.x1 || win.y0 >= win.y1 || win.x1 > w || win.y1 > h {
@@ -169,18 +170,19 @@ fn job(args: &RenderArgs, scene: &Scene) -> anyhow::Result<(RenderJob, Vec<Aov>)
 }
 
 /// The `strata:*` EXR attributes describing what a file holds.
-fn attributes(scene: &Scene, job: &RenderJob, stats: &RenderStats) -> Vec<(String, String)> {
-    let (w, h) = (scene.film.width, scene.film.height);
+fn attributes(renderer: &Renderer, job: &RenderJob, stats: &RenderStats) -> Vec<(String, String)> {
+    let f = &renderer.settings().film;
+    let (w, h) = (f.width, f.height);
     let crop = job.crop.unwrap_or(Window { x0: 0, y0: 0, x1: w, y1: h });
     let mut a = vec![
         ("strata:spp", stats.spp_done.to_string()),
         ("strata:sample_range", format!("{}..{}", stats.range_start, stats.range_start + stats.spp_done)),
         ("strata:crop", format!("{} {} {} {}", crop.x0, crop.y0, crop.x1, crop.y1)),
-        ("strata:seed", job.options.seed.to_string()),
-        ("strata:sampler", job.options.sampler.to_string()),
+        ("strata:seed", f.seed.to_string()),
+        ("strata:sampler", f.sampler.to_string()),
         ("strata:complete", stats.complete.to_string()),
         ("strata:invalid_samples", stats.invalid_samples.to_string()),
-        ("strata:scene", scene.path.display().to_string()),
+        ("strata:scene", renderer.world().path.display().to_string()),
     ];
     if let Some(ad) = job.adaptive {
         a.push((
@@ -192,10 +194,11 @@ fn attributes(scene: &Scene, job: &RenderJob, stats: &RenderStats) -> Vec<(Strin
 }
 
 pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
-    let scene = common::load_scene(&args.scene)?;
-    let (job, aovs) = job(args, &scene)?;
+    let mut scene = common::load_scene(&args.scene)?;
+    let (job, aovs) = job(args, &mut scene)?;
     let outputs = if args.outputs.is_empty() {
         let name = scene
+            .world
             .path
             .parent()
             .and_then(|p| p.file_name())
@@ -215,10 +218,9 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
         }
     })
     .context("cannot install the Ctrl-C handler")?;
-    let pool = common::thread_pool(args.scene.threads)?;
-    let (accel, build_time) = common::build_accel(args.accel, &scene)?;
+    let renderer = common::renderer(scene, args.accel, args.scene.threads)?;
     let show = if args.scene.quiet { Progress::Quiet } else { Progress::Auto(args.scene.progress_every) };
-    let (film, stats, time) = common::run_job(&scene, accel.as_ref(), &pool, &job, show, "render", &STOP);
+    let (film, stats, time) = common::run_job(&renderer, &job, show, "render", &STOP);
     let interrupted = STOP.load(Ordering::SeqCst);
     if stats.spp_done == 0 {
         bail!(
@@ -227,7 +229,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
         );
     }
     let image = film.to_image_with(&aovs);
-    let attrs = attributes(&scene, &job, &stats);
+    let attrs = attributes(&renderer, &job, &stats);
     for out in &outputs {
         image_io::write_image_with(out, &image, &attrs)
             .with_context(|| format!("writing {}", out.display()))?;
@@ -245,7 +247,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
             format!(
                 "adaptive {:.1} spp mean of max {} (+{} pilot)",
                 stats.samples as f64 / area.max(1) as f64,
-                job.options.spp,
+                renderer.settings().film.spp,
                 job.adaptive.map_or(0, |a| a.min_spp)
             )
         }
@@ -253,13 +255,13 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     };
     println!(
         "rendered {} ({}x{}, {spp_text}, {}, {} threads) in {:.2} s (+{:.2} s build): {}samples/s, mean {:.5} -> {}",
-        scene.path.display(),
-        scene.film.width,
-        scene.film.height,
+        renderer.world().path.display(),
+        renderer.settings().film.width,
+        renderer.settings().film.height,
         args.accel,
-        pool.current_num_threads(),
+        renderer.threads(),
         time.as_secs_f64(),
-        build_time.as_secs_f64(),
+        renderer.build_time().as_secs_f64(),
         common::rate(stats.samples, time),
         mean,
         outputs.iter().map(|o| o.display().to_string()).collect::<Vec<_>>().join(", ")
@@ -271,9 +273,10 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
             stats.range_start,
             stats.range_start + stats.spp_done,
             stats.spp_done,
-            job.sample_range
-                .as_ref()
-                .map_or(format!("0..{}", job.options.spp), |r| format!("{}..{}", r.start, r.end))
+            job.sample_range.as_ref().map_or(format!("0..{}", renderer.settings().film.spp), |r| format!(
+                "{}..{}",
+                r.start, r.end
+            ))
         );
     }
     Ok(if interrupted { ExitCode::from(130) } else { ExitCode::SUCCESS })

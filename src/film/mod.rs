@@ -13,7 +13,17 @@ use glam::Vec3;
 pub use filter::{Filter, FilterKind, FilterSample};
 
 use crate::image_io::Image;
-use crate::integrator::PathSample;
+
+/// What one camera sample measured: the radiance, and the first hit's albedo, shading normal
+/// (world space, facing the camera) and distance, for AOVs (all zero when the ray escapes).
+/// The film's input record: integrators produce it, the film only depends on this type.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PathSample {
+    pub radiance: Vec3,
+    pub albedo: Vec3,
+    pub normal: Vec3,
+    pub depth: f32,
+}
 
 /// Fractional bits of [`PixelStats::sum`]: samples are added as integers in units of 2^-48.
 pub const FIXED_BITS: i32 = 48;
@@ -134,7 +144,7 @@ impl AovStats {
 }
 
 /// The extra outputs `--aov` can ask for, written as `layer.channel` EXR channels.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Aov {
     /// First-hit albedo: `albedo.R`, `albedo.G`, `albedo.B`.
     Albedo,
@@ -174,6 +184,48 @@ impl Aov {
             ],
         }
     }
+}
+
+impl std::fmt::Display for Aov {
+    /// The name `--aov` takes.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(match self {
+            Aov::Albedo => "albedo",
+            Aov::Normal => "normal",
+            Aov::Depth => "depth",
+            Aov::Samples => "samples",
+            Aov::Variance => "variance",
+            Aov::Stderr => "stderr",
+            Aov::Merge => "merge",
+        })
+    }
+}
+
+/// An AOV name that is not one of [`Aov::ALL`].
+#[derive(Debug, thiserror::Error, Clone, PartialEq, Eq)]
+#[error("unknown AOV '{0}' (use albedo, normal, depth, samples, variance, stderr, merge or all)")]
+pub struct UnknownAov(pub String);
+
+impl std::str::FromStr for Aov {
+    type Err = UnknownAov;
+    /// Case-insensitive, as the command line has always taken it.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Aov::ALL
+            .into_iter()
+            .find(|a| a.to_string().eq_ignore_ascii_case(s))
+            .ok_or_else(|| UnknownAov(s.into()))
+    }
+}
+
+/// Why an image cannot be read back into a [`Film`].
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum FilmError {
+    #[error("no '{0}' channel (render parts with --crop, --sample-range or --aov merge)")]
+    MissingChannel(String),
+    #[error("pixel {pixel}: sample count {count} is not a whole number")]
+    SampleCount { pixel: usize, count: f32 },
+    #[error("pixel {pixel}: bad merge.* values")]
+    MergeValues { pixel: usize },
 }
 
 /// A rectangle of pixel statistics, row by row from the top.
@@ -266,13 +318,9 @@ impl Film {
     /// `merge.*`); AOV layers present in the image are read too. The exact inverse of
     /// [`Film::to_image_with`] for the counts and sums, up to f32 rounding for the variance and
     /// the AOVs.
-    pub fn from_image(image: &Image) -> Result<Film, String> {
+    pub fn from_image(image: &Image) -> Result<Film, FilmError> {
         let ch = |n: &str| image.channel(n);
-        let need = |n: &str| {
-            ch(n).ok_or_else(|| {
-                format!("no '{n}' channel (render parts with --crop, --sample-range or --aov merge)")
-            })
-        };
+        let need = |n: &str| ch(n).ok_or_else(|| FilmError::MissingChannel(n.to_string()));
         let count = need("samples.Y")?;
         let var = [need("variance.R")?, need("variance.G")?, need("variance.B")?];
         let mut pieces = [[0usize; 4]; 3];
@@ -289,14 +337,13 @@ impl Film {
         for (i, px) in image.pixels.chunks_exact(nc).enumerate() {
             let n = px[count];
             if !(n >= 0.0 && n.fract() == 0.0 && n < 16_777_216.0) {
-                return Err(format!("pixel {i}: sample count {n} is not a whole number"));
+                return Err(FilmError::SampleCount { pixel: i, count: n });
             }
             let n = n as u32;
             let p = &mut film.pixels[i];
             p.count = n;
             for c in 0..3 {
-                p.sum[c] = join_sum(pieces[c].map(|k| px[k]))
-                    .ok_or_else(|| format!("pixel {i}: bad merge.* values"))?;
+                p.sum[c] = join_sum(pieces[c].map(|k| px[k])).ok_or(FilmError::MergeValues { pixel: i })?;
                 p.m2[c] = if n >= 2 { px[var[c]] as f64 * (n - 1) as f64 } else { 0.0 };
             }
             p.mean = p.estimate();

@@ -19,6 +19,11 @@ pub use mesh::TriangleMesh;
 pub use motion::{InstanceMotion, QuatDecomposition, TimeRange};
 pub use ray::{Hit, Ray};
 
+/// The smallest `|det|` of a transform's linear part that counts as invertible, for the
+/// loader's static transforms and the backends' instance keys alike (a uniform scale of
+/// 10⁻⁴ is `det = 10⁻¹²`: anything smaller loses the geometry to f32 rounding).
+pub const MIN_INVERTIBLE_DETERMINANT: f32 = 1e-12;
+
 /// Index of a mesh in [`Geometry::meshes`].
 pub type MeshId = u32;
 

@@ -5,14 +5,11 @@
 
 use glam::Vec3;
 
-use super::PathSample;
-use crate::accel::Accel;
-use crate::geometry::offset_origin;
-use crate::geometry::Frame;
-use crate::geometry::Ray;
+use crate::context::RenderContext;
+use crate::film::PathSample;
+use crate::geometry::{offset_origin, Frame, Ray};
 use crate::sampling::warp::square_to_cosine_hemisphere;
 use crate::sampling::{Sampler, SamplerKind};
-use crate::scene::Scene;
 
 /// Ambient-occlusion settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -23,19 +20,14 @@ pub struct AmbientOcclusion {
 
 impl AmbientOcclusion {
     /// The open fraction at the first hit along `ray` (0 where the ray escapes).
-    pub fn li<A: Accel + ?Sized>(
-        &self,
-        ray: Ray,
-        scene: &Scene,
-        accel: &A,
-        sampler: &mut SamplerKind,
-    ) -> PathSample {
+    pub fn li(&self, ray: Ray, ctx: &RenderContext, sampler: &mut SamplerKind) -> PathSample {
         let mut out = PathSample::default();
-        let Some(hit) = accel.intersect(&ray) else { return out };
-        let si = scene.geometry.interaction(&ray, &hit);
+        let Some(hit) = ctx.intersect(&ray) else { return out };
+        let si = ctx.interaction(&ray, &hit);
         let wo = -ray.d.normalize();
         let (ng, ns) = if si.ng.dot(wo) < 0.0 { (-si.ng, -si.ns) } else { (si.ng, si.ns) };
-        out.albedo = scene.material(hit.geom_id).bsdf.albedo();
+        // The albedo of the textured BSDF at the hit, as the path tracer reports it.
+        out.albedo = ctx.material(hit.geom_id).bsdf_at(si.uv).albedo();
         out.normal = ns;
         out.depth = hit.t * ray.d.length();
         // The same dimension layout as the path tracer's first vertex: skip the light's three.
@@ -44,7 +36,7 @@ impl AmbientOcclusion {
         if wi.dot(ng) > 0.0 {
             let probe =
                 Ray { t_max: self.max_distance, ..Ray::new(offset_origin(si.p, ng, wi), wi, ray.time) };
-            if !accel.occluded(&probe) {
+            if !ctx.occluded(&probe) {
                 out.radiance = Vec3::ONE;
             }
         }

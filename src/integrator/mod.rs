@@ -6,28 +6,21 @@ pub mod ao;
 pub mod nee;
 pub mod path;
 
-use glam::Vec3;
+use std::fmt;
+use std::str::FromStr;
+
+use thiserror::Error;
 
 pub use ao::AmbientOcclusion;
 pub use path::PathTracer;
 
-use crate::accel::Accel;
+use crate::context::RenderContext;
+use crate::film::PathSample;
 use crate::geometry::Ray;
 use crate::sampling::SamplerKind;
-use crate::scene::Scene;
-
-/// What one camera sample measured: the radiance, and the first hit's albedo, shading normal
-/// (world space, facing the camera) and distance, for AOVs (all zero when the ray escapes).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PathSample {
-    pub radiance: Vec3,
-    pub albedo: Vec3,
-    pub normal: Vec3,
-    pub depth: f32,
-}
 
 /// The integrator families, as named in scene files and on the command line.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum IntegratorType {
     /// Global illumination: paths of up to `max_depth` segments.
     #[default]
@@ -39,24 +32,36 @@ pub enum IntegratorType {
 }
 
 impl IntegratorType {
-    /// The scene-file name.
-    pub fn name(self) -> &'static str {
-        match self {
+    /// Every integrator type.
+    pub const ALL: [IntegratorType; 3] = [IntegratorType::Path, IntegratorType::Direct, IntegratorType::Ao];
+}
+
+impl fmt::Display for IntegratorType {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.pad(match self {
             IntegratorType::Path => "path",
             IntegratorType::Direct => "direct",
             IntegratorType::Ao => "ao",
-        }
-    }
-
-    /// Parses a scene-file name.
-    pub fn from_name(name: &str) -> Option<Self> {
-        [IntegratorType::Path, IntegratorType::Direct, IntegratorType::Ao]
-            .into_iter()
-            .find(|t| t.name() == name)
+        })
     }
 }
 
-/// The closed set of integrators.
+/// An integrator name that is not one of [`IntegratorType::ALL`].
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+#[error("unknown integrator '{0}' (known: path, direct, ao)")]
+pub struct UnknownIntegrator(pub String);
+
+impl FromStr for IntegratorType {
+    type Err = UnknownIntegrator;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        IntegratorType::ALL
+            .into_iter()
+            .find(|t| t.to_string() == s)
+            .ok_or_else(|| UnknownIntegrator(s.into()))
+    }
+}
+
+/// The closed set of integrators (built by [`crate::render::RenderSettings::integrator`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Integrator {
     Path(PathTracer),
@@ -64,34 +69,12 @@ pub enum Integrator {
 }
 
 impl Integrator {
-    /// The integrator a scene's settings ask for.
-    pub fn for_scene(scene: &Scene) -> Integrator {
-        let path = |max_depth| {
-            Integrator::Path(PathTracer {
-                light_sampling: scene.light_sampling,
-                clamp: scene.clamp,
-                ..PathTracer::new(max_depth)
-            })
-        };
-        match scene.integrator {
-            IntegratorType::Path => path(scene.max_depth),
-            IntegratorType::Direct => path(2),
-            IntegratorType::Ao => Integrator::Ao(AmbientOcclusion { max_distance: scene.ao_distance }),
-        }
-    }
-
     /// Radiance along `ray` (and the first hit's AOVs), taking random numbers from `sampler`.
     #[inline]
-    pub fn li<A: Accel + ?Sized>(
-        &self,
-        ray: Ray,
-        scene: &Scene,
-        accel: &A,
-        sampler: &mut SamplerKind,
-    ) -> PathSample {
+    pub fn li(&self, ray: Ray, ctx: &RenderContext, sampler: &mut SamplerKind) -> PathSample {
         match self {
-            Integrator::Path(p) => p.li(ray, scene, accel, sampler),
-            Integrator::Ao(a) => a.li(ray, scene, accel, sampler),
+            Integrator::Path(p) => p.li(ray, ctx, sampler),
+            Integrator::Ao(a) => a.li(ray, ctx, sampler),
         }
     }
 }

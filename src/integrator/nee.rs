@@ -8,14 +8,11 @@
 
 use glam::{Vec2, Vec3};
 
-use crate::accel::Accel;
-use crate::geometry::Frame;
-use crate::geometry::Ray;
-use crate::geometry::{offset_origin, SurfaceInteraction};
+use crate::context::RenderContext;
+use crate::geometry::{offset_origin, Frame, Ray, SurfaceInteraction};
 use crate::light::{Light, LightSampling};
 use crate::material::Bsdf;
 use crate::sampling::power_heuristic;
-use crate::scene::Scene;
 
 /// The shading point as the estimators see it.
 #[derive(Clone, Copy, Debug)]
@@ -45,15 +42,19 @@ impl ShadingPoint {
     }
 }
 
+/// How far short of a sampled light point a shadow ray stops, as a fraction of the distance
+/// (the ray runs `t ∈ [0, 1 − ε]` along `origin → point`), so the light's own surface is not
+/// counted as its occluder.
+pub const SHADOW_EPSILON: f32 = 1e-4;
+
 /// The light strategy that MIS pairs with BSDF sampling.
 pub const MIS_LIGHT_STRATEGY: LightSampling = LightSampling::SolidAngle;
 
 /// Direct light at `sp` from one light sample, with the MIS weight when `strategy` is `Mis`.
 /// Uses `u_light` to choose the light (and, remapped, the triangle) and `u_pos` for the point.
 #[inline]
-pub fn sample_direct<A: Accel + ?Sized>(
-    scene: &Scene,
-    accel: &A,
+pub fn sample_direct(
+    ctx: &RenderContext,
     bsdf: &Bsdf,
     sp: &ShadingPoint,
     strategy: LightSampling,
@@ -61,13 +62,13 @@ pub fn sample_direct<A: Accel + ?Sized>(
     u_pos: Vec2,
 ) -> Vec3 {
     let light_strategy = if strategy == LightSampling::Mis { MIS_LIGHT_STRATEGY } else { strategy };
-    let Some((index, p_light, u_tri)) = scene.lights.choose(u_light) else { return Vec3::ZERO };
-    let light = &scene.lights.lights[index];
+    let Some((index, p_light, u_tri)) = ctx.world.lights.choose(u_light) else { return Vec3::ZERO };
+    let light = &ctx.world.lights.lights[index];
     // With BSDF sampling alone, only delta lights (which no ray can hit) are sampled here.
     if strategy == LightSampling::Bsdf && !light.is_delta() {
         return Vec3::ZERO;
     }
-    let Some(ls) = light.sample(&scene.geometry, sp.p, sp.time, light_strategy, u_tri, u_pos) else {
+    let Some(ls) = light.sample(&ctx.world.geometry, sp.p, sp.time, light_strategy, u_tri, u_pos) else {
         return Vec3::ZERO;
     };
     let wi = ls.wi;
@@ -85,12 +86,12 @@ pub fn sample_direct<A: Accel + ?Sized>(
     if let Some(object) = ls.first_hit {
         // A direction-only sample: it sees the light where the first surface is the light.
         let probe = Ray::new(origin, wi, sp.time);
-        let Some(hit) = accel.intersect(&probe) else { return Vec3::ZERO };
+        let Some(hit) = ctx.intersect(&probe) else { return Vec3::ZERO };
         if hit.geom_id != object {
             return Vec3::ZERO;
         }
-        let at = scene.geometry.interaction(&probe, &hit);
-        radiance = scene.material(object).emitted(at.ng, -wi);
+        let at = ctx.interaction(&probe, &hit);
+        radiance = ctx.material(object).emitted(at.ng, -wi);
         if radiance == Vec3::ZERO {
             return Vec3::ZERO;
         }
@@ -98,11 +99,17 @@ pub fn sample_direct<A: Accel + ?Sized>(
     let shadow = if ls.first_hit.is_some() {
         None
     } else if ls.dist.is_finite() {
-        Some(Ray { o: origin, d: sp.p + wi * ls.dist - origin, t_min: 0.0, t_max: 1.0 - 1e-4, time: sp.time })
+        Some(Ray {
+            o: origin,
+            d: sp.p + wi * ls.dist - origin,
+            t_min: 0.0,
+            t_max: 1.0 - SHADOW_EPSILON,
+            time: sp.time,
+        })
     } else {
         Some(Ray::new(origin, wi, sp.time))
     };
-    if shadow.is_some_and(|s| accel.occluded(&s)) {
+    if shadow.is_some_and(|s| ctx.occluded(&s)) {
         return Vec3::ZERO;
     }
     let pdf_light = ls.pdf * p_light;
@@ -119,7 +126,7 @@ pub fn sample_direct<A: Accel + ?Sized>(
 /// accounts for lights.
 #[inline]
 pub fn emission_weight(
-    scene: &Scene,
+    ctx: &RenderContext,
     strategy: LightSampling,
     prev: Vec3,
     bsdf_pdf: f32,
@@ -129,10 +136,10 @@ pub fn emission_weight(
         LightSampling::Bsdf => 1.0,
         LightSampling::Area | LightSampling::SolidAngle => 0.0,
         LightSampling::Mis => {
-            let Some(index) = scene.lights.light_of(hit.object) else { return 1.0 };
-            let Light::Area(light) = &scene.lights.lights[index] else { return 1.0 };
-            let pdf_light = scene.lights.probabilities[index]
-                * light.pdf(&scene.geometry, prev, hit.time, MIS_LIGHT_STRATEGY, hit.prim, hit.p);
+            let Some(index) = ctx.world.lights.light_of(hit.object) else { return 1.0 };
+            let Light::Area(light) = &ctx.world.lights.lights[index] else { return 1.0 };
+            let pdf_light = ctx.world.lights.probabilities[index]
+                * light.pdf(&ctx.world.geometry, prev, hit.time, MIS_LIGHT_STRATEGY, hit.prim, hit.p);
             power_heuristic(1, bsdf_pdf, 1, pdf_light)
         }
     }
@@ -142,10 +149,15 @@ pub fn emission_weight(
 /// strategy: in full on camera rays (`bsdf_pdf = None`) and with BSDF sampling alone, by the
 /// power heuristic with MIS, not at all when next-event estimation alone accounts for lights.
 #[inline]
-pub fn escaped_radiance(scene: &Scene, strategy: LightSampling, w: Vec3, bsdf_pdf: Option<f32>) -> Vec3 {
+pub fn escaped_radiance(
+    ctx: &RenderContext,
+    strategy: LightSampling,
+    w: Vec3,
+    bsdf_pdf: Option<f32>,
+) -> Vec3 {
     let mut sum = Vec3::ZERO;
-    for &index in &scene.lights.infinite {
-        let (le, pdf) = scene.lights.lights[index].infinite_emission(w);
+    for &index in &ctx.world.lights.infinite {
+        let (le, pdf) = ctx.world.lights.lights[index].infinite_emission(w);
         if le == Vec3::ZERO {
             continue;
         }
@@ -153,7 +165,7 @@ pub fn escaped_radiance(scene: &Scene, strategy: LightSampling, w: Vec3, bsdf_pd
             (None, _) | (_, LightSampling::Bsdf) => 1.0,
             (Some(_), LightSampling::Area | LightSampling::SolidAngle) => 0.0,
             (Some(b), LightSampling::Mis) => {
-                power_heuristic(1, b, 1, scene.lights.probabilities[index] * pdf)
+                power_heuristic(1, b, 1, ctx.world.lights.probabilities[index] * pdf)
             }
         };
         sum += le * weight;

@@ -20,14 +20,11 @@
 use glam::Vec3;
 
 use super::nee::{emission_weight, escaped_radiance, sample_direct, ShadingPoint};
-use super::PathSample;
-use crate::accel::Accel;
-use crate::geometry::offset_origin;
-use crate::geometry::Frame;
-use crate::geometry::Ray;
+use crate::context::RenderContext;
+use crate::film::PathSample;
+use crate::geometry::{offset_origin, Frame, Ray};
 use crate::light::LightSampling;
 use crate::sampling::{Sampler, SamplerKind};
-use crate::scene::Scene;
 
 /// Path-tracer settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -44,19 +41,8 @@ pub struct PathTracer {
 }
 
 impl PathTracer {
-    /// A path tracer with `max_depth` segments, MIS, and roulette from segment 4.
-    pub fn new(max_depth: u32) -> Self {
-        PathTracer { max_depth, rr_depth: 4, light_sampling: LightSampling::Mis, clamp: None }
-    }
-
     /// Radiance along `ray`, with the first hit's AOVs.
-    pub fn li<A: Accel + ?Sized>(
-        &self,
-        mut ray: Ray,
-        scene: &Scene,
-        accel: &A,
-        sampler: &mut SamplerKind,
-    ) -> PathSample {
+    pub fn li(&self, mut ray: Ray, ctx: &RenderContext, sampler: &mut SamplerKind) -> PathSample {
         let strategy = self.light_sampling;
         let mut out = PathSample::default();
         let mut radiance = Vec3::ZERO;
@@ -66,14 +52,14 @@ impl PathTracer {
         // (for MIS on the emission that the sample finds).
         let mut prev = (ray.o, 0.0f32, false);
         loop {
-            let Some(hit) = accel.intersect(&ray) else {
+            let Some(hit) = ctx.intersect(&ray) else {
                 // Delta bounces count in full, like camera rays.
                 let bsdf_pdf = (segment > 1 && !prev.2).then_some(prev.1);
-                radiance += throughput * escaped_radiance(scene, strategy, ray.d.normalize(), bsdf_pdf);
+                radiance += throughput * escaped_radiance(ctx, strategy, ray.d.normalize(), bsdf_pdf);
                 break;
             };
-            let si = scene.geometry.interaction(&ray, &hit);
-            let material = scene.material(hit.geom_id);
+            let si = ctx.interaction(&ray, &hit);
+            let material = ctx.material(hit.geom_id);
             let bsdf = material.bsdf_at(si.uv);
             let wo = -ray.d.normalize();
 
@@ -84,7 +70,7 @@ impl PathTracer {
                 let w = if segment == 1 || prev.2 {
                     1.0
                 } else {
-                    emission_weight(scene, strategy, prev.0, prev.1, &si)
+                    emission_weight(ctx, strategy, prev.0, prev.1, &si)
                 };
                 radiance += throughput * le * w;
             }
@@ -111,7 +97,7 @@ impl PathTracer {
             let u_light = sampler.next_1d();
             let u_pos = sampler.next_2d();
             if !bsdf.is_specular() {
-                radiance += throughput * sample_direct(scene, accel, &bsdf, &sp, strategy, u_light, u_pos);
+                radiance += throughput * sample_direct(ctx, &bsdf, &sp, strategy, u_light, u_pos);
             }
 
             // Continue the path with a BSDF sample. With light sampling alone, a non-specular

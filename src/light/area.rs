@@ -33,7 +33,7 @@ use crate::sampling::warp::{square_to_uniform_cone, square_to_uniform_cone_pdf};
 pub const MIN_SPHERICAL_SOLID_ANGLE: f32 = 3e-4;
 
 /// How a light sample is drawn.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum LightSampling {
     /// Uniform by area, converted to solid angle.
@@ -48,21 +48,35 @@ pub enum LightSampling {
 }
 
 impl LightSampling {
+    /// Every strategy.
+    pub const ALL: [LightSampling; 4] =
+        [LightSampling::Area, LightSampling::SolidAngle, LightSampling::Bsdf, LightSampling::Mis];
+}
+
+impl std::fmt::Display for LightSampling {
     /// The name used in scene files and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(match self {
             LightSampling::Area => "area",
             LightSampling::SolidAngle => "solid-angle",
             LightSampling::Bsdf => "bsdf",
             LightSampling::Mis => "mis",
-        }
+        })
     }
+}
 
-    /// Parses a scene-file name.
-    pub fn from_name(name: &str) -> Option<LightSampling> {
-        [LightSampling::Area, LightSampling::SolidAngle, LightSampling::Bsdf, LightSampling::Mis]
+/// A strategy name that is not one of [`LightSampling::ALL`].
+#[derive(Debug, thiserror::Error, Clone, PartialEq, Eq)]
+#[error("unknown strategy '{0}' (known: area, solid-angle, bsdf, mis)")]
+pub struct UnknownLightSampling(pub String);
+
+impl std::str::FromStr for LightSampling {
+    type Err = UnknownLightSampling;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        LightSampling::ALL
             .into_iter()
-            .find(|s| s.name() == name)
+            .find(|l| l.to_string() == s)
+            .ok_or_else(|| UnknownLightSampling(s.into()))
     }
 }
 

@@ -32,6 +32,20 @@ struct EnvMap {
     average: Vec3,
 }
 
+/// Why an image cannot be an environment map.
+#[derive(Debug, thiserror::Error)]
+pub enum EnvironmentError {
+    /// The image has no R, G, B channels.
+    #[error(transparent)]
+    Channels(#[from] crate::image_io::ImageIoError),
+    #[error("the image is empty")]
+    Empty,
+    #[error("the image has negative or non-finite pixels")]
+    BadPixels,
+    #[error("cannot build its sampling distribution: {0}")]
+    Distribution(crate::sampling::distribution::DistributionError),
+}
+
 impl EnvironmentLight {
     /// Constant radiance from every direction.
     pub fn constant(radiance: Vec3) -> EnvironmentLight {
@@ -39,15 +53,15 @@ impl EnvironmentLight {
     }
 
     /// Radiance from a lat-long image (its R, G, B channels) times `scale`.
-    pub fn from_image(image: &Image, scale: Vec3) -> Result<EnvironmentLight, String> {
-        let rgb = image.rgb_pixels().map_err(|e| e.to_string())?;
+    pub fn from_image(image: &Image, scale: Vec3) -> Result<EnvironmentLight, EnvironmentError> {
+        let rgb = image.rgb_pixels()?;
         let (width, height) = (image.width as usize, image.height as usize);
         if width == 0 || height == 0 {
-            return Err("the image is empty".into());
+            return Err(EnvironmentError::Empty);
         }
         let texels: Vec<Vec3> = rgb.iter().map(|p| Vec3::from_array(*p)).collect();
         if texels.iter().any(|t| !t.is_finite() || t.min_element() < 0.0) {
-            return Err("the image has negative or non-finite pixels".into());
+            return Err(EnvironmentError::BadPixels);
         }
         // Sampling weight: luminance × sin θ at the texel's centre.
         let weights: Vec<f32> = (0..height)
@@ -58,8 +72,8 @@ impl EnvironmentLight {
                     .map(move |t| super::area::luminance(*t).max(0.0) * sin)
             })
             .collect();
-        let distribution = Distribution2D::new(&weights, width, height)
-            .map_err(|e| format!("cannot build its sampling distribution: {e}"))?;
+        let distribution =
+            Distribution2D::new(&weights, width, height).map_err(EnvironmentError::Distribution)?;
         let mut average = Vec3::ZERO;
         let mut total = 0.0;
         for y in 0..height {

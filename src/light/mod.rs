@@ -15,9 +15,9 @@ pub mod point;
 
 use glam::{Vec2, Vec3};
 
-pub use area::{AreaLight, LightSampling};
+pub use area::{AreaLight, LightSampling, UnknownLightSampling};
 pub use directional::DistantLight;
-pub use environment::EnvironmentLight;
+pub use environment::{EnvironmentError, EnvironmentLight};
 pub use point::{PointLight, SpotCone};
 
 use crate::geometry::Geometry;

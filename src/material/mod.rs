@@ -151,12 +151,16 @@ impl Bsdf {
 }
 
 /// A surface's material: how it scatters and what it emits.
+///
+/// The BSDF is reachable only through [`Material::bsdf_at`]: a textured material's stored BSDF
+/// has no meaningful colour of its own (the texture replaces it at every hit), so nothing can
+/// read it by mistake.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
-    /// The BSDF (with its constant colour when `texture` is `None`).
-    pub bsdf: Bsdf,
+    /// The BSDF (its colour parameter is the texture's, at the hit, when `texture` is set).
+    bsdf: Bsdf,
     /// A texture for the BSDF's colour parameter (see [`Bsdf::with_colour`]).
-    pub texture: Option<Texture>,
+    texture: Option<Texture>,
     /// Emitted radiance (linear RGB); zero for non-emitters.
     pub emission: Vec3,
     /// Whether the surface emits from its back side too (the front is the geometric normal's).
@@ -166,7 +170,23 @@ pub struct Material {
 impl Material {
     /// An untextured, non-emissive material.
     pub fn new(bsdf: Bsdf) -> Self {
-        Material { bsdf, texture: None, emission: Vec3::ZERO, two_sided: false }
+        Material::with_texture(bsdf, None)
+    }
+
+    /// A non-emissive material whose BSDF colour comes from `texture` at each hit (when set;
+    /// `bsdf`'s own colour is then never used).
+    pub fn with_texture(bsdf: Bsdf, texture: Option<Texture>) -> Self {
+        Material { bsdf, texture, emission: Vec3::ZERO, two_sided: false }
+    }
+
+    /// The same material emitting `emission` (from the front, or both sides if `two_sided`).
+    pub fn emitting(self, emission: Vec3, two_sided: bool) -> Self {
+        Material { emission, two_sided, ..self }
+    }
+
+    /// The colour texture, if any.
+    pub fn texture(&self) -> Option<&Texture> {
+        self.texture.as_ref()
     }
 
     /// The concrete BSDF at texture coordinates `uv` (the texture resolved).

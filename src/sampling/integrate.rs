@@ -56,7 +56,8 @@ pub enum Strategy {
 }
 
 impl Strategy {
-    /// The strategies `strata integrate` runs by default (those the issue names).
+    /// The strategies `strata integrate` runs by default: independent, stratified, LHS and
+    /// Sobol points, and importance sampling.
     pub const DEFAULT: [Strategy; 5] = [
         Strategy::Sampler(SamplerType::Independent),
         Strategy::Sampler(SamplerType::Stratified),
@@ -75,20 +76,16 @@ impl Strategy {
         Strategy::Sampler(SamplerType::Halton),
         Strategy::Importance,
     ];
-
-    /// The name used on the command line and in JSON.
-    pub fn name(self) -> &'static str {
-        match self {
-            Strategy::Sampler(SamplerType::Independent) => "uniform",
-            Strategy::Sampler(t) => t.name(),
-            Strategy::Importance => "importance",
-        }
-    }
 }
 
 impl fmt::Display for Strategy {
+    /// The name used on the command line and in JSON.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
+        match self {
+            Strategy::Sampler(SamplerType::Independent) => f.pad("uniform"),
+            Strategy::Sampler(t) => f.pad(&t.to_string()),
+            Strategy::Importance => f.pad("importance"),
+        }
     }
 }
 
@@ -386,7 +383,7 @@ mod tests {
         assert!(Integrand::parse("product-11").is_err());
         assert!(Integrand::parse("banana").is_err());
         for s in Strategy::ALL {
-            assert_eq!(s.name().parse::<Strategy>().unwrap(), s);
+            assert_eq!(s.to_string().parse::<Strategy>().unwrap(), s);
         }
         assert_eq!("cmj".parse::<Strategy>().unwrap(), Strategy::Sampler(SamplerType::Lhs));
     }

@@ -6,7 +6,8 @@
 //! thread count or the order in which tiles or pixels are visited.
 //!
 //! # Dimension order used by the renderer
-//! Consumed in this fixed order for every camera sample (design §5):
+//! Consumed in this fixed order for every camera sample (`Renderer::sample` and the
+//! integrators):
 //!
 //! | dims | use |
 //! | --- | --- |
@@ -167,23 +168,20 @@ impl SamplerType {
         SamplerType::SobolGlobal,
         SamplerType::Halton,
     ];
+}
 
-    /// The canonical name.
-    pub fn name(self) -> &'static str {
-        match self {
+impl fmt::Display for SamplerType {
+    /// The canonical name (the scene-file and command-line name; [`FromStr`] also takes
+    /// aliases).
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.pad(match self {
             SamplerType::Independent => "independent",
             SamplerType::Stratified => "stratified",
             SamplerType::Lhs => "lhs",
             SamplerType::Sobol => "sobol",
             SamplerType::SobolGlobal => "sobol-global",
             SamplerType::Halton => "halton",
-        }
-    }
-}
-
-impl fmt::Display for SamplerType {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
+        })
     }
 }
 
@@ -256,7 +254,7 @@ mod tests {
     #[test]
     fn names_parse_with_aliases() {
         for t in SamplerType::ALL {
-            assert_eq!(t.name().parse::<SamplerType>().unwrap(), t);
+            assert_eq!(t.to_string().parse::<SamplerType>().unwrap(), t);
         }
         assert_eq!("cmj".parse::<SamplerType>().unwrap(), SamplerType::Lhs);
         assert_eq!(" Sobol ".parse::<SamplerType>().unwrap(), SamplerType::Sobol);

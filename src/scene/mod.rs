@@ -4,6 +4,7 @@
 //! line naming the file, the line or key, and what to do — never a panic later.
 
 pub mod format;
+mod loaded;
 pub mod shapes;
 
 use std::path::{Path, PathBuf};
@@ -27,11 +28,14 @@ use crate::material::{
     roughness_to_alpha, Bsdf, Conductor, ConductorFresnel, Dielectric, Diffuse, ImageTexture, Material,
     Plastic, RoughConductor, RoughDielectric, Texture, MIN_ALPHA,
 };
+use crate::render::{FilmSettings, RenderSettings, MAX_DEPTH_LIMIT};
 use crate::sampling::SamplerType;
+use crate::world::World;
 use format::{
     CameraSpec, ColourSpec, FilterSpec, Interpolation, LightKind, LightSpec, MaterialSpec, ScaleSpec,
     SceneFile, ShapeKind, ShapeSpec, TransformSpec, VelocitySpec,
 };
+pub use loaded::LoadedScene;
 
 /// Errors loading a scene, each naming where the problem is.
 #[derive(Debug, Error)]
@@ -46,54 +50,8 @@ pub enum SceneError {
     Mesh { path: PathBuf, key: String, file: PathBuf, message: String },
 }
 
-/// Film settings from the scene file (the CLI may override them).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FilmSettings {
-    pub width: u32,
-    pub height: u32,
-    pub spp: u32,
-    pub seed: u64,
-    pub sampler: SamplerType,
-}
-
-/// A loaded scene: geometry for the backends, and everything shading needs.
-#[derive(Clone, Debug)]
-pub struct Scene {
-    /// The file it came from.
-    pub path: PathBuf,
-    pub geometry: Geometry,
-    pub materials: Vec<Material>,
-    /// Material of each object (index into `materials`).
-    pub object_materials: Vec<u32>,
-    /// Name of each object (the shape's `name`, or `shapes[i]`).
-    pub object_names: Vec<String>,
-    pub lights: LightSet,
-    pub camera: Camera,
-    pub film: FilmSettings,
-    /// The pixel filter (importance-sampled; `docs/camera.md`).
-    pub filter: Filter,
-    /// Maximum path segments, the camera ray being the first.
-    pub max_depth: u32,
-    /// Shutter open and close times.
-    pub shutter: (f32, f32),
-    pub integrator: IntegratorType,
-    pub light_sampling: LightSampling,
-    /// Ambient occlusion's reach.
-    pub ao_distance: f32,
-    /// Per-sample radiance clamp (off: `None`).
-    pub clamp: Option<f32>,
-}
-
-impl Scene {
-    /// The material of `object`.
-    #[inline]
-    pub fn material(&self, object: u32) -> &Material {
-        &self.materials[self.object_materials[object as usize] as usize]
-    }
-}
-
 /// Loads the scene file at `path`; relative mesh paths are relative to its folder.
-pub fn load(path: &Path) -> Result<Scene, SceneError> {
+pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
     let text =
         std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -101,7 +59,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 }
 
 /// Parses scene `text`; `path` is used in messages, `base` to resolve mesh files.
-pub fn parse(text: &str, path: &Path, base: &Path) -> Result<Scene, SceneError> {
+pub fn parse(text: &str, path: &Path, base: &Path) -> Result<LoadedScene, SceneError> {
     let file: SceneFile = toml::from_str(text).map_err(|e| {
         let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
         SceneError::Syntax { path: path.into(), line, column, message: e.message().trim().replace('\n', " ") }
@@ -142,7 +100,7 @@ impl Builder<'_> {
         SceneError::Invalid { path: self.path.into(), key: key.into(), message: message.into() }
     }
 
-    fn build(&self, file: SceneFile) -> Result<Scene, SceneError> {
+    fn build(&self, file: SceneFile) -> Result<LoadedScene, SceneError> {
         // Film and render settings.
         let [width, height] = file.film.resolution;
         if width == 0 || height == 0 || width > 1 << 15 || height > 1 << 15 {
@@ -162,21 +120,14 @@ impl Builder<'_> {
             .parse()
             .map_err(|e: crate::sampling::UnknownSampler| self.invalid("film.sampler", e.to_string()))?;
         let shutter = (file.render.shutter[0].0, file.render.shutter[1].0);
-        let integrator = IntegratorType::from_name(&file.render.integrator).ok_or_else(|| {
-            self.invalid(
-                "render.integrator",
-                format!("unknown integrator '{}' (known: path, direct, ao)", file.render.integrator),
-            )
-        })?;
-        let light_sampling = LightSampling::from_name(&file.render.light_sampling).ok_or_else(|| {
-            self.invalid(
-                "render.light_sampling",
-                format!(
-                    "unknown strategy '{}' (known: area, solid-angle, bsdf, mis)",
-                    file.render.light_sampling
-                ),
-            )
-        })?;
+        let integrator: IntegratorType =
+            file.render.integrator.parse().map_err(|e: crate::integrator::UnknownIntegrator| {
+                self.invalid("render.integrator", e.to_string())
+            })?;
+        let light_sampling: LightSampling =
+            file.render.light_sampling.parse().map_err(|e: crate::light::UnknownLightSampling| {
+                self.invalid("render.light_sampling", e.to_string())
+            })?;
         let clamp = match file.render.clamp {
             None => None,
             Some(c) if c.0 > 0.0 => Some(c.0),
@@ -252,7 +203,10 @@ impl Builder<'_> {
         }
 
         let radius = scene_radius(&geometry);
-        Ok(Scene {
+        if file.render.max_depth > MAX_DEPTH_LIMIT {
+            return Err(self.invalid("render.max_depth", format!("must be at most {MAX_DEPTH_LIMIT}")));
+        }
+        let world = World {
             path: self.path.into(),
             geometry,
             materials,
@@ -260,15 +214,18 @@ impl Builder<'_> {
             object_names,
             lights: LightSet::with_selection(lights, object_count, radius, by_power),
             camera,
+            shutter,
+        };
+        let settings = RenderSettings {
             film: FilmSettings { width, height, spp: file.film.spp, seed: file.film.seed, sampler },
             filter,
-            max_depth: file.render.max_depth,
-            shutter,
             integrator,
+            max_depth: file.render.max_depth,
             light_sampling,
             ao_distance,
             clamp,
-        })
+        };
+        Ok(LoadedScene { world, settings })
     }
 
     /// One material, with its type's keys checked and validated.
@@ -391,7 +348,7 @@ impl Builder<'_> {
         if emission.min_element() < 0.0 {
             return Err(self.invalid(format!("{key}.emission"), "must not be negative"));
         }
-        Ok(Material { bsdf, texture, emission, two_sided: m.two_sided })
+        Ok(Material::with_texture(bsdf, texture).emitting(emission, m.two_sided))
     }
 
     /// A colour key: its constant value, or a placeholder and the texture that replaces it at
@@ -732,7 +689,7 @@ impl Builder<'_> {
                 return Err(self.invalid(format!("{key}.transform.time"), "only motion keys have times"));
             }
             let x = self.transform(t, &format!("{key}.transform"))?;
-            if x.matrix3.determinant().abs() < 1e-12 {
+            if x.matrix3.determinant().abs() < crate::geometry::MIN_INVERTIBLE_DETERMINANT {
                 return Err(
                     self.invalid(format!("{key}.transform"), "the transform is singular (a zero scale?)")
                 );
@@ -928,7 +885,7 @@ impl Builder<'_> {
                             message: e.to_string(),
                         })?;
                         let env = EnvironmentLight::from_image(&image, scale)
-                            .map_err(|m| self.invalid(format!("{key}.file"), m))?;
+                            .map_err(|m| self.invalid(format!("{key}.file"), m.to_string()))?;
                         Light::Environment(env)
                     }
                 }

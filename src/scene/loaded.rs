@@ -1,0 +1,21 @@
+//! What the loader returns: the [`World`] a scene file describes and the
+//! [`RenderSettings`] it asks for, kept apart so either can change without the other.
+
+use crate::render::RenderSettings;
+use crate::world::World;
+
+/// A loaded scene file: the world and the render settings.
+#[derive(Clone, Debug)]
+pub struct LoadedScene {
+    pub world: World,
+    pub settings: RenderSettings,
+}
+
+impl LoadedScene {
+    /// Changes the film size, resizing the camera with it.
+    pub fn set_resolution(&mut self, width: u32, height: u32) {
+        self.settings.film.width = width;
+        self.settings.film.height = height;
+        self.world.camera = self.world.camera.resized(width, height);
+    }
+}

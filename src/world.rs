@@ -1,0 +1,36 @@
+//! The world: what a scene file describes — geometry, materials, lights, camera and shutter —
+//! and nothing about how it is rendered (pbrt-v4 §1.3.3 splits `BasicScene` from the
+//! integrator the same way). [`crate::render::RenderSettings`] holds the rest; the loader
+//! ([`crate::scene`]) produces both.
+
+use std::path::PathBuf;
+
+use crate::camera::Camera;
+use crate::geometry::Geometry;
+use crate::light::LightSet;
+use crate::material::Material;
+
+/// A loaded world: geometry for the backends, and everything shading needs.
+#[derive(Clone, Debug)]
+pub struct World {
+    /// The file it came from.
+    pub path: PathBuf,
+    pub geometry: Geometry,
+    pub materials: Vec<Material>,
+    /// Material of each object (index into `materials`).
+    pub object_materials: Vec<u32>,
+    /// Name of each object (the shape's `name`, or `shapes[i]`).
+    pub object_names: Vec<String>,
+    pub lights: LightSet,
+    pub camera: Camera,
+    /// Shutter open and close times.
+    pub shutter: (f32, f32),
+}
+
+impl World {
+    /// The material of `object`.
+    #[inline]
+    pub fn material(&self, object: u32) -> &Material {
+        &self.materials[self.object_materials[object as usize] as usize]
+    }
+}
