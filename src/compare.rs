@@ -27,13 +27,14 @@ pub fn compare(a: &Film, b: &Film) -> Comparison {
     let mut differing = 0usize;
     for (pa, pb) in a.pixels.iter().zip(&b.pixels) {
         let (va, vb) = (pa.mean_variance(), pb.mean_variance());
+        let (ma, mb) = (pa.mean(), pb.mean());
         let mut beyond = false;
         for c in 0..3 {
-            let d = (pa.mean[c] - pb.mean[c]).abs();
+            let d = (ma[c] - mb[c]).abs();
             sq += d * d;
             max = max.max(d);
             let sigma = (va[c] + vb[c]).sqrt();
-            if d > 4.0 * sigma + 1e-4 * (1.0 + pa.mean[c].abs()) {
+            if d > 4.0 * sigma + 1e-4 * (1.0 + ma[c].abs()) {
                 beyond = true;
             }
         }

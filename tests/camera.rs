@@ -32,7 +32,7 @@ fn parse(text: &str) -> LoadedScene {
 /// Mean of channel 0 and its standard error at pixel `(x, y)`.
 fn px(film: &Film, x: u32, y: u32) -> (f64, f64) {
     let p = film.pixel(x, y);
-    (p.mean[0], p.mean_variance()[0].sqrt())
+    (p.mean()[0], p.mean_variance()[0].sqrt())
 }
 
 /// Asserts `value` is within 4 standard errors of `truth` (exactly equal when the error is 0).
@@ -277,7 +277,7 @@ fn measured_blur_diameter(film: &Film, plateau_radius: f64, unit_area: f64) -> f
     let (mut total, mut plateau, mut count) = (0.0, 0.0, 0);
     for y in 0..film.height {
         for x in 0..film.width {
-            let v = film.pixel(x, y).mean[0];
+            let v = film.pixel(x, y).mean()[0];
             total += v;
             let d = DVec2::new(x as f64 + 0.5 - 48.0, y as f64 + 0.5 - 48.0).length();
             if d < plateau_radius {
@@ -319,7 +319,7 @@ fn dof_in_focus_geometry_stays_sharp() {
     for y in 0..96 {
         for x in 0..96 {
             let cover = overlap(x as f64, x as f64 + 1.0, lo, hi) * overlap(y as f64, y as f64 + 1.0, lo, hi);
-            let v = film.pixel(x, y).mean[0];
+            let v = film.pixel(x, y).mean()[0];
             if cover >= 1.0 - 1e-3 {
                 assert!((v - 1.0).abs() < 1e-6, "inside pixel ({x}, {y}) = {v}");
             } else if cover <= 1e-3 {
@@ -396,7 +396,7 @@ fn bar_at_half_time(backend: Backend, interpolation: &str) -> (f64, f64) {
     let (mut m0, mut m1, mut m2) = (0.0, 0.0, 0.0);
     for y in 0..h {
         for x in 0..w {
-            let v = film.pixel(x, y).mean[0];
+            let v = film.pixel(x, y).mean()[0];
             let s = DVec2::new(x as f64 + 0.5 - 16.0, y as f64 + 0.5 - 16.0).dot(axis);
             m0 += v;
             m1 += v * s;
@@ -427,7 +427,7 @@ fn rel_mse(film: &Film, reference: &Film) -> f64 {
     let mut sum = 0.0;
     for (a, b) in film.pixels.iter().zip(&reference.pixels) {
         for c in 0..3 {
-            sum += (a.mean[c] - b.mean[c]).powi(2) / (b.mean[c].powi(2) + 0.01);
+            sum += (a.mean()[c] - b.mean()[c]).powi(2) / (b.mean()[c].powi(2) + 0.01);
         }
     }
     sum / (3 * film.pixels.len()) as f64
@@ -438,7 +438,7 @@ fn rmse(film: &Film, reference: &Film) -> f64 {
     let mut sq = 0.0;
     for (a, b) in film.pixels.iter().zip(&reference.pixels) {
         for c in 0..3 {
-            sq += (a.mean[c] - b.mean[c]).powi(2);
+            sq += (a.mean()[c] - b.mean()[c]).powi(2);
         }
     }
     (sq / (3 * film.pixels.len()) as f64).sqrt()

@@ -236,7 +236,7 @@ fn blocks(film: &Film, k: u32) -> Vec<(f64, f64)> {
         for x in 0..bw * k {
             let p = film.pixel(x, y);
             let b = &mut out[((y / k) * bw + x / k) as usize];
-            b.0 += p.mean.iter().sum::<f64>() / n;
+            b.0 += p.mean().iter().sum::<f64>() / n;
             b.1 += p.mean_variance().iter().sum::<f64>() / (n * n);
         }
     }
@@ -543,7 +543,7 @@ fn clamping_bounds_every_sample_and_is_off_by_default() {
     let free = render_with(&scene, LightSampling::Mis, 16);
     scene.settings.clamp = Some(0.5);
     let clamped = render_with(&scene, LightSampling::Mis, 16);
-    let max = clamped.pixels.iter().flat_map(|p| p.mean).fold(0.0f64, f64::max);
+    let max = clamped.pixels.iter().flat_map(|p| p.mean()).fold(0.0f64, f64::max);
     assert!(max <= 0.5 + 1e-6, "a pixel mean exceeds the clamp: {max}");
     assert!(clamped.mean().0 < free.mean().0, "clamping should remove energy here");
 }

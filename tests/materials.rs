@@ -415,6 +415,43 @@ fn textured_material_resolves_at_uv() {
     }
 }
 
+/// Ambient occlusion's albedo AOV is the textured BSDF's colour at each hit, exactly what the
+/// path tracer reports (the same camera rays, so the same first hits), never a placeholder: a
+/// 2 × 2 checker (0.8 and 0.1) fills the view, and the corner pixels lie inside one square each.
+#[test]
+fn ao_albedo_aov_follows_the_texture() {
+    use strata::accel::Backend;
+    use strata::integrator::IntegratorType;
+    let text = r#"
+        [film]
+        resolution = [16, 16]
+        spp = 4
+        [camera]
+        from = [0, 0, 1]
+        to = [0, 0, 0]
+        fov = 40
+        [materials.checker]
+        albedo = { checker = { a = 0.8, b = 0.1, scale = 2 } }
+        [[shapes]]
+        type = "quad"
+        material = "checker"
+        vertices = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
+    "#;
+    let mut scene = crate::util::parse(text);
+    let path = crate::util::render(&scene, Backend::Embree);
+    scene.settings.integrator = IntegratorType::Ao;
+    let ao = crate::util::render(&scene, Backend::Embree);
+    let albedo = |f: &strata::film::Film| f.aovs.iter().map(|a| a.albedo).collect::<Vec<_>>();
+    assert_eq!(albedo(&ao), albedo(&path), "AO and the path tracer disagree on the albedo");
+    let corner = |x: usize, y: usize| ao.aovs[y * 16 + x].albedo;
+    let (a, b) = (0.8f32 as f64, 0.1f32 as f64);
+    let diagonal = corner(0, 0);
+    assert!(diagonal == [a; 3] || diagonal == [b; 3], "corner albedo {diagonal:?}");
+    assert_eq!(corner(15, 15), diagonal, "opposite corners share a square colour");
+    let other = if diagonal == [a; 3] { [b; 3] } else { [a; 3] };
+    assert_eq!((corner(15, 0), corner(0, 15)), (other, other), "adjacent squares alternate");
+}
+
 // -------------------------------------------------------------------------------------------
 // Scene keys
 
@@ -534,7 +571,7 @@ fn furnace_render(material: &str, max_depth: u32) -> (f64, f64) {
     let n = film.pixels.len() as f64;
     let (mut mean, mut var) = (0.0, 0.0);
     for p in &film.pixels {
-        mean += p.mean[1] / n;
+        mean += p.mean()[1] / n;
         var += p.mean_variance()[1] / (n * n);
     }
     (mean, var.sqrt())

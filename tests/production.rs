@@ -75,10 +75,11 @@ fn progressive_passes_equal_one_pass_and_sample_ranges_merge_exactly() {
     }
     for (a, b) in full.pixels.iter().zip(&merged.pixels) {
         // The estimate is an exact sum over the count: bit-identical, in f64 already.
-        assert_eq!((a.count, a.sum, a.estimate()), (b.count, b.sum, b.estimate()));
+        assert_eq!((a.count(), a.sum, a.estimate()), (b.count(), b.sum, b.estimate()));
         for c in 0..3 {
             // Welford's variance merges within f64 rounding.
-            assert!((a.m2[c] - b.m2[c]).abs() <= 1e-9 * a.m2[c].abs().max(1e-6), "{a:?} vs {b:?}");
+            let (ma, mb) = (a.moments.m2(), b.moments.m2());
+            assert!((ma[c] - mb[c]).abs() <= 1e-9 * ma[c].abs().max(1e-6), "{a:?} vs {b:?}");
         }
     }
     assert_eq!(full.to_image().pixels, merged.to_image().pixels);
@@ -214,7 +215,7 @@ fn adaptive_sampling_reaches_the_target_or_max_spp_and_saves_samples() {
     let mut reached = 0;
     let mut capped = 0;
     for p in &film.pixels {
-        if p.count >= max_spp {
+        if p.count() >= max_spp {
             capped += 1;
         } else if film::relative_error(p, a.floor) <= 1.25 * a.target {
             reached += 1;
@@ -224,7 +225,7 @@ fn adaptive_sampling_reaches_the_target_or_max_spp_and_saves_samples() {
     let mut ratios: Vec<f64> = film
         .pixels
         .iter()
-        .filter(|p| p.count < max_spp)
+        .filter(|p| p.count() < max_spp)
         .map(|p| film::relative_error(p, a.floor) / a.target)
         .collect();
     ratios.sort_by(f64::total_cmp);
@@ -243,7 +244,7 @@ fn adaptive_sampling_reaches_the_target_or_max_spp_and_saves_samples() {
     assert!(reached + capped >= n * 8 / 10, "{reached} + {capped} of {n}");
     let spent = mean_spp + stats.pilot_samples as f64 / n as f64;
     assert!(spent < 0.5 * max_spp as f64, "no savings: {spent} spp with the pilot");
-    let counts: Vec<u32> = film.pixels.iter().map(|p| p.count).collect();
+    let counts: Vec<u32> = film.pixels.iter().map(|p| p.count()).collect();
     assert!(counts.iter().max() > counts.iter().min(), "every pixel got the same count");
     // Unbiased: the image mean agrees with a uniform render within its noise.
     let (uniform, _) = run(&with(&scene, 256, 2), &RenderJob::default());
@@ -262,7 +263,7 @@ fn adaptive_sample_ranges_merge_like_uniform_ones() {
             .merge(&run(&scene, &RenderJob { adaptive: a, sample_range: Some(r), ..RenderJob::default() }).0);
     }
     for (x, y) in full.pixels.iter().zip(&merged.pixels) {
-        assert_eq!((x.count, x.estimate()), (y.count, y.estimate()));
+        assert_eq!((x.count(), x.estimate()), (y.count(), y.estimate()));
     }
 }
 

@@ -24,7 +24,7 @@ fn mean_and_error(film: &Film) -> ([f64; 3], [f64; 3]) {
     for p in &film.pixels {
         let v = p.mean_variance();
         for c in 0..3 {
-            mean[c] += p.mean[c] / n;
+            mean[c] += p.mean()[c] / n;
             var[c] += v[c] / (n * n);
         }
     }

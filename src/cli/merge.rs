@@ -122,7 +122,7 @@ pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
         }
     }
     let image = film.to_image_with(&aovs);
-    let counts = film.pixels.iter().map(|p| p.count);
+    let counts = film.pixels.iter().map(|p| p.count());
     let (lo, hi) = counts.fold((u32::MAX, 0), |(lo, hi), c| (lo.min(c), hi.max(c)));
     let mut attrs = vec![
         ("strata:merged_parts".to_string(), parts.len().to_string()),

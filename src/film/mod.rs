@@ -1,5 +1,5 @@
-//! The film: per-pixel running mean and variance of the radiance samples (Welford's algorithm
-//! in f64, as pbrt-v4's `VarianceEstimator`), so every render also knows its own standard error.
+//! The film: per-pixel running mean and variance of the radiance samples (the library's one
+//! Welford estimator, [`Estimator`], in f64), so every render also knows its own standard error.
 //!
 //! Each pixel is the plain mean of its own samples, each already weighted by the pixel filter's
 //! importance-sampling weight ([`filter`]: `sign(f)·∫|f|/∫f`, exactly 1 for positive filters):
@@ -13,6 +13,7 @@ use glam::Vec3;
 pub use filter::{Filter, FilterKind, FilterSample};
 
 use crate::image_io::Image;
+use crate::sampling::Estimator;
 
 /// What one camera sample measured: the radiance, and the first hit's albedo, shading normal
 /// (world space, facing the camera) and distance, for AOVs (all zero when the ray escapes).
@@ -39,15 +40,14 @@ pub fn to_fixed(x: f32) -> i128 {
 ///
 /// `sum` adds the samples exactly, as fixed-point integers, so the pixel estimate
 /// [`PixelStats::estimate`] depends only on the set of samples, never on the order they were
-/// added or merged in: partial renders merge into exactly the single render. `mean` and `m2`
-/// are Welford's running mean and sum of squared deviations, for the variance (which is
-/// therefore order-independent only up to f64 rounding).
+/// added or merged in: partial renders merge into exactly the single render. `moments` is the
+/// library's one Welford estimator ([`Estimator`]: running mean and sum of squared
+/// deviations, Chan's merge) for the variance, which is therefore order-independent only up
+/// to f64 rounding.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PixelStats {
-    pub count: u32,
-    pub mean: [f64; 3],
-    /// Sum of squared deviations from the mean (Welford's M2).
-    pub m2: [f64; 3],
+    /// Welford's mean and M2 of the samples, per channel; its count is the pixel's.
+    pub moments: Estimator<[f64; 3]>,
     /// Exact sum of the samples in units of 2^-[`FIXED_BITS`] (see [`to_fixed`]).
     pub sum: [i128; 3],
 }
@@ -56,55 +56,58 @@ impl PixelStats {
     /// Adds one sample.
     #[inline]
     pub fn add(&mut self, v: Vec3) {
-        self.count += 1;
-        let n = self.count as f64;
-        for (c, x) in v.to_array().into_iter().enumerate() {
-            self.sum[c] = self.sum[c].saturating_add(to_fixed(x));
-            let x = x as f64;
-            let delta = x - self.mean[c];
-            self.mean[c] += delta / n;
-            self.m2[c] += delta * (x - self.mean[c]);
+        for (s, x) in self.sum.iter_mut().zip(v.to_array()) {
+            *s = s.saturating_add(to_fixed(x));
         }
+        self.moments.add(v.as_dvec3().to_array());
     }
 
     /// Combines two sets of samples (Chan et al. 1979 parallel update).
     pub fn merge(&mut self, other: &PixelStats) {
-        if other.count == 0 {
-            return;
+        for (s, o) in self.sum.iter_mut().zip(other.sum) {
+            *s = s.saturating_add(o);
         }
-        let (na, nb) = (self.count as f64, other.count as f64);
-        let n = na + nb;
-        for c in 0..3 {
-            let delta = other.mean[c] - self.mean[c];
-            self.mean[c] += delta * nb / n;
-            self.m2[c] += other.m2[c] + delta * delta * na * nb / n;
-            self.sum[c] = self.sum[c].saturating_add(other.sum[c]);
-        }
-        self.count += other.count;
+        self.moments.merge(&other.moments);
+    }
+
+    /// The number of samples.
+    #[inline]
+    pub fn count(&self) -> u32 {
+        self.moments.count() as u32
+    }
+
+    /// Welford's running mean, per channel (equal to [`PixelStats::estimate`] up to f64
+    /// rounding).
+    #[inline]
+    pub fn mean(&self) -> [f64; 3] {
+        self.moments.mean()
     }
 
     /// The pixel estimate: the exact sum over the count, per channel (0 without samples).
     pub fn estimate(&self) -> [f64; 3] {
-        if self.count == 0 {
+        let n = self.count();
+        if n == 0 {
             return [0.0; 3];
         }
-        self.sum.map(|s| s as f64 * (-FIXED_BITS as f64).exp2() / self.count as f64)
+        self.sum.map(|s| s as f64 * (-FIXED_BITS as f64).exp2() / n as f64)
     }
 
     /// The unbiased sample variance of one sample, per channel.
     pub fn variance(&self) -> [f64; 3] {
-        if self.count < 2 {
+        let n = self.count();
+        if n < 2 {
             return [0.0; 3];
         }
-        self.m2.map(|m| m / (self.count - 1) as f64)
+        self.moments.m2().map(|m| m / (n - 1) as f64)
     }
 
     /// The variance of the pixel's mean (variance / count), per channel.
     pub fn mean_variance(&self) -> [f64; 3] {
-        if self.count == 0 {
+        let n = self.count();
+        if n == 0 {
             return [0.0; 3];
         }
-        self.variance().map(|v| v / self.count as f64)
+        self.variance().map(|v| v / n as f64)
     }
 }
 
@@ -262,7 +265,7 @@ impl Film {
     pub fn merge(&mut self, other: &Film) {
         assert_eq!((self.width, self.height), (other.width, other.height), "films of different sizes");
         for i in 0..self.pixels.len() {
-            let (na, nb) = (self.pixels[i].count, other.pixels[i].count);
+            let (na, nb) = (self.pixels[i].count(), other.pixels[i].count());
             self.aovs[i].merge(&other.aovs[i], na, nb);
             self.pixels[i].merge(&other.pixels[i]);
         }
@@ -300,7 +303,7 @@ impl Film {
                     Aov::Albedo => pixels.extend(a.albedo.map(|v| v as f32)),
                     Aov::Normal => pixels.extend(a.normal.map(|v| v as f32)),
                     Aov::Depth => pixels.push(a.depth as f32),
-                    Aov::Samples => pixels.push(p.count as f32),
+                    Aov::Samples => pixels.push(p.count() as f32),
                     Aov::Variance => pixels.extend(p.variance().map(|v| v as f32)),
                     Aov::Stderr => pixels.extend(p.mean_variance().map(|v| v.sqrt() as f32)),
                     Aov::Merge => {
@@ -341,12 +344,14 @@ impl Film {
             }
             let n = n as u32;
             let p = &mut film.pixels[i];
-            p.count = n;
+            let mut m2 = [0.0; 3];
             for c in 0..3 {
                 p.sum[c] = join_sum(pieces[c].map(|k| px[k])).ok_or(FilmError::MergeValues { pixel: i })?;
-                p.m2[c] = if n >= 2 { px[var[c]] as f64 * (n - 1) as f64 } else { 0.0 };
+                m2[c] = if n >= 2 { px[var[c]] as f64 * (n - 1) as f64 } else { 0.0 };
             }
-            p.mean = p.estimate();
+            // Images hold no running mean: the exact estimate (count first) stands in for it.
+            p.moments = Estimator::from_parts(n as u64, [0.0; 3], m2);
+            p.moments = Estimator::from_parts(n as u64, p.estimate(), m2);
             let a = &mut film.aovs[i];
             for c in 0..3 {
                 a.albedo[c] = albedo[c].map_or(0.0, |k| px[k] as f64);
@@ -361,7 +366,7 @@ impl Film {
     pub fn mean(&self) -> (f64, [f64; 3]) {
         let mut sum = [0.0f64; 3];
         for p in &self.pixels {
-            for (s, m) in sum.iter_mut().zip(p.mean) {
+            for (s, m) in sum.iter_mut().zip(p.mean()) {
                 *s += m;
             }
         }
@@ -394,7 +399,7 @@ pub fn add_sample(stats: &mut PixelStats, aov: &mut AovStats, sample: &PathSampl
         return false;
     }
     stats.add(sample.radiance);
-    aov.add(sample, stats.count);
+    aov.add(sample, stats.count());
     true
 }
 
@@ -402,12 +407,13 @@ pub fn add_sample(stats: &mut PixelStats, aov: &mut AovStats, sample: &PathSampl
 /// the mean's standard error, over the channel-mean brightness or `floor`, whichever is larger
 /// (docs/production.md, "Adaptive sampling").
 pub fn relative_error(p: &PixelStats, floor: f64) -> f64 {
-    if p.count < 2 {
+    if p.count() < 2 {
         return f64::INFINITY;
     }
     let v = p.mean_variance();
     let rms = ((v[0] + v[1] + v[2]) / 3.0).sqrt();
-    rms / ((p.mean[0] + p.mean[1] + p.mean[2]) / 3.0).max(floor)
+    let m = p.mean();
+    rms / ((m[0] + m[1] + m[2]) / 3.0).max(floor)
 }
 
 #[cfg(test)]
@@ -430,10 +436,10 @@ mod tests {
         a.merge(&b);
         let mean = xs.iter().map(|&x| x as f64).sum::<f64>() / 100.0;
         let var = xs.iter().map(|&x| (x as f64 - mean).powi(2)).sum::<f64>() / 99.0;
-        assert!((all.mean[0] - mean).abs() < 1e-9);
+        assert!((all.mean()[0] - mean).abs() < 1e-9);
         assert!((all.variance()[0] - var).abs() < 1e-9);
-        assert!((a.mean[0] - mean).abs() < 1e-9 && (a.variance()[0] - var).abs() < 1e-9);
-        assert_eq!(a.count, 100);
+        assert!((a.mean()[0] - mean).abs() < 1e-9 && (a.variance()[0] - var).abs() < 1e-9);
+        assert_eq!(a.count(), 100);
     }
 
     #[test]

@@ -335,7 +335,7 @@ impl Renderer {
             stats.spp_done = next - range.start;
             pass_len = (pass_len * 2).min(64);
         }
-        stats.samples = film.pixels.iter().map(|p| p.count as u64).sum::<u64>() + stats.invalid_samples;
+        stats.samples = film.pixels.iter().map(|p| p.count() as u64).sum::<u64>() + stats.invalid_samples;
         (film, stats)
     }
 
@@ -362,7 +362,7 @@ impl Renderer {
             self.pass(&p, tiles, &mut film, progress, stop)?;
             let mut grow = false;
             for (w, p) in want.iter_mut().zip(&film.pixels) {
-                if *w == to && p.count > 0 && 2 * to <= max / 4 && adaptive_count(p, a, max) > 4 * to {
+                if *w == to && p.count() > 0 && 2 * to <= max / 4 && adaptive_count(p, a, max) > 4 * to {
                     *w = 2 * to;
                     grow = true;
                 }
@@ -372,7 +372,7 @@ impl Renderer {
             }
             (from, to) = (to, 2 * to);
         }
-        let spent = film.pixels.iter().map(|p| p.count as u64).sum();
+        let spent = film.pixels.iter().map(|p| p.count() as u64).sum();
         Some((film.pixels.iter().map(|p| adaptive_count(p, a, max)).collect(), spent))
     }
 
@@ -445,9 +445,10 @@ impl Renderer {
 /// between `min_spp` and `max_spp`.
 pub fn adaptive_count(pilot: &PixelStats, a: &Adaptive, max_spp: u32) -> u32 {
     let v = pilot.variance();
-    let k = pilot.count.max(2) as f64;
+    let k = pilot.count().max(2) as f64;
     let var = (v[0] + v[1] + v[2]) / 3.0 * (1.0 + 2.0 * (2.0 / (k - 1.0)).sqrt());
-    let level = ((pilot.mean[0] + pilot.mean[1] + pilot.mean[2]) / 3.0).max(a.floor);
+    let m = pilot.mean();
+    let level = ((m[0] + m[1] + m[2]) / 3.0).max(a.floor);
     let need = (var / (a.target * a.target * level * level)).ceil();
     let need = if need.is_finite() { need.min(u32::MAX as f64) as u32 } else { max_spp };
     need.clamp(a.min_spp.min(max_spp), max_spp)

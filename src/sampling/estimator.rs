@@ -24,6 +24,8 @@ pub trait EstimatorValue: Copy {
     fn mul(self, other: Self) -> Self;
     /// `self · s`.
     fn scale(self, s: f64) -> Self;
+    /// `self / s`.
+    fn div(self, s: f64) -> Self;
     /// Component-wise square root (of non-negative components).
     fn sqrt(self) -> Self;
 }
@@ -43,6 +45,9 @@ impl EstimatorValue for f64 {
     }
     fn scale(self, s: f64) -> Self {
         self * s
+    }
+    fn div(self, s: f64) -> Self {
+        self / s
     }
     fn sqrt(self) -> Self {
         self.max(0.0).sqrt()
@@ -65,6 +70,9 @@ impl EstimatorValue for [f64; 3] {
     fn scale(self, s: f64) -> Self {
         [self[0] * s, self[1] * s, self[2] * s]
     }
+    fn div(self, s: f64) -> Self {
+        [self[0] / s, self[1] / s, self[2] / s]
+    }
     fn sqrt(self) -> Self {
         self.map(|x| x.max(0.0).sqrt())
     }
@@ -85,6 +93,9 @@ impl EstimatorValue for DVec3 {
     }
     fn scale(self, s: f64) -> Self {
         self * s
+    }
+    fn div(self, s: f64) -> Self {
+        self / s
     }
     fn sqrt(self) -> Self {
         self.max(DVec3::ZERO).to_array().map(f64::sqrt).into()
@@ -111,12 +122,18 @@ impl<T: EstimatorValue> Estimator<T> {
         Estimator { n: 0, mean: T::zero(), m2: T::zero() }
     }
 
+    /// An estimator of `n` samples with this mean and sum of squared deviations (e.g. read
+    /// back from an image's variance channels).
+    pub fn from_parts(n: u64, mean: T, m2: T) -> Self {
+        Estimator { n, mean, m2 }
+    }
+
     /// Add one sample.
     #[inline]
     pub fn add(&mut self, x: T) {
         self.n += 1;
         let delta = x.sub(self.mean);
-        self.mean = self.mean.add(delta.scale(1.0 / self.n as f64));
+        self.mean = self.mean.add(delta.div(self.n as f64));
         let delta2 = x.sub(self.mean);
         self.m2 = self.m2.add(delta.mul(delta2));
     }
@@ -130,18 +147,22 @@ impl<T: EstimatorValue> Estimator<T> {
             *self = *other;
             return;
         }
-        let n = self.n + other.n;
+        let (na, nb) = (self.n as f64, other.n as f64);
+        let n = na + nb;
         let delta = other.mean.sub(self.mean);
-        let wa = self.n as f64 / n as f64;
-        let wb = other.n as f64 / n as f64;
-        self.mean = self.mean.scale(wa).add(other.mean.scale(wb));
-        self.m2 = self.m2.add(other.m2).add(delta.mul(delta).scale(self.n as f64 * wb));
-        self.n = n;
+        self.mean = self.mean.add(delta.scale(nb).div(n));
+        self.m2 = self.m2.add(other.m2.add(delta.mul(delta).scale(na).scale(nb).div(n)));
+        self.n += other.n;
     }
 
     /// Number of samples.
     pub fn count(&self) -> u64 {
         self.n
+    }
+
+    /// The sum of squared deviations from the mean (Welford's M2).
+    pub fn m2(&self) -> T {
+        self.m2
     }
 
     /// The sample mean (zero when empty).
