@@ -61,20 +61,9 @@ use super::{Accel, AccelError, Backend, Hit, Ray};
 use crate::geometry::{Geometry, InstanceMotion, Object, Placement, TriangleMesh};
 
 /// The obvhs build preset for both levels: `very_fast_build` (PLOC search radius 1, 1 %
-/// reinsertion, up to 3 triangles per leaf).
-///
-/// Measured with `tests::bench_1m_triangles` (release, one thread, best of 4 in CPU time on a
-/// shared 2-core Xeon VM; single runs vary by ±20 %), whole `BvhAccel::build_with` / Mrays/s:
-///
-/// | preset            | bumpy sphere, 1.05M tris: build, primary, random | sphere soup, 1.05M tris |
-/// |-------------------|--------------------------------------------------|-------------------------|
-/// | `very_fast_build` | 0.54 s, 1.85, 0.95                               | 0.54 s, 1.48, 0.49      |
-/// | `fast_build`      | 0.64 s, 1.57, 0.90                               | 0.65 s, 1.29, 0.51      |
-/// | `medium_build`    | 0.75 s, 1.65, 1.04                               | 0.80 s, 1.29, 0.46      |
-///
-/// The higher-quality presets bought nothing measurable on these meshes, so the cheapest
-/// build wins; revisit with real scenes (`medium_build` is the next candidate). Debug builds
-/// also run obvhs's validation: about 4 s for 1.3M triangles.
+/// reinsertion, up to 3 triangles per leaf). The higher-quality presets built slower and traced
+/// no faster on million-triangle meshes (ARCHITECTURE.md, "Benchmarks"; `strata bench` measures
+/// the backends). Debug builds also run obvhs's validation: about 4 s for 1.3M triangles.
 pub const BUILD_PARAMS: BvhBuildParams = BvhBuildParams::very_fast_build();
 
 /// Largest magnitude used for a reciprocal direction component (for components that are zero or
@@ -1028,114 +1017,5 @@ mod tests {
         }
         assert!(hits > 2_000, "too few hits ({hits}) to mean anything");
         assert!(edge_cases < 20, "{edge_cases} edge cases");
-    }
-
-    /// Build time and single-thread ray throughput on two ~1M-triangle meshes. Run in release:
-    /// `cargo test --release --lib accel::bvh::tests::bench_1m_triangles -- --ignored --nocapture`
-    #[test]
-    #[ignore = "benchmark; run in release"]
-    fn bench_1m_triangles() {
-        use std::time::Instant;
-        // A bumpy sphere: 512 × 1024 quads, 1,048,576 triangles.
-        let (rings, segs) = (512u32, 1024u32);
-        let mut positions = Vec::new();
-        for i in 0..=rings {
-            let theta = std::f32::consts::PI * i as f32 / rings as f32;
-            for j in 0..segs {
-                let phi = std::f32::consts::TAU * j as f32 / segs as f32;
-                let r = 1.0
-                    + 0.05 * (13.0 * theta).sin() * (17.0 * phi).cos()
-                    + 0.01 * (97.0 * theta + 89.0 * phi).sin();
-                positions.push(Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin()) * r);
-            }
-        }
-        let mut indices = Vec::new();
-        for i in 0..rings {
-            for j in 0..segs {
-                let (a, b) = (i * segs + j, i * segs + (j + 1) % segs);
-                let (c, d) = (a + segs, b + segs);
-                indices.push([a, b, d]);
-                indices.push([a, d, c]);
-            }
-        }
-        let bumpy = TriangleMesh::new(positions, indices);
-        // A soup: 3,277 overlapping icospheres of 320 triangles, radii 0.02–0.15, in [-1, 1]³.
-        let mut rng = Pcg64Mcg::seed_from_u64(11);
-        let ico = icosphere(2);
-        let (mut positions, mut indices) = (Vec::new(), Vec::new());
-        for _ in 0..3277 {
-            let c = Vec3::new(
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-            );
-            let r = rng.random_range(0.02..0.15);
-            let base = positions.len() as u32;
-            positions.extend(ico.positions[0].iter().map(|&p| c + p * r));
-            indices.extend(ico.indices.iter().map(|t| t.map(|i| i + base)));
-        }
-        let soup = TriangleMesh::new(positions, indices);
-
-        // The machine is shared, so wall time is noisy: rays/s are per second of this thread's CPU
-        // time (/proc/thread-self/schedstat, ns), build times in process CPU time (/proc/self/stat
-        // utime + stime, 10 ms ticks; the BLAS build runs on a rayon thread).
-        let read = |path: &str| std::fs::read_to_string(path).unwrap();
-        let thread_cpu = || {
-            read("/proc/thread-self/schedstat").split_whitespace().next().unwrap().parse::<f64>().unwrap()
-                * 1e-9
-        };
-        let process_cpu = || {
-            let stat = read("/proc/self/stat");
-            let fields: Vec<&str> = stat.rsplit(')').next().unwrap().split_whitespace().collect();
-            (fields[11].parse::<f64>().unwrap() + fields[12].parse::<f64>().unwrap()) / 100.0
-        };
-        let mrays = |rays: &[Ray], f: &dyn Fn(&Ray) -> bool| {
-            let start = thread_cpu();
-            let hits = rays.iter().filter(|r| f(r)).count();
-            (rays.len() as f64 / (thread_cpu() - start) / 1e6, hits as f64 / rays.len() as f64 * 100.0)
-        };
-
-        // Primary-like: a 1024² pinhole camera at z = 3, scanline order.
-        let n = 1024;
-        let primary: Vec<Ray> = (0..n * n)
-            .map(|k| {
-                let (x, y) = ((k % n) as f32 / n as f32 - 0.5, (k / n) as f32 / n as f32 - 0.5);
-                ray(Vec3::new(0.0, 0.0, 3.0), Vec3::new(x * 0.8, y * 0.8, -1.0).normalize(), 0.5)
-            })
-            .collect();
-        // Incoherent: random origins in [-1.2, 1.2]³, random directions.
-        let random: Vec<Ray> = (0..n * n)
-            .map(|_| {
-                let o = Vec3::new(
-                    rng.random_range(-1.2..1.2),
-                    rng.random_range(-1.2..1.2),
-                    rng.random_range(-1.2..1.2),
-                );
-                ray(o, unit_vector(&mut rng), 0.5)
-            })
-            .collect();
-
-        let presets = [
-            ("very_fast_build", BvhBuildParams::very_fast_build()),
-            ("fast_build", BvhBuildParams::fast_build()),
-            ("medium_build", BvhBuildParams::medium_build()),
-        ];
-        for (mesh_name, mesh) in [("bumpy sphere", bumpy), ("sphere soup", soup)] {
-            let g = world(mesh);
-            eprintln!("{mesh_name}: {} triangles", g.triangle_count());
-            // Two rounds, the second in reverse order, to see the noise.
-            for (name, params) in presets.iter().chain(presets.iter().rev()).copied() {
-                let (start, wall) = (process_cpu(), Instant::now());
-                let a = BvhAccel::build_with(&g, params).unwrap();
-                let (build, build_wall) = (process_cpu() - start, wall.elapsed().as_secs_f64());
-                let (p, ph) = mrays(&primary, &|r| a.intersect(r).is_some());
-                let (i, ih) = mrays(&random, &|r| a.intersect(r).is_some());
-                let (o, _) = mrays(&random, &|r| a.occluded(r));
-                eprintln!(
-                    "  {name:>15}: build {build:.2} s CPU ({build_wall:.2} s wall); Mrays/s: primary {p:.2} \
-                     ({ph:.0}% hit), random {i:.2} ({ih:.0}% hit), random occluded {o:.2}"
-                );
-            }
-        }
     }
 }
