@@ -1,6 +1,6 @@
 //! Scene loading never panics: a deterministic mutation fuzzer (the stable-toolchain stand-in
 //! for `fuzz/`'s cargo-fuzz targets) feeds mutated scene files and OBJ meshes to
-//! `scene::parse` and `shapes::load_obj`, and every input kept in `tests/fuzz-regressions/`
+//! `scene::parse` and `obj::load_obj`, and every input kept in `tests/fuzz-regressions/`
 //! (crashes found before, by either fuzzer) is replayed.
 //!
 //! `STRATA_FUZZ_SECONDS` runs it for longer than the test suite's default budget (scripts/fuzz).
@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
-use strata::scene::{self, shapes};
+use strata::scene::{self, obj};
 
 use crate::util;
 
@@ -105,7 +105,7 @@ fn try_input(dir: &Path, scene_text: &str, mesh: Option<&str>) -> Result<(), Str
     let r = catch_unwind(AssertUnwindSafe(|| {
         let _ = scene::parse(scene_text, &dir.join("scene.toml"), dir);
         if mesh.is_some() {
-            let _ = shapes::load_obj(&dir.join("mesh.obj"));
+            let _ = obj::load_obj(&dir.join("mesh.obj"));
         }
     }));
     r.map_err(|e| {

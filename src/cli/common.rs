@@ -45,7 +45,7 @@ pub struct SceneArgs {
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
     /// Maximum path segments, camera ray = 1 (overrides render.max_depth).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=crate::integrator::MAX_DEPTH_LIMIT as i64))]
     pub max_depth: Option<u32>,
     /// Image size as WIDTHxHEIGHT (overrides film.resolution).
     #[arg(long, value_parser = parse_resolution)]

@@ -15,6 +15,11 @@ use crate::accel::{Accel, Ray};
 use crate::sampling::SamplerKind;
 use crate::scene::Scene;
 
+/// The most path segments a render may ask for (scene `render.max_depth` and `--max-depth`):
+/// far beyond what converged images need (Russian roulette ends paths long before), and a
+/// bound on the work one sample can take.
+pub const MAX_DEPTH_LIMIT: u32 = 1024;
+
 /// What one camera sample measured: the radiance, and the first hit's albedo, shading normal
 /// (world space, facing the camera) and distance, for AOVs (all zero when the ray escapes).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

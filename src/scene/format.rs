@@ -1,22 +1,80 @@
-//! The TOML scene file as serde types (documented in `docs/scene-format.md`). Unknown keys
-//! are rejected, and non-finite numbers are rejected where they are read, so every error
-//! carries the file's line and column.
+//! The TOML scene file as serde types (documented in `docs/scene-format.md`).
+//!
+//! Every table that has a `type` (camera, filter, material, shape, light) is an internally
+//! tagged enum in the file: the table's own keys are the struct's fields, and the keys of its
+//! `type` are the fields of one variant's struct. serde's `#[serde(tag = "type")]` would buffer
+//! such a table and lose every error's position (toml-rs/toml#535, serde-rs/serde#1183), so
+//! `tagged` moves the variant's keys under `type = { variant = { ... } }` in toml's spanned
+//! document tree first, and these types read that externally tagged form without buffering.
+//! Unknown keys are rejected, fixed-length arrays must have their length, and non-finite
+//! numbers are rejected where they are read, so every error carries the file's line and column.
 
 use std::collections::BTreeMap;
+use std::fmt;
+use std::marker::PhantomData;
 
-use serde::{Deserialize, Deserializer};
+use serde::de::{self, Deserializer, IgnoredAny, MapAccess, SeqAccess, Visitor};
+use serde::Deserialize;
 
-/// A finite float.
+/// A finite float that fits an `f32`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Finite(pub f32);
 
-impl<'de> Deserialize<'de> for Finite {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let v = f64::deserialize(d)?;
-        if !v.is_finite() || v.abs() > f32::MAX as f64 {
-            return Err(serde::de::Error::custom(format!("{v} is not a finite number")));
+impl Finite {
+    fn new<E: de::Error>(v: f64) -> Result<Self, E> {
+        if v.is_nan() {
+            return Err(E::custom("NaN is not a number"));
+        }
+        if v.is_infinite() {
+            return Err(E::custom(format!("{v} is not finite")));
+        }
+        if v.abs() > f32::MAX as f64 {
+            return Err(E::custom(format!(
+                "{v:e} is out of range for a 32-bit float (|x| ≤ {:e})",
+                f32::MAX
+            )));
         }
         Ok(Finite(v as f32))
+    }
+}
+
+impl<'de> Deserialize<'de> for Finite {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        Finite::new(f64::deserialize(d)?)
+    }
+}
+
+/// An array of exactly `N` elements (serde's `[T; N]` ignores extra elements).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Array<T, const N: usize>(pub [T; N]);
+
+impl<'de, T: Deserialize<'de>, const N: usize> Deserialize<'de> for Array<T, N> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Exact<T, const N: usize>(PhantomData<T>);
+        impl<'de, T: Deserialize<'de>, const N: usize> Visitor<'de> for Exact<T, N> {
+            type Value = [T; N];
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                write!(f, "an array of exactly {N} elements")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<[T; N], A::Error> {
+                let mut items = Vec::with_capacity(N);
+                while items.len() < N {
+                    match seq.next_element()? {
+                        Some(x) => items.push(x),
+                        None => return Err(de::Error::invalid_length(items.len(), &self)),
+                    }
+                }
+                let mut len = N;
+                while seq.next_element::<IgnoredAny>()?.is_some() {
+                    len += 1;
+                }
+                if len != N {
+                    return Err(de::Error::invalid_length(len, &self));
+                }
+                Ok(items.try_into().unwrap_or_else(|_| unreachable!("exactly N items")))
+            }
+        }
+        d.deserialize_seq(Exact::<T, N>(PhantomData)).map(Array)
     }
 }
 
@@ -26,17 +84,50 @@ pub struct V3(pub glam::Vec3);
 
 impl<'de> Deserialize<'de> for V3 {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let [x, y, z] = <[Finite; 3]>::deserialize(d)?;
+        let Array([x, y, z]) = Array::<Finite, 3>::deserialize(d)?;
         Ok(V3(glam::Vec3::new(x.0, y.0, z.0)))
     }
 }
 
-/// A scale: one number (uniform) or three.
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
-#[serde(untagged)]
-pub enum ScaleSpec {
-    Uniform(Finite),
-    Axes(V3),
+/// A number (all three components) or an `[x, y, z]` triple: an RGB value, or a scale.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ScalarOrV3 {
+    Scalar(Finite),
+    Rgb(V3),
+}
+
+impl ScalarOrV3 {
+    pub fn rgb(self) -> glam::Vec3 {
+        match self {
+            ScalarOrV3::Scalar(x) => glam::Vec3::splat(x.0),
+            ScalarOrV3::Rgb(v) => v.0,
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for ScalarOrV3 {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = ScalarOrV3;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number or an [x, y, z] array")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<ScalarOrV3, E> {
+                Finite::new(v).map(ScalarOrV3::Scalar)
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<ScalarOrV3, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<ScalarOrV3, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<ScalarOrV3, A::Error> {
+                V3::deserialize(de::value::SeqAccessDeserializer::new(seq)).map(ScalarOrV3::Rgb)
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// A rotation: `{ axis = [x, y, z], degrees = a }`.
@@ -55,7 +146,8 @@ pub struct TransformSpec {
     pub time: Option<Finite>,
     pub translate: Option<V3>,
     pub rotate: Option<RotateSpec>,
-    pub scale: Option<ScaleSpec>,
+    /// One number (uniform) or three.
+    pub scale: Option<ScalarOrV3>,
 }
 
 /// The whole file.
@@ -76,71 +168,124 @@ pub struct SceneFile {
     pub lights: Vec<LightSpec>,
 }
 
-/// One non-shape light; `type` selects the kind and its keys.
+/// One non-shape light (a tagged table: every key belongs to its `type`).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LightSpec {
     #[serde(rename = "type")]
     pub kind: LightKind,
-    /// point, spot: where the light is.
-    pub position: Option<V3>,
-    /// point, spot: radiant intensity (W/sr per channel).
-    pub intensity: Option<V3>,
-    /// spot: the point it aims at.
-    pub to: Option<V3>,
-    /// spot: the full-intensity half-angle and the half-angle where it reaches zero, degrees.
-    pub inner_angle: Option<Finite>,
-    pub outer_angle: Option<Finite>,
-    /// directional, sun: the direction the light travels in.
-    pub direction: Option<V3>,
-    /// directional, sun: irradiance at normal incidence.
-    pub irradiance: Option<V3>,
-    /// sun: apparent diameter, degrees (the Sun's is about 0.53).
-    pub angle: Option<Finite>,
-    /// environment: constant radiance, or the scale of `file`'s radiance.
-    pub radiance: Option<V3>,
-    /// environment: a lat-long HDR image (EXR, HDR, ...), relative to the scene file.
-    pub file: Option<String>,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum LightKind {
-    Point,
-    Spot,
-    Directional,
-    Sun,
-    Environment,
+    Point(PointSpec),
+    Spot(SpotSpec),
+    Directional(DistantSpec),
+    Sun(SunSpec),
+    Environment(EnvironmentSpec),
 }
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
+pub struct PointSpec {
+    pub position: V3,
+    /// Radiant intensity (W/sr per channel).
+    pub intensity: V3,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpotSpec {
+    pub position: V3,
+    pub intensity: V3,
+    /// The point it aims at.
+    pub to: V3,
+    /// The full-intensity half-angle and the half-angle where it reaches zero, degrees.
+    pub inner_angle: Option<Finite>,
+    pub outer_angle: Option<Finite>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DistantSpec {
+    /// The direction the light travels in.
+    pub direction: V3,
+    /// Irradiance at normal incidence.
+    pub irradiance: V3,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SunSpec {
+    pub direction: V3,
+    pub irradiance: V3,
+    /// Apparent diameter, degrees (the Sun's is about 0.53).
+    pub angle: Option<Finite>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentSpec {
+    /// Constant radiance, or the scale of `file`'s radiance.
+    pub radiance: Option<V3>,
+    /// A lat-long HDR image (EXR, HDR, ...), relative to the scene file.
+    pub file: Option<String>,
+}
+
+/// The `[camera]` table: the frame here, the projection's keys under its `type`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CameraSpec {
-    /// "pinhole" (default), "thin_lens" or "orthographic".
-    #[serde(rename = "type", default = "pinhole")]
-    pub kind: String,
+    /// pinhole (the default when `type` is absent), thin_lens or orthographic.
+    #[serde(rename = "type")]
+    pub projection: Projection,
     /// The eye and the point looked at (required unless `keys` is given).
     pub from: Option<V3>,
     pub to: Option<V3>,
     #[serde(default = "y_up")]
     pub up: V3,
-    /// Vertical field of view, degrees (pinhole and thin lens).
-    pub fov: Option<Finite>,
-    /// orthographic: the view height in scene units.
-    pub height: Option<Finite>,
-    /// thin lens: the aperture radius (scene units), or `f_number` with `focal_length`.
+    /// Camera motion: keys `{ time, from, to, up }` at increasing times (instead of from/to).
+    pub keys: Option<Vec<CameraKeySpec>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Projection {
+    Pinhole(PinholeSpec),
+    ThinLens(ThinLensSpec),
+    Orthographic(OrthographicSpec),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PinholeSpec {
+    /// Vertical field of view, degrees.
+    pub fov: Finite,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThinLensSpec {
+    pub fov: Finite,
+    /// The aperture radius (scene units), or `f_number` with `focal_length`.
     pub aperture_radius: Option<Finite>,
     pub f_number: Option<Finite>,
     pub focal_length: Option<Finite>,
-    /// thin lens: the distance in focus along the view direction, or a point in focus;
-    /// default `|to − from|`.
+    /// The distance in focus along the view direction, or a point in focus; default
+    /// `|to − from|`.
     pub focus_distance: Option<Finite>,
     pub focus_point: Option<V3>,
-    /// thin lens: aperture blades (0 = a circle, else ≥ 3) and their rotation in degrees.
+    /// Aperture blades (0 = a circle, else ≥ 3) and their rotation in degrees.
     pub blades: Option<u32>,
     pub blade_rotation: Option<Finite>,
-    /// Camera motion: keys `{ time, from, to, up }` at increasing times (instead of from/to).
-    pub keys: Option<Vec<CameraKeySpec>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrthographicSpec {
+    /// The view height in scene units.
+    pub height: Finite,
 }
 
 /// One camera keyframe.
@@ -158,28 +303,101 @@ pub struct CameraKeySpec {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FilterSpec {
-    /// box, tent, gaussian, mitchell, blackman-harris.
     #[serde(rename = "type")]
-    pub kind: String,
+    pub kind: FilterType,
     /// Radius in pixels (default: box 0.5, tent 1, gaussian 1.5, mitchell 2, blackman-harris 2).
     pub radius: Option<Finite>,
-    /// gaussian: standard deviation in pixels (default 0.5).
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FilterType {
+    Box(NoKeys),
+    Tent(NoKeys),
+    Gaussian(GaussianSpec),
+    Mitchell(MitchellSpec),
+    BlackmanHarris(NoKeys),
+}
+
+/// A variant without keys of its own.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoKeys {}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaussianSpec {
+    /// Standard deviation in pixels (default 0.5).
     pub sigma: Option<Finite>,
-    /// mitchell: B and C (default 1/3 each).
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MitchellSpec {
+    /// B and C (default 1/3 each).
     pub b: Option<Finite>,
     pub c: Option<Finite>,
 }
 
 /// Vertex velocities: one vector for every vertex, or one per vertex.
-#[derive(Clone, Debug, PartialEq, Deserialize)]
-#[serde(untagged)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum VelocitySpec {
     One(V3),
     PerVertex(Vec<V3>),
 }
 
-fn pinhole() -> String {
-    "pinhole".into()
+impl<'de> Deserialize<'de> for VelocitySpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        // `[x, y, z]` or `[[x, y, z], ...]`: told apart by the first element, unbuffered.
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = VelocitySpec;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a vector [x, y, z] or one vector per vertex")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<VelocitySpec, A::Error> {
+                let Some(first) = seq.next_element::<NumberOrV3>()? else {
+                    return Err(de::Error::invalid_length(0, &self));
+                };
+                match first {
+                    NumberOrV3::Number(x) => {
+                        let mut v = [x.0, 0.0, 0.0];
+                        let mut len = 1;
+                        while let Some(c) = seq.next_element::<Finite>()? {
+                            if len < 3 {
+                                v[len] = c.0;
+                            }
+                            len += 1;
+                        }
+                        if len != 3 {
+                            return Err(de::Error::invalid_length(len, &"an array of exactly 3 numbers"));
+                        }
+                        Ok(VelocitySpec::One(V3(glam::Vec3::from_array(v))))
+                    }
+                    NumberOrV3::V3(v) => {
+                        let mut all = vec![v];
+                        while let Some(v) = seq.next_element::<V3>()? {
+                            all.push(v);
+                        }
+                        Ok(VelocitySpec::PerVertex(all))
+                    }
+                }
+            }
+        }
+        enum NumberOrV3 {
+            Number(Finite),
+            V3(V3),
+        }
+        impl<'de> Deserialize<'de> for NumberOrV3 {
+            fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                match ScalarOrV3::deserialize(d)? {
+                    ScalarOrV3::Scalar(x) => Ok(NumberOrV3::Number(x)),
+                    ScalarOrV3::Rgb(v) => Ok(NumberOrV3::V3(v)),
+                }
+            }
+        }
+        d.deserialize_seq(V)
+    }
 }
 
 fn y_up() -> V3 {
@@ -190,7 +408,7 @@ fn y_up() -> V3 {
 #[serde(deny_unknown_fields)]
 pub struct FilmSpec {
     #[serde(default = "default_resolution")]
-    pub resolution: [u32; 2],
+    pub resolution: Array<u32, 2>,
     #[serde(default = "default_spp")]
     pub spp: u32,
     #[serde(default)]
@@ -218,8 +436,8 @@ fn default_sampler() -> String {
     "sobol".into()
 }
 
-fn default_resolution() -> [u32; 2] {
-    [512, 512]
+fn default_resolution() -> Array<u32, 2> {
+    Array([512, 512])
 }
 
 fn default_spp() -> u32 {
@@ -234,7 +452,7 @@ pub struct RenderSpec {
     pub max_depth: u32,
     /// Shutter open and close times.
     #[serde(default = "default_shutter")]
-    pub shutter: [Finite; 2],
+    pub shutter: Array<Finite, 2>,
     /// "path" (default), "direct" or "ao".
     #[serde(default = "default_integrator")]
     pub integrator: String,
@@ -280,71 +498,122 @@ fn default_depth() -> u32 {
     8
 }
 
-fn default_shutter() -> [Finite; 2] {
-    [Finite(0.0), Finite(1.0)]
+fn default_shutter() -> Array<Finite, 2> {
+    Array([Finite(0.0), Finite(1.0)])
 }
 
-/// One material. Which keys apply depends on `type` (checked when the scene is built, so the
-/// message can name the key and the type); every key is optional here.
+/// One material: the keys every material takes here, the BSDF's keys under its `type`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialSpec {
-    /// "diffuse" (default), "conductor", "dielectric" or "plastic".
-    #[serde(rename = "type", default = "diffuse")]
-    pub kind: String,
-    /// diffuse, plastic: the (base) albedo.
-    pub albedo: Option<ColourSpec>,
-    /// conductor: an artist's normal-incidence colour (Schlick's Fresnel).
-    pub reflectance: Option<ColourSpec>,
-    /// conductor: a named metal preset.
-    pub metal: Option<String>,
-    /// conductor: the complex index of refraction `eta + i k` per RGB channel.
-    pub eta: Option<ScalarOrV3>,
-    pub k: Option<ScalarOrV3>,
-    /// dielectric, plastic: index of refraction (inside / outside).
-    pub ior: Option<Finite>,
-    /// conductor, dielectric: perceptual roughness in [0, 1] (alpha = roughness²).
-    pub roughness: Option<Finite>,
+    /// diffuse (the default when `type` is absent), conductor, dielectric or plastic.
+    #[serde(rename = "type")]
+    pub bsdf: BsdfSpec,
     /// Emitted radiance; absent or zero for non-emitters.
     pub emission: Option<V3>,
     #[serde(default)]
     pub two_sided: bool,
 }
 
-fn diffuse() -> String {
-    "diffuse".into()
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BsdfSpec {
+    Diffuse(DiffuseSpec),
+    Conductor(ConductorSpec),
+    Dielectric(DielectricSpec),
+    Plastic(PlasticSpec),
 }
 
-/// A number (all channels) or an RGB triple.
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
-#[serde(untagged, expecting = "a number or an [r, g, b] array")]
-pub enum ScalarOrV3 {
-    Scalar(Finite),
-    Rgb(V3),
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiffuseSpec {
+    pub albedo: Option<ColourSpec>,
 }
 
-impl ScalarOrV3 {
-    pub fn rgb(self) -> glam::Vec3 {
-        match self {
-            ScalarOrV3::Scalar(x) => glam::Vec3::splat(x.0),
-            ScalarOrV3::Rgb(v) => v.0,
-        }
-    }
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConductorSpec {
+    /// An artist's normal-incidence colour (Schlick's Fresnel) ...
+    pub reflectance: Option<ColourSpec>,
+    /// ... or a named metal preset ...
+    pub metal: Option<String>,
+    /// ... or the complex index of refraction `eta + i k` per RGB channel.
+    pub eta: Option<ScalarOrV3>,
+    pub k: Option<ScalarOrV3>,
+    /// Perceptual roughness in [0, 1] (alpha = roughness²).
+    pub roughness: Option<Finite>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DielectricSpec {
+    /// Index of refraction (inside / outside).
+    pub ior: Option<Finite>,
+    pub roughness: Option<Finite>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlasticSpec {
+    pub albedo: Option<ColourSpec>,
+    pub ior: Option<Finite>,
 }
 
 /// A colour: `[r, g, b]`, a grey number, `{ checker = { a, b, scale } }` or
 /// `{ texture = "file.png" }`.
-#[derive(Clone, Debug, PartialEq, Deserialize)]
-#[serde(
-    untagged,
-    expecting = "a colour: [r, g, b], a number, { checker = { a = .., b = .., scale = .. } } or { texture = \"file\" }",
-    deny_unknown_fields
-)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum ColourSpec {
-    Rgb(V3),
-    Grey(Finite),
-    Checker { checker: CheckerSpec },
-    Texture { texture: String },
+    Constant(ScalarOrV3),
+    Checker(CheckerSpec),
+    Texture(String),
+}
+
+impl<'de> Deserialize<'de> for ColourSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        // Told apart by the value's TOML type, so that an error inside (a NaN, a wrong
+        // length) is reported as itself, where it is.
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = ColourSpec;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str(
+                    "a colour: [r, g, b], a number, { checker = { a = .., b = .., scale = .. } } \
+                     or { texture = \"file\" }",
+                )
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<ColourSpec, E> {
+                Finite::new(v).map(|x| ColourSpec::Constant(ScalarOrV3::Scalar(x)))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<ColourSpec, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<ColourSpec, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<ColourSpec, A::Error> {
+                let v = V3::deserialize(de::value::SeqAccessDeserializer::new(seq))?;
+                Ok(ColourSpec::Constant(ScalarOrV3::Rgb(v)))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<ColourSpec, A::Error> {
+                const KINDS: &[&str] = &["checker", "texture"];
+                let Some(kind) = map.next_key::<String>()? else {
+                    return Err(de::Error::invalid_length(0, &"one key: checker or texture"));
+                };
+                let colour = match kind.as_str() {
+                    "checker" => ColourSpec::Checker(map.next_value()?),
+                    "texture" => ColourSpec::Texture(map.next_value()?),
+                    other => return Err(de::Error::unknown_field(other, KINDS)),
+                };
+                if let Some(extra) = map.next_key::<String>()? {
+                    return Err(de::Error::custom(format!(
+                        "a colour table has one key, `checker` or `texture`, not also `{extra}`"
+                    )));
+                }
+                Ok(colour)
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// A checkerboard of colours `a` and `b`, `scale` squares per unit of `u` and `v`.
@@ -361,33 +630,14 @@ fn default_checks() -> Finite {
     Finite(8.0)
 }
 
-/// One shape; `type` selects the kind and the kind-specific keys.
+/// One shape: the keys every shape takes here, the geometry's keys under its `type`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShapeSpec {
     #[serde(rename = "type")]
-    pub kind: ShapeKind,
+    pub geometry: GeometrySpec,
     pub name: Option<String>,
     pub material: String,
-    /// quad: the four corners `v0 v1 v2 v3` (triangles (v0,v1,v2), (v0,v2,v3)).
-    pub vertices: Option<Vec<V3>>,
-    /// quad: corners per time step (deformation), instead of `vertices`.
-    pub vertex_steps: Option<Vec<Vec<V3>>>,
-    /// sphere: centre and radius (before `transform`).
-    pub center: Option<V3>,
-    pub radius: Option<Finite>,
-    /// sphere: tessellation level (icosphere subdivisions; 5 by default); disk: fan
-    /// segments (256 by default).
-    pub subdivisions: Option<u32>,
-    /// disk: the side it faces (its front).
-    pub normal: Option<V3>,
-    /// tube: the segment's ends.
-    pub from: Option<V3>,
-    pub to: Option<V3>,
-    /// obj: the mesh file (relative to the scene file).
-    pub file: Option<String>,
-    /// obj: one file per time step (deformation), instead of `file`.
-    pub files: Option<Vec<String>>,
     /// Static placement, baked into the vertices.
     pub transform: Option<TransformSpec>,
     /// Rigid motion: keys spread uniformly over `time_range`.
@@ -395,18 +645,68 @@ pub struct ShapeSpec {
     /// Deformation by constant vertex velocities (instead of steps): vertices `p + v·t`.
     pub velocity: Option<VelocitySpec>,
     /// When the shape exists, within the shutter; `[0, 1]` by default.
-    pub time_range: Option<[Finite; 2]>,
+    pub time_range: Option<Array<Finite, 2>>,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum ShapeKind {
-    Quad,
-    Box,
-    Sphere,
-    Disk,
-    Tube,
-    Obj,
+pub enum GeometrySpec {
+    Quad(QuadSpec),
+    Box(NoKeys),
+    Sphere(SphereSpec),
+    Disk(DiskSpec),
+    Tube(TubeSpec),
+    Obj(ObjSpec),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuadSpec {
+    /// The four corners `v0 v1 v2 v3` (triangles (v0,v1,v2), (v0,v2,v3)) ...
+    pub vertices: Option<Vec<V3>>,
+    /// ... or corners per time step (deformation).
+    pub vertex_steps: Option<Vec<Vec<V3>>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereSpec {
+    /// Centre and radius (before `transform`).
+    pub center: Option<V3>,
+    pub radius: Option<Finite>,
+    /// Icosphere subdivisions (5 by default).
+    pub subdivisions: Option<u32>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiskSpec {
+    pub center: Option<V3>,
+    pub radius: Option<Finite>,
+    /// The side it faces (its front).
+    pub normal: Option<V3>,
+    /// Fan segments (256 by default).
+    pub subdivisions: Option<u32>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TubeSpec {
+    /// The segment's ends.
+    pub from: V3,
+    pub to: V3,
+    pub radius: Option<Finite>,
+    /// Facets around (64 by default).
+    pub subdivisions: Option<u32>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjSpec {
+    /// The mesh file (relative to the scene file) ...
+    pub file: Option<String>,
+    /// ... or one file per time step (deformation).
+    pub files: Option<Vec<String>>,
 }
 
 #[derive(Debug, Deserialize)]

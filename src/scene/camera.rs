@@ -1,0 +1,107 @@
+//! `[camera]` → [`Camera`]: the frame (fixed, or keyed over time) and the projection its
+//! `type` selects (pinhole, thin lens, orthographic; `docs/camera.md`).
+
+use glam::Vec3;
+
+use super::format::{CameraSpec, Finite, Projection};
+use super::{Builder, SceneError};
+use crate::camera::{
+    Aperture, ApertureShape, Camera, CameraKey, CameraMotion, Orthographic, Pinhole, ThinLens,
+};
+
+impl Builder<'_> {
+    /// The `[camera]` section.
+    pub(super) fn camera(&self, c: &CameraSpec, width: u32, height: u32) -> Result<Camera, SceneError> {
+        // The frame: fixed (from/to/up) or keyed.
+        let motion = match (&c.keys, c.from, c.to) {
+            (None, Some(from), Some(to)) => {
+                CameraKey::look_at(0.0, from.0, to.0, c.up.0).map(CameraMotion::fixed).ok_or_else(|| {
+                    self.invalid("camera", "degenerate camera: from = to, or up parallel to the view")
+                })?
+            }
+            (Some(keys), None, None) => {
+                let mut ks = Vec::new();
+                for (i, k) in keys.iter().enumerate() {
+                    ks.push(CameraKey::look_at(k.time.0, k.from.0, k.to.0, k.up.0).ok_or_else(|| {
+                        self.invalid(
+                            format!("camera.keys[{i}]"),
+                            "degenerate key: from = to, or up parallel to the view",
+                        )
+                    })?);
+                }
+                CameraMotion::keyed(ks).ok_or_else(|| {
+                    self.invalid("camera.keys", "needs at least one key, at strictly increasing times")
+                })?
+            }
+            _ => return Err(self.invalid("camera", "give either `from` and `to`, or `keys` (not both)")),
+        };
+        let focus_target = c.to.map(|t| t.0).or_else(|| c.keys.as_ref().map(|k| k[0].to.0));
+        let eye = motion.keys()[0].position;
+        let forward = motion.keys()[0].rotation * Vec3::NEG_Z;
+        let pinhole = |fov: Finite| {
+            Pinhole::new(motion.clone(), fov.0, width, height).ok_or_else(|| {
+                // 179.9999999 is inside (0, 180) but rounds to 180 as the renderer's f32.
+                let largest = f32::from_bits(180f32.to_bits() - 1);
+                self.invalid(
+                    "camera.fov",
+                    format!(
+                        "{} is not in (0, 180) degrees as a 32-bit float (the largest is {largest})",
+                        fov.0
+                    ),
+                )
+            })
+        };
+        match &c.projection {
+            Projection::Pinhole(p) => Ok(Camera::Pinhole(pinhole(p.fov)?)),
+            Projection::Orthographic(o) => Orthographic::new(motion, o.height.0, width, height)
+                .map(Camera::Orthographic)
+                .ok_or_else(|| self.invalid("camera.height", "must be positive")),
+            Projection::ThinLens(t) => {
+                let radius = match (t.aperture_radius, t.f_number, t.focal_length) {
+                    (Some(r), None, None) => r.0,
+                    (None, Some(n), Some(f)) => {
+                        if !(n.0 > 0.0 && f.0 > 0.0) {
+                            return Err(
+                                self.invalid("camera.f_number", "f_number and focal_length must be positive")
+                            );
+                        }
+                        f.0 / (2.0 * n.0)
+                    }
+                    _ => {
+                        return Err(self.invalid(
+                            "camera",
+                            "a thin lens needs `aperture_radius`, or `f_number` with `focal_length`",
+                        ))
+                    }
+                };
+                if radius < 0.0 {
+                    return Err(self.invalid("camera.aperture_radius", "must not be negative"));
+                }
+                let focus_distance = match (t.focus_distance, t.focus_point) {
+                    (Some(d), None) => d.0,
+                    (None, Some(p)) => (p.0 - eye).dot(forward),
+                    (None, None) => focus_target.map(|t| (t - eye).dot(forward)).unwrap_or(1.0),
+                    _ => {
+                        return Err(self.invalid("camera", "give `focus_distance` or `focus_point`, not both"))
+                    }
+                };
+                if focus_distance.is_nan() || focus_distance <= 0.0 {
+                    return Err(
+                        self.invalid("camera.focus_distance", "the focus must be in front of the camera")
+                    );
+                }
+                let shape = match t.blades.unwrap_or(0) {
+                    0 => ApertureShape::Circle,
+                    n if n >= 3 => ApertureShape::Polygon {
+                        blades: n,
+                        rotation: t.blade_rotation.map(|r| r.0).unwrap_or(0.0).to_radians(),
+                    },
+                    _ => return Err(self.invalid("camera.blades", "0 (a circle) or at least 3")),
+                };
+                ThinLens::new(pinhole(t.fov)?, Aperture { radius, shape }, focus_distance)
+                    .map(Camera::ThinLens)
+                    .ok_or_else(|| self.invalid("camera", "invalid thin lens"))
+            }
+        }
+    }
+}

@@ -1,0 +1,125 @@
+//! `[[shapes]]` → objects: each shape's mesh from the kind its `type` selects (tessellated by
+//! [`super::shapes`], or read by [`super::obj`]), then its placement and time range
+//! ([`super::motion`]).
+
+use glam::Vec3;
+
+use super::format::{GeometrySpec, ShapeSpec};
+use super::{shapes, Builder, SceneError};
+use crate::geometry::{Placement, TimeRange, TriangleMesh};
+
+impl Builder<'_> {
+    /// One shape's mesh (object space, static transform baked in), placement and time range.
+    pub(super) fn shape(
+        &self,
+        s: &ShapeSpec,
+        key: &str,
+    ) -> Result<(TriangleMesh, Placement, TimeRange), SceneError> {
+        let mut mesh = self.geometry(&s.geometry, key)?;
+        if let Some(t) = &s.transform {
+            self.bake_transform(&mut mesh, t, key)?;
+        }
+        let time_range = match s.time_range {
+            None => TimeRange::FULL,
+            Some(r) if r.0[0].0 < r.0[1].0 => TimeRange { start: r.0[0].0, end: r.0[1].0 },
+            Some(_) => return Err(self.invalid(format!("{key}.time_range"), "start must be before end")),
+        };
+        let placement = match &s.motion {
+            None => Placement::World,
+            Some(m) => self.rigid_motion(m, &time_range, key)?,
+        };
+        if let Some(v) = &s.velocity {
+            self.deform(&mut mesh, v, &time_range, key)?;
+        }
+        Ok((mesh, placement, time_range))
+    }
+
+    /// The shape's own mesh, in object space.
+    fn geometry(&self, g: &GeometrySpec, key: &str) -> Result<TriangleMesh, SceneError> {
+        Ok(match g {
+            GeometrySpec::Quad(s) => {
+                let steps: Vec<Vec<Vec3>> = match (&s.vertices, &s.vertex_steps) {
+                    (Some(v), None) => vec![v.iter().map(|p| p.0).collect()],
+                    (None, Some(steps)) => steps.iter().map(|v| v.iter().map(|p| p.0).collect()).collect(),
+                    _ => {
+                        return Err(
+                            self.invalid(key, "a quad needs exactly one of `vertices` or `vertex_steps`")
+                        )
+                    }
+                };
+                if steps.is_empty() || steps.iter().any(|v| v.len() != 4) {
+                    return Err(
+                        self.invalid(format!("{key}.vertices"), "a quad has exactly 4 vertices per step")
+                    );
+                }
+                for (si, v) in steps.iter().enumerate() {
+                    let n = (v[1] - v[0]).cross(v[2] - v[0]);
+                    let n2 = (v[2] - v[0]).cross(v[3] - v[0]);
+                    if n.length() < 1e-12 || n2.length() < 1e-12 {
+                        return Err(self.invalid(
+                            format!("{key}.vertices"),
+                            format!("degenerate quad (zero area) at step {si}"),
+                        ));
+                    }
+                }
+                let mut m = shapes::quad(&steps[0]);
+                m.positions = steps;
+                m
+            }
+            GeometrySpec::Box(_) => shapes::unit_box(),
+            GeometrySpec::Sphere(s) => {
+                let r = s.radius.map(|r| r.0).unwrap_or(1.0);
+                if r <= 0.0 {
+                    return Err(self.invalid(format!("{key}.radius"), "must be positive"));
+                }
+                let level = s.subdivisions.unwrap_or(5);
+                if level > 8 {
+                    return Err(self.invalid(format!("{key}.subdivisions"), "at most 8 (1.3M triangles)"));
+                }
+                shapes::sphere(s.center.map(|c| c.0).unwrap_or(Vec3::ZERO), r, level)
+            }
+            GeometrySpec::Disk(s) => {
+                let r = s.radius.map(|r| r.0).unwrap_or(1.0);
+                if r <= 0.0 {
+                    return Err(self.invalid(format!("{key}.radius"), "must be positive"));
+                }
+                let n = s.normal.map(|n| n.0).unwrap_or(Vec3::Y);
+                let n = n
+                    .try_normalize()
+                    .ok_or_else(|| self.invalid(format!("{key}.normal"), "must not be zero"))?;
+                let segments = s.subdivisions.unwrap_or(256);
+                if !(3..=65536).contains(&segments) {
+                    return Err(
+                        self.invalid(format!("{key}.subdivisions"), "a disk needs 3 to 65536 segments")
+                    );
+                }
+                shapes::disk(s.center.map(|c| c.0).unwrap_or(Vec3::ZERO), n, r, segments)
+            }
+            GeometrySpec::Tube(s) => {
+                let (from, to) = (s.from, s.to);
+                if (to.0 - from.0).length() <= 0.0 {
+                    return Err(self.invalid(format!("{key}.to"), "the tube has zero length"));
+                }
+                let r = s.radius.map(|r| r.0).unwrap_or(0.01);
+                if r <= 0.0 {
+                    return Err(self.invalid(format!("{key}.radius"), "must be positive"));
+                }
+                let segments = s.subdivisions.unwrap_or(64);
+                if !(3..=65536).contains(&segments) {
+                    return Err(self.invalid(format!("{key}.subdivisions"), "a tube needs 3 to 65536 facets"));
+                }
+                shapes::tube(from.0, to.0, r, segments)
+            }
+            GeometrySpec::Obj(s) => {
+                let files: Vec<(String, &String)> = match (&s.file, &s.files) {
+                    (Some(f), None) => vec![(format!("{key}.file"), f)],
+                    (None, Some(fs)) if !fs.is_empty() => {
+                        fs.iter().enumerate().map(|(i, f)| (format!("{key}.files[{i}]"), f)).collect()
+                    }
+                    _ => return Err(self.invalid(key, "an obj shape needs exactly one of `file` or `files`")),
+                };
+                self.obj_steps(&files)?
+            }
+        })
+    }
+}
