@@ -465,10 +465,16 @@ fn scene_material_errors_name_the_key() {
     let cases = [
         (
             "[materials.m]\ntype = \"diffuse\"\nroughness = 0.5",
-            "materials.m.roughness: not a key of a 'diffuse'",
+            "t.toml:7:1: materials.m.roughness: unknown field `roughness`, expected `albedo`",
         ),
-        ("[materials.m]\ntype = \"plastic\"\neta = 1.5", "materials.m.eta: not a key of a 'plastic'"),
-        ("[materials.m]\ntype = \"metal\"", "materials.m.type: unknown material 'metal'"),
+        (
+            "[materials.m]\ntype = \"plastic\"\neta = 1.5",
+            "materials.m.eta: unknown field `eta`, expected `albedo` or `ior`",
+        ),
+        (
+            "[materials.m]\ntype = \"metal\"",
+            "t.toml:6:8: materials.m.type: unknown variant `metal`, expected one of `diffuse`",
+        ),
         ("[materials.m]\ntype = \"conductor\"\nmetal = \"unobtainium\"", "materials.m.metal: unknown metal"),
         ("[materials.m]\ntype = \"conductor\"", "a conductor takes exactly one of"),
         ("[materials.m]\ntype = \"conductor\"\nmetal = \"gold\"\nreflectance = 0.5", "exactly one of"),
@@ -485,7 +491,10 @@ fn scene_material_errors_name_the_key() {
             "materials.m.albedo.checker.scale",
         ),
         ("[materials.m]\nalbedo = { texture = \"missing.png\" }", "materials.m.albedo.texture: cannot load"),
-        ("[materials.m]\nalbedo = { checkers = 1 }", "a colour"),
+        (
+            "[materials.m]\nalbedo = { checkers = 1 }",
+            "materials.m.albedo: unknown field `checkers`, expected `checker` or `texture`",
+        ),
         ("[materials.m]\nshininess = 3", "unknown field `shininess`"),
     ];
     for (text, want) in cases {

@@ -40,15 +40,18 @@ impl Builder<'_> {
         let forward = motion.keys()[0].rotation * Vec3::NEG_Z;
         let pinhole = |fov: Finite| {
             Pinhole::new(motion.clone(), fov.0, width, height).ok_or_else(|| {
-                // 179.9999999 is inside (0, 180) but rounds to 180 as the renderer's f32.
-                let largest = f32::from_bits(180f32.to_bits() - 1);
-                self.invalid(
-                    "camera.fov",
-                    format!(
-                        "{} is not in (0, 180) degrees as a 32-bit float (the largest is {largest})",
-                        fov.0
-                    ),
-                )
+                if fov.0 == 180.0 {
+                    // E.g. 179.9999999: inside (0, 180), but 180 as the renderer's f32.
+                    let largest = f32::from_bits(180f32.to_bits() - 1);
+                    self.invalid(
+                        "camera.fov",
+                        format!(
+                            "rounds to 180 degrees as a 32-bit float; the largest field of view is {largest}"
+                        ),
+                    )
+                } else {
+                    self.invalid("camera.fov", format!("{} is not in (0, 180) degrees", fov.0))
+                }
             })
         };
         match &c.projection {

@@ -12,7 +12,9 @@ impl Builder<'_> {
         let (kind, radius) = match &f.kind {
             FilterType::Box(_) => (FilterKind::Box, 0.5),
             FilterType::Tent(_) => (FilterKind::Tent, 1.0),
-            FilterType::Gaussian(g) => (FilterKind::Gaussian { sigma: g.sigma.map(|s| s.0).unwrap_or(0.5) }, 1.5),
+            FilterType::Gaussian(g) => {
+                (FilterKind::Gaussian { sigma: g.sigma.map(|s| s.0).unwrap_or(0.5) }, 1.5)
+            }
             FilterType::Mitchell(m) => (
                 FilterKind::Mitchell {
                     b: m.b.map(|b| b.0).unwrap_or(1.0 / 3.0),

@@ -23,10 +23,10 @@ pub struct Finite(pub f32);
 impl Finite {
     fn new<E: de::Error>(v: f64) -> Result<Self, E> {
         if v.is_nan() {
-            return Err(E::custom("NaN is not a number"));
+            return Err(E::custom("NaN is not a finite number"));
         }
         if v.is_infinite() {
-            return Err(E::custom(format!("{v} is not finite")));
+            return Err(E::custom(format!("{v} is not a finite number")));
         }
         if v.abs() > f32::MAX as f64 {
             return Err(E::custom(format!(

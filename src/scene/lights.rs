@@ -40,7 +40,11 @@ impl Builder<'_> {
                     ));
                 }
                 let (cos_inner, cos_outer) = (inner.to_radians().cos(), outer.to_radians().cos());
-                Light::Point(PointLight { position, intensity, cone: Some(SpotCone { axis, cos_inner, cos_outer }) })
+                Light::Point(PointLight {
+                    position,
+                    intensity,
+                    cone: Some(SpotCone { axis, cos_inner, cos_outer }),
+                })
             }
             LightKind::Directional(d) => {
                 let travel = direction(d.direction.0, "direction")?;
@@ -52,9 +56,10 @@ impl Builder<'_> {
                 let irradiance = colour(d.irradiance.0, "irradiance")?;
                 let a = d.angle.map_or(0.53, |a| a.0);
                 if !(a > 0.0 && a < 180.0) {
-                    return Err(
-                        self.invalid(format!("{key}.angle"), "the apparent diameter must be in (0, 180) degrees")
-                    );
+                    return Err(self.invalid(
+                        format!("{key}.angle"),
+                        "the apparent diameter must be in (0, 180) degrees",
+                    ));
                 }
                 Light::Distant(DistantLight::new(-travel, irradiance, 0.5 * a.to_radians()))
             }

@@ -297,5 +297,4 @@ impl Builder<'_> {
             clamp,
         })
     }
-
 }

@@ -78,8 +78,9 @@ impl Builder<'_> {
         // Keys at given times: resampled onto uniform steps over the time range.
         let mut times = Vec::new();
         for (k, t) in m.keys.iter().enumerate() {
-            let time =
-                t.time.ok_or_else(|| self.invalid(format!("{ks}[{k}].time"), "give every key a time, or none"))?;
+            let time = t
+                .time
+                .ok_or_else(|| self.invalid(format!("{ks}[{k}].time"), "give every key a time, or none"))?;
             if times.last().is_some_and(|&l| l >= time.0) {
                 return Err(self.invalid(format!("{ks}[{k}].time"), "key times must strictly increase"));
             }

@@ -11,8 +11,11 @@ use crate::geometry::TriangleMesh;
 /// Why an OBJ file gives no mesh.
 #[derive(Debug, Error)]
 pub enum ObjError {
-    /// `tobj` cannot open or parse it.
-    #[error("{0}")]
+    /// The file cannot be opened (`tobj` would not say why).
+    #[error(transparent)]
+    Open(std::io::Error),
+    /// `tobj` cannot parse it.
+    #[error(transparent)]
     Read(#[from] tobj::LoadError),
     #[error("the file has no faces")]
     NoFaces,
@@ -25,6 +28,7 @@ pub enum ObjError {
 /// model has them).
 pub fn load_obj(path: &Path) -> Result<TriangleMesh, ObjError> {
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
+    std::fs::File::open(path).map_err(ObjError::Open)?;
     let (models, _materials) = tobj::load_obj(path, &options)?;
     let mut positions = Vec::new();
     let mut normals = Vec::new();

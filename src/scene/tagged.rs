@@ -96,7 +96,8 @@ fn untag<'de, T: Deserialize<'de>>(
     }
     let mut inner = DeTable::new();
     inner.insert(Spanned::new(tag_span.clone(), tag), Spanned::new(span.clone(), DeValue::Table(variant)));
-    table.insert(Spanned::new(tag_span.clone(), "type".into()), Spanned::new(tag_span, DeValue::Table(inner)));
+    table
+        .insert(Spanned::new(tag_span.clone(), "type".into()), Spanned::new(tag_span, DeValue::Table(inner)));
     Ok(())
 }
 
@@ -149,13 +150,19 @@ fn consider(span: Range<usize>, path: &str, target: &Range<usize>, best: &mut Op
 
 fn visit_table(table: &DeTable<'_>, prefix: &str, target: &Range<usize>, best: &mut Option<(usize, String)>) {
     for (k, v) in table.iter() {
-        let path = if prefix.is_empty() { k.get_ref().to_string() } else { format!("{prefix}.{}", k.get_ref()) };
+        let path =
+            if prefix.is_empty() { k.get_ref().to_string() } else { format!("{prefix}.{}", k.get_ref()) };
         consider(k.span(), &path, target, best);
         visit_value(v, &path, target, best);
     }
 }
 
-fn visit_value(v: &Spanned<DeValue<'_>>, path: &str, target: &Range<usize>, best: &mut Option<(usize, String)>) {
+fn visit_value(
+    v: &Spanned<DeValue<'_>>,
+    path: &str,
+    target: &Range<usize>,
+    best: &mut Option<(usize, String)>,
+) {
     consider(v.span(), path, target, best);
     match v.get_ref() {
         DeValue::Table(t) => visit_table(t, path, target, best),
