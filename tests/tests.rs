@@ -14,4 +14,5 @@ mod monte_carlo;
 mod motion;
 mod production;
 mod render;
+mod scene_format;
 mod scene_fuzz;

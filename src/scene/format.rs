@@ -40,7 +40,24 @@ impl Finite {
 
 impl<'de> Deserialize<'de> for Finite {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        Finite::new(f64::deserialize(d)?)
+        // Checked inside the visitor, so that the error gets the number's own position.
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Finite;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Finite, E> {
+                Finite::new(v)
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Finite, E> {
+                Finite::new(v as f64)
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Finite, E> {
+                Finite::new(v as f64)
+            }
+        }
+        d.deserialize_f64(V)
     }
 }
 

@@ -174,3 +174,45 @@ fn visit_value(
         _ => {}
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fields_are_read_from_the_derived_impl() {
+        assert_eq!(fields_of::<CameraSpec>(), ["type", "from", "to", "up", "keys"]);
+        assert_eq!(fields_of::<MaterialSpec>(), ["type", "emission", "two_sided"]);
+        assert_eq!(fields_of::<LightSpec>(), ["type"]);
+    }
+
+    #[test]
+    fn a_tagged_table_moves_its_variant_keys_under_type() {
+        let text = "[camera]\ntype = \"thin_lens\"\nfrom = [0, 0, 1]\nfov = 40\n";
+        let mut doc = DeTable::parse(text).unwrap();
+        untag_scene(doc.get_mut()).unwrap();
+        let DeValue::Table(camera) = doc.get_ref()["camera"].get_ref() else { panic!() };
+        let keys: Vec<&str> = camera.iter().map(|(k, _)| k.get_ref().as_ref()).collect();
+        assert_eq!(keys, ["from", "type"]);
+        let DeValue::Table(tag) = camera["type"].get_ref() else { panic!() };
+        let (name, variant) = tag.iter().next().unwrap();
+        assert_eq!(name.get_ref(), "thin_lens");
+        assert_eq!(name.span(), 16..27, "the variant carries the `type` string's span");
+        let DeValue::Table(variant) = variant.get_ref() else { panic!() };
+        assert_eq!(variant["fov"].span(), 51..53, "moved keys keep their spans");
+    }
+
+    #[test]
+    fn key_paths_come_from_spans() {
+        let text =
+            "[camera]\nfov = 40\n[[shapes]]\ntype = \"quad\"\n[[shapes]]\nvertices = [[0, 0, 0], [1, 2]]\n";
+        let at = |s: &str| {
+            let i = text.find(s).unwrap();
+            key_at(text, i..i + s.len())
+        };
+        assert_eq!(at("40").as_deref(), Some("camera.fov"));
+        assert_eq!(at("[1, 2]").as_deref(), Some("shapes[1].vertices[1]"));
+        assert_eq!(at("vertices").as_deref(), Some("shapes[1].vertices"));
+        assert_eq!(key_at(text, 0..text.len()), None);
+    }
+}
