@@ -2,11 +2,12 @@
 //!
 //! Loading validates everything a render relies on, so that bad input stops here with one
 //! line naming the file, the line or key, and what to do — never a panic later. This module
-//! holds the public API and the [`Builder`]'s order of work; each kind of thing the file
-//! describes is turned into its domain type in its own module:
-//! [`format`] (the file as serde types), [`tagged`] (`type`-tagged tables, error positions),
-//! `camera`, `filter`, `materials`, `objects` (shape → mesh), [`obj`] (OBJ files and their
-//! time steps), `motion` (transform baking, rigid motion, vertex velocities), `lights`.
+//! holds the public API and the `Builder`'s order of work, ending in the one place a `Scene`
+//! is assembled (`Builder::build`); each kind of thing the file describes becomes its domain
+//! type in its own module: [`format`] (the file as serde types), [`tagged`] (`type`-tagged
+//! tables, error positions), `camera`, `filter`, `materials`, `objects` (shape → mesh),
+//! [`obj`] (OBJ files and their time steps), `motion` (transform baking, rigid motion, vertex
+//! velocities), `lights`.
 
 mod camera;
 mod filter;
