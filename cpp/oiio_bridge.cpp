@@ -1,8 +1,10 @@
-// The C++ half of Strata's OpenImageIO bridge. Errors are thrown as std::runtime_error, which
-// cxx turns into Rust `Err` values; nothing here outlives a call.
+// The C++ half of Strata's OpenImageIO bridge: images are encoded into and decoded from memory
+// (OIIO's IOProxy), so every file operation, and its error, is Rust's. Errors are thrown as
+// std::runtime_error, which cxx turns into Rust `Err` values; nothing here outlives a call.
 #include "oiio_bridge.h"
 #include "strata/src/image_io/oiio.rs.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <memory>
@@ -24,19 +26,25 @@ OIIO::TypeDesc type_from(rust::Str format) {
 
 }  // namespace
 
-void oiio_write(rust::Str path, std::uint32_t width, std::uint32_t height,
-                const rust::Vec<rust::String>& names, rust::Slice<const float> pixels,
-                rust::Str format, rust::Str color_space,
-                const rust::Vec<rust::String>& attributes) {
-    const std::string filename(path);
+std::unique_ptr<std::vector<std::uint8_t>> oiio_encode(
+    rust::Str format_name, std::uint32_t width, std::uint32_t height,
+    const rust::Vec<rust::String>& names, rust::Slice<const float> pixels, rust::Str format,
+    rust::Str color_space, const rust::Vec<rust::String>& attributes) {
+    const std::string name(format_name);
     const int channels = static_cast<int>(names.size());
     if (pixels.size() != std::size_t(width) * height * channels)
         throw std::runtime_error("pixel buffer size does not match width*height*channels");
-    auto out = OIIO::ImageOutput::create(filename);
+    // Declared before the writer, so it outlives it (a writer may flush when destroyed).
+    auto bytes = std::make_unique<std::vector<std::uint8_t>>();
+    OIIO::Filesystem::IOVecOutput proxy(*bytes);
+    auto out = OIIO::ImageOutput::create(name);
     if (!out) {
         std::string err = OIIO::geterror();
-        throw std::runtime_error(err.empty() ? "no image format for " + filename : err);
+        throw std::runtime_error(err.empty() ? "no image format for " + name : err);
     }
+    if (!out->supports("ioproxy"))
+        throw std::runtime_error(std::string(out->format_name()) +
+                                 " output cannot be written to memory by this OpenImageIO");
     OIIO::ImageSpec spec(int(width), int(height), channels, type_from(format));
     spec.channelnames.clear();
     for (const auto& n : names) spec.channelnames.emplace_back(std::string(n));
@@ -47,34 +55,51 @@ void oiio_write(rust::Str path, std::uint32_t width, std::uint32_t height,
     if (attributes.size() % 2 != 0) throw std::runtime_error("attributes must come in key, value pairs");
     for (std::size_t i = 0; i + 1 < attributes.size(); i += 2)
         spec.attribute(std::string(attributes[i]), std::string(attributes[i + 1]));
-    if (!out->open(filename, spec)) throw std::runtime_error(out->geterror());
+    void* proxy_ptr = &proxy;
+    spec.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy_ptr);
+    if (!out->open(name, spec)) throw std::runtime_error(out->geterror());
     if (!out->write_image(OIIO::TypeDesc::FLOAT, pixels.data())) {
         std::string err = out->geterror();
         out->close();
         throw std::runtime_error(err);
     }
     if (!out->close()) throw std::runtime_error(out->geterror());
+    out.reset();
+    return bytes;
 }
 
-ImageData oiio_read(rust::Str path) {
-    const std::string filename(path);
-    auto in = OIIO::ImageInput::open(filename);
+ImageData oiio_decode(rust::Str format_name, rust::Slice<const std::uint8_t> bytes,
+                      std::uint64_t max_values) {
+    const std::string name(format_name);
+    OIIO::Filesystem::IOMemReader proxy(const_cast<std::uint8_t*>(bytes.data()), bytes.size());
+    void* proxy_ptr = &proxy;
+    OIIO::ImageSpec config;
+    config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy_ptr);
+    auto in = OIIO::ImageInput::open(name, &config);
     if (!in) {
         std::string err = OIIO::geterror();
-        throw std::runtime_error(err.empty() ? "cannot open " + filename : err);
+        throw std::runtime_error(err.empty() ? "not an image OpenImageIO can read" : err);
     }
     const OIIO::ImageSpec& spec = in->spec();
+    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
+        throw std::runtime_error("the image has no pixels");
+    const std::uint64_t count = std::uint64_t(spec.width) * std::uint64_t(spec.height) *
+                                std::uint64_t(spec.nchannels);
+    if (count > max_values)
+        throw std::runtime_error("the image declares " + std::to_string(spec.width) + "x" +
+                                 std::to_string(spec.height) + " pixels of " +
+                                 std::to_string(spec.nchannels) + " channels, more than the " +
+                                 std::to_string(max_values) + " values Strata reads");
     ImageData data;
     data.width = std::uint32_t(spec.width);
     data.height = std::uint32_t(spec.height);
     for (const auto& n : spec.channelnames) data.channel_names.push_back(rust::String(n));
     for (const auto& p : spec.extra_attribs) {
-        const std::string name = p.name().string();
-        if (name.rfind("strata:", 0) != 0 || p.type() != OIIO::TypeDesc::STRING) continue;
-        data.attributes.push_back(rust::String(name));
+        const std::string attr = p.name().string();
+        if (attr.rfind("strata:", 0) != 0 || p.type() != OIIO::TypeDesc::STRING) continue;
+        data.attributes.push_back(rust::String(attr));
         data.attributes.push_back(rust::String(std::string(p.get_string())));
     }
-    const std::size_t count = std::size_t(spec.width) * spec.height * spec.nchannels;
     std::vector<float> pixels(count);
     if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, pixels.data())) {
         std::string err = in->geterror();

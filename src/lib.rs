@@ -7,6 +7,7 @@ pub mod accel;
 pub mod camera;
 pub mod cli;
 pub mod film;
+pub mod fsutil;
 pub mod geometry;
 pub mod image_io;
 pub mod integrator;

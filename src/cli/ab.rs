@@ -18,9 +18,16 @@ pub struct AbArgs {
     /// Print the figures as one JSON object.
     #[arg(long)]
     pub json: bool,
-    /// Largest share of pixels allowed to differ beyond noise, in percent.
-    #[arg(long, default_value_t = 0.5)]
+    /// Largest share of pixels allowed to differ beyond noise, in percent (0 to 100).
+    #[arg(long, default_value_t = 0.5, value_parser = parse_percent, allow_negative_numbers = true)]
     pub tolerance: f64,
+}
+
+fn parse_percent(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if (0.0..=100.0).contains(&v) => Ok(v),
+        _ => Err(format!("expected a percentage from 0 to 100, got '{s}'")),
+    }
 }
 
 /// The comparison of two films.

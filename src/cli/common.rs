@@ -10,6 +10,7 @@ use anyhow::{bail, Context};
 
 use crate::accel::{self, Accel, Backend};
 use crate::film::Film;
+use crate::fsutil;
 use crate::integrator::{Integrator, IntegratorType};
 use crate::light::LightSampling;
 use crate::render::{self, RenderJob, RenderOptions, RenderStats};
@@ -231,7 +232,7 @@ pub fn run_job(
     (result.0, result.1, start.elapsed())
 }
 
-/// Checks that each output can be written (extension known, folder exists and is writable)
+/// Checks that each output can be written (extension known, and [`check_outputs_any`])
 /// before any rendering starts.
 pub fn check_outputs(outputs: &[PathBuf]) -> anyhow::Result<()> {
     for out in outputs {
@@ -243,23 +244,33 @@ pub fn check_outputs(outputs: &[PathBuf]) -> anyhow::Result<()> {
     check_outputs_any(outputs)
 }
 
-/// Checks that each output's folder exists and is writable (any file type).
+/// Checks that each output (any file type) can be replaced safely, before any work starts:
+/// its folder exists, it is not write-protected, its name fits the filesystem, and the
+/// temporary file of the atomic write can be created next to it ([`fsutil::check_output`]).
 pub fn check_outputs_any(outputs: &[PathBuf]) -> anyhow::Result<()> {
     for out in outputs {
-        let dir = match out.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        if !dir.is_dir() {
-            bail!("{}: the folder {} does not exist (create it first)", out.display(), dir.display());
+        fsutil::check_output(out).with_context(|| format!("{}: cannot write", out.display()))?;
+    }
+    Ok(())
+}
+
+/// Refuses an output that is one of the inputs: one of `inputs`, or any file read so far (the
+/// scene, its meshes and images: [`fsutil::is_input`]), compared by canonical path and by
+/// device and inode (so symbolic and hard links are caught), and two outputs that are one file.
+/// Call it after the inputs are loaded, before any work.
+pub fn check_not_inputs(outputs: &[PathBuf], inputs: &[&Path]) -> anyhow::Result<()> {
+    for (i, out) in outputs.iter().enumerate() {
+        let input = inputs.iter().find(|p| fsutil::same_file(out, p)).map(|p| p.to_path_buf());
+        if let Some(input) = input.or_else(|| fsutil::is_input(out)) {
+            bail!(
+                "{}: is the input {}; refusing to overwrite it (choose another output)",
+                out.display(),
+                input.display()
+            );
         }
-        if out.is_dir() {
-            bail!("{}: is a folder, not an image file", out.display());
+        if let Some(other) = outputs[..i].iter().find(|o| *o == out || fsutil::same_file(out, o)) {
+            bail!("{}: is also given as output {}", out.display(), other.display());
         }
-        let probe = dir.join(format!(".strata-probe-{}", std::process::id()));
-        std::fs::write(&probe, b"")
-            .with_context(|| format!("{}: cannot write in {}", out.display(), dir.display()))?;
-        let _ = std::fs::remove_file(&probe);
     }
     Ok(())
 }

@@ -12,12 +12,14 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use anyhow::{anyhow, bail, Context};
+use anyhow::{bail, Context};
 use serde::Serialize;
 
 use super::common::{self, Progress, SceneArgs};
+use super::plot::{Panel, Series};
 use crate::accel::Backend;
 use crate::film::Film;
+use crate::fsutil;
 use crate::image_io;
 use crate::light::LightSampling;
 use crate::render::{RenderJob, RenderOptions};
@@ -108,12 +110,13 @@ pub fn errors(film: &Film, reference: &[[f32; 3]]) -> (f64, f64) {
 pub fn run(args: &ConvergeArgs) -> anyhow::Result<ExitCode> {
     let scene = common::load_scene(&args.scene)?;
     let outputs: Vec<PathBuf> = args.json.iter().chain(&args.plot).cloned().collect();
-    common::check_outputs_any(&outputs)?;
     if let Some(p) = &args.plot {
-        if !matches!(p.extension().and_then(|e| e.to_str()), Some("png" | "svg")) {
-            bail!("{}: the plot file must end in .png or .svg", p.display());
-        }
+        super::plot::check_path(p)?;
     }
+    common::check_outputs_any(&outputs)?;
+    let scene_file = common::scene_file(&args.scene.scene);
+    let inputs: Vec<&Path> = std::iter::once(scene_file.as_path()).chain(args.reference.as_deref()).collect();
+    common::check_not_inputs(&outputs, &inputs)?;
     let pool = common::thread_pool(args.scene.threads)?;
     let (accel, _) = common::build_accel(args.accel, &scene)?;
     let show = if args.scene.quiet { Progress::Quiet } else { Progress::Auto(args.scene.progress_every) };
@@ -123,12 +126,14 @@ pub fn run(args: &ConvergeArgs) -> anyhow::Result<ExitCode> {
     // The reference: a file, or an independent high-spp render.
     let (reference, reference_name, reference_mse) = match &args.reference {
         Some(path) => {
-            let img = image_io::read_image(path)
-                .with_context(|| format!("reading the reference {}", path.display()))?;
+            let img = image_io::read_image(path).context("reading the reference")?;
             if (img.width, img.height) != (w, h) {
                 bail!("{}: is {}x{}, the scene renders {w}x{h}", path.display(), img.width, img.height);
             }
-            (img.rgb_pixels()?, path.display().to_string(), None)
+            let rgb = img
+                .rgb_pixels()
+                .with_context(|| format!("{}: not usable as the reference", path.display()))?;
+            (rgb, path.display().to_string(), None)
         }
         None => {
             let options = RenderOptions {
@@ -230,7 +235,8 @@ pub fn run(args: &ConvergeArgs) -> anyhow::Result<ExitCode> {
     };
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&report)?;
-        write_atomic(path, text.as_bytes())?;
+        fsutil::write_atomic(path, text.as_bytes())
+            .with_context(|| format!("{}: cannot write", path.display()))?;
     }
     if let Some(path) = &args.plot {
         plot(path, &report)?;
@@ -238,109 +244,26 @@ pub fn run(args: &ConvergeArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Writes `bytes` to a temporary file next to `path`, then renames it over `path`.
-fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let tmp = path.with_file_name(format!(
-        ".{}.strata-tmp-{}",
-        path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
-        std::process::id()
-    ));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
-}
-
+/// The log–log plot of RMSE against spp, one line per (sampler, strategy).
 fn plot(path: &Path, report: &Report) -> anyhow::Result<()> {
-    use plotters::prelude::*;
-    super::integrate::ensure_font()?;
-    // Render next to the destination, then rename (a crash never leaves half a plot).
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("png").to_string();
-    let tmp = path.with_file_name(format!(".strata-plot-{}.{ext}", std::process::id()));
-    let size = (900, 650);
-    let r = if ext == "svg" {
-        draw(SVGBackend::new(&tmp, size).into_drawing_area(), report)
-    } else {
-        draw(BitMapBackend::new(&tmp, size).into_drawing_area(), report)
+    let series = report
+        .fits
+        .iter()
+        .map(|fit| Series {
+            label: format!("{} {} (slope {:+.2})", fit.sampler, fit.strategy, fit.rmse_slope),
+            points: report
+                .rows
+                .iter()
+                .filter(|r| r.sampler == fit.sampler && r.strategy == fit.strategy)
+                .map(|r| (r.spp as f64, r.rmse))
+                .collect(),
+        })
+        .collect();
+    let panel = Panel {
+        title: format!("RMSE against spp: {}", report.scene),
+        x_desc: "samples per pixel".into(),
+        y_desc: "RMSE against the reference".into(),
+        series,
     };
-    if let Err(e) = r {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e);
-    }
-    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
-}
-
-fn draw<DB: plotters::prelude::DrawingBackend>(
-    root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
-    report: &Report,
-) -> anyhow::Result<()> {
-    use plotters::prelude::*;
-    const COLORS: [RGBColor; 6] = [
-        RGBColor(31, 119, 180),
-        RGBColor(255, 127, 14),
-        RGBColor(44, 160, 44),
-        RGBColor(214, 39, 40),
-        RGBColor(148, 103, 189),
-        RGBColor(140, 86, 75),
-    ];
-    let err = |e: &dyn std::fmt::Display| anyhow!("plotting failed: {e}");
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let ok: Vec<&Row> = report.rows.iter().filter(|r| r.rmse > 0.0 && r.rmse.is_finite()).collect();
-    let (y_lo, y_hi) =
-        ok.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| (lo.min(r.rmse), hi.max(r.rmse)));
-    if ok.is_empty() || y_hi <= 0.0 {
-        bail!("nothing to plot: every RMSE is zero");
-    }
-    let x_hi = ok.iter().map(|r| r.spp).max().unwrap_or(2).max(2) as f64;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(format!("RMSE against spp: {}", report.scene), ("sans-serif", 20))
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(80)
-        .build_cartesian_2d((0.8..x_hi * 1.25).log_scale(), (y_lo / 2.0..y_hi * 2.0).log_scale())
-        .map_err(|e| err(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc("samples per pixel")
-        .y_desc("RMSE against the reference")
-        .x_label_formatter(&|x| format!("{}", x.round() as u64))
-        .y_label_formatter(&|y| format!("{y:.0e}"))
-        .label_style(("sans-serif", 16))
-        .axis_desc_style(("sans-serif", 18))
-        .draw()
-        .map_err(|e| err(&e))?;
-    if let Some(first) = ok.first() {
-        let c = first.rmse * (first.spp as f64).sqrt();
-        let grey = RGBColor(120, 120, 120);
-        chart
-            .draw_series(LineSeries::new(
-                [1.0, x_hi].into_iter().map(|n| (n, c / n.sqrt())),
-                grey.stroke_width(2),
-            ))
-            .map_err(|e| err(&e))?
-            .label("1/√N (slope −0.5)")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(2)));
-    }
-    for (k, fit) in report.fits.iter().enumerate() {
-        let color = COLORS[k % COLORS.len()];
-        let pts: Vec<(f64, f64)> = ok
-            .iter()
-            .filter(|r| r.sampler == fit.sampler && r.strategy == fit.strategy)
-            .map(|r| (r.spp as f64, r.rmse))
-            .collect();
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(3)))
-            .map_err(|e| err(&e))?
-            .label(format!("{} {} (slope {:+.2})", fit.sampler, fit.strategy, fit.rmse_slope))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3)));
-        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled()))).map_err(|e| err(&e))?;
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 17))
-        .draw()
-        .map_err(|e| err(&e))?;
-    root.present().map_err(|e| err(&e))?;
-    Ok(())
+    super::plot::write(path, &[panel], 1, (900, 650))
 }

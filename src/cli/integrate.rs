@@ -12,12 +12,12 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::OnceLock;
 
-use anyhow::{anyhow, bail, Context};
+use anyhow::bail;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::plot::{Panel, Series};
 use crate::sampling::hash::hash_u64s;
 use crate::sampling::integrate::{Integrand, Strategy};
 use crate::stats::fit_loglog;
@@ -216,6 +216,10 @@ pub fn run(args: &IntegrateArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     let config = IntegrateConfig::from_args(args)?;
+    if let Some(path) = &args.plot {
+        super::plot::check_path(path)?;
+        super::common::check_outputs_any(std::slice::from_ref(path))?;
+    }
     let (rows, summaries) = study(&config);
     if args.json {
         for r in &rows {
@@ -250,7 +254,7 @@ pub fn run(args: &IntegrateArgs) -> anyhow::Result<ExitCode> {
         }
     }
     if let Some(path) = &args.plot {
-        plot(path, &config, &rows, &summaries).with_context(|| format!("writing plot {}", path.display()))?;
+        plot(path, &config, &rows, &summaries)?;
         if !args.json {
             println!("wrote {}", path.display());
         }
@@ -258,158 +262,40 @@ pub fn run(args: &IntegrateArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-// -------------------------------------------------------------------------------------------
-// Plotting
-
-/// Fonts tried in order when `STRATA_FONT` is not set.
-const FONT_CANDIDATES: [&str; 5] = [
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-    "/usr/share/fonts/truetype/noto/NotoSans-Regular.ttf",
-];
-
-/// Register a TrueType font as plotters' "sans-serif" once (plotters' `ab_glyph` backend
-/// needs the font bytes for the life of the process, so they are leaked once).
-pub(crate) fn ensure_font() -> anyhow::Result<()> {
-    static REGISTERED: OnceLock<Result<PathBuf, String>> = OnceLock::new();
-    let result = REGISTERED.get_or_init(|| {
-        let env = std::env::var_os("STRATA_FONT").map(PathBuf::from);
-        let candidates: Vec<PathBuf> =
-            env.into_iter().chain(FONT_CANDIDATES.iter().map(PathBuf::from)).collect();
-        let path = candidates.iter().find(|p| p.is_file()).ok_or_else(|| {
-            format!(
-                "no TrueType font found for the plot (tried {}); set STRATA_FONT=/path/to/font.ttf \
-                 or install fonts-dejavu-core",
-                candidates.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
-            )
-        })?;
-        let bytes = std::fs::read(path).map_err(|e| format!("reading font {}: {e}", path.display()))?;
-        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-        plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, bytes)
-            .map_err(|_| format!("{} is not a usable TrueType/OpenType font", path.display()))?;
-        Ok(path.clone())
-    });
-    result.as_ref().map(|_| ()).map_err(|e| anyhow!("{e}"))
-}
-
+/// The log–log plot: one panel per integrand, one line per strategy.
 fn plot(path: &Path, config: &IntegrateConfig, rows: &[Row], summaries: &[Summary]) -> anyhow::Result<()> {
-    use plotters::prelude::*;
-    ensure_font()?;
-    let panels = config.integrands.len();
-    let cols = if panels > 1 { 2 } else { 1 };
-    let plot_rows = panels.div_ceil(cols);
-    let size = (900 * cols as u32, 650 * plot_rows as u32);
-    match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
-        Some("png") => {
-            let root = BitMapBackend::new(path, size).into_drawing_area();
-            draw(root, plot_rows, cols, config, rows, summaries)
-        }
-        Some("svg") => {
-            let root = SVGBackend::new(path, size).into_drawing_area();
-            draw(root, plot_rows, cols, config, rows, summaries)
-        }
-        _ => bail!("the plot file must end in .png or .svg"),
-    }
-}
-
-fn draw<DB: plotters::prelude::DrawingBackend>(
-    root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
-    plot_rows: usize,
-    cols: usize,
-    config: &IntegrateConfig,
-    rows: &[Row],
-    summaries: &[Summary],
-) -> anyhow::Result<()> {
-    use plotters::prelude::*;
-    const COLORS: [RGBColor; 8] = [
-        RGBColor(31, 119, 180),
-        RGBColor(255, 127, 14),
-        RGBColor(44, 160, 44),
-        RGBColor(214, 39, 40),
-        RGBColor(148, 103, 189),
-        RGBColor(140, 86, 75),
-        RGBColor(227, 119, 194),
-        RGBColor(23, 190, 207),
-    ];
-    let err = |e: &dyn std::fmt::Display| anyhow!("plotting failed: {e}");
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let areas = root.split_evenly((plot_rows, cols));
-    for (integrand, area) in config.integrands.iter().zip(areas.iter()) {
-        let name = integrand.name();
-        let mine: Vec<&Row> = rows.iter().filter(|r| r.integrand == name).collect();
-        let positive = mine.iter().map(|r| r.abs_error).filter(|e| *e > 0.0);
-        let y_min = positive.clone().fold(f64::INFINITY, f64::min) / 2.0;
-        let y_max = positive.fold(0.0f64, f64::max) * 3.0;
-        if !(y_min.is_finite() && y_max > y_min) {
-            continue;
-        }
-        let n_lo = *config.sample_counts.first().unwrap_or(&1) as f64;
-        let n_hi = *config.sample_counts.last().unwrap_or(&2) as f64;
-        let (x_lo, x_hi) = (n_lo / 1.3, n_hi * 1.3);
-        let mut chart = ChartBuilder::on(area)
-            .caption(
-                format!("{}: mean |error| over {} reps", integrand.description(), config.reps),
-                ("sans-serif", 22),
-            )
-            .margin(16)
-            .x_label_area_size(48)
-            .y_label_area_size(80)
-            .build_cartesian_2d((x_lo..x_hi).log_scale(), (y_min..y_max).log_scale())
-            .map_err(|e| err(&e))?;
-        chart
-            .configure_mesh()
-            .x_desc("N (samples)")
-            .y_desc("mean |estimate − truth|")
-            .x_label_formatter(&|x| format!("{}", x.round() as u64))
-            .y_label_formatter(&|y| format!("{y:.0e}"))
-            .label_style(("sans-serif", 16))
-            .axis_desc_style(("sans-serif", 18))
-            .draw()
-            .map_err(|e| err(&e))?;
-        // Reference 1/√N line through the first point of the first strategy.
-        if let Some(first) = mine.first() {
-            let c = first.abs_error * (first.n as f64).sqrt();
-            let grey = RGBColor(120, 120, 120);
-            chart
-                .draw_series(LineSeries::new(
-                    [n_lo, n_hi].into_iter().map(|n| (n, c / n.sqrt())),
-                    grey.stroke_width(2),
-                ))
-                .map_err(|e| err(&e))?
-                .label("reference 1/√N (slope −0.5)")
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(2)));
-        }
-        for (k, &strategy) in config.strategies.iter().enumerate() {
-            let color = COLORS[k % COLORS.len()];
-            let pts: Vec<(f64, f64)> = mine
+    let panels: Vec<Panel> = config
+        .integrands
+        .iter()
+        .map(|integrand| {
+            let name = integrand.name();
+            let series = config
+                .strategies
                 .iter()
-                .filter(|r| r.strategy == strategy.name() && r.abs_error > 0.0)
-                .map(|r| (r.n as f64, r.abs_error))
+                .map(|strategy| {
+                    let slope = summaries
+                        .iter()
+                        .find(|s| s.integrand == name && s.strategy == strategy.name())
+                        .map_or(f64::NAN, |s| s.slope);
+                    Series {
+                        label: format!("{} (slope {:+.2})", strategy.name(), slope),
+                        points: rows
+                            .iter()
+                            .filter(|r| r.integrand == name && r.strategy == strategy.name())
+                            .map(|r| (r.n as f64, r.abs_error))
+                            .collect(),
+                    }
+                })
                 .collect();
-            let slope = summaries
-                .iter()
-                .find(|s| s.integrand == name && s.strategy == strategy.name())
-                .map_or(f64::NAN, |s| s.slope);
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(3)))
-                .map_err(|e| err(&e))?
-                .label(format!("{} (slope {:+.2})", strategy.name(), slope))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3)));
-            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled()))).map_err(|e| err(&e))?;
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 17))
-            .draw()
-            .map_err(|e| err(&e))?;
-    }
-    root.present().map_err(|e| err(&e))?;
-    Ok(())
+            Panel {
+                title: format!("{}: mean |error| over {} reps", integrand.description(), config.reps),
+                x_desc: "N (samples)".into(),
+                y_desc: "mean |estimate − truth|".into(),
+                series,
+            }
+        })
+        .collect();
+    super::plot::write(path, &panels, 2, (900, 650))
 }
 
 #[cfg(test)]

@@ -64,9 +64,11 @@ fn read_part(path: &Path) -> anyhow::Result<Part> {
 
 pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
     common_check(&args.output)?;
+    let inputs: Vec<&Path> = args.parts.iter().map(PathBuf::as_path).collect();
+    super::common::check_not_inputs(std::slice::from_ref(&args.output), &inputs)?;
     let mut parts = Vec::with_capacity(args.parts.len());
     for p in &args.parts {
-        parts.push(read_part(p).with_context(|| format!("reading part {}", p.display()))?);
+        parts.push(read_part(p).context("reading a part")?);
     }
     let (w, h) = (parts[0].film.width, parts[0].film.height);
     for p in &parts {
@@ -131,8 +133,7 @@ pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
     if let Some(seed) = &parts[0].seed {
         attrs.push(("strata:seed".to_string(), seed.clone()));
     }
-    image_io::write_image_with(&args.output, &image, &attrs)
-        .with_context(|| format!("writing {}", args.output.display()))?;
+    image_io::write_image_with(&args.output, &image, &attrs)?;
     println!(
         "merged {} parts ({w}x{h}, {lo}..{hi} samples per pixel) -> {}",
         parts.len(),

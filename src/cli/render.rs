@@ -46,9 +46,10 @@ pub struct RenderArgs {
     /// The most samples per pixel under --target-error (default: the scene's spp).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..), requires = "target_error")]
     pub max_spp: Option<u32>,
-    /// Pilot samples per pixel (and the least samples) under --target-error.
-    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(2..), requires = "target_error")]
-    pub min_spp: u32,
+    /// Pilot samples per pixel (and the least samples) under --target-error [default: 16, or
+    /// --max-spp if smaller]; more than --max-spp is an error.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(2..), requires = "target_error")]
+    pub min_spp: Option<u32>,
     /// Brightness floor of the relative error under --target-error: pixels darker than this
     /// aim at an absolute error of E x floor.
     #[arg(long, default_value_t = 0.01, value_parser = parse_fraction, requires = "target_error")]
@@ -149,7 +150,12 @@ fn job(args: &RenderArgs, scene: &Scene) -> anyhow::Result<(RenderJob, Vec<Aov>)
         job.sample_range = Some(r.clone());
     }
     if let Some(target) = args.target_error {
-        job.adaptive = Some(Adaptive { target, floor: args.error_floor, min_spp: args.min_spp.min(spp) });
+        let min_spp = match args.min_spp {
+            Some(m) if m > spp => bail!("--min-spp {m} is more than --max-spp {spp}"),
+            Some(m) => m,
+            None => 16.min(spp),
+        };
+        job.adaptive = Some(Adaptive { target, floor: args.error_floor, min_spp });
     }
     job.time_limit = args.time_limit;
     let mut aovs = Vec::new();
@@ -207,6 +213,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
         args.outputs.clone()
     };
     common::check_outputs(&outputs)?;
+    common::check_not_inputs(&outputs, &[&common::scene_file(&args.scene.scene)])?;
     // Ctrl-C / SIGTERM / SIGHUP: finish at the last whole pass and write it; a second one
     // exits at once.
     ctrlc::set_handler(|| {
@@ -229,8 +236,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     let image = film.to_image_with(&aovs);
     let attrs = attributes(&scene, &job, &stats);
     for out in &outputs {
-        image_io::write_image_with(out, &image, &attrs)
-            .with_context(|| format!("writing {}", out.display()))?;
+        image_io::write_image_with(out, &image, &attrs)?;
     }
     if stats.invalid_samples > 0 {
         eprintln!(

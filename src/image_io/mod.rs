@@ -2,15 +2,24 @@
 //!
 //! EXR (and HDR, TIFF) files hold linear float pixels with named channels; PNG and JPEG hold
 //! 8-bit sRGB, clamped to [0, 1] and encoded with the sRGB transfer function (IEC 61966-2-1).
-//! Every write goes to a temporary file in the same directory that is renamed over the
-//! destination only when complete, so a crash never leaves a truncated image where a good one
-//! was.
+//!
+//! OpenImageIO only encodes and decodes memory; the file I/O is Rust's ([`crate::fsutil`]):
+//! a read takes a bounded regular file (never a FIFO or a device, any path bytes), a write
+//! goes through [`fsutil::write_atomic`] (temporary file, `fsync`, rename), so a full disk or a
+//! crash never leaves a truncated image where a good one was, and every write error is
+//! reported.
 
 mod oiio;
 
 use std::path::{Path, PathBuf};
 
 use thiserror::Error;
+
+use crate::fsutil;
+
+/// The most float values an image read may hold (16 GiB of pixels), checked before the pixels
+/// are allocated.
+pub const MAX_IMAGE_VALUES: u64 = 4 << 30;
 
 /// An image: `channels.len()` interleaved float channels per pixel, row by row from the top.
 #[derive(Clone, Debug, PartialEq)]
@@ -60,8 +69,10 @@ pub enum ImageIoError {
     UnsupportedExtension { path: PathBuf },
     #[error("{path}: {message}")]
     Oiio { path: PathBuf, message: String },
-    #[error("{path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    #[error("{path}: cannot read: {error}")]
+    Read { path: PathBuf, error: std::io::Error },
+    #[error("{path}: cannot write: {error}")]
+    Write { path: PathBuf, error: std::io::Error },
     #[error("image has channels {channels}, expected R,G,B")]
     MissingChannels { channels: String },
     #[error("image buffer holds {got} values, expected {expected}")]
@@ -133,9 +144,8 @@ pub fn write_image_with(
             (rgb_names(), encoded, "uint8", "sRGB")
         }
     };
-    let tmp = temp_path(path);
-    let result = oiio::ffi::oiio_write(
-        &tmp.to_string_lossy(),
+    let bytes = oiio::ffi::oiio_encode(
+        &format_name(path),
         image.width,
         image.height,
         &names,
@@ -144,14 +154,9 @@ pub fn write_image_with(
         space,
         &attributes.iter().flat_map(|(k, v)| [k.clone(), v.clone()]).collect(),
     )
-    .map_err(|e| ImageIoError::Oiio { path: path.to_path_buf(), message: clean(e.what()) })
-    .and_then(|()| {
-        std::fs::rename(&tmp, path).map_err(|source| ImageIoError::Io { path: path.to_path_buf(), source })
-    });
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    .map_err(|e| ImageIoError::Oiio { path: path.to_path_buf(), message: clean(e.what()) })?;
+    fsutil::write_atomic(path, bytes.as_slice())
+        .map_err(|error| ImageIoError::Write { path: path.to_path_buf(), error })
 }
 
 /// Reads every channel of `path` as float.
@@ -161,13 +166,9 @@ pub fn read_image(path: &Path) -> Result<Image, ImageIoError> {
 
 /// Reads every channel of `path` as float, and its `strata:*` string attributes.
 pub fn read_image_with(path: &Path) -> Result<(Image, Vec<(String, String)>), ImageIoError> {
-    if !path.exists() {
-        return Err(ImageIoError::Io {
-            path: path.to_path_buf(),
-            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
-        });
-    }
-    let data = oiio::ffi::oiio_read(&path.to_string_lossy())
+    let bytes = fsutil::read_input(path, fsutil::MAX_IMAGE_BYTES)
+        .map_err(|error| ImageIoError::Read { path: path.to_path_buf(), error })?;
+    let data = oiio::ffi::oiio_decode(&format_name(path), &bytes, MAX_IMAGE_VALUES)
         .map_err(|e| ImageIoError::Oiio { path: path.to_path_buf(), message: clean(e.what()) })?;
     let attributes = data.attributes.chunks_exact(2).map(|kv| (kv[0].clone(), kv[1].clone())).collect();
     Ok((
@@ -185,12 +186,13 @@ fn rgb_names() -> Vec<String> {
     ["R", "G", "B"].map(String::from).to_vec()
 }
 
-/// `dir/.name.strata-tmp-PID.ext`: same directory (so the rename is atomic), same extension
-/// (so OpenImageIO picks the same format).
-fn temp_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let ext = path.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.strata-tmp-{}.{ext}", std::process::id()))
+/// The name OpenImageIO sees: only its extension matters (it picks the format) and it appears
+/// in OpenImageIO's messages; OpenImageIO never opens it, so the real path may be any bytes.
+fn format_name(path: &Path) -> String {
+    match (path.file_name().and_then(|n| n.to_str()), path.extension().and_then(|e| e.to_str())) {
+        (Some(name), Some(_)) => name.to_string(),
+        (_, ext) => format!("image.{}", ext.unwrap_or("")),
+    }
 }
 
 /// OIIO messages can span lines; keep the error to one.

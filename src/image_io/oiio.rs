@@ -1,5 +1,6 @@
-//! The `cxx` bridge to OpenImageIO (C++ in `cpp/oiio_bridge.cpp`). The only `unsafe` here is
-//! the `extern "C++"` block that `cxx` checks for us.
+//! The `cxx` bridge to OpenImageIO (C++ in `cpp/oiio_bridge.cpp`): encode to and decode from
+//! memory only (file I/O is Rust's, in `fsutil`). The only `unsafe` here is the `extern "C++"`
+//! block that `cxx` checks for us.
 #![allow(unsafe_code)] // reason: cxx's bridge declares its C++ functions in an `unsafe extern` block.
 
 #[cxx::bridge(namespace = "strata")]
@@ -20,8 +21,8 @@ pub(crate) mod ffi {
     unsafe extern "C++" {
         include!("strata/cpp/oiio_bridge.h");
 
-        fn oiio_write(
-            path: &str,
+        fn oiio_encode(
+            format_name: &str,
             width: u32,
             height: u32,
             names: &Vec<String>,
@@ -29,8 +30,8 @@ pub(crate) mod ffi {
             format: &str,
             color_space: &str,
             attributes: &Vec<String>,
-        ) -> Result<()>;
-        fn oiio_read(path: &str) -> Result<ImageData>;
+        ) -> Result<UniquePtr<CxxVector<u8>>>;
+        fn oiio_decode(format_name: &str, bytes: &[u8], max_values: u64) -> Result<ImageData>;
         fn oiio_version() -> String;
     }
 }

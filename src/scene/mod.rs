@@ -36,8 +36,8 @@ use format::{
 /// Errors loading a scene, each naming where the problem is.
 #[derive(Debug, Error)]
 pub enum SceneError {
-    #[error("{path}: cannot read the scene file: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    #[error("{path}: cannot read the scene file: {error}")]
+    Io { path: PathBuf, error: std::io::Error },
     #[error("{path}:{line}:{column}: {message}")]
     Syntax { path: PathBuf, line: usize, column: usize, message: String },
     #[error("{path}: {key}: {message}")]
@@ -94,8 +94,8 @@ impl Scene {
 
 /// Loads the scene file at `path`; relative mesh paths are relative to its folder.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
+    let text = crate::fsutil::read_input_to_string(path, crate::fsutil::MAX_SCENE_BYTES)
+        .map_err(|error| SceneError::Io { path: path.into(), error })?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     parse(&text, path, &base)
 }

@@ -150,7 +150,11 @@ pub fn sphere(center: Vec3, radius: f32, level: u32) -> TriangleMesh {
 /// model has them).
 pub fn load_obj(path: &Path) -> Result<TriangleMesh, String> {
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
-    let (models, _materials) = tobj::load_obj(path, &options).map_err(|e| e.to_string())?;
+    // Bounded, regular-file read (`fsutil`); `mtllib` files are not read (materials come from the scene).
+    let bytes = crate::fsutil::read_input(path, crate::fsutil::MAX_MESH_BYTES).map_err(|e| e.to_string())?;
+    let no_mtl = |_: &Path| Err(tobj::LoadError::OpenFileFailed);
+    let (models, _materials) =
+        tobj::load_obj_buf(&mut &bytes[..], &options, no_mtl).map_err(|e| e.to_string())?;
     let mut positions = Vec::new();
     let mut normals = Vec::new();
     let mut uvs = Vec::new();
