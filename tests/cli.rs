@@ -6,12 +6,18 @@ use std::process::{Command, Output};
 
 use crate::util;
 
-fn strata(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_strata")).args(args).current_dir(dir).output().expect("runs strata")
+/// The binary under test: `STRATA_BIN` if set (to run these tests against another build),
+/// else this build's.
+pub(crate) fn binary() -> PathBuf {
+    std::env::var_os("STRATA_BIN").map_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_strata")), PathBuf::from)
+}
+
+pub(crate) fn strata<S: AsRef<std::ffi::OsStr>>(args: &[S], dir: &Path) -> Output {
+    Command::new(binary()).args(args).current_dir(dir).output().expect("runs strata")
 }
 
 /// Asserts a failed run: non-zero exit, one line on stderr containing every `needle`, no panic.
-fn assert_fails(out: &Output, needles: &[&str]) {
+pub(crate) fn assert_fails(out: &Output, needles: &[&str]) {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "expected failure, got success; stderr: {stderr}");
     assert!(!stderr.contains("panicked"), "panic: {stderr}");
@@ -23,14 +29,14 @@ fn assert_fails(out: &Output, needles: &[&str]) {
 }
 
 /// A scratch folder with a scene file of `text`, returning the folder and the file.
-fn scene_dir(text: &str) -> (tempfile::TempDir, PathBuf) {
+pub(crate) fn scene_dir(text: &str) -> (tempfile::TempDir, PathBuf) {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("scene.toml");
     std::fs::write(&file, text).unwrap();
     (dir, file)
 }
 
-const MINIMAL: &str = r#"
+pub(crate) const MINIMAL: &str = r#"
 [camera]
 from = [0, 0, 3]
 to = [0, 0, 0]
@@ -58,7 +64,7 @@ material = "light"
 vertices = [[-1, 1, 2], [1, 1, 2], [1, 1, 0], [-1, 1, 0]]
 "#;
 
-fn no_images(dir: &Path) {
+pub(crate) fn no_images(dir: &Path) {
     let left: Vec<_> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

@@ -12,6 +12,7 @@ mod light_transport;
 mod materials;
 mod monte_carlo;
 mod motion;
+mod output_safety;
 mod production;
 mod render;
 mod scene_fuzz;

@@ -268,11 +268,21 @@ pub fn check_not_inputs(outputs: &[PathBuf], inputs: &[&Path]) -> anyhow::Result
                 input.display()
             );
         }
-        if let Some(other) = outputs[..i].iter().find(|o| *o == out || fsutil::same_file(out, o)) {
+        let same = |o: &&PathBuf| fsutil::same_file(out, o) || canonical_target(o) == canonical_target(out);
+        if let Some(other) = outputs[..i].iter().find(same) {
             bail!("{}: is also given as output {}", out.display(), other.display());
         }
     }
     Ok(())
+}
+
+/// The canonical path `out` will have once written (its folder canonicalized).
+fn canonical_target(out: &Path) -> Option<PathBuf> {
+    let dir = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    Some(std::fs::canonicalize(dir).ok()?.join(out.file_name()?))
 }
 
 /// A human-readable rate.
