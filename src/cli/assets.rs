@@ -30,14 +30,14 @@ pub fn run(args: &AssetsArgs) -> anyhow::Result<ExitCode> {
         let mut out = Vec::new();
         clap_mangen::Man::new(page).render(&mut out)?;
         let path = args.dir.join(file);
-        std::fs::write(&path, out).with_context(|| format!("writing {}", path.display()))?;
+        crate::fsutil::write_atomic(&path, &out).with_context(|| format!("writing {}", path.display()))?;
     }
     for (shell, file) in [(Shell::Bash, "strata.bash"), (Shell::Zsh, "_strata"), (Shell::Fish, "strata.fish")]
     {
         let mut out = Vec::new();
         clap_complete::generate(shell, &mut super::Cli::command(), "strata", &mut out);
         let path = args.dir.join(file);
-        std::fs::write(&path, out).with_context(|| format!("writing {}", path.display()))?;
+        crate::fsutil::write_atomic(&path, &out).with_context(|| format!("writing {}", path.display()))?;
     }
     println!("wrote the man pages and completions to {}", args.dir.display());
     Ok(ExitCode::SUCCESS)
