@@ -104,8 +104,8 @@ impl Scene {
 
 /// Loads the scene file at `path`; relative mesh paths are relative to its folder.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
+    let text = crate::fsutil::read_input_to_string(path, crate::fsutil::MAX_SCENE_BYTES)
+        .map_err(|source| SceneError::Io { path: path.into(), source })?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     parse(&text, path, &base)
 }

@@ -11,7 +11,7 @@ use crate::geometry::TriangleMesh;
 /// Why an OBJ file gives no mesh.
 #[derive(Debug, Error)]
 pub enum ObjError {
-    /// The file cannot be opened (`tobj` would not say why).
+    /// The file cannot be read: missing, not a regular file, or over the size bound.
     #[error(transparent)]
     Open(std::io::Error),
     /// `tobj` cannot parse it.
@@ -28,8 +28,10 @@ pub enum ObjError {
 /// model has them).
 pub fn load_obj(path: &Path) -> Result<TriangleMesh, ObjError> {
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
-    std::fs::File::open(path).map_err(ObjError::Open)?;
-    let (models, _materials) = tobj::load_obj(path, &options)?;
+    // Bounded, regular-file read (`fsutil`); `mtllib` files are not read (materials come from the scene).
+    let bytes = crate::fsutil::read_input(path, crate::fsutil::MAX_MESH_BYTES).map_err(ObjError::Open)?;
+    let no_mtl = |_: &Path| Err(tobj::LoadError::OpenFileFailed);
+    let (models, _materials) = tobj::load_obj_buf(&mut &bytes[..], &options, no_mtl)?;
     let mut positions = Vec::new();
     let mut normals = Vec::new();
     let mut uvs = Vec::new();
