@@ -154,7 +154,7 @@ impl Builder<'_> {
     /// message repeats the path, and its I/O source).
     fn image_error(&self, key: String, file: &Path, e: &ImageIoError) -> SceneError {
         let reason = match e {
-            ImageIoError::Io { source, .. } => source.to_string(),
+            ImageIoError::Read { error, .. } | ImageIoError::Write { error, .. } => error.to_string(),
             ImageIoError::Oiio { message, .. } => message.clone(),
             ImageIoError::UnsupportedExtension { .. } => "unsupported image extension".into(),
             other => other.to_string(),
