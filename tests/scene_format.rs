@@ -304,9 +304,10 @@ fn load_failures_say_their_reason_once() {
 
     // A missing environment map: an image error, not a mesh error, the reason once.
     let stderr = stderr_of(&format!("{CAMERA}[[lights]]\ntype = \"environment\"\nfile = \"gone.exr\"\n"));
-    assert!(stderr.contains("scene.toml: lights[0].file: cannot load gone.exr: no such file"), "{stderr}");
+    // (fsutil reads the file, so the reason is the OS's.)
+    assert!(stderr.contains("scene.toml: lights[0].file: cannot load gone.exr: No such file"), "{stderr}");
     assert_eq!(stderr.matches("gone.exr").count(), 1, "{stderr}");
-    assert_eq!(stderr.matches("no such file").count(), 1, "{stderr}");
+    assert_eq!(stderr.matches("(os error 2)").count(), 1, "{stderr}");
 
     // The library's variants.
     let err = scene::parse(
