@@ -8,6 +8,7 @@ pub mod camera;
 pub mod compare;
 pub mod context;
 pub mod film;
+pub mod fsutil;
 pub mod geometry;
 pub mod image_io;
 pub mod integrator;

@@ -332,8 +332,35 @@ fn interrupted_by(signal: &str) {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Let it render a few passes, then send a real SIGINT.
-    std::thread::sleep(Duration::from_millis(2500));
+    // Let it finish a few passes (the progress lines count samples; three samples per pixel
+    // of the 256 × 256 film are past the first two passes, whatever the machine's load), then
+    // send a real signal. A pass the signal interrupts is discarded, so waiting a fixed time
+    // would fail on a loaded machine that had not finished the first pass yet.
+    let stderr = child.stderr.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    let reader = std::thread::spawn(move || {
+        use std::io::BufRead;
+        let mut all = String::new();
+        for line in std::io::BufReader::new(stderr).lines().map_while(Result::ok) {
+            let _ = tx.send(line.clone());
+            all.push_str(&line);
+            all.push('\n');
+        }
+        all
+    });
+    let samples = |line: &str| -> Option<u64> {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let at = words.iter().position(|w| *w == "samples")?;
+        words.get(at.checked_sub(1)?)?.parse().ok()
+    };
+    let start = Instant::now();
+    loop {
+        let line = rx.recv_timeout(Duration::from_secs(120)).expect("strata stopped printing progress");
+        if samples(&line).is_some_and(|n| n >= 3 * 256 * 256) {
+            break;
+        }
+        assert!(start.elapsed() < Duration::from_secs(120), "no progress in 120 s");
+    }
     let kill = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
     assert!(kill.success());
     let start = Instant::now();
@@ -341,10 +368,11 @@ fn interrupted_by(signal: &str) {
         if let Some(_status) = child.try_wait().unwrap() {
             break child.wait_with_output().unwrap();
         }
-        assert!(start.elapsed() < Duration::from_secs(20), "strata did not stop after SIGINT");
+        assert!(start.elapsed() < Duration::from_secs(20), "strata did not stop after {signal}");
         std::thread::sleep(Duration::from_millis(50));
     };
-    let (so, se) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    let se = reader.join().unwrap();
+    let so = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(130), "{so} {se}");
     assert!(so.contains("interrupted"), "{so}");
     // Not a terminal: plain periodic progress lines with the rate and an ETA.

@@ -170,7 +170,7 @@ fn ambient_occlusion_albedo_shows_the_texture() {
 fn scene_max_depth_is_capped_like_the_command_line() {
     let text =
         |d: u32| format!("[camera]\nfrom = [0, 0, 1]\nto = [0, 0, 0]\nfov = 40\n[render]\nmax_depth = {d}\n");
-    let limit = strata::render::MAX_DEPTH_LIMIT;
+    let limit = strata::integrator::MAX_DEPTH_LIMIT;
     assert_eq!(util::parse(&text(limit)).settings.max_depth, limit);
     let e = util::try_parse(&text(limit + 1), "t.toml").unwrap_err().to_string();
     assert!(e.contains("render.max_depth") && e.contains("1024"), "{e}");

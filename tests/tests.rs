@@ -13,6 +13,8 @@ mod light_transport;
 mod materials;
 mod monte_carlo;
 mod motion;
+mod output_safety;
 mod production;
 mod render;
+mod scene_format;
 mod scene_fuzz;

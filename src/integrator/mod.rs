@@ -19,6 +19,11 @@ use crate::film::PathSample;
 use crate::geometry::Ray;
 use crate::sampling::SamplerKind;
 
+/// The most path segments a render may ask for (scene `render.max_depth` and `--max-depth`):
+/// far beyond what converged images need (Russian roulette ends paths long before), and a
+/// bound on the work one sample can take.
+pub const MAX_DEPTH_LIMIT: u32 = 1024;
+
 /// The integrator families, as named in scene files and on the command line.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum IntegratorType {

@@ -18,7 +18,7 @@ use glam::{UVec2, Vec2};
 use rayon::prelude::*;
 use thiserror::Error;
 
-pub use settings::{FilmSettings, RenderSettings, MAX_DEPTH_LIMIT};
+pub use settings::{FilmSettings, RenderSettings};
 
 use crate::accel::{AccelError, Backend};
 use crate::context::RenderContext;

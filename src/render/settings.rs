@@ -9,11 +9,6 @@ use crate::integrator::{AmbientOcclusion, Integrator, IntegratorType, PathTracer
 use crate::light::LightSampling;
 use crate::sampling::SamplerType;
 
-/// The largest `max_depth` accepted anywhere (scene file and command line): deeper paths
-/// carry nothing Russian roulette would not have ended, and an unbounded depth would make one
-/// sample unbounded work.
-pub const MAX_DEPTH_LIMIT: u32 = 1024;
-
 /// Film size and sampling.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FilmSettings {
@@ -31,7 +26,8 @@ pub struct RenderSettings {
     /// The pixel filter (importance-sampled; `docs/camera.md`).
     pub filter: Filter,
     pub integrator: IntegratorType,
-    /// Maximum path segments, the camera ray being the first (1..=[`MAX_DEPTH_LIMIT`]).
+    /// Maximum path segments, the camera ray being the first
+    /// (1..=[`crate::integrator::MAX_DEPTH_LIMIT`]).
     pub max_depth: u32,
     pub light_sampling: LightSampling,
     /// Per-sample radiance clamp (off: `None`).

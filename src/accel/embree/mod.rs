@@ -200,9 +200,8 @@ mod tests {
         assert!(accel.intersect(&ray(0.8)).is_none());
         let h = accel.intersect(&ray(0.5)).unwrap();
         assert!((h.t - 3.0).abs() < 1e-4, "t = {}", h.t);
-        // Which key is hit, not the last bit of its distance: Embree's triangle test divides
-        // through a refined `rcpps` approximation, whose result is CPU-dependent (1.9999999
-        // instead of 2.0 on an AMD EPYC).
+        // Which quad is hit, not the last bit of t: Embree's AVX2 and AVX-512 kernels round
+        // the distance differently (1.9999999 vs 2.0).
         let at_start = accel.intersect(&ray(0.25)).map(|h| h.t);
         let at_end = accel.intersect(&ray(0.75)).map(|h| h.t);
         assert!(at_start.is_some_and(|t| (t - 2.0).abs() < 1e-5), "the range is [start, end): {at_start:?}");
