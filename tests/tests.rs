@@ -5,6 +5,7 @@ mod macros;
 mod util;
 
 mod accel_agreement;
+mod architecture;
 mod camera;
 mod cli;
 mod image_io;
@@ -12,6 +13,8 @@ mod light_transport;
 mod materials;
 mod monte_carlo;
 mod motion;
+mod output_safety;
 mod production;
 mod render;
+mod scene_format;
 mod scene_fuzz;

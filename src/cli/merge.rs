@@ -14,8 +14,8 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Context};
 
-use crate::film::{Aov, Film};
-use crate::image_io;
+use strata::film::{Aov, Film};
+use strata::image_io;
 
 #[derive(Debug, clap::Args)]
 pub struct MergeArgs {
@@ -64,9 +64,11 @@ fn read_part(path: &Path) -> anyhow::Result<Part> {
 
 pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
     common_check(&args.output)?;
+    let inputs: Vec<&Path> = args.parts.iter().map(PathBuf::as_path).collect();
+    super::common::check_not_inputs(std::slice::from_ref(&args.output), &inputs)?;
     let mut parts = Vec::with_capacity(args.parts.len());
     for p in &args.parts {
-        parts.push(read_part(p).with_context(|| format!("reading part {}", p.display()))?);
+        parts.push(read_part(p).context("reading a part")?);
     }
     let (w, h) = (parts[0].film.width, parts[0].film.height);
     for p in &parts {
@@ -122,7 +124,7 @@ pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
         }
     }
     let image = film.to_image_with(&aovs);
-    let counts = film.pixels.iter().map(|p| p.count);
+    let counts = film.pixels.iter().map(|p| p.count());
     let (lo, hi) = counts.fold((u32::MAX, 0), |(lo, hi), c| (lo.min(c), hi.max(c)));
     let mut attrs = vec![
         ("strata:merged_parts".to_string(), parts.len().to_string()),
@@ -131,8 +133,7 @@ pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
     if let Some(seed) = &parts[0].seed {
         attrs.push(("strata:seed".to_string(), seed.clone()));
     }
-    image_io::write_image_with(&args.output, &image, &attrs)
-        .with_context(|| format!("writing {}", args.output.display()))?;
+    image_io::write_image_with(&args.output, &image, &attrs)?;
     println!(
         "merged {} parts ({w}x{h}, {lo}..{hi} samples per pixel) -> {}",
         parts.len(),
