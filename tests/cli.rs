@@ -189,3 +189,69 @@ fn ab_and_info_run() {
     }
     assert_eq!(v["agree"], true);
 }
+
+/// Times are fractions of the frame, `[0, 1]` (docs/scene-format.md, "Time"): a time range or a
+/// shutter outside it is a one-line error on both backends, never an Embree assertion (issue 15
+/// item 2: these used to abort with SIGABRT on Embree).
+#[test]
+fn times_outside_the_frame_are_rejected_on_both_backends() {
+    let moving = "[[shapes]]\ntype = \"box\"\nmaterial = \"white\"\ntransform = { scale = 0.2 }\n\
+                  motion = { keys = [{ translate = [-0.5, 0, 1] }, { translate = [0.5, 0, 1] }] }\n";
+    for range in ["[1, 2]", "[5, 6]", "[-1, 0]", "[-1, -0.5]", "[0.5, 1.5]"] {
+        for shape in [String::new(), moving.to_string()] {
+            let text = if shape.is_empty() {
+                // The time range on the first (static) quad.
+                let with_range = format!("material = \"white\"\ntime_range = {range}\n");
+                MINIMAL.replacen("material = \"white\"\n", &with_range, 1)
+            } else {
+                format!("{MINIMAL}\n{shape}time_range = {range}\n")
+            };
+            let (dir, _) = scene_dir(&text);
+            for accel in ["embree", "bvh"] {
+                let out = strata(&["render", "scene.toml", "--accel", accel, "-o", "x.exr"], dir.path());
+                assert_fails(&out, &["time_range", "[0, 1]"]);
+                no_images(dir.path());
+            }
+        }
+    }
+    let scene = util::root().join("scenes/motion-blur/scene.toml");
+    let text = std::fs::read_to_string(&scene).unwrap();
+    for shutter in ["[0, 2]", "[1, 2]", "[-0.5, 0.5]"] {
+        let dir = tempfile::tempdir().unwrap();
+        for entry in std::fs::read_dir(scene.parent().unwrap()).unwrap() {
+            let p = entry.unwrap().path();
+            if p.extension().is_some_and(|e| e != "obj") {
+                continue;
+            }
+            std::fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
+        }
+        let edited = text.replace("shutter = [0, 1]", &format!("shutter = {shutter}"));
+        assert_ne!(edited, text);
+        std::fs::write(dir.path().join("scene.toml"), edited).unwrap();
+        for accel in ["embree", "bvh"] {
+            let out = strata(
+                &["render", "scene.toml", "--accel", accel, "--spp", "1", "--resolution", "16x12", "-o", "x.exr"],
+                dir.path(),
+            );
+            assert_fails(&out, &["render.shutter", "[0, 1]"]);
+            no_images(dir.path());
+        }
+    }
+}
+
+/// Partial time ranges and shutters inside the frame render on both backends, including an
+/// instantaneous shutter and a range that ends where the shutter opens.
+#[test]
+fn time_ranges_inside_the_frame_render_on_both_backends() {
+    for (range, shutter) in [("[0.25, 0.75]", "[0.5, 1]"), ("[0, 0.5]", "[0.5, 0.5]"), ("[0.9, 1]", "[0, 0.1]")] {
+        let text = MINIMAL
+            .replacen("material = \"white\"\n", &format!("material = \"white\"\ntime_range = {range}\n"), 1)
+            .replace("[materials.white]", &format!("[render]\nshutter = {shutter}\n\n[materials.white]"));
+        let (dir, _) = scene_dir(&text);
+        for accel in ["embree", "bvh"] {
+            let out = strata(&["render", "scene.toml", "--accel", accel, "-q", "-o", "x.exr"], dir.path());
+            assert!(out.status.success(), "{range} {shutter} {accel}: {}", String::from_utf8_lossy(&out.stderr));
+            assert!(dir.path().join("x.exr").is_file());
+        }
+    }
+}

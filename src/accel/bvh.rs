@@ -177,7 +177,7 @@ impl BvhAccel {
     /// `(t_min, t_max]`.
     #[inline]
     fn trace<const ANY_HIT: bool>(&self, ray: &Ray) -> Option<Hit> {
-        if self.tlas.nodes.is_empty() {
+        if self.tlas.nodes.is_empty() || !super::traceable_time(ray.time) {
             return None;
         }
         let world = RayFrame::new(ray.o, ray.d, ray.t_min);

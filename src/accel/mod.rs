@@ -48,7 +48,16 @@ pub struct Hit {
     pub v: f32,
 }
 
+/// Whether a ray time lies in the frame `[0, 1]`, the only times either backend traces (Embree
+/// asserts it); rays at other times (or NaN) miss everything on both backends.
+#[inline]
+pub(crate) fn traceable_time(time: f32) -> bool {
+    (0.0..=1.0).contains(&time)
+}
+
 /// A built acceleration structure. Queries are thread-safe.
+///
+/// Ray times outside the frame `[0, 1]` (which the loader's shutter check rules out) miss.
 pub trait Accel: Send + Sync {
     /// The closest hit along `ray`, if any.
     fn intersect(&self, ray: &Ray) -> Option<Hit>;
@@ -88,16 +97,21 @@ pub enum AccelError {
 }
 
 /// Builds the acceleration structure for `geometry` with `backend`.
+///
+/// Each backend's constructor validates `geometry` (with [`validate`]) itself, so no caller can
+/// skip the check.
 pub fn build(backend: Backend, geometry: &Geometry) -> Result<Box<dyn Accel>, AccelError> {
-    validate(geometry)?;
     Ok(match backend {
         Backend::Embree => Box::new(embree::EmbreeAccel::build(geometry)?),
         Backend::Bvh => Box::new(bvh::BvhAccel::build(geometry)?),
     })
 }
 
-/// Checks the invariants both backends rely on.
-pub fn validate(geometry: &Geometry) -> Result<(), AccelError> {
+/// Checks the invariants both backends rely on: every index in range, finite vertices, time
+/// steps of one size, invertible instance keys, and time ranges inside the frame `[0, 1]` with
+/// `start < end` ([`crate::geometry::TimeRange::new`]). Called by each backend's constructor,
+/// once; nothing that fails it reaches Embree.
+pub(crate) fn validate(geometry: &Geometry) -> Result<(), AccelError> {
     for (i, mesh) in geometry.meshes.iter().enumerate() {
         let Some(first) = mesh.positions.first() else {
             return Err(AccelError::InvalidGeometry(format!("mesh {i} has no time steps")));
@@ -116,11 +130,8 @@ pub fn validate(geometry: &Geometry) -> Result<(), AccelError> {
         if o.mesh as usize >= geometry.meshes.len() {
             return Err(AccelError::InvalidGeometry(format!("object {i} refers to a missing mesh")));
         }
-        if !matches!(
-            o.time_range.start.partial_cmp(&o.time_range.end),
-            Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
-        ) {
-            return Err(AccelError::InvalidGeometry(format!("object {i}: time range start after end")));
+        if let Err(e) = o.time_range.check() {
+            return Err(AccelError::InvalidGeometry(format!("object {i}: time range {e}")));
         }
         if let crate::geometry::Placement::Instance(m) = &o.placement {
             if m.steps() == 0 {

@@ -21,9 +21,56 @@ pub struct TimeRange {
     pub end: f32,
 }
 
+/// Why a time interval is not usable: times are fractions of the frame, `[0, 1]`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum TimeError {
+    #[error("must lie within [0, 1]: times are fractions of the frame (0 = its start, 1 = its end)")]
+    OutsideFrame,
+    #[error("start must be before end")]
+    Empty,
+    #[error("open time is after close time")]
+    Reversed,
+}
+
+/// Checks a shutter interval `[open, close]`: inside the frame `[0, 1]`, `open ≤ close` (an
+/// instantaneous shutter is allowed). Both backends trace only ray times in `[0, 1]`, the
+/// domain of Embree's time (Embree API reference, "rtcSetGeometryTimeRange", "RTCRay": "time
+/// ... in the range [0, 1]").
+pub fn check_shutter(open: f32, close: f32) -> Result<(), TimeError> {
+    if !(in_frame(open) && in_frame(close)) {
+        return Err(TimeError::OutsideFrame);
+    }
+    if open > close {
+        return Err(TimeError::Reversed);
+    }
+    Ok(())
+}
+
+#[inline]
+fn in_frame(t: f32) -> bool {
+    (0.0..=1.0).contains(&t)
+}
+
 impl TimeRange {
     /// The whole shutter `[0, 1]`, Embree's default time range.
     pub const FULL: TimeRange = TimeRange { start: 0.0, end: 1.0 };
+
+    /// A time range `[start, end)` inside the frame `[0, 1]`, with `start < end` (Embree asserts
+    /// both for `rtcSetGeometryTimeRange`; the obvhs backend applies the same rule).
+    pub fn new(start: f32, end: f32) -> Result<TimeRange, TimeError> {
+        if !(in_frame(start) && in_frame(end)) {
+            return Err(TimeError::OutsideFrame);
+        }
+        if !(start < end) {
+            return Err(TimeError::Empty);
+        }
+        Ok(TimeRange { start, end })
+    }
+
+    /// Whether this range is one [`TimeRange::new`] accepts.
+    pub fn check(&self) -> Result<(), TimeError> {
+        TimeRange::new(self.start, self.end).map(|_| ())
+    }
 
     /// Whether a ray at `time` can see a geometry with this range (`[start, end)`).
     ///

@@ -190,9 +190,8 @@ impl Builder<'_> {
         if ao_distance <= 0.0 {
             return Err(self.invalid("render.ao_distance", "must be positive"));
         }
-        if shutter.0 > shutter.1 {
-            return Err(self.invalid("render.shutter", "open time is after close time"));
-        }
+        crate::geometry::motion::check_shutter(shutter.0, shutter.1)
+            .map_err(|e| self.invalid("render.shutter", e.to_string()))?;
 
         // Camera and pixel filter.
         let camera = self.camera(&file.camera, width, height)?;
@@ -753,8 +752,8 @@ impl Builder<'_> {
         // Time range.
         let time_range = match s.time_range {
             None => TimeRange::FULL,
-            Some([a, b]) if a.0 < b.0 => TimeRange { start: a.0, end: b.0 },
-            Some(_) => return Err(self.invalid(format!("{key}.time_range"), "start must be before end")),
+            Some([a, b]) => TimeRange::new(a.0, b.0)
+                .map_err(|e| self.invalid(format!("{key}.time_range"), e.to_string()))?,
         };
 
         // Rigid motion.

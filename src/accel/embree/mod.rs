@@ -36,7 +36,10 @@ impl EmbreeAccel {
     }
 
     /// Builds the Embree scene for `geometry` on `device`.
+    /// Validates `geometry` first ([`super::validate`]): out-of-range indices, time ranges outside
+    /// `[0, 1]` and the like never reach Embree.
     pub fn build_with(device: Device, geometry: &Geometry) -> Result<Self, AccelError> {
+        super::validate(geometry)?;
         let mut children: Vec<CommittedScene> = Vec::new();
         let mut child_of: HashMap<(u32, u32, u32), usize> = HashMap::new();
         let mut top = Scene::new(&device)?;
@@ -84,12 +87,15 @@ impl EmbreeAccel {
 impl Accel for EmbreeAccel {
     #[inline]
     fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        if !super::traceable_time(ray.time) {
+            return None;
+        }
         query::intersect1(&self.top, ray)
     }
 
     #[inline]
     fn occluded(&self, ray: &Ray) -> bool {
-        query::occluded1(&self.top, ray)
+        super::traceable_time(ray.time) && query::occluded1(&self.top, ray)
     }
 
     fn backend(&self) -> Backend {
@@ -189,6 +195,34 @@ mod tests {
         assert!(accel.occluded(&Ray::new(Vec3::ZERO, Vec3::NEG_Z, 0.0)));
         let short = Ray { t_max: 1.5, ..Ray::new(Vec3::ZERO, Vec3::NEG_Z, 0.0) };
         assert!(!accel.occluded(&short));
+    }
+
+    /// The public constructor validates: bad input returns an error instead of reaching Embree.
+    #[test]
+    fn build_validates_its_input() {
+        let mesh = |indices| TriangleMesh { positions: vec![quad_at(-2.0)], normals: None, uvs: None, indices };
+        let geometry = |mesh, time_range| Geometry {
+            meshes: vec![mesh],
+            objects: vec![Object { mesh: 0, placement: Placement::World, time_range }],
+        };
+        let bad_index = geometry(mesh(vec![[0, 1, 2], [0, 2, 4]]), TimeRange::FULL);
+        let e = EmbreeAccel::build(&bad_index).err().expect("out-of-range index accepted");
+        assert!(e.to_string().contains("vertex index out of range"), "{e}");
+        for (start, end) in [(1.0, 2.0), (-1.0, 0.0), (0.5, 0.5), (0.0, f32::NAN)] {
+            let g = geometry(mesh(vec![[0, 1, 2]]), TimeRange { start, end });
+            let e = EmbreeAccel::build(&g).err().expect("bad time range accepted");
+            assert!(e.to_string().contains("time range"), "{e}");
+        }
+    }
+
+    /// Rays at times outside the frame miss (Embree would assert on them).
+    #[test]
+    fn rays_outside_the_frame_miss() {
+        let accel = scene(vec![quad_at(-2.0)], TimeRange::FULL);
+        for time in [-0.5, 1.5, f32::NAN] {
+            assert!(accel.intersect(&Ray::new(Vec3::ZERO, Vec3::NEG_Z, time)).is_none());
+            assert!(!accel.occluded(&Ray::new(Vec3::ZERO, Vec3::NEG_Z, time)));
+        }
     }
 
     #[test]
