@@ -214,6 +214,19 @@ fn times_outside_the_frame_are_rejected_on_both_backends() {
             }
         }
     }
+    // Inside the frame but with time steps too close for Embree (it asserted or hung on these).
+    let keys: Vec<String> = (0..9).map(|k| format!("{{ translate = [{}, 0, 1] }}", k as f32 * 0.1)).collect();
+    let text = format!(
+        "{MINIMAL}\n[[shapes]]\ntype = \"box\"\nmaterial = \"white\"\ntime_range = [0.5, 0.5000001]\n\
+         motion = {{ keys = [{}] }}\n",
+        keys.join(", ")
+    );
+    let (dir, _) = scene_dir(&text);
+    for accel in ["embree", "bvh"] {
+        let out = strata(&["render", "scene.toml", "--accel", accel, "-o", "x.exr"], dir.path());
+        assert_fails(&out, &["time range", "too short"]);
+        no_images(dir.path());
+    }
     let scene = util::root().join("scenes/motion-blur/scene.toml");
     let text = std::fs::read_to_string(&scene).unwrap();
     for shutter in ["[0, 2]", "[1, 2]", "[-0.5, 0.5]"] {

@@ -107,9 +107,15 @@ pub fn build(backend: Backend, geometry: &Geometry) -> Result<Box<dyn Accel>, Ac
     })
 }
 
+/// The shortest time between neighbouring time steps either backend accepts. Embree's
+/// motion-blur builders assert (segments of 3·10⁻⁸) or hang (8·10⁻⁹) on shorter ones; 10⁻⁶ is 13×
+/// the shortest that was seen to work (7.8·10⁻⁸, 129 keys over 10⁻⁵).
+pub const MIN_TIME_SEGMENT: f32 = 1.0e-6;
+
 /// Checks the invariants both backends rely on: every index in range, finite vertices, time
 /// steps of one size, invertible instance keys, and time ranges inside the frame `[0, 1]` with
-/// `start < end` ([`crate::geometry::TimeRange::new`]). Called by each backend's constructor,
+/// `start < end` ([`crate::geometry::TimeRange::new`]) and time steps at least
+/// [`MIN_TIME_SEGMENT`] apart. Called by each backend's constructor,
 /// once; nothing that fails it reaches Embree.
 pub(crate) fn validate(geometry: &Geometry) -> Result<(), AccelError> {
     for (i, mesh) in geometry.meshes.iter().enumerate() {
@@ -132,6 +138,19 @@ pub(crate) fn validate(geometry: &Geometry) -> Result<(), AccelError> {
         }
         if let Err(e) = o.time_range.check() {
             return Err(AccelError::InvalidGeometry(format!("object {i}: time range {e}")));
+        }
+        let steps = match &o.placement {
+            crate::geometry::Placement::Instance(m) => m.steps(),
+            crate::geometry::Placement::World => 1,
+        }
+        .max(geometry.meshes[o.mesh as usize].steps());
+        let segment = (o.time_range.end - o.time_range.start) / steps.saturating_sub(1).max(1) as f32;
+        if segment < MIN_TIME_SEGMENT {
+            return Err(AccelError::InvalidGeometry(format!(
+                "object {i}: time range [{}, {}) is too short for its {steps} time steps \
+                 (each step must span at least {MIN_TIME_SEGMENT:e} of the frame)",
+                o.time_range.start, o.time_range.end
+            )));
         }
         if let crate::geometry::Placement::Instance(m) = &o.placement {
             if m.steps() == 0 {
