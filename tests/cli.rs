@@ -243,7 +243,18 @@ fn times_outside_the_frame_are_rejected_on_both_backends() {
         std::fs::write(dir.path().join("scene.toml"), edited).unwrap();
         for accel in ["embree", "bvh"] {
             let out = strata(
-                &["render", "scene.toml", "--accel", accel, "--spp", "1", "--resolution", "16x12", "-o", "x.exr"],
+                &[
+                    "render",
+                    "scene.toml",
+                    "--accel",
+                    accel,
+                    "--spp",
+                    "1",
+                    "--resolution",
+                    "16x12",
+                    "-o",
+                    "x.exr",
+                ],
                 dir.path(),
             );
             assert_fails(&out, &["render.shutter", "[0, 1]"]);
@@ -256,14 +267,20 @@ fn times_outside_the_frame_are_rejected_on_both_backends() {
 /// instantaneous shutter and a range that ends where the shutter opens.
 #[test]
 fn time_ranges_inside_the_frame_render_on_both_backends() {
-    for (range, shutter) in [("[0.25, 0.75]", "[0.5, 1]"), ("[0, 0.5]", "[0.5, 0.5]"), ("[0.9, 1]", "[0, 0.1]")] {
+    for (range, shutter) in
+        [("[0.25, 0.75]", "[0.5, 1]"), ("[0, 0.5]", "[0.5, 0.5]"), ("[0.9, 1]", "[0, 0.1]")]
+    {
         let text = MINIMAL
             .replacen("material = \"white\"\n", &format!("material = \"white\"\ntime_range = {range}\n"), 1)
             .replace("[materials.white]", &format!("[render]\nshutter = {shutter}\n\n[materials.white]"));
         let (dir, _) = scene_dir(&text);
         for accel in ["embree", "bvh"] {
             let out = strata(&["render", "scene.toml", "--accel", accel, "-q", "-o", "x.exr"], dir.path());
-            assert!(out.status.success(), "{range} {shutter} {accel}: {}", String::from_utf8_lossy(&out.stderr));
+            assert!(
+                out.status.success(),
+                "{range} {shutter} {accel}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
             assert!(dir.path().join("x.exr").is_file());
         }
     }

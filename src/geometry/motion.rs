@@ -61,7 +61,8 @@ impl TimeRange {
         if !(in_frame(start) && in_frame(end)) {
             return Err(TimeError::OutsideFrame);
         }
-        if !(start < end) {
+        // Both are in the frame, so neither is NaN here.
+        if start >= end {
             return Err(TimeError::Empty);
         }
         Ok(TimeRange { start, end })

@@ -3,16 +3,22 @@
 //! reference: `rtcNewDevice`, `rtcSetDeviceErrorFunction`, `rtcGetDeviceError`).
 #![allow(unsafe_code)] // reason: this module wraps Embree's C API.
 
+use std::collections::HashMap;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::sync::Mutex;
+use std::thread::ThreadId;
 
 use super::sys;
 use crate::accel::AccelError;
 
-/// What the error callback saw last; boxed so its address is stable for Embree's user pointer.
+/// What the error callback saw last, per thread; boxed so its address is stable for Embree's
+/// user pointer. Embree keeps its error code per thread and device ("rtcGetDeviceError": "the
+/// error code is stored per thread") and calls the error function on the thread whose API call
+/// failed (errors in build tasks are re-raised on the thread that called `rtcCommitScene`), so
+/// keying the message by thread means one thread's `check` never reports another's error.
 #[derive(Default)]
 struct ErrorState {
-    last: Mutex<Option<String>>,
+    last: Mutex<HashMap<ThreadId, String>>,
 }
 
 /// An Embree device. Dropping it releases Embree's reference (scenes hold their own).
@@ -21,10 +27,14 @@ pub struct Device {
     errors: Box<ErrorState>,
 }
 
-// SAFETY: Embree devices are thread-safe (the API reference allows calling any device function
-// from any thread); `ErrorState` is protected by its mutex.
+// SAFETY: an `RTCDevice` is a reference-counted handle not tied to the thread that made it
+// (Embree API reference, "rtcNewDevice": devices may be used and released from any thread);
+// `ErrorState` is owned by the box and protected by its mutex.
 unsafe impl Send for Device {}
-// SAFETY: as above.
+// SAFETY: Embree's device functions are thread-safe ("Embree API": "all API calls are
+// thread-safe unless stated otherwise"; the exceptions are per-object, like modifying one scene
+// from two threads, which `&mut Scene` rules out), its error codes are per thread, and our
+// error messages are kept per thread behind a mutex (see `ErrorState`).
 unsafe impl Sync for Device {}
 
 /// Embree's error callback: records the message; never unwinds into C.
@@ -40,7 +50,7 @@ extern "C" fn on_error(user: *mut c_void, code: sys::RTCError, message: *const c
         // callback, which unregisters it before the box is freed.
         let state = unsafe { &*(user as *const ErrorState) };
         if let Ok(mut last) = state.last.lock() {
-            *last = Some(format!("{} ({text})", error_name(code)));
+            last.insert(std::thread::current().id(), format!("{} ({text})", error_name(code)));
         }
     });
 }
@@ -92,7 +102,7 @@ impl Device {
     pub fn check(&self, what: &str) -> Result<(), AccelError> {
         // SAFETY: `raw` is a live device.
         let code = unsafe { sys::rtcGetDeviceError(self.raw) };
-        let recorded = self.errors.last.lock().ok().and_then(|mut l| l.take());
+        let recorded = self.errors.last.lock().ok().and_then(|mut l| l.remove(&std::thread::current().id()));
         if code == sys::RTC_ERROR_NONE && recorded.is_none() {
             return Ok(());
         }
@@ -144,13 +154,18 @@ impl Drop for Device {
 }
 
 /// Sets flush-to-zero and denormals-are-zero in this thread's MXCSR, as Embree asks of every
-/// thread that traces rays (Embree API reference, "Performance Recommendations").
+/// thread that traces rays (Embree API reference, "Performance Recommendations"). Never
+/// restored: call it only on threads the renderer owns (its rayon pool's start handler), so no
+/// caller's thread has its float mode changed behind its back.
 pub fn enable_flush_to_zero() {
     #[cfg(target_arch = "x86_64")]
     {
         let mut csr: u32 = 0;
-        // SAFETY: stmxcsr/ldmxcsr only read and write this thread's SSE control register;
-        // setting FTZ (bit 15) and DAZ (bit 6) changes denormal handling, nothing else.
+        // SAFETY: stmxcsr/ldmxcsr only read and write this thread's SSE control register, which
+        // every x86_64 CPU has; `csr` is a valid, aligned u32 for both. Setting FTZ (bit 15) and
+        // DAZ (bit 6) changes only how denormals round — no memory-safety property of Rust code
+        // depends on denormals — and it is only called from the renderer's own pool threads
+        // (the render pool's start handler), which run nothing but rendering.
         unsafe {
             std::arch::asm!("stmxcsr [{}]", in(reg) &mut csr, options(nostack));
             csr |= (1 << 15) | (1 << 6);

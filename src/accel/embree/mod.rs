@@ -200,7 +200,8 @@ mod tests {
     /// The public constructor validates: bad input returns an error instead of reaching Embree.
     #[test]
     fn build_validates_its_input() {
-        let mesh = |indices| TriangleMesh { positions: vec![quad_at(-2.0)], normals: None, uvs: None, indices };
+        let mesh =
+            |indices| TriangleMesh { positions: vec![quad_at(-2.0)], normals: None, uvs: None, indices };
         let geometry = |mesh, time_range| Geometry {
             meshes: vec![mesh],
             objects: vec![Object { mesh: 0, placement: Placement::World, time_range }],

@@ -89,17 +89,10 @@ pub fn occluded1(scene: &CommittedScene, ray: &Ray) -> bool {
     r.tfar == f32::NEG_INFINITY
 }
 
-#[cfg(test)]
-mod tests {
-    use super::sys;
-
-    /// The structs Strata fills must match the headers it was built against.
-    #[test]
-    fn ray_layouts_match_headers() {
-        assert_eq!(std::mem::size_of::<sys::RTCRay>(), 48);
-        assert_eq!(std::mem::align_of::<sys::RTCRayHit>(), 16);
-        let hit = std::mem::size_of::<sys::RTCHit>();
-        assert!(hit >= 32, "RTCHit is {hit} bytes");
-        assert_eq!(std::mem::size_of::<sys::RTCRayHit>() % 16, 0);
-    }
-}
+// The structs Strata fills must match the headers it was built against: checked at compile time.
+const _: () = {
+    assert!(std::mem::size_of::<sys::RTCRay>() == 48);
+    assert!(std::mem::align_of::<sys::RTCRayHit>() == 16);
+    assert!(std::mem::size_of::<sys::RTCHit>() >= 32);
+    assert!(std::mem::size_of::<sys::RTCRayHit>() % 16 == 0);
+};

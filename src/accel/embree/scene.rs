@@ -11,15 +11,47 @@ use super::sys;
 use crate::accel::AccelError;
 use crate::geometry::{QuatDecomposition, TimeRange, TriangleMesh};
 
+/// One owned reference to an Embree scene, released on drop (as rust-openssl owns each C object).
+struct SceneHandle(sys::RTCScene);
+
+impl Drop for SceneHandle {
+    fn drop(&mut self) {
+        // SAFETY: the handle is non-null (checked in `Scene::new`) and this is our one reference;
+        // instances and the device keep their own.
+        unsafe { sys::rtcReleaseScene(self.0) };
+    }
+}
+
+/// One owned reference to an Embree geometry, released on drop, so every early return after
+/// `rtcNewGeometry` releases it (a scene it was attached to keeps its own reference).
+struct GeometryHandle(sys::RTCGeometry);
+
+impl GeometryHandle {
+    fn new(device: &Device, kind: sys::RTCGeometryType, what: &str) -> Result<Self, AccelError> {
+        // SAFETY: the device is live for the call.
+        let raw = unsafe { sys::rtcNewGeometry(device.raw(), kind) };
+        let handle = (!raw.is_null()).then_some(GeometryHandle(raw));
+        device.check(what)?;
+        handle.ok_or_else(|| AccelError::Embree(format!("{what} returned NULL")))
+    }
+}
+
+impl Drop for GeometryHandle {
+    fn drop(&mut self) {
+        // SAFETY: non-null (checked in `new`); this is our one reference.
+        unsafe { sys::rtcReleaseGeometry(self.0) };
+    }
+}
+
 /// A scene being built. Holds a reference to the device.
 pub struct Scene<'d> {
-    raw: sys::RTCScene,
+    handle: SceneHandle,
     device: &'d Device,
 }
 
 /// A committed scene: immutable and safe to trace from many threads.
 pub struct CommittedScene {
-    raw: sys::RTCScene,
+    handle: SceneHandle,
 }
 
 // SAFETY: Embree allows concurrent rtcIntersect1/rtcOccluded1 on a committed scene from any
@@ -33,28 +65,25 @@ impl<'d> Scene<'d> {
     pub fn new(device: &'d Device) -> Result<Scene<'d>, AccelError> {
         // SAFETY: the device is live.
         let raw = unsafe { sys::rtcNewScene(device.raw()) };
+        // Owned before any early return, so a failed scene is released.
+        let handle = (!raw.is_null()).then_some(SceneHandle(raw));
         device.check("rtcNewScene")?;
-        if raw.is_null() {
-            return Err(AccelError::Embree("rtcNewScene returned NULL".into()));
-        }
-        // SAFETY: `raw` is a live scene.
+        let handle = handle.ok_or_else(|| AccelError::Embree("rtcNewScene returned NULL".into()))?;
+        // SAFETY: `handle.0` is a live scene.
         unsafe {
-            sys::rtcSetSceneFlags(raw, sys::RTC_SCENE_FLAG_ROBUST);
-            sys::rtcSetSceneBuildQuality(raw, sys::RTC_BUILD_QUALITY_MEDIUM);
+            sys::rtcSetSceneFlags(handle.0, sys::RTC_SCENE_FLAG_ROBUST);
+            sys::rtcSetSceneBuildQuality(handle.0, sys::RTC_BUILD_QUALITY_MEDIUM);
         }
-        let scene = Scene { raw, device };
         device.check("rtcSetSceneFlags")?;
-        Ok(scene)
+        Ok(Scene { handle, device })
     }
 
     /// Attaches a triangle mesh (all its time steps) as geometry `id`, existing over `range`.
     pub fn attach_mesh(&mut self, id: u32, mesh: &TriangleMesh, range: TimeRange) -> Result<(), AccelError> {
         let dev = self.device;
-        // SAFETY: the device is live; the geometry is released below after attaching (the scene
-        // keeps its own reference).
-        let geom = unsafe { sys::rtcNewGeometry(dev.raw(), sys::RTC_GEOMETRY_TYPE_TRIANGLE) };
-        dev.check("rtcNewGeometry(triangle)")?;
-        let result = (|| {
+        let handle = GeometryHandle::new(dev, sys::RTC_GEOMETRY_TYPE_TRIANGLE, "rtcNewGeometry(triangle)")?;
+        let geom = handle.0;
+        {
             // Embree applies a time range only to motion-blur geometry: give a static mesh
             // with a partial range two identical steps so that it, too, exists only then.
             let steps: Vec<&Vec<Vec3>> = if mesh.steps() == 1 && range != TimeRange::FULL {
@@ -105,11 +134,8 @@ impl<'d> Scene<'d> {
                 // SAFETY: `idx` has room for `mesh.len()` items; `i` is in range.
                 unsafe { idx.add(i).write(*tri) };
             }
-            self.finish_geometry(geom, id, range)
-        })();
-        // SAFETY: drops our reference; the scene holds its own if attached.
-        unsafe { sys::rtcReleaseGeometry(geom) };
-        result
+            self.finish_geometry(&handle, id, range)
+        }
     }
 
     /// Attaches an instance of `child` as geometry `id` with matrix keys spread over `range`.
@@ -194,80 +220,125 @@ impl<'d> Scene<'d> {
         let dev = self.device;
         // As for meshes: a partial time range needs at least two (here identical) keys.
         let keys = if steps == 1 && range != TimeRange::FULL { 2 } else { steps };
-        // SAFETY: the device is live.
-        let geom = unsafe { sys::rtcNewGeometry(dev.raw(), sys::RTC_GEOMETRY_TYPE_INSTANCE) };
-        dev.check("rtcNewGeometry(instance)")?;
-        // SAFETY: `geom` is a live instance and `child.raw` a committed scene (the instance
-        // takes its own reference to it).
+        let handle = GeometryHandle::new(dev, sys::RTC_GEOMETRY_TYPE_INSTANCE, "rtcNewGeometry(instance)")?;
+        let geom = handle.0;
+        // SAFETY: `geom` is a live instance and `child` a committed scene (the instance takes
+        // its own reference to it).
         unsafe {
-            sys::rtcSetGeometryInstancedScene(geom, child.raw);
+            sys::rtcSetGeometryInstancedScene(geom, child.raw());
             sys::rtcSetGeometryTimeStepCount(geom, keys as u32);
         }
         for step in 0..keys {
             set_key(geom, step.min(steps - 1), step);
         }
-        let result = dev.check("instance transform").and_then(|()| self.finish_geometry(geom, id, range));
-        // SAFETY: drops our reference; the scene holds its own if attached.
-        unsafe { sys::rtcReleaseGeometry(geom) };
-        result
+        dev.check("instance transform")?;
+        self.finish_geometry(&handle, id, range)
     }
 
     fn finish_geometry(
         &mut self,
-        geom: sys::RTCGeometry,
+        geom: &GeometryHandle,
         id: u32,
         range: TimeRange,
     ) -> Result<(), AccelError> {
-        // SAFETY: `geom` is live; `self.raw` is an uncommitted scene; ids are unique per scene
-        // (the caller attaches each object once).
+        let geom = geom.0;
+        // SAFETY: `geom` is live; `self.handle` is an uncommitted scene; ids are unique per scene
+        // (the caller attaches each object once); `range` passed `TimeRange::new`'s checks
+        // (inside [0, 1], start < end), which Embree asserts.
         unsafe {
             if range != TimeRange::FULL {
                 sys::rtcSetGeometryTimeRange(geom, range.start, range.end);
             }
             sys::rtcCommitGeometry(geom);
-            sys::rtcAttachGeometryByID(self.raw, geom, id);
+            sys::rtcAttachGeometryByID(self.handle.0, geom, id);
         }
         self.device.check("attach geometry")
     }
 
     /// Builds the BVH; the scene can be traced from then on.
     pub fn commit(self) -> Result<CommittedScene, AccelError> {
-        // SAFETY: `self.raw` is a live scene with committed geometry.
-        unsafe { sys::rtcCommitScene(self.raw) };
-        let raw = self.raw;
-        let device = self.device;
-        std::mem::forget(self);
-        let committed = CommittedScene { raw };
-        device.check("rtcCommitScene")?;
-        Ok(committed)
-    }
-}
-
-impl Drop for Scene<'_> {
-    fn drop(&mut self) {
-        // SAFETY: the scene is live and this is our only reference.
-        unsafe { sys::rtcReleaseScene(self.raw) };
+        // SAFETY: `self.handle` is a live scene with committed geometry.
+        unsafe { sys::rtcCommitScene(self.handle.0) };
+        self.device.check("rtcCommitScene")?;
+        Ok(CommittedScene { handle: self.handle })
     }
 }
 
 impl CommittedScene {
     /// The raw handle, for queries in this module.
     pub(super) fn raw(&self) -> sys::RTCScene {
-        self.raw
+        self.handle.0
     }
 
     /// The scene's bounding box.
     pub fn bounds(&self) -> (Vec3, Vec3) {
         let mut b = sys::RTCBounds::default();
         // SAFETY: the scene is committed; `b` is a valid out-parameter.
-        unsafe { sys::rtcGetSceneBounds(self.raw, &mut b) };
+        unsafe { sys::rtcGetSceneBounds(self.handle.0, &mut b) };
         (Vec3::new(b.lower_x, b.lower_y, b.lower_z), Vec3::new(b.upper_x, b.upper_y, b.upper_z))
     }
 }
 
-impl Drop for CommittedScene {
-    fn drop(&mut self) {
-        // SAFETY: the scene is live and this is our reference (instances keep their own).
-        unsafe { sys::rtcReleaseScene(self.raw) };
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A geometry Embree refuses to create is an error naming the call, not a null handle used
+    /// later (the handle type never holds NULL).
+    #[test]
+    fn failed_geometry_creation_is_an_error() {
+        let device = Device::new().unwrap();
+        let e =
+            GeometryHandle::new(&device, 999, "rtcNewGeometry(bogus)").err().expect("bogus type accepted");
+        assert!(
+            e.to_string().contains("rtcNewGeometry(bogus): unknown error (invalid geometry type)"),
+            "{e}"
+        );
+        // The error was consumed: the device is usable afterwards.
+        assert!(GeometryHandle::new(&device, sys::RTC_GEOMETRY_TYPE_TRIANGLE, "triangle").is_ok());
+    }
+
+    /// A failure after the geometry exists (here: attaching two geometries with one id) returns
+    /// an error and releases the geometry and the scene on the way out.
+    #[test]
+    fn failed_attach_is_an_error() {
+        let device = Device::new().unwrap();
+        let mesh = TriangleMesh {
+            positions: vec![vec![Vec3::ZERO, Vec3::X, Vec3::Y]],
+            normals: None,
+            uvs: None,
+            indices: vec![[0, 1, 2]],
+        };
+        let mut scene = Scene::new(&device).unwrap();
+        scene.attach_mesh(7, &mesh, TimeRange::FULL).unwrap();
+        let e = scene.attach_mesh(7, &mesh, TimeRange::FULL).expect_err("duplicate id accepted");
+        assert!(e.to_string().contains("attach geometry: invalid operation (invalid geometry ID"), "{e}");
+    }
+
+    /// Errors are per thread: an error raised on one thread is not reported by another thread's
+    /// `check` on the same (shared) device, and is still there for its own thread.
+    #[test]
+    fn errors_are_per_thread() {
+        let device = Device::new().unwrap();
+        let device = &device;
+        std::thread::scope(|s| {
+            let (raised_tx, raised_rx) = std::sync::mpsc::channel();
+            let (checked_tx, checked_rx) = std::sync::mpsc::channel::<()>();
+            let failing = s.spawn(move || {
+                // SAFETY: the device is live; an invalid type makes Embree return NULL and
+                // record an error, nothing else.
+                let raw = unsafe { sys::rtcNewGeometry(device.raw(), 999) };
+                assert!(raw.is_null());
+                raised_tx.send(()).unwrap();
+                checked_rx.recv().unwrap();
+                device.check("bogus")
+            });
+            raised_rx.recv().unwrap();
+            assert!(device.check("other thread").is_ok(), "saw the other thread's error");
+            checked_tx.send(()).unwrap();
+            let own = failing.join().unwrap();
+            let e = own.expect_err("the failing thread lost its error");
+            assert!(e.to_string().contains("bogus: unknown error (invalid geometry type)"), "{e}");
+        });
     }
 }
