@@ -19,12 +19,10 @@
 //! a low-discrepancy sequence. High bases stratify only at large `N` (base 311 needs 311 points
 //! for one point per 1/311), which is the usual weakness of Halton in high dimensions.
 
-use glam::{UVec2, Vec2};
+use glam::Vec2;
 
-use super::hash::{
-    fixed_to_unit_f32, hash_dimension, hash_pixel, mix_bits, permutation_element, ONE_MINUS_EPSILON,
-};
-use super::Sampler;
+use super::hash::{fixed_to_unit_f32, hash_dimension, mix_bits, permutation_element, ONE_MINUS_EPSILON};
+use super::{SampleCursor, Sampler};
 
 /// Number of prime bases before they repeat.
 pub const HALTON_PRIMES: usize = 128;
@@ -81,66 +79,50 @@ pub fn permuted_radical_inverse(index: u32, base: u32, seed: u64) -> f32 {
 /// Randomised Halton samples, one sequence per pixel.
 #[derive(Clone, Debug)]
 pub struct HaltonSampler {
-    samples_per_pixel: u32,
-    seed: u64,
-    pixel_hash: u64,
-    index: u32,
-    dimension: u32,
+    cursor: SampleCursor,
 }
 
 impl HaltonSampler {
     /// A sampler for `samples_per_pixel` samples (any count).
     pub fn new(samples_per_pixel: u32, seed: u64) -> Self {
-        HaltonSampler {
-            samples_per_pixel: samples_per_pixel.max(1),
-            seed,
-            pixel_hash: 0,
-            index: 0,
-            dimension: 0,
-        }
+        HaltonSampler { cursor: SampleCursor::new(samples_per_pixel, seed) }
     }
 
     #[inline]
     fn coordinate(&self, dimension: u32) -> f32 {
         let base = PRIMES[dimension as usize % HALTON_PRIMES];
-        let key = hash_dimension(self.pixel_hash, dimension, 0x004a_170e);
-        permuted_radical_inverse(self.index, base, key)
+        let key = hash_dimension(self.cursor.pixel_hash, dimension, 0x004a_170e);
+        permuted_radical_inverse(self.cursor.index, base, key)
     }
 }
 
 impl Sampler for HaltonSampler {
-    fn samples_per_pixel(&self) -> u32 {
-        self.samples_per_pixel
+    #[inline]
+    fn cursor(&self) -> &SampleCursor {
+        &self.cursor
     }
 
     #[inline]
-    fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32) {
-        self.pixel_hash = hash_pixel(self.seed, pixel.x, pixel.y);
-        self.index = index;
-        self.dimension = dimension;
-    }
-
-    fn dimension(&self) -> u32 {
-        self.dimension
+    fn cursor_mut(&mut self) -> &mut SampleCursor {
+        &mut self.cursor
     }
 
     #[inline]
-    fn next_1d(&mut self) -> f32 {
-        let v = self.coordinate(self.dimension);
-        self.dimension += 1;
-        v
+    fn sample_1d(&mut self) -> f32 {
+        self.coordinate(self.cursor.dimension)
     }
 
     #[inline]
-    fn next_2d(&mut self) -> Vec2 {
-        let v = Vec2::new(self.coordinate(self.dimension), self.coordinate(self.dimension + 1));
-        self.dimension += 2;
-        v
+    fn sample_2d(&mut self) -> Vec2 {
+        let d = self.cursor.dimension;
+        Vec2::new(self.coordinate(d), self.coordinate(d + 1))
     }
 }
 
 #[cfg(test)]
 mod tests {
+    use glam::UVec2;
+
     use super::*;
 
     #[test]

@@ -12,7 +12,7 @@ use rand_pcg::rand_core::RngCore;
 use rand_pcg::Pcg32;
 
 use super::hash::{hash_u64s, u32_to_unit_f32};
-use super::Sampler;
+use super::{SampleCursor, Sampler};
 
 /// Dimensions reserved per sample index in the pixel's PCG stream.
 const DIMENSIONS_PER_SAMPLE: u64 = 1 << 16;
@@ -20,56 +20,48 @@ const DIMENSIONS_PER_SAMPLE: u64 = 1 << 16;
 /// Uniform random samples from PCG32.
 #[derive(Clone, Debug)]
 pub struct IndependentSampler {
-    samples_per_pixel: u32,
-    seed: u64,
+    cursor: SampleCursor,
     rng: Pcg32,
-    dimension: u32,
 }
 
 impl IndependentSampler {
     /// A sampler for `samples_per_pixel` samples (used only for reporting) and `seed`.
     pub fn new(samples_per_pixel: u32, seed: u64) -> Self {
-        IndependentSampler {
-            samples_per_pixel: samples_per_pixel.max(1),
-            seed,
-            rng: Pcg32::new(0, 0),
-            dimension: 0,
-        }
-    }
-
-    #[inline]
-    fn next_u32(&mut self) -> u32 {
-        self.dimension += 1;
-        self.rng.next_u32()
+        IndependentSampler { cursor: SampleCursor::new(samples_per_pixel, seed), rng: Pcg32::new(0, 0) }
     }
 }
 
 impl Sampler for IndependentSampler {
-    fn samples_per_pixel(&self) -> u32 {
-        self.samples_per_pixel
+    #[inline]
+    fn cursor(&self) -> &SampleCursor {
+        &self.cursor
     }
 
+    #[inline]
+    fn cursor_mut(&mut self) -> &mut SampleCursor {
+        &mut self.cursor
+    }
+
+    /// Also moves the pixel's PCG stream to `(index, dimension)`.
     #[inline]
     fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32) {
-        let stream = hash_u64s(&[self.seed, ((pixel.x as u64) << 32) | pixel.y as u64]);
+        self.cursor.start(pixel, index, dimension);
+        let stream = hash_u64s(&[self.cursor.seed, ((pixel.x as u64) << 32) | pixel.y as u64]);
         self.rng = Pcg32::new(0x853c_49e6_748f_ea9b, stream);
         self.rng.advance(index as u64 * DIMENSIONS_PER_SAMPLE + dimension as u64);
-        self.dimension = dimension;
     }
 
-    fn dimension(&self) -> u32 {
-        self.dimension
+    /// The stream's next value: one stream step per dimension, so the stream stays at the
+    /// cursor's dimension once `next_1d` has advanced it.
+    #[inline]
+    fn sample_1d(&mut self) -> f32 {
+        u32_to_unit_f32(self.rng.next_u32())
     }
 
     #[inline]
-    fn next_1d(&mut self) -> f32 {
-        u32_to_unit_f32(self.next_u32())
-    }
-
-    #[inline]
-    fn next_2d(&mut self) -> Vec2 {
-        let x = u32_to_unit_f32(self.next_u32());
-        let y = u32_to_unit_f32(self.next_u32());
+    fn sample_2d(&mut self) -> Vec2 {
+        let x = u32_to_unit_f32(self.rng.next_u32());
+        let y = u32_to_unit_f32(self.rng.next_u32());
         Vec2::new(x, y)
     }
 }

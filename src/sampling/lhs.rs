@@ -15,33 +15,27 @@
 //! `1 × N` and the pattern reduces to a plain Latin hypercube without 2D stratification.
 //! Indices `≥ N` start a fresh, independently permuted pass.
 
-use glam::{UVec2, Vec2};
+use glam::Vec2;
 
-use super::hash::{
-    hash_dimension, hash_index, hash_pixel, permutation_element, stratum_sample, u32_to_unit_f32,
-};
-use super::{near_square_factors, Sampler};
+use super::hash::{hash_dimension, hash_index, permutation_element, stratum_sample, u32_to_unit_f32};
+use super::{near_square_factors, SampleCursor, Sampler};
 
 /// Distinguishes this sampler's hashes from the other samplers' (LHS).
 const SALT: u64 = 0x4c48_0000_0000;
 /// Latin hypercube (1D) / correlated multi-jittered (2D) samples.
 #[derive(Clone, Debug)]
 pub struct LhsSampler {
-    samples_per_pixel: u32,
+    cursor: SampleCursor,
     m: u32,
     n: u32,
-    seed: u64,
-    pixel_hash: u64,
-    index: u32,
-    dimension: u32,
 }
 
 impl LhsSampler {
     /// A sampler for `samples_per_pixel` samples (any count ≥ 1).
     pub fn new(samples_per_pixel: u32, seed: u64) -> Self {
-        let count = samples_per_pixel.max(1);
-        let (m, n) = near_square_factors(count);
-        LhsSampler { samples_per_pixel: count, m, n, seed, pixel_hash: 0, index: 0, dimension: 0 }
+        let cursor = SampleCursor::new(samples_per_pixel, seed);
+        let (m, n) = near_square_factors(cursor.samples_per_pixel);
+        LhsSampler { cursor, m, n }
     }
 
     /// The coarse multi-jitter grid `(m, n)` used by 2D requests.
@@ -52,44 +46,38 @@ impl LhsSampler {
     /// The pattern hash for the current (pixel, pass, dimension) and the index within the pass.
     #[inline]
     fn pattern(&self) -> (u64, u32) {
-        let count = self.samples_per_pixel;
-        let pass = self.index / count;
-        let h = hash_dimension(self.pixel_hash, self.dimension, pass as u64 | SALT);
-        (h, self.index % count)
+        let c = &self.cursor;
+        let count = c.samples_per_pixel;
+        let pass = c.index / count;
+        let h = hash_dimension(c.pixel_hash, c.dimension, pass as u64 | SALT);
+        (h, c.index % count)
     }
 }
 
 impl Sampler for LhsSampler {
-    fn samples_per_pixel(&self) -> u32 {
-        self.samples_per_pixel
+    #[inline]
+    fn cursor(&self) -> &SampleCursor {
+        &self.cursor
     }
 
     #[inline]
-    fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32) {
-        self.pixel_hash = hash_pixel(self.seed, pixel.x, pixel.y);
-        self.index = index;
-        self.dimension = dimension;
-    }
-
-    fn dimension(&self) -> u32 {
-        self.dimension
+    fn cursor_mut(&mut self) -> &mut SampleCursor {
+        &mut self.cursor
     }
 
     #[inline]
-    fn next_1d(&mut self) -> f32 {
+    fn sample_1d(&mut self) -> f32 {
         let (h, s) = self.pattern();
-        self.dimension += 1;
-        let count = self.samples_per_pixel;
+        let count = self.cursor.samples_per_pixel;
         let stratum = permutation_element(s, count, h as u32);
         let jitter = u32_to_unit_f32(hash_index(h, s) as u32);
         stratum_sample(stratum, jitter, count)
     }
 
     #[inline]
-    fn next_2d(&mut self) -> Vec2 {
+    fn sample_2d(&mut self) -> Vec2 {
         let (h, s) = self.pattern();
-        self.dimension += 2;
-        let (m, n, count) = (self.m, self.n, self.samples_per_pixel);
+        let (m, n, count) = (self.m, self.n, self.cursor.samples_per_pixel);
         let p = h as u32;
         // Kensler's cmj(): shuffle the sample order, then place it in its coarse cell with
         // the same (correlated) column/row permutations for every cell.
@@ -108,6 +96,8 @@ impl Sampler for LhsSampler {
 
 #[cfg(test)]
 mod tests {
+    use glam::UVec2;
+
     use super::*;
 
     #[test]

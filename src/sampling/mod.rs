@@ -56,18 +56,82 @@ pub use lhs::LhsSampler;
 pub use sobol::{SobolMode, SobolSampler};
 pub use stratified::StratifiedSampler;
 
+/// Where a sampler is in its sample space: the pixel (as a hash of seed and pixel), the sample
+/// index and the next dimension, plus the sample count and seed it was built with. Every
+/// sampler embeds one and [`Sampler`]'s default methods keep it, so the bookkeeping is written
+/// once.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SampleCursor {
+    /// The sample count per pixel the sampler was built for (at least 1).
+    pub samples_per_pixel: u32,
+    /// The sampler's seed.
+    pub seed: u64,
+    /// [`hash::hash_pixel`] of the seed and the current pixel.
+    pub pixel_hash: u64,
+    /// The current sample index.
+    pub index: u32,
+    /// The next dimension to be consumed.
+    pub dimension: u32,
+}
+
+impl SampleCursor {
+    /// A cursor for `samples_per_pixel` (clamped to at least one) samples and `seed`, at pixel
+    /// (0, 0)'s placeholder state until the first [`SampleCursor::start`].
+    pub fn new(samples_per_pixel: u32, seed: u64) -> Self {
+        SampleCursor {
+            samples_per_pixel: samples_per_pixel.max(1),
+            seed,
+            pixel_hash: 0,
+            index: 0,
+            dimension: 0,
+        }
+    }
+
+    /// Moves to sample `index` of `pixel` at `dimension`.
+    #[inline]
+    pub fn start(&mut self, pixel: UVec2, index: u32, dimension: u32) {
+        self.pixel_hash = hash::hash_pixel(self.seed, pixel.x, pixel.y);
+        self.index = index;
+        self.dimension = dimension;
+    }
+}
+
 /// A source of sample coordinates in `[0, 1)`.
 ///
 /// Contract: after `start_pixel_sample_at(pixel, index, dim)`, the values returned are a pure
 /// function of `(seed, pixel, index, dimension)`; `next_1d` consumes one dimension and
 /// `next_2d` / `next_pixel_2d` two. Implementations allocate nothing per sample.
+///
+/// An implementation provides its [`SampleCursor`] and the coordinates at the cursor
+/// (`sample_1d`, `sample_2d`); the default methods start samples and advance the cursor.
 pub trait Sampler {
+    /// The sampler's position.
+    fn cursor(&self) -> &SampleCursor;
+
+    /// The sampler's position, to move it.
+    fn cursor_mut(&mut self) -> &mut SampleCursor;
+
+    /// The coordinate at the cursor's dimension. Does not advance the cursor: call it through
+    /// [`Sampler::next_1d`] (a stream-based sampler may advance its stream).
+    fn sample_1d(&mut self) -> f32;
+
+    /// The two coordinates at the cursor's dimension and the next, stratified together where
+    /// the sampler stratifies pairs. Does not advance the cursor: call it through
+    /// [`Sampler::next_2d`].
+    fn sample_2d(&mut self) -> Vec2;
+
     /// The sample count per pixel this sampler was built for (its stratification target).
     /// Indices at or beyond it are still valid: they start a new, independent pattern.
-    fn samples_per_pixel(&self) -> u32;
+    #[inline]
+    fn samples_per_pixel(&self) -> u32 {
+        self.cursor().samples_per_pixel
+    }
 
     /// Start sample `index` of `pixel` at dimension `dimension`.
-    fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32);
+    #[inline]
+    fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32) {
+        self.cursor_mut().start(pixel, index, dimension);
+    }
 
     /// Start sample `index` of `pixel` at dimension 0.
     #[inline]
@@ -76,13 +140,26 @@ pub trait Sampler {
     }
 
     /// The next dimension that will be consumed.
-    fn dimension(&self) -> u32;
+    #[inline]
+    fn dimension(&self) -> u32 {
+        self.cursor().dimension
+    }
 
     /// One coordinate in `[0, 1)`.
-    fn next_1d(&mut self) -> f32;
+    #[inline]
+    fn next_1d(&mut self) -> f32 {
+        let v = self.sample_1d();
+        self.cursor_mut().dimension += 1;
+        v
+    }
 
     /// Two coordinates in `[0, 1)²`, stratified together where the sampler stratifies pairs.
-    fn next_2d(&mut self) -> Vec2;
+    #[inline]
+    fn next_2d(&mut self) -> Vec2 {
+        let v = self.sample_2d();
+        self.cursor_mut().dimension += 2;
+        v
+    }
 
     /// The film position within the pixel; call it first, at dimension 0.
     #[inline]
@@ -113,18 +190,27 @@ macro_rules! forward {
     };
 }
 
+/// Forwards every method, including the defaults, so each call is one `match`.
 impl Sampler for SamplerKind {
     #[inline]
-    fn samples_per_pixel(&self) -> u32 {
-        forward!(self, s => s.samples_per_pixel())
+    fn cursor(&self) -> &SampleCursor {
+        forward!(self, s => s.cursor())
+    }
+    #[inline]
+    fn cursor_mut(&mut self) -> &mut SampleCursor {
+        forward!(self, s => s.cursor_mut())
+    }
+    #[inline]
+    fn sample_1d(&mut self) -> f32 {
+        forward!(self, s => s.sample_1d())
+    }
+    #[inline]
+    fn sample_2d(&mut self) -> Vec2 {
+        forward!(self, s => s.sample_2d())
     }
     #[inline]
     fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32) {
         forward!(self, s => s.start_pixel_sample_at(pixel, index, dimension))
-    }
-    #[inline]
-    fn dimension(&self) -> u32 {
-        forward!(self, s => s.dimension())
     }
     #[inline]
     fn next_1d(&mut self) -> f32 {

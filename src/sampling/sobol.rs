@@ -25,12 +25,12 @@
 //! error is somewhat higher than at the neighbouring powers of two. Because the index shuffle
 //! maps aligned blocks of `2^k` indices onto aligned blocks, this holds in padded mode too.
 
-use glam::{UVec2, Vec2};
+use glam::Vec2;
 
-use super::hash::{fixed_to_unit_f32, hash_dimension, hash_pixel, mix_bits, nested_uniform_scramble};
+use super::hash::{fixed_to_unit_f32, hash_dimension, mix_bits, nested_uniform_scramble};
 pub use super::sobol_matrices::SOBOL_DIMENSIONS;
 use super::sobol_matrices::{SOBOL_BYTE_TABLES, SOBOL_MATRICES};
-use super::Sampler;
+use super::{SampleCursor, Sampler};
 
 /// How sample dimensions map onto Sobol dimensions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -70,25 +70,14 @@ pub fn owen_scrambled_sobol(index: u32, dimension: usize, seed: u32) -> f32 {
 /// Owen-scrambled Sobol samples, padded or global.
 #[derive(Clone, Debug)]
 pub struct SobolSampler {
-    samples_per_pixel: u32,
-    seed: u64,
+    cursor: SampleCursor,
     mode: SobolMode,
-    pixel_hash: u64,
-    index: u32,
-    dimension: u32,
 }
 
 impl SobolSampler {
     /// A sampler for `samples_per_pixel` samples (best at powers of two; any count works).
     pub fn new(samples_per_pixel: u32, seed: u64, mode: SobolMode) -> Self {
-        SobolSampler {
-            samples_per_pixel: samples_per_pixel.max(1),
-            seed,
-            mode,
-            pixel_hash: 0,
-            index: 0,
-            dimension: 0,
-        }
+        SobolSampler { cursor: SampleCursor::new(samples_per_pixel, seed), mode }
     }
 
     /// The mode chosen at construction.
@@ -98,63 +87,56 @@ impl SobolSampler {
 
     #[inline]
     fn hash(&self) -> u64 {
-        hash_dimension(self.pixel_hash, self.dimension, 0x0005_0b01)
+        hash_dimension(self.cursor.pixel_hash, self.cursor.dimension, 0x0005_0b01)
     }
 
     #[inline]
     fn global(&self, width: u32) -> bool {
-        self.mode == SobolMode::Global && (self.dimension + width) as usize <= SOBOL_DIMENSIONS
+        self.mode == SobolMode::Global && (self.cursor.dimension + width) as usize <= SOBOL_DIMENSIONS
     }
 }
 
 impl Sampler for SobolSampler {
-    fn samples_per_pixel(&self) -> u32 {
-        self.samples_per_pixel
+    #[inline]
+    fn cursor(&self) -> &SampleCursor {
+        &self.cursor
     }
 
     #[inline]
-    fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32) {
-        self.pixel_hash = hash_pixel(self.seed, pixel.x, pixel.y);
-        self.index = index;
-        self.dimension = dimension;
-    }
-
-    fn dimension(&self) -> u32 {
-        self.dimension
+    fn cursor_mut(&mut self) -> &mut SampleCursor {
+        &mut self.cursor
     }
 
     #[inline]
-    fn next_1d(&mut self) -> f32 {
+    fn sample_1d(&mut self) -> f32 {
         let h = self.hash();
-        let value = if self.global(1) {
-            owen_scrambled_sobol(self.index, self.dimension as usize, h as u32)
+        let c = &self.cursor;
+        if self.global(1) {
+            owen_scrambled_sobol(c.index, c.dimension as usize, h as u32)
         } else {
-            let index = nested_uniform_scramble(self.index, h as u32);
+            let index = nested_uniform_scramble(c.index, h as u32);
             owen_scrambled_sobol(index, 0, (h >> 32) as u32)
-        };
-        self.dimension += 1;
-        value
+        }
     }
 
     #[inline]
-    fn next_2d(&mut self) -> Vec2 {
+    fn sample_2d(&mut self) -> Vec2 {
         let h = self.hash();
         let h2 = mix_bits(h);
-        let value = if self.global(2) {
-            let d = self.dimension as usize;
+        let c = &self.cursor;
+        if self.global(2) {
+            let d = c.dimension as usize;
             Vec2::new(
-                owen_scrambled_sobol(self.index, d, h as u32),
-                owen_scrambled_sobol(self.index, d + 1, (h >> 32) as u32),
+                owen_scrambled_sobol(c.index, d, h as u32),
+                owen_scrambled_sobol(c.index, d + 1, (h >> 32) as u32),
             )
         } else {
-            let index = nested_uniform_scramble(self.index, h as u32);
+            let index = nested_uniform_scramble(c.index, h as u32);
             Vec2::new(
                 owen_scrambled_sobol(index, 0, (h >> 32) as u32),
                 owen_scrambled_sobol(index, 1, h2 as u32),
             )
-        };
-        self.dimension += 2;
-        value
+        }
     }
 }
 

@@ -15,33 +15,27 @@
 //! and a prime `N` degenerates into `1 × N` strips, stratified along `y` only. Indices `≥ N`
 //! start a fresh, independently permuted pass of `N` samples.
 
-use glam::{UVec2, Vec2};
+use glam::Vec2;
 
-use super::hash::{
-    hash_dimension, hash_index, hash_pixel, permutation_element, stratum_sample, u32_to_unit_f32,
-};
-use super::{near_square_factors, Sampler};
+use super::hash::{hash_dimension, hash_index, permutation_element, stratum_sample, u32_to_unit_f32};
+use super::{near_square_factors, SampleCursor, Sampler};
 
 /// Distinguishes this sampler's hashes from the other samplers' (stratified).
 const SALT: u64 = 0x5354_0000_0000;
 /// Jittered stratified samples, `N` strata per dimension (pair).
 #[derive(Clone, Debug)]
 pub struct StratifiedSampler {
-    samples_per_pixel: u32,
+    cursor: SampleCursor,
     nx: u32,
     ny: u32,
-    seed: u64,
-    pixel_hash: u64,
-    index: u32,
-    dimension: u32,
 }
 
 impl StratifiedSampler {
     /// A sampler that stratifies `samples_per_pixel` samples (any count ≥ 1).
     pub fn new(samples_per_pixel: u32, seed: u64) -> Self {
-        let n = samples_per_pixel.max(1);
-        let (nx, ny) = near_square_factors(n);
-        StratifiedSampler { samples_per_pixel: n, nx, ny, seed, pixel_hash: 0, index: 0, dimension: 0 }
+        let cursor = SampleCursor::new(samples_per_pixel, seed);
+        let (nx, ny) = near_square_factors(cursor.samples_per_pixel);
+        StratifiedSampler { cursor, nx, ny }
     }
 
     /// The 2D strata grid `(nx, ny)`.
@@ -52,42 +46,36 @@ impl StratifiedSampler {
     /// The stratum of the current sample and 64 hash bits for the jitter.
     #[inline]
     fn stratum(&self) -> (u32, u64) {
-        let n = self.samples_per_pixel;
-        let pass = self.index / n;
-        let h = hash_dimension(self.pixel_hash, self.dimension, pass as u64 | SALT);
-        let s = permutation_element(self.index % n, n, h as u32);
-        let jitter = hash_index(h, self.index);
+        let c = &self.cursor;
+        let n = c.samples_per_pixel;
+        let pass = c.index / n;
+        let h = hash_dimension(c.pixel_hash, c.dimension, pass as u64 | SALT);
+        let s = permutation_element(c.index % n, n, h as u32);
+        let jitter = hash_index(h, c.index);
         (s, jitter)
     }
 }
 
 impl Sampler for StratifiedSampler {
-    fn samples_per_pixel(&self) -> u32 {
-        self.samples_per_pixel
+    #[inline]
+    fn cursor(&self) -> &SampleCursor {
+        &self.cursor
     }
 
     #[inline]
-    fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32) {
-        self.pixel_hash = hash_pixel(self.seed, pixel.x, pixel.y);
-        self.index = index;
-        self.dimension = dimension;
-    }
-
-    fn dimension(&self) -> u32 {
-        self.dimension
+    fn cursor_mut(&mut self) -> &mut SampleCursor {
+        &mut self.cursor
     }
 
     #[inline]
-    fn next_1d(&mut self) -> f32 {
+    fn sample_1d(&mut self) -> f32 {
         let (s, j) = self.stratum();
-        self.dimension += 1;
-        stratum_sample(s, u32_to_unit_f32(j as u32), self.samples_per_pixel)
+        stratum_sample(s, u32_to_unit_f32(j as u32), self.cursor.samples_per_pixel)
     }
 
     #[inline]
-    fn next_2d(&mut self) -> Vec2 {
+    fn sample_2d(&mut self) -> Vec2 {
         let (s, j) = self.stratum();
-        self.dimension += 2;
         let (x, y) = (s % self.nx, s / self.nx);
         let dx = u32_to_unit_f32(j as u32);
         let dy = u32_to_unit_f32((j >> 32) as u32);
@@ -97,6 +85,8 @@ impl Sampler for StratifiedSampler {
 
 #[cfg(test)]
 mod tests {
+    use glam::UVec2;
+
     use super::*;
 
     fn points_2d(n: u32, dims: u32) -> Vec<Vec2> {
