@@ -131,6 +131,12 @@ impl QuatDecomposition {
         QuatDecomposition { scale, rotation, translation, ..Default::default() }
     }
 
+    /// Whether it keeps angles: a uniform scale (`sx = sy = sz`) and no skew. Interpolating two
+    /// such keys (slerp of the rotations, lerp of the rest) keeps angles at every time too.
+    pub fn is_similarity(&self) -> bool {
+        self.scale.x == self.scale.y && self.scale.y == self.scale.z && self.skew == Vec3::ZERO
+    }
+
     /// The `S` part as an affine matrix.
     pub fn scale_skew_shift(&self) -> Affine3A {
         let s = self.scale;

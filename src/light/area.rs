@@ -10,11 +10,17 @@
 //!   used for it instead, as pbrt-v4 does; [`AreaLight::pdf`] follows the same rule, so MIS
 //!   weights stay exact.
 //!
-//! A static emitter whose vertices all lie on one sphere (a `sphere` shape) is sampled by solid
-//! angle differently: a direction uniform in the cone that the sphere subtends (pbrt-v4
-//! §6.2.4), whose sample sees the light when the first surface along it is the emitter. The
-//! tessellation is inscribed in the sphere, so the cone holds all of it, and the density
-//! `1/Ω_cone` is exact for every direction that reaches the light.
+//! A static `sphere` emitter is sampled by solid angle differently: a direction uniform in the
+//! cone that the sphere subtends (pbrt-v4 §6.2.4), whose sample sees the light when the first
+//! surface along it is the emitter. The tessellation is inscribed in the sphere, so the cone
+//! holds all of it, and the density `1/Ω_cone` is exact for every direction that reaches the
+//! light.
+//!
+//! Which of these applies is decided once per shading point by [`AreaLight`]'s `technique`,
+//! which both [`AreaLight::sample`] and [`AreaLight::pdf`] use, so the density a BSDF-sampled
+//! hit is given for MIS is the one the light sampler would have used. What the emitter is comes
+//! from the loader ([`EmitterShape`]), which knows the shape it tessellated; nothing here
+//! guesses it from the vertices.
 //!
 //! The light's triangles are taken at the shading point's time, so lights move with their
 //! objects. Per-triangle densities treat the light as a set of surface points: a direction that
@@ -24,9 +30,7 @@ use glam::{Vec2, Vec3};
 
 use super::LightSample;
 use crate::geometry::{Geometry, Placement};
-use crate::sampling::spherical::{
-    sample_spherical_rectangle, sample_spherical_triangle, spherical_rectangle_area, spherical_triangle_area,
-};
+use crate::sampling::spherical::{SphericalRectangle, SphericalTriangle};
 use crate::sampling::warp::{square_to_uniform_cone, square_to_uniform_cone_pdf};
 
 /// Below this solid angle (steradians) the spherical warps fall back to area sampling.
@@ -66,6 +70,68 @@ impl LightSampling {
     }
 }
 
+/// What an emitter is, as the loader knows it from the shape it tessellated. It selects the
+/// sampling techniques ([`AreaLight`]); a shape whose mesh or motion cannot be sampled as that
+/// shape is passed as [`EmitterShape::Mesh`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum EmitterShape {
+    /// A `quad` whose corners form a rectangle ([`is_rectangle`]) at every time, as the two
+    /// triangles (v0,v1,v2), (v0,v2,v3): sampled as one spherical rectangle.
+    Rectangle,
+    /// A static, world-space tessellated `sphere` (not moving, not deforming, scaled uniformly)
+    /// with this centre and radius (the tessellation is inscribed in it): sampled by the cone
+    /// it subtends.
+    Sphere { centre: Vec3, radius: f32 },
+    /// A `disk`'s triangle fan: sampled triangle by triangle.
+    Disk,
+    /// A `tube`'s facets: sampled triangle by triangle.
+    Tube,
+    /// Any other emitter (box, OBJ mesh, a quad that is no rectangle, a moving sphere):
+    /// sampled triangle by triangle.
+    Mesh,
+}
+
+/// Whether quad corners `v0 v1 v2 v3` (triangles (v0,v1,v2), (v0,v2,v3)) form a rectangle:
+/// `v1 − v0 ⟂ v2 − v1` and `v3 = v0 + (v2 − v1)`, each to a relative 10⁻⁵ (corners written with
+/// a few decimals, or rotated, are not exact in `f32`).
+pub fn is_rectangle(v: [Vec3; 4]) -> bool {
+    let (ex, ey) = (v[1] - v[0], v[2] - v[1]);
+    let scale = ex.length() * ey.length();
+    ex.dot(ey).abs() <= 1e-5 * scale && (v[3] - (v[0] + ey)).length() <= 1e-5 * scale.sqrt()
+}
+
+/// How the emitter's samples are drawn, fixed at construction from its [`EmitterShape`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Sampled {
+    /// One spherical rectangle (triangle 0 gives the corner and the edges).
+    Rectangle,
+    /// The cone around the sphere with this centre and radius.
+    Sphere { centre: Vec3, radius: f32 },
+    /// Triangle by triangle.
+    Triangles,
+}
+
+/// The technique for one shading point and strategy, chosen by [`AreaLight::technique`] for
+/// both [`AreaLight::sample`] and [`AreaLight::pdf`].
+#[derive(Clone, Debug)]
+enum Technique {
+    /// Uniform in the cone around a sphere emitter.
+    Cone { axis: Vec3, cos_max: f32 },
+    /// Uniform in the rectangle's solid angle (at least [`MIN_SPHERICAL_SOLID_ANGLE`]).
+    Rectangle { rect: SphericalRectangle, corner: Vec3, normal: Vec3 },
+    /// A triangle ∝ area, then uniform in its solid angle where that is at least
+    /// [`MIN_SPHERICAL_SOLID_ANGLE`] ([`spherical_triangle`]), else uniform by area.
+    Triangles,
+    /// A triangle ∝ area, then uniform by area.
+    Area,
+}
+
+/// The spherical triangle of `tri` seen from `p` when it is large enough for the spherical warp.
+#[inline]
+fn spherical_triangle(tri: [Vec3; 3], p: Vec3) -> Option<SphericalTriangle> {
+    SphericalTriangle::new(tri, p).filter(|t| t.solid_angle() >= MIN_SPHERICAL_SOLID_ANGLE)
+}
+
 /// An emissive object's triangles.
 #[derive(Clone, Debug)]
 pub struct AreaLight {
@@ -77,16 +143,24 @@ pub struct AreaLight {
     cdf: Vec<f32>,
     /// Total area at time 0.
     area: f32,
-    /// Whether the emitter is one rectangle (triangles (v0,v1,v2), (v0,v2,v3), v1−v0 ⟂ v3−v0).
-    rectangle: bool,
-    /// Centre and radius when the (static) emitter's vertices all lie on one sphere.
-    sphere: Option<(Vec3, f32)>,
+    /// The sampling the emitter's shape allows.
+    sampled: Sampled,
 }
 
 impl AreaLight {
-    /// The light of `object` in `geometry`, or `None` if it has no area.
-    pub fn new(geometry: &Geometry, object: u32, radiance: Vec3, two_sided: bool) -> Option<AreaLight> {
-        let mesh = &geometry.meshes[geometry.objects[object as usize].mesh as usize];
+    /// The light of `object` in `geometry`, which the loader made from a `shape`; `None` if it
+    /// has no area. A `shape` the object's mesh or placement does not fit (a rectangle that is
+    /// not two triangles (0,1,2), (0,2,3); a sphere that moves or is instanced) is sampled as a
+    /// mesh.
+    pub fn new(
+        geometry: &Geometry,
+        object: u32,
+        shape: EmitterShape,
+        radiance: Vec3,
+        two_sided: bool,
+    ) -> Option<AreaLight> {
+        let o = &geometry.objects[object as usize];
+        let mesh = &geometry.meshes[o.mesh as usize];
         let mut acc = 0.0f64;
         let mut cdf = Vec::with_capacity(mesh.len());
         for prim in 0..mesh.len() as u32 {
@@ -103,15 +177,16 @@ impl AreaLight {
         if let Some(last) = cdf.last_mut() {
             *last = 1.0;
         }
-        let rectangle = mesh.len() == 2 && mesh.indices == [[0, 1, 2], [0, 2, 3]] && {
-            let [v0, v1, v2] = geometry.world_triangle(object, 0, 0.0);
-            let (ex, ey) = (v1 - v0, v2 - v1);
-            let scale = ex.length() * ey.length();
-            ex.dot(ey).abs() <= 1e-5 * scale
-                && (geometry.world_triangle(object, 1, 0.0)[2] - (v0 + ey)).length() <= 1e-5 * scale.sqrt()
+        let sampled = match shape {
+            EmitterShape::Rectangle if mesh.indices == [[0, 1, 2], [0, 2, 3]] => Sampled::Rectangle,
+            EmitterShape::Sphere { centre, radius }
+                if o.placement == Placement::World && mesh.steps() == 1 && radius > 0.0 =>
+            {
+                Sampled::Sphere { centre, radius }
+            }
+            _ => Sampled::Triangles,
         };
-        let sphere = circumsphere(geometry, object);
-        Some(AreaLight { object, radiance, two_sided, cdf, area, rectangle, sphere })
+        Some(AreaLight { object, radiance, two_sided, cdf, area, sampled })
     }
 
     /// Emitted power for light selection: `π · A · L` (per side), luminance-weighted.
@@ -122,20 +197,44 @@ impl AreaLight {
 
     /// Whether the emitter is sampled as one spherical rectangle.
     pub fn is_rectangle(&self) -> bool {
-        self.rectangle
+        self.sampled == Sampled::Rectangle
     }
 
-    /// The cone from `p` that holds the sphere emitter: its axis, `cos θ_max` and distance to
-    /// the centre; `None` when the emitter is no sphere or `p` is not well outside it.
+    /// Whether the emitter is sampled by the cone of its sphere (from points outside it).
+    pub fn is_sphere(&self) -> bool {
+        matches!(self.sampled, Sampled::Sphere { .. })
+    }
+
+    /// The one decision both [`AreaLight::sample`] and [`AreaLight::pdf`] follow: how `strategy`
+    /// samples this light from `p` at `time`.
     #[inline]
-    fn cone(&self, p: Vec3) -> Option<(Vec3, f32)> {
-        let (c, r) = self.sphere?;
-        let d = (c - p).length();
-        if d <= r * 1.001 {
-            return None;
+    fn technique(&self, geometry: &Geometry, p: Vec3, time: f32, strategy: LightSampling) -> Technique {
+        if strategy == LightSampling::Area {
+            return Technique::Area;
         }
-        let sin = r / d;
-        Some(((c - p) / d, (1.0 - sin * sin).max(0.0).sqrt()))
+        match self.sampled {
+            Sampled::Sphere { centre, radius } => {
+                // From inside or right at the sphere the cone is no use: its triangles.
+                let d = (centre - p).length();
+                if d <= radius * 1.001 {
+                    return Technique::Triangles;
+                }
+                let sin = radius / d;
+                Technique::Cone { axis: (centre - p) / d, cos_max: (1.0 - sin * sin).max(0.0).sqrt() }
+            }
+            Sampled::Rectangle => {
+                let [v0, v1, v2] = geometry.world_triangle(self.object, 0, time);
+                let (ex, ey) = (v1 - v0, v2 - v1);
+                // Its warp loses precision below the minimum solid angle: area sampling then.
+                match SphericalRectangle::new(p, v0, ex, ey) {
+                    Some(rect) if rect.solid_angle() >= MIN_SPHERICAL_SOLID_ANGLE => {
+                        Technique::Rectangle { rect, corner: v0, normal: ex.cross(ey).normalize() }
+                    }
+                    _ => Technique::Area,
+                }
+            }
+            Sampled::Triangles => Technique::Triangles,
+        }
     }
 
     /// Probability of picking triangle `prim` by area.
@@ -144,11 +243,11 @@ impl AreaLight {
         self.cdf[prim] - if prim == 0 { 0.0 } else { self.cdf[prim - 1] }
     }
 
-    /// The rectangle's corner and edges at `time`.
+    /// The triangle `u_tri` picks (∝ area), with its probability.
     #[inline]
-    fn rectangle_at(&self, geometry: &Geometry, time: f32) -> (Vec3, Vec3, Vec3) {
-        let [v0, v1, v2] = geometry.world_triangle(self.object, 0, time);
-        (v0, v1 - v0, v2 - v1)
+    fn pick_triangle(&self, u_tri: f32) -> (u32, f32) {
+        let prim = self.cdf.partition_point(|&c| c <= u_tri).min(self.cdf.len() - 1);
+        (prim as u32, self.triangle_probability(prim))
     }
 
     /// Samples a point on the light seen from `p` at `time` with `strategy` (`Area` or
@@ -164,61 +263,44 @@ impl AreaLight {
         u_tri: f32,
         u: Vec2,
     ) -> Option<LightSample> {
-        if strategy != LightSampling::Area {
-            if let Some((axis, cos_max)) = self.cone(p) {
+        match self.technique(geometry, p, time, strategy) {
+            Technique::Cone { axis, cos_max } => {
                 let local = square_to_uniform_cone(u, cos_max);
                 let pdf = square_to_uniform_cone_pdf(local, cos_max);
                 let wi = crate::material::Frame::from_normal(axis).to_world(local);
-                return Some(LightSample {
+                Some(LightSample {
                     wi,
                     dist: f32::INFINITY,
                     radiance: self.radiance,
                     pdf,
                     delta: false,
                     first_hit: Some(self.object),
-                });
+                })
             }
-        }
-        if strategy != LightSampling::Area && self.rectangle {
-            let (corner, ex, ey) = self.rectangle_at(geometry, time);
-            // The sample's density is 1/Ω: its solid angle decides between the two warps.
-            match sample_spherical_rectangle(p, corner, ex, ey, u) {
-                Some(s) if s.pdf * MIN_SPHERICAL_SOLID_ANGLE <= 1.0 => {
-                    let n = ex.cross(ey).normalize();
-                    let q = intersect_plane(p, s.w, corner, n)?;
-                    return self.finish(p, q, n, |_| s.pdf);
+            Technique::Rectangle { rect, corner, normal } => {
+                let s = rect.sample(u)?;
+                let q = intersect_plane(p, s.w, corner, normal)?;
+                self.finish(p, q, normal, |_| s.pdf)
+            }
+            Technique::Triangles => {
+                let (prim, p_tri) = self.pick_triangle(u_tri);
+                let tri = geometry.world_triangle(self.object, prim, time);
+                match spherical_triangle(tri, p) {
+                    Some(t) => {
+                        let s = t.sample(u)?;
+                        let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
+                        let q = intersect_plane(p, s.w, tri[0], n)?;
+                        self.finish(p, q, n, |_| p_tri * s.pdf)
+                    }
+                    None => self.sample_triangle_area(p, tri, p_tri, u),
                 }
-                _ => return self.sample_area(geometry, p, time, u_tri, u),
+            }
+            Technique::Area => {
+                let (prim, p_tri) = self.pick_triangle(u_tri);
+                let tri = geometry.world_triangle(self.object, prim, time);
+                self.sample_triangle_area(p, tri, p_tri, u)
             }
         }
-        let prim = self.cdf.partition_point(|&c| c <= u_tri).min(self.cdf.len() - 1);
-        let p_tri = self.triangle_probability(prim);
-        let tri = geometry.world_triangle(self.object, prim as u32, time);
-        if strategy != LightSampling::Area {
-            let omega = spherical_triangle_area(tri, p);
-            if omega >= MIN_SPHERICAL_SOLID_ANGLE {
-                let s = sample_spherical_triangle(tri, p, u)?;
-                let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
-                let q = intersect_plane(p, s.w, tri[0], n)?;
-                return self.finish(p, q, n, |_| p_tri * s.pdf);
-            }
-        }
-        self.sample_triangle_area(p, tri, p_tri, u)
-    }
-
-    /// Area sampling over all triangles.
-    #[inline]
-    fn sample_area(
-        &self,
-        geometry: &Geometry,
-        p: Vec3,
-        time: f32,
-        u_tri: f32,
-        u: Vec2,
-    ) -> Option<LightSample> {
-        let prim = self.cdf.partition_point(|&c| c <= u_tri).min(self.cdf.len() - 1);
-        let tri = geometry.world_triangle(self.object, prim as u32, time);
-        self.sample_triangle_area(p, tri, self.triangle_probability(prim), u)
     }
 
     /// A uniform point in `tri` (picked with probability `p_tri`), density in solid angle.
@@ -281,43 +363,18 @@ impl AreaLight {
         if dist2 <= 0.0 || cos == 0.0 {
             return 0.0;
         }
-        let area_pdf = |p_tri: f32, area: f32| p_tri / area * dist2 / cos;
-        if strategy != LightSampling::Area {
-            if let Some((_, cos_max)) = self.cone(p) {
-                return 1.0 / (std::f32::consts::TAU * (1.0 - cos_max));
-            }
-        }
-        if strategy != LightSampling::Area && self.rectangle {
-            let (corner, ex, ey) = self.rectangle_at(geometry, time);
-            let omega = spherical_rectangle_area(p, corner, ex, ey);
-            if omega >= MIN_SPHERICAL_SOLID_ANGLE {
-                return 1.0 / omega;
-            }
-        }
         let p_tri = self.triangle_probability(prim as usize);
-        if strategy != LightSampling::Area && !self.rectangle {
-            let omega = spherical_triangle_area(tri, p);
-            if omega >= MIN_SPHERICAL_SOLID_ANGLE {
-                return p_tri / omega;
-            }
+        let area_pdf = || p_tri / triangle_area(tri) * dist2 / cos;
+        match self.technique(geometry, p, time, strategy) {
+            Technique::Cone { cos_max, .. } => 1.0 / (std::f32::consts::TAU * (1.0 - cos_max)),
+            Technique::Rectangle { rect, .. } => 1.0 / rect.solid_angle(),
+            Technique::Triangles => match spherical_triangle(tri, p) {
+                Some(t) => p_tri / t.solid_angle(),
+                None => area_pdf(),
+            },
+            Technique::Area => area_pdf(),
         }
-        area_pdf(p_tri, triangle_area(tri))
     }
-}
-
-/// The sphere through every vertex of a static, world-space emitter, if there is one: the
-/// vertices' centroid as centre, all within 10⁻⁴ (relative) of one radius, at least 20 triangles.
-fn circumsphere(geometry: &Geometry, object: u32) -> Option<(Vec3, f32)> {
-    let o = &geometry.objects[object as usize];
-    let mesh = &geometry.meshes[o.mesh as usize];
-    if o.placement != Placement::World || mesh.steps() != 1 || mesh.len() < 20 {
-        return None;
-    }
-    let v = &mesh.positions[0];
-    let centre = v.iter().fold(Vec3::ZERO, |a, p| a + *p) / v.len() as f32;
-    let radius = v.iter().map(|p| (*p - centre).length()).sum::<f32>() / v.len() as f32;
-    let round = radius > 0.0 && v.iter().all(|p| ((*p - centre).length() - radius).abs() <= 1e-4 * radius);
-    round.then_some((centre, radius))
 }
 
 /// Where the ray `p + t·w` meets the plane through `o` with normal `n` (t > 0).
@@ -341,4 +398,144 @@ pub fn triangle_area(t: [Vec3; 3]) -> f32 {
 #[inline]
 pub fn luminance(c: Vec3) -> f32 {
     c.dot(Vec3::new(0.2126, 0.7152, 0.0722))
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::UVec2;
+
+    use super::*;
+    use crate::accel::{bvh::BvhAccel, Accel, Ray};
+    use crate::geometry::{Object, TimeRange, TriangleMesh};
+    use crate::sampling::{Sampler, SamplerConfig, SamplerType};
+    use crate::scene::shapes;
+
+    fn one_object(mesh: TriangleMesh) -> Geometry {
+        Geometry {
+            meshes: vec![mesh],
+            objects: vec![Object { mesh: 0, placement: Placement::World, time_range: TimeRange::FULL }],
+        }
+    }
+
+    /// For every sample a technique draws whose point is the first surface along its direction,
+    /// `pdf` at that point is the density `sample` returned: both follow one `technique`.
+    /// Returns how many samples were compared.
+    fn assert_sample_pdf_agree(name: &str, light: &AreaLight, geometry: &Geometry, p: Vec3) -> u32 {
+        let accel = BvhAccel::build(geometry).unwrap();
+        let mut sampler = SamplerConfig::new(SamplerType::Independent, 1, 11).build();
+        let mut compared = 0;
+        for strategy in [LightSampling::Area, LightSampling::SolidAngle, LightSampling::Mis] {
+            for i in 0..2000 {
+                sampler.start_pixel_sample(UVec2::ZERO, i);
+                let (u_tri, u) = (sampler.next_1d(), sampler.next_2d());
+                let Some(s) = light.sample(geometry, p, 0.0, strategy, u_tri, u) else { continue };
+                let Some(hit) = accel.intersect(&Ray::new(p, s.wi, 0.0)) else { continue };
+                // Per-triangle densities hold for the sampled point only: skip samples whose
+                // point is hidden behind another triangle of the emitter.
+                let per_triangle = matches!(
+                    light.technique(geometry, p, 0.0, strategy),
+                    Technique::Triangles | Technique::Area
+                );
+                if per_triangle && hit.prim_id != light.pick_triangle(u_tri).0 {
+                    continue;
+                }
+                let q = p + s.wi * hit.t;
+                let pdf = light.pdf(geometry, p, 0.0, strategy, hit.prim_id, q);
+                let rel = (pdf - s.pdf).abs() / s.pdf;
+                assert!(rel < 2e-3, "{name}, {strategy:?} from {p}: sample pdf {} but pdf() {pdf}", s.pdf);
+                compared += 1;
+            }
+        }
+        compared
+    }
+
+    #[test]
+    fn technique_matches_between_sample_and_pdf_for_every_shape() {
+        let rect = [
+            Vec3::new(-0.5, 1.0, -0.35),
+            Vec3::new(0.5, 1.0, -0.35),
+            Vec3::new(0.5, 1.0, 0.35),
+            Vec3::new(-0.5, 1.0, 0.35),
+        ];
+        let cases: Vec<(&str, TriangleMesh, EmitterShape)> = vec![
+            ("rectangle", shapes::quad(&rect), EmitterShape::Rectangle),
+            (
+                "sphere",
+                shapes::sphere(Vec3::new(0.0, 2.0, 0.0), 0.5, 3),
+                EmitterShape::Sphere { centre: Vec3::new(0.0, 2.0, 0.0), radius: 0.5 },
+            ),
+            ("disk", shapes::disk(Vec3::new(0.0, 1.0, 0.0), Vec3::NEG_Y, 0.7, 64), EmitterShape::Disk),
+            (
+                "tube",
+                shapes::tube(Vec3::new(-1.0, 1.0, 0.0), Vec3::new(1.0, 1.0, 0.0), 0.05, 16),
+                EmitterShape::Tube,
+            ),
+            ("box", shapes::unit_box(), EmitterShape::Mesh),
+        ];
+        // Near, far (the rectangle's and triangles' solid angles fall below the spherical
+        // warps' minimum, so area sampling takes over) and, for the sphere, inside.
+        let points = [Vec3::new(0.2, 0.0, 0.1), Vec3::new(30.0, -60.0, 40.0), Vec3::new(0.1, 2.1, 0.0)];
+        for (name, mesh, shape) in cases {
+            let geometry = one_object(mesh);
+            let light = AreaLight::new(&geometry, 0, shape, Vec3::ONE, true).unwrap();
+            assert_eq!(light.is_rectangle(), name == "rectangle", "{name}");
+            assert_eq!(light.is_sphere(), name == "sphere", "{name}");
+            let compared: u32 =
+                points.iter().map(|&p| assert_sample_pdf_agree(name, &light, &geometry, p)).sum();
+            assert!(compared > 3000, "{name}: only {compared} samples compared");
+        }
+    }
+
+    /// The techniques switch where the test above expects: spherical rectangle near, area far;
+    /// cone outside a sphere, its triangles inside.
+    #[test]
+    fn technique_follows_the_solid_angle_and_the_position() {
+        let rect = [
+            Vec3::new(-0.5, 1.0, -0.35),
+            Vec3::new(0.5, 1.0, -0.35),
+            Vec3::new(0.5, 1.0, 0.35),
+            Vec3::new(-0.5, 1.0, 0.35),
+        ];
+        let g = one_object(shapes::quad(&rect));
+        let light = AreaLight::new(&g, 0, EmitterShape::Rectangle, Vec3::ONE, false).unwrap();
+        let t = |p, s| light.technique(&g, p, 0.0, s);
+        assert!(matches!(t(Vec3::ZERO, LightSampling::SolidAngle), Technique::Rectangle { .. }));
+        assert!(matches!(t(Vec3::ZERO, LightSampling::Area), Technique::Area));
+        assert!(matches!(t(Vec3::new(30.0, -60.0, 40.0), LightSampling::SolidAngle), Technique::Area));
+        let centre = Vec3::new(0.0, 2.0, 0.0);
+        let g = one_object(shapes::sphere(centre, 0.5, 2));
+        let light =
+            AreaLight::new(&g, 0, EmitterShape::Sphere { centre, radius: 0.5 }, Vec3::ONE, false).unwrap();
+        let t = |p, s| light.technique(&g, p, 0.0, s);
+        assert!(matches!(t(Vec3::ZERO, LightSampling::Mis), Technique::Cone { .. }));
+        assert!(matches!(t(centre, LightSampling::Mis), Technique::Triangles));
+    }
+
+    /// A shape the mesh cannot be is sampled as a mesh: no rectangle of three triangles.
+    #[test]
+    fn a_shape_that_does_not_fit_the_mesh_is_sampled_as_a_mesh() {
+        let g = one_object(shapes::disk(Vec3::ZERO, Vec3::Y, 1.0, 8));
+        let light = AreaLight::new(&g, 0, EmitterShape::Rectangle, Vec3::ONE, false).unwrap();
+        assert!(!light.is_rectangle());
+    }
+
+    #[test]
+    fn rectangles_are_told_from_other_quads() {
+        let r = [
+            Vec3::new(-0.2580, 1.0, -0.5031),
+            Vec3::new(0.6080, 1.0, -0.0031),
+            Vec3::new(0.2580, 1.0, 0.6031),
+            Vec3::new(-0.6080, 1.0, 0.1031),
+        ];
+        assert!(is_rectangle(r), "a rotated rectangle written to 4 decimals");
+        let parallelogram = [
+            Vec3::new(-0.5, 1.0, -0.3),
+            Vec3::new(0.5, 1.2, -0.3),
+            Vec3::new(0.9, 1.4, 0.4),
+            Vec3::new(-0.1, 1.2, 0.4),
+        ];
+        assert!(!is_rectangle(parallelogram));
+        let kite = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::new(0.0, 1.2, 0.0)];
+        assert!(!is_rectangle(kite));
+    }
 }

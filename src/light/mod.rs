@@ -15,7 +15,7 @@ pub mod point;
 
 use glam::{Vec2, Vec3};
 
-pub use area::{AreaLight, LightSampling};
+pub use area::{is_rectangle, AreaLight, EmitterShape, LightSampling};
 pub use directional::DistantLight;
 pub use environment::EnvironmentLight;
 pub use point::{PointLight, SpotCone};

@@ -37,7 +37,9 @@ fn gram_schmidt(v: Vec3, w: Vec3) -> Vec3 {
     v - v.dot(w) * w
 }
 
-struct SphericalTriangle {
+/// A triangle seen from a reference point, built once for its solid angle and its samples.
+#[derive(Clone, Debug)]
+pub struct SphericalTriangle {
     a: Vec3,
     b: Vec3,
     c: Vec3,
@@ -47,7 +49,9 @@ struct SphericalTriangle {
 }
 
 impl SphericalTriangle {
-    fn new(v: [Vec3; 3], p: Vec3) -> Option<Self> {
+    /// Triangle `v` seen from `p`; `None` if it subtends no solid angle (degenerate, or `p` in
+    /// its plane).
+    pub fn new(v: [Vec3; 3], p: Vec3) -> Option<Self> {
         let a = (v[0] - p).try_normalize()?;
         let b = (v[1] - p).try_normalize()?;
         let c = (v[2] - p).try_normalize()?;
@@ -60,6 +64,36 @@ impl SphericalTriangle {
         let area = alpha + beta + gamma - PI;
         (area > 0.0).then_some(SphericalTriangle { a, b, c, n_ab, alpha, area })
     }
+
+    /// The solid angle Ω it subtends (steradians, > 0).
+    #[inline]
+    pub fn solid_angle(&self) -> f32 {
+        self.area
+    }
+
+    /// A direction uniform within its solid angle (Arvo 1995), density `1/Ω`.
+    pub fn sample(&self, u: Vec2) -> Option<SphericalSample> {
+        let t = self;
+        let (a, b, c) = (t.a, t.b, t.c);
+        // Pick the sub-triangle area A' = u0·A and find the vertex c' on arc ac that bounds it.
+        let ap_pi = PI + u.x * t.area;
+        let (sin_alpha, cos_alpha) = t.alpha.sin_cos();
+        let (sin_ap, cos_ap) = ap_pi.sin_cos();
+        let sin_phi = sin_ap * cos_alpha - cos_ap * sin_alpha;
+        let cos_phi = cos_ap * cos_alpha + sin_ap * sin_alpha;
+        let k1 = cos_phi + cos_alpha;
+        let k2 = sin_phi - sin_alpha * a.dot(b);
+        let cos_bp = ((k2 + (k2 * cos_phi - k1 * sin_phi) * cos_alpha)
+            / ((k2 * sin_phi + k1 * cos_phi) * sin_alpha))
+            .clamp(-1.0, 1.0);
+        let sin_bp = (1.0 - cos_bp * cos_bp).max(0.0).sqrt();
+        let cp = cos_bp * a + sin_bp * gram_schmidt(c, a).try_normalize()?;
+        // Sample uniformly along the arc from b to c' (in cos θ about b).
+        let cos_theta = 1.0 - u.y * (1.0 - cp.dot(b));
+        let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
+        let w = cos_theta * b + sin_theta * gram_schmidt(cp, b).try_normalize()?;
+        Some(SphericalSample { w: w.normalize(), pdf: 1.0 / t.area })
+    }
 }
 
 /// Solid angle subtended by triangle `v` seen from `p` (0 if degenerate).
@@ -69,26 +103,7 @@ pub fn spherical_triangle_area(v: [Vec3; 3], p: Vec3) -> f32 {
 
 /// Sample a direction from `p` uniformly within the solid angle of triangle `v` (Arvo 1995).
 pub fn sample_spherical_triangle(v: [Vec3; 3], p: Vec3, u: Vec2) -> Option<SphericalSample> {
-    let t = SphericalTriangle::new(v, p)?;
-    let (a, b, c) = (t.a, t.b, t.c);
-    // Pick the sub-triangle area A' = u0·A and find the vertex c' on arc ac that bounds it.
-    let ap_pi = PI + u.x * t.area;
-    let (sin_alpha, cos_alpha) = t.alpha.sin_cos();
-    let (sin_ap, cos_ap) = ap_pi.sin_cos();
-    let sin_phi = sin_ap * cos_alpha - cos_ap * sin_alpha;
-    let cos_phi = cos_ap * cos_alpha + sin_ap * sin_alpha;
-    let k1 = cos_phi + cos_alpha;
-    let k2 = sin_phi - sin_alpha * a.dot(b);
-    let cos_bp = ((k2 + (k2 * cos_phi - k1 * sin_phi) * cos_alpha)
-        / ((k2 * sin_phi + k1 * cos_phi) * sin_alpha))
-        .clamp(-1.0, 1.0);
-    let sin_bp = (1.0 - cos_bp * cos_bp).max(0.0).sqrt();
-    let cp = cos_bp * a + sin_bp * gram_schmidt(c, a).try_normalize()?;
-    // Sample uniformly along the arc from b to c' (in cos θ about b).
-    let cos_theta = 1.0 - u.y * (1.0 - cp.dot(b));
-    let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
-    let w = cos_theta * b + sin_theta * gram_schmidt(cp, b).try_normalize()?;
-    Some(SphericalSample { w: w.normalize(), pdf: 1.0 / t.area })
+    SphericalTriangle::new(v, p)?.sample(u)
 }
 
 /// Density of [`sample_spherical_triangle`] for a direction inside the triangle (`1/Ω`).
@@ -124,8 +139,10 @@ pub fn invert_spherical_triangle_sample(v: [Vec3; 3], p: Vec3, w: Vec3) -> Optio
     Some(Vec2::new(u0.clamp(0.0, 1.0), u1.clamp(0.0, 1.0)))
 }
 
-/// A planar rectangle `corner + s·ex + t·ey`, `s, t ∈ [0, 1]`, seen from a reference point.
-struct SphericalRectangle {
+/// A planar rectangle `corner + s·ex + t·ey`, `s, t ∈ [0, 1]`, seen from a reference point,
+/// built once for its solid angle and its samples.
+#[derive(Clone, Debug)]
+pub struct SphericalRectangle {
     x_axis: Vec3,
     y_axis: Vec3,
     z_axis: Vec3,
@@ -155,7 +172,9 @@ fn rectangle_solid_angle(x0: f32, x1: f32, y0: f32, y1: f32, z0: f32) -> (f32, [
 }
 
 impl SphericalRectangle {
-    fn new(p: Vec3, corner: Vec3, ex: Vec3, ey: Vec3) -> Option<Self> {
+    /// The rectangle `corner + [0,1]·ex + [0,1]·ey` (`ex ⟂ ey`) seen from `p`; `None` if it
+    /// subtends (almost) no solid angle.
+    pub fn new(p: Vec3, corner: Vec3, ex: Vec3, ey: Vec3) -> Option<Self> {
         let (exl, eyl) = (ex.length(), ey.length());
         let x_axis = (ex / exl).try_normalize()?;
         let y_axis = (ey / eyl).try_normalize()?;
@@ -188,6 +207,31 @@ impl SphericalRectangle {
         })
     }
 
+    /// The solid angle Ω it subtends (steradians, > 0).
+    #[inline]
+    pub fn solid_angle(&self) -> f32 {
+        self.area
+    }
+
+    /// A direction uniform within its solid angle (Ureña et al. 2013), density `1/Ω`.
+    pub fn sample(&self, u: Vec2) -> Option<SphericalSample> {
+        let r = self;
+        // Sample the x coordinate so the sub-rectangle [x0, xu] has solid angle u0·Ω.
+        let au = u.x * r.area - r.k;
+        let fu = (au.cos() * r.b0 - r.b1) / au.sin();
+        let cu = (1.0 / (fu * fu + r.b0 * r.b0).sqrt()).copysign(fu).clamp(-0.999_999_9, 0.999_999_9);
+        let xu = (-(cu * r.z0) / (1.0 - cu * cu).max(0.0).sqrt()).clamp(r.x0, r.x1);
+        // Sample y uniformly in the projected height along that column.
+        let dd = (xu * xu + r.z0 * r.z0).sqrt();
+        let h0 = r.y0 / (dd * dd + r.y0 * r.y0).sqrt();
+        let h1 = r.y1 / (dd * dd + r.y1 * r.y1).sqrt();
+        let hv = h0 + u.y * (h1 - h0);
+        let hv2 = hv * hv;
+        let yv = if hv2 < 1.0 - 1e-6 { (hv * dd) / (1.0 - hv2).sqrt() } else { r.y1 };
+        let w = r.to_world(Vec3::new(xu, yv.clamp(r.y0, r.y1), r.z0)).try_normalize()?;
+        Some(SphericalSample { w, pdf: 1.0 / r.area })
+    }
+
     fn to_world(&self, l: Vec3) -> Vec3 {
         l.x * self.x_axis + l.y * self.y_axis + l.z * self.z_axis
     }
@@ -211,21 +255,7 @@ pub fn sample_spherical_rectangle(
     ey: Vec3,
     u: Vec2,
 ) -> Option<SphericalSample> {
-    let r = SphericalRectangle::new(p, corner, ex, ey)?;
-    // Sample the x coordinate so the sub-rectangle [x0, xu] has solid angle u0·Ω.
-    let au = u.x * r.area - r.k;
-    let fu = (au.cos() * r.b0 - r.b1) / au.sin();
-    let cu = (1.0 / (fu * fu + r.b0 * r.b0).sqrt()).copysign(fu).clamp(-0.999_999_9, 0.999_999_9);
-    let xu = (-(cu * r.z0) / (1.0 - cu * cu).max(0.0).sqrt()).clamp(r.x0, r.x1);
-    // Sample y uniformly in the projected height along that column.
-    let dd = (xu * xu + r.z0 * r.z0).sqrt();
-    let h0 = r.y0 / (dd * dd + r.y0 * r.y0).sqrt();
-    let h1 = r.y1 / (dd * dd + r.y1 * r.y1).sqrt();
-    let hv = h0 + u.y * (h1 - h0);
-    let hv2 = hv * hv;
-    let yv = if hv2 < 1.0 - 1e-6 { (hv * dd) / (1.0 - hv2).sqrt() } else { r.y1 };
-    let w = r.to_world(Vec3::new(xu, yv.clamp(r.y0, r.y1), r.z0)).try_normalize()?;
-    Some(SphericalSample { w, pdf: 1.0 / r.area })
+    SphericalRectangle::new(p, corner, ex, ey)?.sample(u)
 }
 
 /// Density of [`sample_spherical_rectangle`] for a direction inside the rectangle (`1/Ω`).

@@ -20,7 +20,8 @@ use crate::geometry::{
 };
 use crate::integrator::IntegratorType;
 use crate::light::{
-    AreaLight, DistantLight, EnvironmentLight, Light, LightSampling, LightSet, PointLight, SpotCone,
+    is_rectangle, AreaLight, DistantLight, EmitterShape, EnvironmentLight, Light, LightSampling, LightSet,
+    PointLight, SpotCone,
 };
 use crate::material::fresnel::{metal, METALS};
 use crate::material::{
@@ -209,6 +210,7 @@ impl Builder<'_> {
         let mut geometry = Geometry::default();
         let mut object_materials = Vec::new();
         let mut object_names = Vec::new();
+        let mut emitter_shapes = Vec::new();
         for (i, shape) in file.shapes.iter().enumerate() {
             let key = format!("shapes[{i}]");
             let material = names.iter().position(|n| *n == shape.material).ok_or_else(|| {
@@ -218,6 +220,7 @@ impl Builder<'_> {
                 )
             })?;
             let (mesh, placement, time_range) = self.shape(shape, &key)?;
+            emitter_shapes.push(self.emitter_shape(shape, &mesh, &placement, &key)?);
             geometry.meshes.push(mesh);
             geometry.objects.push(Object { mesh: geometry.meshes.len() as u32 - 1, placement, time_range });
             object_materials.push(material as u32);
@@ -240,7 +243,8 @@ impl Builder<'_> {
         for (o, &m) in object_materials.iter().enumerate() {
             let mat = &materials[m as usize];
             if mat.is_emissive() {
-                if let Some(l) = AreaLight::new(&geometry, o as u32, mat.emission, mat.two_sided) {
+                let shape = emitter_shapes[o];
+                if let Some(l) = AreaLight::new(&geometry, o as u32, shape, mat.emission, mat.two_sided) {
                     lights.push(Light::Area(l));
                 }
             }
@@ -836,6 +840,55 @@ impl Builder<'_> {
             }
         }
         Ok((mesh, placement, time_range))
+    }
+
+    /// What shape `s` (already made into `mesh` and `placement`) is as an emitter, for light
+    /// sampling: from its type and placement, so the light never has to guess it from vertices.
+    fn emitter_shape(
+        &self,
+        s: &ShapeSpec,
+        mesh: &TriangleMesh,
+        placement: &Placement,
+        key: &str,
+    ) -> Result<EmitterShape, SceneError> {
+        // Whether the instance motion keeps right angles at every time.
+        let rigid = match placement {
+            Placement::World => true,
+            Placement::Instance(InstanceMotion::Quaternions(keys)) => keys.iter().all(|k| k.is_similarity()),
+            Placement::Instance(_) => false,
+        };
+        Ok(match s.kind {
+            // The corners after the static transform, so a shearing transform is seen.
+            ShapeKind::Quad => {
+                let v = &mesh.positions;
+                let rectangle = v.len() == 1 && is_rectangle([v[0][0], v[0][1], v[0][2], v[0][3]]);
+                if rectangle && rigid {
+                    EmitterShape::Rectangle
+                } else {
+                    EmitterShape::Mesh
+                }
+            }
+            ShapeKind::Sphere => {
+                let (mut centre, mut radius) =
+                    (s.center.map_or(Vec3::ZERO, |c| c.0), s.radius.map_or(1.0, |r| r.0));
+                let mut uniform = true;
+                if let Some(t) = &s.transform {
+                    let tkey = format!("{key}.transform");
+                    let (_, _, scale) = self.trs(t, &tkey)?;
+                    uniform = scale.x == scale.y && scale.y == scale.z;
+                    centre = self.transform(t, &tkey)?.transform_point3(centre);
+                    radius *= scale.x.abs();
+                }
+                if uniform && *placement == Placement::World && mesh.steps() == 1 {
+                    EmitterShape::Sphere { centre, radius }
+                } else {
+                    EmitterShape::Mesh
+                }
+            }
+            ShapeKind::Disk => EmitterShape::Disk,
+            ShapeKind::Tube => EmitterShape::Tube,
+            ShapeKind::Box | ShapeKind::Obj => EmitterShape::Mesh,
+        })
     }
 
     /// One non-shape light.
