@@ -1,0 +1,218 @@
+//! The pure-Rust ray-tracing backend: a two-level compressed wide BVH built with obvhs.
+//!
+//! # Structure
+//!
+//! * **BLAS**: one eight-wide compressed BVH ("CWBVH", Ylitie, Karras, Laine 2017, "Efficient
+//!   Incoherent Ray Traversal on GPUs Through Compressed Wide BVHs", HPG) per mesh, in object
+//!   space, built by obvhs from a PLOC binary BVH (Meister, Bittner 2018, "Parallel Locally-Ordered
+//!   Clustering for Bounding Volume Hierarchy Construction", IEEE TVCG) collapsed to eight-wide
+//!   nodes. obvhs knows nothing about time, so each triangle's box is the union of its vertices
+//!   over *all* time steps: vertices move linearly between steps, so this bounds the triangle at
+//!   every time. A mesh used by several objects is built once.
+//! * **TLAS**: one CWBVH over the objects. An object's box is its mesh box mapped through
+//!   [`InstanceMotion::world_bounds`] (conservative over the whole motion), or the mesh box itself
+//!   for [`Placement::World`]. Objects whose mesh has no triangles are left out.
+//!
+//! # Traversal
+//!
+//! For every object the TLAS yields, the object is skipped unless its time range contains the
+//! ray time (Embree's rule, [`crate::geometry::TimeRange::contains`]). Instanced rays are taken
+//! to object space with the inverse of [`InstanceMotion::at`] at the ray time (inverted once at
+//! build time for static instances); the direction is *not* normalised, so
+//! the ray parameter `t` is the same in both spaces and hits compare directly. Each triangle is
+//! fetched at the ray time with [`TriangleMesh::triangle_at`] and tested with the watertight
+//! test of Woop, Benthin and Wald (2013, "Watertight Ray/Triangle Intersection", JCGT 2(1)),
+//! double-sided, with Embree's barycentrics `p = (1−u−v)·v0 + u·v1 + v·v2`. All motion rules come
+//! from [`crate::geometry::motion`]; nothing is interpolated here.
+//!
+//! A hit is accepted for `t_min < t ≤ t_max`, the comparisons Embree's triangle intersectors make
+//! (exclusive near bound, inclusive far bound). While searching for the closest hit the far bound
+//! shrinks to the closest hit so far; `occluded` stops at the first accepted hit.
+//!
+//! Both levels are walked with obvhs's `traverse!` macro — the loop behind its `ray_traverse`
+//! (closest hit) and `ray_traverse_miss` (any hit) — but with our own node test
+//! (`intersect_node`) instead of `CwBvhNode::intersect_ray`, which
+//!
+//! * culls every box whose interval ends before `t = 1e-4` (a fixed epsilon, ignoring `t_min`),
+//!   so hits closer than that, which Embree reports, would be lost;
+//! * takes the octant from `d < 0` but the reciprocal from the sign bit, so a direction component
+//!   of `-0.0` (as in `-Vec3::Z`) gets swapped slab planes and misses everything;
+//! * is not conservative under rounding (Ize 2013, "Robust BVH Ray Traversal", JCGT 2(2)), and
+//!   with its `±1/ε` reciprocal for zero components culls boxes whose face contains the origin:
+//!   in this backend's watertightness test (`tests.rs`) it lets 1.9 % of the rays escape the cube (ours without
+//!   the widening below lets some escape too).
+//!
+//! Ours uses the ray's `t_min`, picks near/far planes and reciprocal signs from the same sign
+//! bit, and widens each slab interval by a few ulps of the quantities it was computed from.
+//!
+//! Queries allocate nothing: the traversal stacks are fixed arrays on the call stack.
+//!
+//! # Files
+//!
+//! * this one: [`BvhAccel`] and the two-level traversal;
+//! * `build.rs`: the CWBVH builds (BLAS per mesh, TLAS over objects) and their preset;
+//! * `node.rs`: the conservative CWBVH node test;
+//! * `triangle.rs`: the watertight triangle test;
+//! * `tests.rs`: the backend's tests.
+
+mod build;
+mod node;
+mod triangle;
+
+#[cfg(test)]
+mod tests;
+
+use glam::{Affine3A, UVec2, Vec3, Vec3A};
+use obvhs::{cwbvh::node::CwBvhNode, cwbvh::CwBvh, traverse};
+
+pub use build::BUILD_PARAMS;
+use node::{intersect_node, NodeRay};
+use triangle::{intersect_triangle, ShearedRay};
+
+use super::{Accel, Backend, Hit, Ray};
+use crate::geometry::{Geometry, Placement};
+
+/// The obvhs backend: one CWBVH per mesh under one CWBVH over the objects.
+///
+/// Holds a copy of the geometry. Build times are in [`BUILD_PARAMS`].
+pub struct BvhAccel {
+    /// A copy of the scene geometry (the accelerator must own what it traverses).
+    geometry: Geometry,
+    /// One BLAS per mesh; `None` for meshes without triangles or not used by any object.
+    blas: Vec<Option<CwBvh>>,
+    /// BVH over the traceable objects.
+    tlas: CwBvh,
+    /// TLAS primitive slot (position in `tlas.primitive_indices` order) → object index.
+    tlas_objects: Vec<u32>,
+    /// How to take a world ray into each object's space.
+    to_object: Vec<ToObject>,
+}
+
+/// How a world ray reaches an object's space.
+#[derive(Clone, Copy, Debug)]
+enum ToObject {
+    /// The mesh is in world space.
+    Identity,
+    /// A fixed instance: the world-to-object transform, inverted once at build time.
+    Static(Affine3A),
+    /// A moving instance: invert `InstanceMotion::at` at the ray time.
+    Moving,
+}
+
+impl BvhAccel {
+    /// The closest hit (`ANY_HIT = false`) or the first hit found (`ANY_HIT = true`) in
+    /// `(t_min, t_max]`.
+    #[inline]
+    fn trace<const ANY_HIT: bool>(&self, ray: &Ray) -> Option<Hit> {
+        if self.tlas.nodes.is_empty() || !super::traceable_time(ray.time) {
+            return None;
+        }
+        let world = RayFrame::new(ray.o, ray.d, ray.t_min);
+        let mut t_max = ray.t_max;
+        let mut best = None;
+
+        let mut state = self.tlas.new_traversal(Vec3A::ZERO);
+        state.oct_inv4 = world.node.oct_inv4;
+        let mut node: &CwBvhNode;
+        'done: {
+            traverse!(self.tlas, node, state, intersect_node(node, &world.node, t_max), {
+                let object = self.tlas_objects[state.primitive_id as usize];
+                if let Some(hit) = self.trace_object::<ANY_HIT>(object, ray, &world, t_max) {
+                    t_max = hit.t;
+                    best = Some(hit);
+                    if ANY_HIT {
+                        break 'done;
+                    }
+                }
+            });
+        }
+        best
+    }
+
+    /// Traces `ray` through one object's BLAS with far bound `t_max`.
+    #[inline]
+    fn trace_object<const ANY_HIT: bool>(
+        &self,
+        object: u32,
+        ray: &Ray,
+        world: &RayFrame,
+        mut t_max: f32,
+    ) -> Option<Hit> {
+        let o = &self.geometry.objects[object as usize];
+        if !o.time_range.contains(ray.time) {
+            return None;
+        }
+        let blas = self.blas[o.mesh as usize].as_ref()?;
+        let mesh = &self.geometry.meshes[o.mesh as usize];
+
+        // Take the ray to object space (direction not normalised: same t in both spaces).
+        let local;
+        let frame = match self.to_object[object as usize] {
+            ToObject::Identity => world,
+            ToObject::Static(w2o) => {
+                local = RayFrame::new(w2o.transform_point3(ray.o), w2o.transform_vector3(ray.d), ray.t_min);
+                &local
+            }
+            ToObject::Moving => {
+                let Placement::Instance(motion) = &o.placement else { unreachable!() };
+                let w2o = motion.at(&o.time_range, ray.time).inverse();
+                local = RayFrame::new(w2o.transform_point3(ray.o), w2o.transform_vector3(ray.d), ray.t_min);
+                &local
+            }
+        };
+        if !frame.is_finite() {
+            return None;
+        }
+
+        let mut hit = None;
+        let mut state = blas.new_traversal(Vec3A::ZERO);
+        state.oct_inv4 = frame.node.oct_inv4;
+        let mut node: &CwBvhNode;
+        'found: {
+            traverse!(blas, node, state, intersect_node(node, &frame.node, t_max), {
+                let prim = blas.primitive_indices[state.primitive_id as usize];
+                let tri = mesh.triangle_at(prim, &o.time_range, ray.time);
+                if let Some((t, u, v)) = intersect_triangle(&frame.tri, &tri, ray.t_min, t_max) {
+                    t_max = t;
+                    hit = Some(Hit { t, geom_id: object, prim_id: prim, u, v });
+                    if ANY_HIT {
+                        break 'found;
+                    }
+                }
+            });
+        }
+        hit
+    }
+}
+
+impl Accel for BvhAccel {
+    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        self.trace::<false>(ray)
+    }
+
+    fn occluded(&self, ray: &Ray) -> bool {
+        self.trace::<true>(ray).is_some()
+    }
+
+    fn backend(&self) -> Backend {
+        Backend::Bvh
+    }
+}
+
+/// A ray prepared for both tests, in one space.
+struct RayFrame {
+    node: NodeRay,
+    tri: ShearedRay,
+}
+
+impl RayFrame {
+    #[inline]
+    fn new(o: Vec3, d: Vec3, t_min: f32) -> Self {
+        RayFrame { node: NodeRay::new(o, d, t_min), tri: ShearedRay::new(o, d) }
+    }
+
+    #[inline]
+    fn is_finite(&self) -> bool {
+        self.node.o.is_finite() && self.tri.s.is_finite()
+    }
+}
