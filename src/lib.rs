@@ -2,7 +2,7 @@
 //!
 //! See `ARCHITECTURE.md` for the module map and data flow.
 #![deny(unsafe_code)]
-#![warn(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
+#![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
 
 pub mod accel;
 pub mod camera;
