@@ -6,7 +6,8 @@
 
 pub mod accel;
 pub mod camera;
-pub mod cli;
+pub mod compare;
+pub mod context;
 pub mod film;
 pub mod fsutil;
 pub mod geometry;
@@ -18,3 +19,4 @@ pub mod render;
 pub mod sampling;
 pub mod scene;
 pub mod stats;
+pub mod world;

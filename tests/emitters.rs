@@ -24,6 +24,7 @@ fn techniques(shapes: &str) -> Vec<(bool, bool)> {
     );
     let scene = scene::parse(&text, Path::new("emitters.toml"), Path::new(".")).unwrap();
     scene
+        .world
         .lights
         .lights
         .iter()
@@ -91,12 +92,13 @@ fn spheres_use_their_cone_only_when_static_and_round() {
 fn the_lights_example_gets_the_technique_of_each_shape() {
     let scene = scene::load(&util::scene_path("lights")).unwrap();
     let by_name: Vec<(String, bool, bool)> = scene
+        .world
         .lights
         .lights
         .iter()
         .filter_map(|l| match l {
             Light::Area(a) => {
-                Some((scene.object_names[a.object as usize].clone(), a.is_rectangle(), a.is_sphere()))
+                Some((scene.world.object_names[a.object as usize].clone(), a.is_rectangle(), a.is_sphere()))
             }
             _ => None,
         })

@@ -13,8 +13,8 @@ const CAMERA: &str = "[camera]\nfrom = [0, 0, 3]\nto = [0, 0, 0]\nfov = 40\n";
 const MATERIAL: &str = "[materials.m]\nalbedo = 0.5\n";
 const QUAD: &str = "[[shapes]]\ntype = \"quad\"\nmaterial = \"m\"\nvertices = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]\n";
 
-fn parse(text: &str) -> Result<scene::Scene, String> {
-    scene::parse(text, Path::new("t.toml"), Path::new(".")).map_err(|e| e.to_string())
+fn parse(text: &str) -> Result<scene::LoadedScene, String> {
+    crate::util::try_parse(text, "t.toml").map_err(|e| e.to_string())
 }
 
 /// The 1-based line and column of byte `at` of `text`.
@@ -245,7 +245,7 @@ fn numbers_are_named_for_what_is_wrong_with_them() {
 fn max_depth_has_the_cli_cap() {
     assert_eq!(MAX_DEPTH_LIMIT, 1024);
     let at = |d: u64| parse(&format!("{CAMERA}[render]\nmax_depth = {d}\n"));
-    assert_eq!(at(u64::from(MAX_DEPTH_LIMIT)).unwrap().max_depth, MAX_DEPTH_LIMIT);
+    assert_eq!(at(u64::from(MAX_DEPTH_LIMIT)).unwrap().settings.max_depth, MAX_DEPTH_LIMIT);
     assert_eq!(
         at(u64::from(MAX_DEPTH_LIMIT) + 1).unwrap_err(),
         "t.toml: render.max_depth: 1025 is more than the limit of 1024 path segments"

@@ -18,9 +18,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::plot::{Panel, Series};
-use crate::sampling::hash::hash_u64s;
-use crate::sampling::integrate::{Integrand, Strategy};
-use crate::stats::fit_loglog;
+use strata::sampling::hash::hash_u64s;
+use strata::sampling::integrate::{Integrand, Strategy};
+use strata::stats::fit_loglog;
 
 /// Arguments of `strata integrate`.
 #[derive(clap::Args, Debug, Clone, Default)]
@@ -149,7 +149,7 @@ pub fn study(config: &IntegrateConfig) -> (Vec<Row>, Vec<Summary>) {
                 let truth = integrand.truth();
                 rows.push(Row {
                     integrand: integrand.name(),
-                    strategy: strategy.name().to_string(),
+                    strategy: strategy.to_string(),
                     n,
                     estimate: estimates.iter().map(|e| e.mean).sum::<f64>() / reps,
                     std_error: (estimates.iter().map(|e| e.std_error.powi(2)).sum::<f64>() / reps).sqrt(),
@@ -167,7 +167,7 @@ pub fn study(config: &IntegrateConfig) -> (Vec<Row>, Vec<Summary>) {
             let fit = fit_loglog(&ns, &errs);
             summaries.push(Summary {
                 integrand: integrand.name(),
-                strategy: strategy.name().to_string(),
+                strategy: strategy.to_string(),
                 slope: fit.map_or(f64::NAN, |f| f.slope),
                 r_squared: fit.map_or(f64::NAN, |f| f.r_squared),
                 variance: mine.last().map_or(f64::NAN, |r| r.variance),
@@ -188,24 +188,26 @@ fn print_list() {
     for s in Strategy::ALL {
         let what = match s {
             Strategy::Importance => "independent points warped to the integrand's importance pdf",
-            Strategy::Sampler(crate::sampling::SamplerType::Independent) => {
+            Strategy::Sampler(strata::sampling::SamplerType::Independent) => {
                 "independent uniform points (PCG32)"
             }
-            Strategy::Sampler(crate::sampling::SamplerType::Stratified) => {
+            Strategy::Sampler(strata::sampling::SamplerType::Stratified) => {
                 "jittered strata per dimension pair"
             }
-            Strategy::Sampler(crate::sampling::SamplerType::Lhs) => {
+            Strategy::Sampler(strata::sampling::SamplerType::Lhs) => {
                 "Latin hypercube / correlated multi-jitter (Kensler 2013); alias cmj"
             }
-            Strategy::Sampler(crate::sampling::SamplerType::Sobol) => "Owen-scrambled Sobol, padded per pair",
-            Strategy::Sampler(crate::sampling::SamplerType::SobolGlobal) => {
+            Strategy::Sampler(strata::sampling::SamplerType::Sobol) => {
+                "Owen-scrambled Sobol, padded per pair"
+            }
+            Strategy::Sampler(strata::sampling::SamplerType::SobolGlobal) => {
                 "Owen-scrambled Sobol, one d-dimensional point per sample"
             }
-            Strategy::Sampler(crate::sampling::SamplerType::Halton) => {
+            Strategy::Sampler(strata::sampling::SamplerType::Halton) => {
                 "Halton with random digit permutations"
             }
         };
-        println!("  {:<15} {}", s.name(), what);
+        println!("  {:<15} {}", s, what);
     }
 }
 
@@ -275,13 +277,13 @@ fn plot(path: &Path, config: &IntegrateConfig, rows: &[Row], summaries: &[Summar
                 .map(|strategy| {
                     let slope = summaries
                         .iter()
-                        .find(|s| s.integrand == name && s.strategy == strategy.name())
+                        .find(|s| s.integrand == name && s.strategy == strategy.to_string())
                         .map_or(f64::NAN, |s| s.slope);
                     Series {
-                        label: format!("{} (slope {:+.2})", strategy.name(), slope),
+                        label: format!("{strategy} (slope {slope:+.2})"),
                         points: rows
                             .iter()
-                            .filter(|r| r.integrand == name && r.strategy == strategy.name())
+                            .filter(|r| r.integrand == name && r.strategy == strategy.to_string())
                             .map(|r| (r.n as f64, r.abs_error))
                             .collect(),
                     }

@@ -14,8 +14,8 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Context};
 
-use crate::film::{Aov, Film};
-use crate::image_io;
+use strata::film::{Aov, Film};
+use strata::image_io;
 
 #[derive(Debug, clap::Args)]
 pub struct MergeArgs {
@@ -124,7 +124,7 @@ pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
         }
     }
     let image = film.to_image_with(&aovs);
-    let counts = film.pixels.iter().map(|p| p.count);
+    let counts = film.pixels.iter().map(|p| p.count());
     let (lo, hi) = counts.fold((u32::MAX, 0), |(lo, hi), c| (lo.min(c), hi.max(c)));
     let mut attrs = vec![
         ("strata:merged_parts".to_string(), parts.len().to_string()),

@@ -8,7 +8,7 @@ use std::sync::OnceLock;
 use anyhow::{anyhow, bail, Context};
 use plotters::prelude::*;
 
-use crate::fsutil::AtomicFile;
+use strata::fsutil::AtomicFile;
 
 /// One curve: its legend and its (x, y) points (non-positive or non-finite points are left
 /// out: they have no place on log axes).
@@ -177,7 +177,7 @@ fn ensure_font() -> anyhow::Result<()> {
                 candidates.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
             )
         })?;
-        let bytes = crate::fsutil::read_input(path, 64 << 20)
+        let bytes = strata::fsutil::read_input(path, 64 << 20)
             .map_err(|e| format!("reading font {}: {e}", path.display()))?;
         let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
         plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, bytes)

@@ -35,40 +35,6 @@ pub use rough_conductor::{roughness_to_alpha, RoughConductor, MIN_ALPHA};
 pub use rough_dielectric::RoughDielectric;
 pub use texture::{ImageTexture, Texture};
 
-/// An orthonormal frame around a normal (Duff et al. 2017, "Building an Orthonormal Basis,
-/// Revisited").
-#[derive(Clone, Copy, Debug)]
-pub struct Frame {
-    pub s: Vec3,
-    pub t: Vec3,
-    pub n: Vec3,
-}
-
-impl Frame {
-    /// The frame with `n` as its z axis.
-    #[inline]
-    pub fn from_normal(n: Vec3) -> Frame {
-        let sign = 1.0f32.copysign(n.z);
-        let a = -1.0 / (sign + n.z);
-        let b = n.x * n.y * a;
-        let s = Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
-        let t = Vec3::new(b, sign + n.y * n.y * a, -n.y);
-        Frame { s, t, n }
-    }
-
-    /// World → local.
-    #[inline]
-    pub fn to_local(&self, v: Vec3) -> Vec3 {
-        Vec3::new(v.dot(self.s), v.dot(self.t), v.dot(self.n))
-    }
-
-    /// Local → world.
-    #[inline]
-    pub fn to_world(&self, v: Vec3) -> Vec3 {
-        self.s * v.x + self.t * v.y + self.n * v.z
-    }
-}
-
 /// A sampled BSDF direction: `f` is the BSDF value, `pdf` its solid-angle density — or, when
 /// `is_specular`, the discrete probability of choosing that delta lobe, `f` then being the
 /// lobe's weight divided by `|cos θi|` so that `f·|cos θi|/pdf` is the path throughput factor
@@ -185,12 +151,16 @@ impl Bsdf {
 }
 
 /// A surface's material: how it scatters and what it emits.
+///
+/// The BSDF is reachable only through [`Material::bsdf_at`]: a textured material's stored BSDF
+/// has no meaningful colour of its own (the texture replaces it at every hit), so nothing can
+/// read it by mistake.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
-    /// The BSDF (with its constant colour when `texture` is `None`).
-    pub bsdf: Bsdf,
+    /// The BSDF (its colour parameter is the texture's, at the hit, when `texture` is set).
+    bsdf: Bsdf,
     /// A texture for the BSDF's colour parameter (see [`Bsdf::with_colour`]).
-    pub texture: Option<Texture>,
+    texture: Option<Texture>,
     /// Emitted radiance (linear RGB); zero for non-emitters.
     pub emission: Vec3,
     /// Whether the surface emits from its back side too (the front is the geometric normal's).
@@ -200,7 +170,23 @@ pub struct Material {
 impl Material {
     /// An untextured, non-emissive material.
     pub fn new(bsdf: Bsdf) -> Self {
-        Material { bsdf, texture: None, emission: Vec3::ZERO, two_sided: false }
+        Material::with_texture(bsdf, None)
+    }
+
+    /// A non-emissive material whose BSDF colour comes from `texture` at each hit (when set;
+    /// `bsdf`'s own colour is then never used).
+    pub fn with_texture(bsdf: Bsdf, texture: Option<Texture>) -> Self {
+        Material { bsdf, texture, emission: Vec3::ZERO, two_sided: false }
+    }
+
+    /// The same material emitting `emission` (from the front, or both sides if `two_sided`).
+    pub fn emitting(self, emission: Vec3, two_sided: bool) -> Self {
+        Material { emission, two_sided, ..self }
+    }
+
+    /// The colour texture, if any.
+    pub fn texture(&self) -> Option<&Texture> {
+        self.texture.as_ref()
     }
 
     /// The concrete BSDF at texture coordinates `uv` (the texture resolved).

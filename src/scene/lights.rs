@@ -72,7 +72,7 @@ impl Builder<'_> {
                         let image = crate::image_io::read_image(&file)
                             .map_err(|e| self.image_error(format!("{key}.file"), &file, &e))?;
                         let env = EnvironmentLight::from_image(&image, scale)
-                            .map_err(|m| self.invalid(format!("{key}.file"), m))?;
+                            .map_err(|m| self.invalid(format!("{key}.file"), m.to_string()))?;
                         Light::Environment(env)
                     }
                 }

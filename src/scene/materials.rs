@@ -63,7 +63,7 @@ impl Builder<'_> {
         if emission.min_element() < 0.0 {
             return Err(self.invalid(format!("{key}.emission"), "must not be negative"));
         }
-        Ok(Material { bsdf, texture, emission, two_sided: m.two_sided })
+        Ok(Material::with_texture(bsdf, texture).emitting(emission, m.two_sided))
     }
 
     /// A diffuse layer's albedo (0.5 grey by default).

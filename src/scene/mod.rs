@@ -1,9 +1,10 @@
-//! Scene files: TOML in, a backend-neutral [`Scene`] out (format in `docs/scene-format.md`).
+//! Scene files: TOML in, a [`LoadedScene`] out — the backend-neutral [`World`] the file
+//! describes and the [`RenderSettings`] it asks for (format in `docs/scene-format.md`).
 //!
 //! Loading validates everything a render relies on, so that bad input stops here with one
 //! line naming the file, the line or key, and what to do — never a panic later. This module
-//! holds the public API and the `Builder`'s order of work, ending in the one place a `Scene`
-//! is assembled (`Builder::build`); each kind of thing the file describes becomes its domain
+//! holds the public API and the `Builder`'s order of work, ending in the one place the world
+//! and the settings are assembled (`Builder::build`); each kind of thing the file describes becomes its domain
 //! type in its own module: [`format`] (the file as serde types), [`tagged`] (`type`-tagged
 //! tables, error positions), `camera`, `filter`, `materials`, `objects` (shape → mesh),
 //! [`obj`] (OBJ files and their time steps), `motion` (transform baking, rigid motion, vertex
@@ -13,11 +14,11 @@ mod camera;
 mod filter;
 pub mod format;
 mod lights;
+mod loaded;
 mod materials;
 mod motion;
 pub mod obj;
 mod objects;
-pub mod shapes;
 pub mod tagged;
 
 use std::ops::Range;
@@ -26,15 +27,15 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use thiserror::Error;
 
-use crate::camera::Camera;
-use crate::film::Filter;
 use crate::geometry::{Geometry, Object};
 use crate::image_io::ImageIoError;
 use crate::integrator::{IntegratorType, MAX_DEPTH_LIMIT};
 use crate::light::{AreaLight, Light, LightSampling, LightSet};
-use crate::material::Material;
+use crate::render::{FilmSettings, RenderSettings};
 use crate::sampling::SamplerType;
+use crate::world::World;
 use format::SceneFile;
+pub use loaded::LoadedScene;
 
 /// Errors loading a scene, each naming where the problem is.
 #[derive(Debug, Error)]
@@ -56,54 +57,8 @@ pub enum SceneError {
     Image { path: PathBuf, key: String, file: PathBuf, reason: String },
 }
 
-/// Film settings from the scene file (the CLI may override them).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FilmSettings {
-    pub width: u32,
-    pub height: u32,
-    pub spp: u32,
-    pub seed: u64,
-    pub sampler: SamplerType,
-}
-
-/// A loaded scene: geometry for the backends, and everything shading needs.
-#[derive(Clone, Debug)]
-pub struct Scene {
-    /// The file it came from.
-    pub path: PathBuf,
-    pub geometry: Geometry,
-    pub materials: Vec<Material>,
-    /// Material of each object (index into `materials`).
-    pub object_materials: Vec<u32>,
-    /// Name of each object (the shape's `name`, or `shapes[i]`).
-    pub object_names: Vec<String>,
-    pub lights: LightSet,
-    pub camera: Camera,
-    pub film: FilmSettings,
-    /// The pixel filter (importance-sampled; `docs/camera.md`).
-    pub filter: Filter,
-    /// Maximum path segments, the camera ray being the first.
-    pub max_depth: u32,
-    /// Shutter open and close times.
-    pub shutter: (f32, f32),
-    pub integrator: IntegratorType,
-    pub light_sampling: LightSampling,
-    /// Ambient occlusion's reach.
-    pub ao_distance: f32,
-    /// Per-sample radiance clamp (off: `None`).
-    pub clamp: Option<f32>,
-}
-
-impl Scene {
-    /// The material of `object`.
-    #[inline]
-    pub fn material(&self, object: u32) -> &Material {
-        &self.materials[self.object_materials[object as usize] as usize]
-    }
-}
-
 /// Loads the scene file at `path`; relative mesh paths are relative to its folder.
-pub fn load(path: &Path) -> Result<Scene, SceneError> {
+pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
     let text = crate::fsutil::read_input_to_string(path, crate::fsutil::MAX_SCENE_BYTES)
         .map_err(|source| SceneError::Io { path: path.into(), source })?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -111,7 +66,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 }
 
 /// Parses scene `text`; `path` is used in messages, `base` to resolve mesh files.
-pub fn parse(text: &str, path: &Path, base: &Path) -> Result<Scene, SceneError> {
+pub fn parse(text: &str, path: &Path, base: &Path) -> Result<LoadedScene, SceneError> {
     let syntax = |span: Option<Range<usize>>, message: &str| {
         let (line, column) = span.as_ref().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
         let message = message.trim().replace('\n', " ");
@@ -136,7 +91,7 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
-/// Turns a parsed [`SceneFile`] into a [`Scene`]; its methods live in the module of what
+/// Turns a parsed [`SceneFile`] into a [`LoadedScene`]; its methods live in the module of what
 /// they build.
 struct Builder<'a> {
     /// The scene file, for messages.
@@ -162,7 +117,7 @@ impl Builder<'_> {
         SceneError::Image { path: self.path.into(), key, file: file.into(), reason }
     }
 
-    fn build(&self, file: SceneFile) -> Result<Scene, SceneError> {
+    fn build(&self, file: SceneFile) -> Result<LoadedScene, SceneError> {
         // Film and render settings.
         let [width, height] = file.film.resolution.0;
         if width == 0 || height == 0 || width > 1 << 15 || height > 1 << 15 {
@@ -190,21 +145,14 @@ impl Builder<'_> {
             .map_err(|e: crate::sampling::UnknownSampler| self.invalid("film.sampler", e.to_string()))?;
         let [open, close] = file.render.shutter.0;
         let shutter = (open.0, close.0);
-        let integrator = IntegratorType::from_name(&file.render.integrator).ok_or_else(|| {
-            self.invalid(
-                "render.integrator",
-                format!("unknown integrator '{}' (known: path, direct, ao)", file.render.integrator),
-            )
-        })?;
-        let light_sampling = LightSampling::from_name(&file.render.light_sampling).ok_or_else(|| {
-            self.invalid(
-                "render.light_sampling",
-                format!(
-                    "unknown strategy '{}' (known: area, solid-angle, bsdf, mis)",
-                    file.render.light_sampling
-                ),
-            )
-        })?;
+        let integrator: IntegratorType =
+            file.render.integrator.parse().map_err(|e: crate::integrator::UnknownIntegrator| {
+                self.invalid("render.integrator", e.to_string())
+            })?;
+        let light_sampling: LightSampling =
+            file.render.light_sampling.parse().map_err(|e: crate::light::UnknownLightSampling| {
+                self.invalid("render.light_sampling", e.to_string())
+            })?;
         let clamp = match file.render.clamp {
             None => None,
             Some(c) if c.0 > 0.0 => Some(c.0),
@@ -282,7 +230,7 @@ impl Builder<'_> {
         }
 
         let radius = lights::scene_radius(&geometry);
-        Ok(Scene {
+        let world = World {
             path: self.path.into(),
             geometry,
             materials,
@@ -290,14 +238,17 @@ impl Builder<'_> {
             object_names,
             lights: LightSet::with_selection(lights, object_count, radius, by_power),
             camera,
+            shutter,
+        };
+        let settings = RenderSettings {
             film: FilmSettings { width, height, spp: file.film.spp, seed: file.film.seed, sampler },
             filter,
-            max_depth,
-            shutter,
             integrator,
+            max_depth,
             light_sampling,
             ao_distance,
             clamp,
-        })
+        };
+        Ok(LoadedScene { world, settings })
     }
 }

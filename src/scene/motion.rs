@@ -21,7 +21,7 @@ impl Builder<'_> {
             return Err(self.invalid(format!("{key}.transform.time"), "only motion keys have times"));
         }
         let x = self.transform(t, &format!("{key}.transform"))?;
-        if x.matrix3.determinant().abs() < 1e-12 {
+        if x.matrix3.determinant().abs() < crate::geometry::MIN_INVERTIBLE_DETERMINANT {
             return Err(self.invalid(format!("{key}.transform"), "the transform is singular (a zero scale?)"));
         }
         let normal_matrix = x.matrix3.inverse().transpose();

@@ -1,11 +1,12 @@
 //! `[[shapes]]` → objects: each shape's mesh from the kind its `type` selects (tessellated by
-//! [`super::shapes`], or read by [`super::obj`]), then its placement and time range
+//! [`crate::geometry::shapes`], or read by [`super::obj`]), then its placement and time range
 //! ([`super::motion`]).
 
 use glam::Vec3;
 
 use super::format::{GeometrySpec, ShapeSpec};
-use super::{shapes, Builder, SceneError};
+use super::{Builder, SceneError};
+use crate::geometry::shapes;
 use crate::geometry::{InstanceMotion, Placement, TimeRange, TriangleMesh};
 use crate::light::{is_rectangle, EmitterShape};
 

@@ -11,20 +11,9 @@ use crate::accel::AccelError;
 use crate::geometry::{Geometry, InstanceMotion, Object, Placement, TriangleMesh};
 
 /// The obvhs build preset for both levels: `very_fast_build` (PLOC search radius 1, 1 %
-/// reinsertion, up to 3 triangles per leaf).
-///
-/// Measured with `tests::bench_1m_triangles` (release, one thread, best of 4 in CPU time on a
-/// shared 2-core Xeon VM; single runs vary by ±20 %), whole `BvhAccel::build_with` / Mrays/s:
-///
-/// | preset            | bumpy sphere, 1.05M tris: build, primary, random | sphere soup, 1.05M tris |
-/// |-------------------|--------------------------------------------------|-------------------------|
-/// | `very_fast_build` | 0.54 s, 1.85, 0.95                               | 0.54 s, 1.48, 0.49      |
-/// | `fast_build`      | 0.64 s, 1.57, 0.90                               | 0.65 s, 1.29, 0.51      |
-/// | `medium_build`    | 0.75 s, 1.65, 1.04                               | 0.80 s, 1.29, 0.46      |
-///
-/// The higher-quality presets bought nothing measurable on these meshes, so the cheapest
-/// build wins; revisit with real scenes (`medium_build` is the next candidate). Debug builds
-/// also run obvhs's validation: about 4 s for 1.3M triangles.
+/// reinsertion, up to 3 triangles per leaf). The higher-quality presets built slower and traced
+/// no faster on million-triangle meshes (ARCHITECTURE.md, "Benchmarks"; `strata bench` measures
+/// the backends). Debug builds also run obvhs's validation: about 4 s for 1.3M triangles.
 pub const BUILD_PARAMS: BvhBuildParams = BvhBuildParams::very_fast_build();
 
 impl BvhAccel {

@@ -165,7 +165,7 @@ pub fn enable_flush_to_zero() {
         // every x86_64 CPU has; `csr` is a valid, aligned u32 for both. Setting FTZ (bit 15) and
         // DAZ (bit 6) changes only how denormals round — no memory-safety property of Rust code
         // depends on denormals — and it is only called from the renderer's own pool threads
-        // (the render pool's start handler), which run nothing but rendering.
+        // (`render::thread_pool`'s start handler), which run nothing but rendering.
         unsafe {
             std::arch::asm!("stmxcsr [{}]", in(reg) &mut csr, options(nostack));
             csr |= (1 << 15) | (1 << 6);

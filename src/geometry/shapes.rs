@@ -1,8 +1,10 @@
-//! Shape tessellation: quads, boxes, icospheres, disks and tubes.
+//! Shape tessellation: quads, disks, tubes, boxes and icospheres as triangle meshes (the
+//! icosphere by repeated midpoint subdivision projected onto the sphere; pbrt-v4 §6 keeps
+//! analytic shapes, Strata traces triangles only, see ARCHITECTURE.md "Spheres are icospheres").
 
 use glam::{Vec2, Vec3};
 
-use crate::geometry::TriangleMesh;
+use super::TriangleMesh;
 
 /// A quad `v0 v1 v2 v3` as triangles (v0,v1,v2), (v0,v2,v3): front normal `(v1−v0)×(v2−v0)`.
 pub fn quad(v: &[Vec3]) -> TriangleMesh {
@@ -14,7 +16,7 @@ pub fn quad(v: &[Vec3]) -> TriangleMesh {
 /// A disk of `radius` around `center` facing `normal`, as a fan of `segments` triangles (the
 /// polygon's area is `(n/2π)·sin(2π/n)` of the circle's: 1 − 1.0·10⁻⁴ for 256 segments).
 pub fn disk(center: Vec3, normal: Vec3, radius: f32, segments: u32) -> TriangleMesh {
-    let frame = crate::material::Frame::from_normal(normal.normalize());
+    let frame = super::Frame::from_normal(normal.normalize());
     let mut positions = vec![center];
     let mut uvs = vec![Vec2::splat(0.5)];
     for i in 0..segments {
@@ -34,7 +36,7 @@ pub fn disk(center: Vec3, normal: Vec3, radius: f32, segments: u32) -> TriangleM
 /// so area sampling is exactly uniform sampling of the line parameter `t` and the angle `φ`.
 pub fn tube(from: Vec3, to: Vec3, radius: f32, segments: u32) -> TriangleMesh {
     let axis = to - from;
-    let frame = crate::material::Frame::from_normal(axis.normalize());
+    let frame = super::Frame::from_normal(axis.normalize());
     let mut positions = Vec::with_capacity(2 * segments as usize);
     let mut normals = Vec::with_capacity(2 * segments as usize);
     for i in 0..segments {
