@@ -14,97 +14,147 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Context};
 
+use super::part::{self, Block};
 use crate::film::{Aov, Film};
 use crate::image_io;
 
 #[derive(Debug, clap::Args)]
 pub struct MergeArgs {
-    /// Partial EXRs written by `strata render --crop …` and/or `--sample-range …`.
+    /// Partial EXRs written by `strata render --crop …` and/or `--sample-range …` (or merged
+    /// files).
     #[arg(required = true)]
     pub parts: Vec<PathBuf>,
     /// The merged EXR (it can be merged again).
-    #[arg(short, long)]
-    pub output: PathBuf,
+    #[arg(short, long, required_unless_present = "check")]
+    pub output: Option<PathBuf>,
+    /// Only check the parts: print what each holds and which pixel windows and sample ranges
+    /// are missing; exit 0 only if they hold the whole frame (nothing is written).
+    #[arg(long, conflicts_with = "output")]
+    pub check: bool,
 }
 
 /// One part as read.
 struct Part {
     path: PathBuf,
     film: Film,
-    range: Option<(u32, u32)>,
-    crop: Option<[u32; 4]>,
-    seed: Option<String>,
+    holds: Vec<Block>,
+    attrs: Vec<(String, String)>,
     channels: Vec<String>,
 }
 
-fn attr<'a>(attrs: &'a [(String, String)], key: &str) -> Option<&'a str> {
-    attrs.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
+impl Part {
+    fn attr(&self, key: &str) -> Option<&str> {
+        self.attrs.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
+    }
 }
 
 fn read_part(path: &Path) -> anyhow::Result<Part> {
     let (image, attrs) = image_io::read_image_with(path)?;
     let film = Film::from_image(&image).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    let range = attr(&attrs, "strata:sample_range").and_then(|r| {
-        let (a, b) = r.split_once("..")?;
-        Some((a.parse().ok()?, b.parse().ok()?))
-    });
-    let crop = attr(&attrs, "strata:crop").and_then(|c| {
-        let v: Vec<u32> = c.split_whitespace().filter_map(|x| x.parse().ok()).collect();
-        <[u32; 4]>::try_from(v).ok()
-    });
-    Ok(Part {
-        path: path.to_path_buf(),
-        film,
-        range,
-        crop,
-        seed: attr(&attrs, "strata:seed").map(String::from),
-        channels: image.channels,
-    })
+    let holds = attrs.iter().find(|(k, _)| k == "strata:holds").map(|(_, v)| v.as_str());
+    let holds = match holds.map(part::parse_holds) {
+        Some(Some(h)) => h,
+        Some(None) => bail!("{}: malformed strata:holds attribute", path.display()),
+        None => bail!(
+            "{}: no strata:holds attribute (not written by this version of `strata render --crop/--sample-range` or `strata merge`)",
+            path.display()
+        ),
+    };
+    Ok(Part { path: path.to_path_buf(), film, holds, attrs, channels: image.channels })
 }
 
-pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
-    common_check(&args.output)?;
-    let mut parts = Vec::with_capacity(args.parts.len());
-    for p in &args.parts {
-        parts.push(read_part(p).with_context(|| format!("reading part {}", p.display()))?);
-    }
-    let (w, h) = (parts[0].film.width, parts[0].film.height);
-    for p in &parts {
+/// Refuses parts that are not pieces of one render: another size, identity attribute, or
+/// samples that another part holds too. Returns the sample-index space `0..spp`.
+fn check_parts(parts: &[Part]) -> anyhow::Result<u32> {
+    let first = &parts[0];
+    let (w, h) = (first.film.width, first.film.height);
+    for p in parts {
         if (p.film.width, p.film.height) != (w, h) {
             bail!(
                 "{}: is {}x{}, but {} is {w}x{h}",
                 p.path.display(),
                 p.film.width,
                 p.film.height,
-                parts[0].path.display()
+                first.path.display()
             );
         }
-        if p.seed != parts[0].seed {
-            bail!("{}: rendered with another seed than {}", p.path.display(), parts[0].path.display());
+        for (key, what) in part::IDENTITY {
+            let (a, b) = (first.attr(key), p.attr(key));
+            if a != b {
+                bail!(
+                    "{} and {} differ in {what} ({key} {} vs {}): they are not parts of one render",
+                    first.path.display(),
+                    p.path.display(),
+                    a.unwrap_or("missing"),
+                    b.unwrap_or("missing")
+                );
+            }
         }
     }
-    // The same samples twice would be counted twice: refuse overlapping parts.
+    // The same samples twice would be counted twice: refuse overlapping parts, also a file
+    // given twice or a merged file with one of its own parts.
     for (i, a) in parts.iter().enumerate() {
         for b in &parts[i + 1..] {
-            if let (Some(ra), Some(rb), Some(ca), Some(cb)) = (a.range, b.range, a.crop, b.crop) {
-                let ranges = ra.0 < rb.1 && rb.0 < ra.1;
-                let crops = ca[0] < cb[2] && cb[0] < ca[2] && ca[1] < cb[3] && cb[1] < ca[3];
-                if ranges && crops {
+            for ba in &a.holds {
+                if let Some(bb) = b.holds.iter().find(|bb| ba.overlaps(bb)) {
                     bail!(
-                        "{} and {} overlap (samples {}..{} and {}..{} of overlapping windows)",
+                        "{} and {} overlap ({ba} and {bb}): their common samples would count twice",
                         a.path.display(),
-                        b.path.display(),
-                        ra.0,
-                        ra.1,
-                        rb.0,
-                        rb.1
+                        b.path.display()
                     );
                 }
             }
         }
     }
+    let spp = first.attr("strata:target_spp").and_then(|s| s.parse().ok());
+    let spp: u32 =
+        spp.with_context(|| format!("{}: no valid strata:target_spp attribute", first.path.display()))?;
+    if let Some(r) = first.attr("strata:resolution") {
+        let res = part::parse_resolution(r)
+            .with_context(|| format!("{}: strata:resolution", first.path.display()))?;
+        if res != (w, h) {
+            bail!("{}: strata:resolution says {r}, but the image is {w}x{h}", first.path.display());
+        }
+    }
+    for p in parts {
+        if let Some(b) = p.holds.iter().find(|b| b.window[2] > w || b.window[3] > h || b.samples.1 > spp) {
+            bail!("{}: holds {b}, outside the {w}x{h} frame's samples 0..{spp}", p.path.display());
+        }
+    }
+    Ok(spp)
+}
+
+pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
+    if let Some(out) = &args.output {
+        common_check(out, &args.parts)?;
+    }
+    let mut parts = Vec::with_capacity(args.parts.len());
+    for p in &args.parts {
+        parts.push(read_part(p).with_context(|| format!("reading part {}", p.display()))?);
+    }
+    let spp = check_parts(&parts)?;
+    let (w, h) = (parts[0].film.width, parts[0].film.height);
+    let all: Vec<Block> = parts.iter().flat_map(|p| p.holds.iter().copied()).collect();
+    let missing = part::missing(&all, (w, h), (0, spp));
+    let Some(output) = &args.output else {
+        for p in &parts {
+            println!("{}: {}", p.path.display(), part::format_holds(&p.holds));
+        }
+        if missing.is_empty() {
+            println!("complete: {} files hold samples 0..{spp} of all {w}x{h} pixels", parts.len());
+            return Ok(ExitCode::SUCCESS);
+        }
+        for m in &missing {
+            println!("missing: {m}");
+        }
+        eprintln!(
+            "strata: error: incomplete: {} block(s) of the {w}x{h} frame's samples 0..{spp} are missing (listed above)",
+            missing.len()
+        );
+        return Ok(ExitCode::FAILURE);
+    };
     // A fixed order, whatever the command line's: first sample index, then the crop origin.
-    parts.sort_by_key(|p| (p.range.map_or(0, |r| r.0), p.crop.map_or((0, 0), |c| (c[1], c[0]))));
+    parts.sort_by_key(|p| p.holds.iter().map(|b| (b.samples.0, b.window[1], b.window[0])).min());
     let mut film = Film::new(w, h);
     for p in &parts {
         film.merge(&p.film);
@@ -124,27 +174,48 @@ pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
     let image = film.to_image_with(&aovs);
     let counts = film.pixels.iter().map(|p| p.count);
     let (lo, hi) = counts.fold((u32::MAX, 0), |(lo, hi), c| (lo.min(c), hi.max(c)));
+    let holds = part::coalesce(all);
+    let invalid: u64 =
+        parts.iter().filter_map(|p| p.attr("strata:invalid_samples")?.parse::<u64>().ok()).sum();
     let mut attrs = vec![
         ("strata:merged_parts".to_string(), parts.len().to_string()),
         ("strata:spp".to_string(), lo.to_string()),
+        ("strata:holds".to_string(), part::format_holds(&holds)),
+        ("strata:complete".to_string(), missing.is_empty().to_string()),
+        ("strata:invalid_samples".to_string(), invalid.to_string()),
     ];
-    if let Some(seed) = &parts[0].seed {
-        attrs.push(("strata:seed".to_string(), seed.clone()));
+    if let [b] = holds.as_slice() {
+        let [x0, y0, x1, y1] = b.window;
+        attrs.push(("strata:sample_range".to_string(), format!("{}..{}", b.samples.0, b.samples.1)));
+        attrs.push(("strata:crop".to_string(), format!("{x0} {y0} {x1} {y1}")));
     }
-    image_io::write_image_with(&args.output, &image, &attrs)
-        .with_context(|| format!("writing {}", args.output.display()))?;
-    println!(
-        "merged {} parts ({w}x{h}, {lo}..{hi} samples per pixel) -> {}",
-        parts.len(),
-        args.output.display()
-    );
+    for key in part::IDENTITY.iter().map(|(k, _)| *k).chain(["strata:scene"]) {
+        if let Some(v) = parts[0].attr(key) {
+            attrs.push((key.to_string(), v.to_string()));
+        }
+    }
+    image_io::write_image_with(output, &image, &attrs)
+        .with_context(|| format!("writing {}", output.display()))?;
+    println!("merged {} parts ({w}x{h}, {lo}..{hi} samples per pixel) -> {}", parts.len(), output.display());
+    if !missing.is_empty() {
+        let list: Vec<String> = missing.iter().map(Block::to_string).collect();
+        eprintln!(
+            "strata: warning: the parts do not hold the whole frame (samples 0..{spp}); missing: {}",
+            list.join("; ")
+        );
+    }
     Ok(ExitCode::SUCCESS)
 }
 
-fn common_check(out: &Path) -> anyhow::Result<()> {
+fn common_check(out: &Path, parts: &[PathBuf]) -> anyhow::Result<()> {
     let ext = out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     if ext.as_deref() != Some("exr") {
         bail!("{}: merge writes OpenEXR (use a .exr name)", out.display());
+    }
+    if let Ok(o) = out.canonicalize() {
+        if let Some(p) = parts.iter().find(|p| p.canonicalize().is_ok_and(|p| p == o)) {
+            bail!("{}: is also an input ({}); write the merge to another file", out.display(), p.display());
+        }
     }
     super::common::check_outputs(&[out.to_path_buf()])
 }

@@ -10,6 +10,7 @@ pub mod converge;
 pub mod info;
 pub mod integrate;
 pub mod merge;
+pub mod part;
 pub mod render;
 
 use std::process::ExitCode;

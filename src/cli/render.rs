@@ -11,6 +11,7 @@ use std::time::Duration;
 use anyhow::{bail, Context};
 
 use super::common::{self, Progress, SceneArgs};
+use super::part;
 use crate::accel::Backend;
 use crate::film::Aov;
 use crate::image_io;
@@ -168,16 +169,39 @@ fn job(args: &RenderArgs, scene: &Scene) -> anyhow::Result<(RenderJob, Vec<Aov>)
     Ok((job, aovs))
 }
 
-/// The `strata:*` EXR attributes describing what a file holds.
-fn attributes(scene: &Scene, job: &RenderJob, stats: &RenderStats) -> Vec<(String, String)> {
+/// The `strata:*` EXR attributes: what the file holds (`strata:holds`, and the same as
+/// `strata:sample_range` and `strata:crop`) and what it was rendered from (the identity keys of
+/// [`part::IDENTITY`], which `strata merge` requires to agree). `inputs` is
+/// [`part::input_hash`] of the scene, taken before rendering.
+fn attributes(
+    scene: &Scene,
+    job: &RenderJob,
+    stats: &RenderStats,
+    inputs: &str,
+    accel: Backend,
+) -> Vec<(String, String)> {
     let (w, h) = (scene.film.width, scene.film.height);
     let crop = job.crop.unwrap_or(Window { x0: 0, y0: 0, x1: w, y1: h });
+    let range = (stats.range_start, stats.range_start + stats.spp_done);
+    let holds = part::Block { samples: range, window: [crop.x0, crop.y0, crop.x1, crop.y1] };
+    let clamp = scene.clamp.map_or("none".to_string(), |c| c.to_string());
+    let settings = format!(
+        "integrator={:?} light_sampling={:?} max_depth={} clamp={clamp} ao_distance={} accel={accel}",
+        scene.integrator, scene.light_sampling, scene.max_depth, scene.ao_distance
+    )
+    .to_lowercase();
     let mut a = vec![
         ("strata:spp", stats.spp_done.to_string()),
-        ("strata:sample_range", format!("{}..{}", stats.range_start, stats.range_start + stats.spp_done)),
+        ("strata:holds", part::format_holds(&[holds])),
+        ("strata:sample_range", format!("{}..{}", range.0, range.1)),
         ("strata:crop", format!("{} {} {} {}", crop.x0, crop.y0, crop.x1, crop.y1)),
+        ("strata:target_spp", job.options.spp.to_string()),
+        ("strata:resolution", format!("{w}x{h}")),
         ("strata:seed", job.options.seed.to_string()),
         ("strata:sampler", job.options.sampler.to_string()),
+        ("strata:settings", settings),
+        ("strata:version", env!("CARGO_PKG_VERSION").to_string()),
+        ("strata:inputs", inputs.to_string()),
         ("strata:complete", stats.complete.to_string()),
         ("strata:invalid_samples", stats.invalid_samples.to_string()),
         ("strata:scene", scene.path.display().to_string()),
@@ -194,6 +218,7 @@ fn attributes(scene: &Scene, job: &RenderJob, stats: &RenderStats) -> Vec<(Strin
 pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     let scene = common::load_scene(&args.scene)?;
     let (job, aovs) = job(args, &scene)?;
+    let inputs = part::input_hash(&scene)?;
     let outputs = if args.outputs.is_empty() {
         let name = scene
             .path
@@ -227,7 +252,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
         );
     }
     let image = film.to_image_with(&aovs);
-    let attrs = attributes(&scene, &job, &stats);
+    let attrs = attributes(&scene, &job, &stats, &inputs, args.accel);
     for out in &outputs {
         image_io::write_image_with(out, &image, &attrs)
             .with_context(|| format!("writing {}", out.display()))?;

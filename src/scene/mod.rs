@@ -82,6 +82,9 @@ pub struct Scene {
     pub ao_distance: f32,
     /// Per-sample radiance clamp (off: `None`).
     pub clamp: Option<f32>,
+    /// Every file the scene loaded besides the scene file itself (meshes, textures,
+    /// environment maps), in load order: what a render depends on (`strata:inputs`).
+    pub files: Vec<PathBuf>,
 }
 
 impl Scene {
@@ -106,7 +109,7 @@ pub fn parse(text: &str, path: &Path, base: &Path) -> Result<Scene, SceneError> 
         let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
         SceneError::Syntax { path: path.into(), line, column, message: e.message().trim().replace('\n', " ") }
     })?;
-    Builder { path, base, text }.build(file)
+    Builder { path, base, text, loaded: Default::default() }.build(file)
 }
 
 /// Area-weighted vertex normals of a triangle mesh (for per-vertex velocity deformation).
@@ -135,6 +138,8 @@ struct Builder<'a> {
     base: &'a Path,
     #[allow(dead_code)] // reason: kept for locating keys in future messages.
     text: &'a str,
+    /// Every file read besides the scene file (meshes, textures, environment maps), in order.
+    loaded: std::cell::RefCell<Vec<PathBuf>>,
 }
 
 impl Builder<'_> {
@@ -268,6 +273,7 @@ impl Builder<'_> {
             light_sampling,
             ao_distance,
             clamp,
+            files: self.loaded.take(),
         })
     }
 
@@ -408,6 +414,7 @@ impl Builder<'_> {
             }
             ColourSpec::Texture { texture } => {
                 let path = self.base.join(texture);
+                self.loaded.borrow_mut().push(path.clone());
                 let image = ImageTexture::load(&path).map_err(|e| {
                     self.invalid(format!("{key}.texture"), format!("cannot load texture: {e}"))
                 })?;
@@ -696,6 +703,7 @@ impl Builder<'_> {
                 let mut steps = Vec::new();
                 for (fi, f) in files.iter().enumerate() {
                     let file = self.base.join(f);
+                    self.loaded.borrow_mut().push(file.clone());
                     let fkey =
                         if s.file.is_some() { format!("{key}.file") } else { format!("{key}.files[{fi}]") };
                     let m = shapes::load_obj(&file).map_err(|message| SceneError::Mesh {
@@ -921,6 +929,7 @@ impl Builder<'_> {
                     None => Light::Environment(EnvironmentLight::constant(scale)),
                     Some(f) => {
                         let file = self.base.join(f);
+                        self.loaded.borrow_mut().push(file.clone());
                         let image = crate::image_io::read_image(&file).map_err(|e| SceneError::Mesh {
                             path: self.path.into(),
                             key: format!("{key}.file"),
