@@ -2,7 +2,7 @@
 CARGO ?= cargo
 OUT ?= out
 
-.PHONY: deps build render test test-deb fuzz test-embree4 lint bench clean
+.PHONY: deps build render test test-deb test-slurm fuzz test-embree4 lint bench clean
 
 deps:
 	scripts/install-deps
@@ -27,6 +27,11 @@ test: lint
 # Build the Debian package, install it, render an installed scene, remove it (needs root/sudo).
 test-deb: deps
 	scripts/test-deb
+
+# Run docs/render-farm.md's Slurm job scripts (docs/farm/) on a one-node Slurm cluster started
+# for the test (installs slurm-wlm and munge when missing): splits, merges and faults.
+test-slurm: build
+	scripts/test-slurm
 
 # Fuzz the scene parser and mesh loaders for a bounded time (FUZZ_SECONDS, default 30).
 fuzz: deps

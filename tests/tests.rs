@@ -7,6 +7,7 @@ mod util;
 mod accel_agreement;
 mod camera;
 mod cli;
+mod farm;
 mod image_io;
 mod light_transport;
 mod materials;

@@ -117,9 +117,9 @@ pub fn missing(blocks: &[Block], (w, h): (u32, u32), samples: (u32, u32)) -> Vec
     let ys = cuts(0, h, &|b| [b.window[1], b.window[3]]);
     let ss = cuts(samples.0, samples.1, &|b| [b.samples.0, b.samples.1]);
     // Per y row, per x column: the missing sample ranges (joined).
-    let mut rows: Vec<(u32, u32, Vec<(u32, u32, Vec<(u32, u32)>)>)> = Vec::new();
+    let mut rows: Vec<Span<Vec<Span<Gaps>>>> = Vec::new();
     for y in ys.windows(2) {
-        let mut cols: Vec<(u32, u32, Vec<(u32, u32)>)> = Vec::new();
+        let mut cols: Vec<Span<Gaps>> = Vec::new();
         for x in xs.windows(2) {
             let mut gaps: Vec<(u32, u32)> = Vec::new();
             for s in ss.windows(2) {
@@ -150,6 +150,11 @@ pub fn missing(blocks: &[Block], (w, h): (u32, u32), samples: (u32, u32)) -> Vec
     }
     out
 }
+
+/// An interval `[.0, .1)` of one axis and what lies in it.
+type Span<T> = (u32, u32, T);
+/// Missing sample ranges.
+type Gaps = Vec<(u32, u32)>;
 
 /// Sorts blocks and joins those of one window with adjacent sample ranges.
 pub fn coalesce(mut blocks: Vec<Block>) -> Vec<Block> {
