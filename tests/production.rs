@@ -330,6 +330,11 @@ fn interrupted_by(signal: &str) {
             s.to_str().unwrap(),
             "--spp",
             "100000",
+            // Small passes (12288 samples): the first one ends well inside the 2.5 s below also
+            // on a loaded machine (at the scene's 256x256, 65536 a pass, a run at load 9 had
+            // done 37184 samples when the signal came, and wrote no image).
+            "--resolution",
+            "128x96",
             "-o",
             "i.exr",
             "--aov",
