@@ -200,14 +200,20 @@ mod tests {
         assert!(accel.intersect(&ray(0.8)).is_none());
         let h = accel.intersect(&ray(0.5)).unwrap();
         assert!((h.t - 3.0).abs() < 1e-4, "t = {}", h.t);
+        // Distances within f32 rounding: Embree picks its SIMD kernels by CPU, and on an AMD
+        // EPYC without AVX-512 the hit at the range's start is at 1.9999999, not 2.0.
         let at_start = accel.intersect(&ray(0.25)).map(|h| h.t);
         let at_end = accel.intersect(&ray(0.75)).map(|h| h.t);
-        assert_eq!((at_start, at_end), (Some(2.0), None), "the range is [start, end)");
+        assert!(
+            at_start.is_some_and(|t| (t - 2.0).abs() < 1e-4) && at_end.is_none(),
+            "the range is [start, end): {at_start:?}, {at_end:?}"
+        );
         // A static mesh with a range, and the default range at t = 1.
         let s = scene(vec![quad_at(-2.0)], r);
         assert!(s.intersect(&ray(0.1)).is_none() && s.intersect(&ray(0.8)).is_none());
         assert!(s.intersect(&ray(0.5)).is_some());
         let full = scene(vec![quad_at(-2.0), quad_at(-4.0)], TimeRange::FULL);
-        assert_eq!(full.intersect(&ray(1.0)).map(|h| h.t), Some(4.0), "the full range is closed at 1");
+        let at_one = full.intersect(&ray(1.0)).map(|h| h.t);
+        assert!(at_one.is_some_and(|t| (t - 4.0).abs() < 1e-4), "the full range is closed at 1: {at_one:?}");
     }
 }
