@@ -166,7 +166,7 @@ fn overlaps_are_refused_also_through_merged_files() {
     // become 12 or 16).
     refused(&["merge", "m01.exr", "p1.exr", "-o", "out.exr"], d, ["m01.exr", "p1.exr"], over);
     refused(&["merge", "m01.exr", "m01.exr", "-o", "out.exr"], d, ["m01.exr", "m01.exr"], over);
-    refused(&["merge", "p2.exr", "m01.exr", "-o", "m01.exr"], d, ["m01.exr", "m01.exr"], "is also an input");
+    refused(&["merge", "p2.exr", "m01.exr", "-o", "m01.exr"], d, ["m01.exr", "m01.exr"], "is the input");
     // A merge of a merge is the single render, bit for bit, and holds every sample once.
     ok(&strata(&["merge", "p2.exr", "m01.exr", "-o", "all.exr"], d));
     let all = d.join("all.exr");

@@ -131,11 +131,13 @@ fn check_parts(parts: &[Part]) -> anyhow::Result<u32> {
 
 pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
     if let Some(out) = &args.output {
-        common_check(out, &args.parts)?;
+        common_check(out)?;
+        let inputs: Vec<&Path> = args.parts.iter().map(PathBuf::as_path).collect();
+        super::common::check_not_inputs(std::slice::from_ref(out), &inputs)?;
     }
     let mut parts = Vec::with_capacity(args.parts.len());
     for p in &args.parts {
-        parts.push(read_part(p).with_context(|| format!("reading part {}", p.display()))?);
+        parts.push(read_part(p).context("reading a part")?);
     }
     let spp = check_parts(&parts)?;
     let (w, h) = (parts[0].film.width, parts[0].film.height);
@@ -199,8 +201,7 @@ pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
             attrs.push((key.to_string(), v.to_string()));
         }
     }
-    image_io::write_image_with(output, &image, &attrs)
-        .with_context(|| format!("writing {}", output.display()))?;
+    image_io::write_image_with(output, &image, &attrs)?;
     println!("merged {} parts ({w}x{h}, {lo}..{hi} samples per pixel) -> {}", parts.len(), output.display());
     if !missing.is_empty() {
         let list: Vec<String> = missing.iter().map(Block::to_string).collect();
@@ -212,15 +213,10 @@ pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn common_check(out: &Path, parts: &[PathBuf]) -> anyhow::Result<()> {
+fn common_check(out: &Path) -> anyhow::Result<()> {
     let ext = out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     if ext.as_deref() != Some("exr") {
         bail!("{}: merge writes OpenEXR (use a .exr name)", out.display());
-    }
-    if let Ok(o) = out.canonicalize() {
-        if let Some(p) = parts.iter().find(|p| p.canonicalize().is_ok_and(|p| p == o)) {
-            bail!("{}: is also an input ({}); write the merge to another file", out.display(), p.display());
-        }
     }
     super::common::check_outputs(&[out.to_path_buf()])
 }

@@ -11,6 +11,7 @@ pub mod info;
 pub mod integrate;
 pub mod merge;
 pub mod part;
+pub mod plot;
 pub mod render;
 
 use std::process::ExitCode;
