@@ -8,6 +8,7 @@ mod accel_agreement;
 mod architecture;
 mod camera;
 mod cli;
+mod farm;
 mod image_io;
 mod light_transport;
 mod materials;

@@ -69,6 +69,7 @@ impl Builder<'_> {
                     None => Light::Environment(EnvironmentLight::constant(scale)),
                     Some(f) => {
                         let file = self.base.join(f);
+                        self.loaded.borrow_mut().push(file.clone());
                         let image = crate::image_io::read_image(&file)
                             .map_err(|e| self.image_error(format!("{key}.file"), &file, &e))?;
                         let env = EnvironmentLight::from_image(&image, scale)

@@ -132,6 +132,7 @@ impl Builder<'_> {
             }
             ColourSpec::Texture(texture) => {
                 let path = self.base.join(texture);
+                self.loaded.borrow_mut().push(path.clone());
                 let image = ImageTexture::load(&path)
                     .map_err(|e| self.image_error(format!("{key}.texture"), &path, &e))?;
                 if image.texels.is_empty() {

@@ -80,7 +80,7 @@ pub fn parse(text: &str, path: &Path, base: &Path) -> Result<LoadedScene, SceneE
     tagged::untag_scene(doc.get_mut()).map_err(|e| syntax(Some(e.span), &e.message))?;
     let file = SceneFile::deserialize(toml::de::Deserializer::from(doc))
         .map_err(|e| syntax(e.span(), e.message()))?;
-    Builder { path, base }.build(file)
+    Builder { path, base, loaded: Default::default() }.build(file)
 }
 
 /// 1-based line and column of byte `offset`.
@@ -98,6 +98,8 @@ struct Builder<'a> {
     path: &'a Path,
     /// Where relative file names (meshes, images) start.
     base: &'a Path,
+    /// Every file read besides the scene file (meshes, textures, environment maps), in order.
+    loaded: std::cell::RefCell<Vec<PathBuf>>,
 }
 
 impl Builder<'_> {
@@ -237,6 +239,7 @@ impl Builder<'_> {
             lights: LightSet::with_selection(lights, object_count, radius, by_power),
             camera,
             shutter,
+            files: self.loaded.take(),
         };
         let settings = RenderSettings {
             film: FilmSettings { width, height, spp: file.film.spp, seed: file.film.seed, sampler },
