@@ -130,6 +130,29 @@ pub struct Summary {
     pub variance: f64,
 }
 
+/// Repetitions estimated at once (bounds the memory of a study to a few hundred KB).
+const REP_CHUNK: u32 = 4096;
+
+/// Running sums over repetitions, added in repetition order.
+#[derive(Default)]
+struct RepSums {
+    mean: f64,
+    var_of_mean: f64,
+    abs_error: f64,
+    sq_error: f64,
+    variance: f64,
+}
+
+impl RepSums {
+    fn add(&mut self, mean: f64, std_error: f64, variance: f64, truth: f64) {
+        self.mean += mean;
+        self.var_of_mean += std_error.powi(2);
+        self.abs_error += (mean - truth).abs();
+        self.sq_error += (mean - truth).powi(2);
+        self.variance += variance;
+    }
+}
+
 /// Run every (integrand, strategy, N) of `config`.
 pub fn study(config: &IntegrateConfig) -> (Vec<Row>, Vec<Summary>) {
     let mut rows = Vec::new();
@@ -138,26 +161,32 @@ pub fn study(config: &IntegrateConfig) -> (Vec<Row>, Vec<Summary>) {
         for &strategy in &config.strategies {
             let first = rows.len();
             for &n in &config.sample_counts {
-                let estimates: Vec<_> = (0..config.reps)
-                    .into_par_iter()
-                    .map(|r| {
-                        let seed = hash_u64s(&[config.seed, r as u64, n as u64]);
-                        integrand.integrate(strategy, seed, n)
-                    })
-                    .collect();
-                let reps = estimates.len() as f64;
+                // The repetitions in fixed-size chunks, summed in index order: memory stays
+                // bounded whatever --reps is, and the sums are the same bits at any thread count.
                 let truth = integrand.truth();
+                let mut sums = RepSums::default();
+                for start in (0..config.reps).step_by(REP_CHUNK as usize) {
+                    let end = config.reps.min(start.saturating_add(REP_CHUNK));
+                    let chunk: Vec<_> = (start..end)
+                        .into_par_iter()
+                        .map(|r| {
+                            let seed = hash_u64s(&[config.seed, r as u64, n as u64]);
+                            integrand.integrate(strategy, seed, n)
+                        })
+                        .collect();
+                    chunk.iter().for_each(|e| sums.add(e.mean, e.std_error, e.variance, truth));
+                }
+                let reps = config.reps as f64;
                 rows.push(Row {
                     integrand: integrand.name(),
                     strategy: strategy.name().to_string(),
                     n,
-                    estimate: estimates.iter().map(|e| e.mean).sum::<f64>() / reps,
-                    std_error: (estimates.iter().map(|e| e.std_error.powi(2)).sum::<f64>() / reps).sqrt(),
+                    estimate: sums.mean / reps,
+                    std_error: (sums.var_of_mean / reps).sqrt(),
                     truth,
-                    abs_error: estimates.iter().map(|e| (e.mean - truth).abs()).sum::<f64>() / reps,
-                    rms_error: (estimates.iter().map(|e| (e.mean - truth).powi(2)).sum::<f64>() / reps)
-                        .sqrt(),
-                    variance: estimates.iter().map(|e| e.variance).sum::<f64>() / reps,
+                    abs_error: sums.abs_error / reps,
+                    rms_error: (sums.sq_error / reps).sqrt(),
+                    variance: sums.variance / reps,
                     reps: config.reps,
                 });
             }
