@@ -349,3 +349,57 @@ fn messages_name_the_file_and_do_not_repeat() {
         assert_eq!(stderr.matches("No such file").count(), 1, "{stderr}");
     }
 }
+
+/// Issue 15.5: a film larger than the machine's memory is refused before anything is
+/// allocated (it was "memory allocation of 120259084288 bytes failed", SIGABRT, exit 134),
+/// with the estimate and the memory available. 32768² needs about 350 GiB, more than any
+/// machine this runs on.
+#[test]
+fn an_oversized_film_is_refused_with_the_estimate() {
+    let (dir, file) = scene_dir(MINIMAL);
+    let out = strata_within(
+        &[OsStr::new("render"), file.as_os_str(), OsStr::new("--resolution"), OsStr::new("32768x32768")]
+            .into_iter()
+            .chain([OsStr::new("-o"), OsStr::new("huge.exr")])
+            .collect::<Vec<_>>(),
+        dir.path(),
+        Duration::from_secs(60),
+    );
+    assert_fails(&out, &["32768x32768 film", "GiB of memory", "GiB available"]);
+    no_images(dir.path());
+}
+
+/// Issue 15.5: `integrate --reps 4294967295` asked for 137 GB at once (an abort); now the
+/// repetitions run in bounded chunks. The run is stopped after 3 s, still running, with its
+/// resident memory under 1 GiB.
+#[test]
+fn integrate_with_huge_reps_runs_in_bounded_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = Command::new(binary())
+        .args(["integrate", "--reps", "4294967295", "--n-max", "16"])
+        // An abort would otherwise spend seconds symbolising its backtrace, looking alive.
+        .env("RUST_BACKTRACE", "0")
+        .current_dir(dir.path())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut peak_kib = 0u64;
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(3) {
+        if let Some(status) = child.try_wait().unwrap() {
+            let err = child.wait_with_output().unwrap().stderr;
+            panic!("integrate ended early ({status}): {}", String::from_utf8_lossy(&err));
+        }
+        let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).unwrap_or_default();
+        if let Some(kib) =
+            status.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1))
+        {
+            peak_kib = peak_kib.max(kib.parse().unwrap());
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(peak_kib > 0 && peak_kib < 1 << 20, "peak resident memory {peak_kib} KiB");
+}

@@ -119,6 +119,31 @@ pub fn load_scene(args: &SceneArgs) -> anyhow::Result<LoadedScene> {
     Ok(scene)
 }
 
+/// Refuses work that needs more memory than the machine has available (`MemAvailable` in
+/// `/proc/meminfo`; no check where that cannot be read), before anything is allocated:
+/// an allocation that fails aborts the process instead of reporting an error.
+pub fn check_memory(need: u64, what: &str) -> anyhow::Result<()> {
+    let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+    if let Some(available) = available_memory() {
+        if need > available {
+            bail!(
+                "{what} needs about {:.1} GiB of memory, but this machine has {:.1} GiB available",
+                gib(need),
+                gib(available)
+            );
+        }
+    }
+    Ok(())
+}
+
+/// `MemAvailable` from `/proc/meminfo`, in bytes.
+fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
 /// The renderer for `scene` on `backend` with `threads` render threads (default: all cores):
 /// the acceleration structure is built here (`Renderer::build_time` says how long it took).
 pub fn renderer(scene: LoadedScene, backend: Backend, threads: Option<u32>) -> anyhow::Result<Renderer> {

@@ -14,7 +14,7 @@ use super::common::{self, Progress, SceneArgs};
 use super::names::enum_parser;
 use super::part;
 use strata::accel::Backend;
-use strata::film::Aov;
+use strata::film::{Aov, Film};
 use strata::image_io;
 use strata::render::{Adaptive, RenderJob, RenderStats, Renderer, Window};
 use strata::scene::LoadedScene;
@@ -227,6 +227,16 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     let mut scene = common::load_scene(&args.scene)?;
     let (job, aovs) = job(args, &mut scene)?;
     let inputs = part::input_hash(&scene.world)?;
+    let f = &scene.settings.film;
+    common::check_memory(
+        strata::film::peak_bytes(f.width, f.height, job.adaptive.is_some(), Film::channel_count(&aovs)),
+        &format!(
+            "a {}x{} film ({} B of statistics per pixel)",
+            f.width,
+            f.height,
+            strata::film::BYTES_PER_PIXEL
+        ),
+    )?;
     let outputs = if args.outputs.is_empty() {
         let name = scene
             .world

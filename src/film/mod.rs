@@ -241,6 +241,18 @@ pub struct Film {
     pub aovs: Vec<AovStats>,
 }
 
+/// Bytes of statistics the film keeps per pixel (radiance and first-hit AOVs).
+pub const BYTES_PER_PIXEL: u64 = (std::mem::size_of::<PixelStats>() + std::mem::size_of::<AovStats>()) as u64;
+
+/// About how many bytes rendering a `width` x `height` film takes at its peak, before any
+/// geometry: the film, the pass buffers (together one more film's statistics), a pilot film
+/// under adaptive sampling, and the output image of `channels` f32 channels.
+pub fn peak_bytes(width: u32, height: u32, adaptive: bool, channels: usize) -> u64 {
+    let pixels = width as u64 * height as u64;
+    let films = if adaptive { 3 } else { 2 };
+    pixels * (films * BYTES_PER_PIXEL + 4 * channels as u64)
+}
+
 impl Film {
     /// An empty film.
     pub fn new(width: u32, height: u32) -> Film {
@@ -278,6 +290,11 @@ impl Film {
 
     /// The pixel means (`R`, `G`, `B`) followed by the channels of each AOV in `aovs` (see
     /// [`Aov::channels`]), as f32.
+    /// How many channels [`Film::to_image_with`] writes for `aovs` (R, G, B, then each layer's).
+    pub fn channel_count(aovs: &[Aov]) -> usize {
+        Film::new(1, 1).to_image_with(aovs).channels.len()
+    }
+
     pub fn to_image_with(&self, aovs: &[Aov]) -> Image {
         let mut names: Vec<String> = ["R", "G", "B"].map(String::from).to_vec();
         let mut list: Vec<Aov> = Vec::new();
