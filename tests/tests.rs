@@ -9,6 +9,7 @@ mod architecture;
 mod camera;
 mod cli;
 mod emitters;
+mod farm;
 mod image_io;
 mod light_transport;
 mod materials;

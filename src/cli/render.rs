@@ -12,8 +12,9 @@ use anyhow::{bail, Context};
 
 use super::common::{self, Progress, SceneArgs};
 use super::names::enum_parser;
+use super::part;
 use strata::accel::Backend;
-use strata::film::Aov;
+use strata::film::{Aov, Film};
 use strata::image_io;
 use strata::render::{Adaptive, RenderJob, RenderStats, Renderer, Window};
 use strata::scene::LoadedScene;
@@ -175,17 +176,40 @@ fn job(args: &RenderArgs, scene: &mut LoadedScene) -> anyhow::Result<(RenderJob,
     Ok((job, aovs))
 }
 
-/// The `strata:*` EXR attributes describing what a file holds.
-fn attributes(renderer: &Renderer, job: &RenderJob, stats: &RenderStats) -> Vec<(String, String)> {
-    let f = &renderer.settings().film;
+/// The `strata:*` EXR attributes: what the file holds (`strata:holds`, and the same as
+/// `strata:sample_range` and `strata:crop`) and what it was rendered from (the identity keys of
+/// [`part::IDENTITY`], which `strata merge` requires to agree). `inputs` is
+/// [`part::input_hash`] of the scene, taken before rendering.
+fn attributes(
+    renderer: &Renderer,
+    job: &RenderJob,
+    stats: &RenderStats,
+    inputs: &str,
+    accel: Backend,
+) -> Vec<(String, String)> {
+    let s = renderer.settings();
+    let f = &s.film;
     let (w, h) = (f.width, f.height);
     let crop = job.crop.unwrap_or(Window { x0: 0, y0: 0, x1: w, y1: h });
+    let range = (stats.range_start, stats.range_start + stats.spp_done);
+    let holds = part::Block { samples: range, window: [crop.x0, crop.y0, crop.x1, crop.y1] };
+    let clamp = s.clamp.map_or("none".to_string(), |c| c.to_string());
+    let settings = format!(
+        "integrator={} light_sampling={} max_depth={} clamp={clamp} ao_distance={} accel={accel}",
+        s.integrator, s.light_sampling, s.max_depth, s.ao_distance
+    );
     let mut a = vec![
         ("strata:spp", stats.spp_done.to_string()),
-        ("strata:sample_range", format!("{}..{}", stats.range_start, stats.range_start + stats.spp_done)),
+        ("strata:holds", part::format_holds(&[holds])),
+        ("strata:sample_range", format!("{}..{}", range.0, range.1)),
         ("strata:crop", format!("{} {} {} {}", crop.x0, crop.y0, crop.x1, crop.y1)),
+        ("strata:target_spp", f.spp.to_string()),
+        ("strata:resolution", format!("{w}x{h}")),
         ("strata:seed", f.seed.to_string()),
         ("strata:sampler", f.sampler.to_string()),
+        ("strata:settings", settings),
+        ("strata:version", env!("CARGO_PKG_VERSION").to_string()),
+        ("strata:inputs", inputs.to_string()),
         ("strata:complete", stats.complete.to_string()),
         ("strata:invalid_samples", stats.invalid_samples.to_string()),
         ("strata:scene", renderer.world().path.display().to_string()),
@@ -202,6 +226,17 @@ fn attributes(renderer: &Renderer, job: &RenderJob, stats: &RenderStats) -> Vec<
 pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     let mut scene = common::load_scene(&args.scene)?;
     let (job, aovs) = job(args, &mut scene)?;
+    let inputs = part::input_hash(&scene.world)?;
+    let f = &scene.settings.film;
+    common::check_memory(
+        strata::film::peak_bytes(f.width, f.height, job.adaptive.is_some(), Film::channel_count(&aovs)),
+        &format!(
+            "a {}x{} film ({} B of statistics per pixel)",
+            f.width,
+            f.height,
+            strata::film::BYTES_PER_PIXEL
+        ),
+    )?;
     let outputs = if args.outputs.is_empty() {
         let name = scene
             .world
@@ -236,7 +271,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
         );
     }
     let image = film.to_image_with(&aovs);
-    let attrs = attributes(&renderer, &job, &stats);
+    let attrs = attributes(&renderer, &job, &stats, &inputs, args.accel);
     for out in &outputs {
         image_io::write_image_with(out, &image, &attrs)?;
     }
