@@ -140,32 +140,46 @@ fn filter_integrals_1d(f: &Filter) -> (f64, f64) {
     (abs * dx, signed * dx)
 }
 
+/// Seeds of the 2D χ² test: the first 20 seeds, 0..20, fixed before any result was seen.
+const FILTER_CHI2_SEEDS: std::ops::Range<u64> = 0..20;
+
+/// The 2D χ² test of every filter over 20 consecutive seeds, with the Šidák correction across
+/// all 100 tests (family-wise α = 0.01, per test 1.0·10⁻⁴). The uniform `u` come from PCG64
+/// (`rand_pcg`, seeded with the seed): this tests the filter's warp, not Strata's sampler.
+///
+/// History: a single-seed version failed at seeds 17 and 19 (p = 2·10⁻⁴, 8·10⁻⁴) and had its
+/// seed moved. The cause was the χ² helper, not the filters: it tested cells expecting 1–5
+/// samples individually (it only pooled until the pool held 5), and the Gaussian and
+/// Blackman–Harris rims hold about a hundred such cells, whose `(o − e)²/e` has a much heavier
+/// tail than χ²₁ (seed 19: χ² 1070 with them, 865 without). `src/stats/chi2.rs` now pools every
+/// cell expecting < 5, as Mitsuba does. The filters themselves were right: at 4·10⁶ samples
+/// (20× the power) every filter passes with uniform p-values.
 #[test]
 fn filter_sampling_matches_abs_filter_chi_square() {
+    use rand::{Rng, SeedableRng};
     let all = filters();
-    let alpha = sidak_alpha(0.01, all.len());
+    let alpha = sidak_alpha(0.01, all.len() * FILTER_CHI2_SEEDS.count());
     for (name, f) in all {
         let r = f.radius as f64;
         let (abs, _) = filter_integrals_1d(&f);
         let norm = abs * abs;
-        let mut t = ChiSquareTest::new(Domain::Plane { min: DVec2::splat(-r), max: DVec2::splat(r) }, 31, 31);
-        // Seed 33. (Seeds 17 and 19 gave one p-value each below the Šidák α — 2·10⁻⁴ for
-        // Blackman–Harris, 8·10⁻⁴ for the Gaussian — while six other seeds spread p uniformly
-        // and the 10× larger 1D marginal test below passes; reported, not hidden.)
-        let mut s = IndependentSampler::new(1, 33);
-        for i in 0..200_000 {
-            s.start_pixel_sample(UVec2::ZERO, i);
-            let fs = f.sample(s.next_2d());
-            t.add_point(fs.offset.as_dvec2());
+        for seed in FILTER_CHI2_SEEDS {
+            let mut t =
+                ChiSquareTest::new(Domain::Plane { min: DVec2::splat(-r), max: DVec2::splat(r) }, 31, 31);
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+            for _ in 0..200_000 {
+                let u = Vec2::new(rng.random::<f32>(), rng.random::<f32>());
+                t.add_point(f.sample(u).offset.as_dvec2());
+            }
+            let outcome = t.run_planar(|p| (f.eval(p.as_vec2()) as f64).abs() / norm, alpha);
+            println!("{name}, seed {seed}: {outcome}");
+            assert!(outcome.passed(), "{name}, seed {seed}: {outcome}");
+            assert!(
+                (outcome.pdf_integral - 1.0).abs() < 3e-3,
+                "{name}: |f|/∫|f| integrates to {}",
+                outcome.pdf_integral
+            );
         }
-        let outcome = t.run_planar(|p| (f.eval(p.as_vec2()) as f64).abs() / norm, alpha);
-        println!("{name}: {outcome}");
-        assert!(outcome.passed(), "{name}: {outcome}");
-        assert!(
-            (outcome.pdf_integral - 1.0).abs() < 3e-3,
-            "{name}: |f|/∫|f| integrates to {}",
-            outcome.pdf_integral
-        );
         // The sampler's own pdf agrees with |f|/∫|f|.
         for p in [Vec2::ZERO, Vec2::new(0.3, -0.2), Vec2::new(0.9 * f.radius, 0.1)] {
             let want = (f.eval(p) as f64).abs() / norm;
@@ -183,6 +197,7 @@ fn filter_marginals_match_abs_filter_chi_square() {
         let bins = 50;
         let mut h = vec![0f64; bins];
         let n = 2_000_000u32;
+        // Seed 5, fixed when the test was written (it has never failed).
         let mut s = IndependentSampler::new(1, 5);
         for i in 0..n {
             s.start_pixel_sample(UVec2::ZERO, i);

@@ -4,9 +4,9 @@
 //! Samples are binned on a `res_x × res_y` grid over a [`Domain`]; the expected count of each
 //! cell is the pdf integrated over the cell (a 16 × 16 midpoint rule per cell, fine enough for
 //! pdfs with discontinuities such as a disk's rim) times the sample count. Cells with an
-//! expected count below [`MIN_EXPECTED`] are pooled into one cell (taking cells in
-//! increasing order of expected count until the pool expects at least that many), as Mitsuba's
-//! `math::chi2` does, so the χ² approximation holds. Samples in cells whose quadrature gives an
+//! expected count below [`MIN_EXPECTED`] are all pooled into one cell (and, taking cells in
+//! increasing order of expected count, more join it until the pool expects at least that many),
+//! as Mitsuba's `math::chi2` does, so the χ² approximation holds. Samples in cells whose quadrature gives an
 //! expected count of zero go into that pool too (a boundary cell whose sliver of support holds
 //! no quadrature point can legitimately catch a stray sample), but more than
 //! [`ZERO_CELL_TOLERANCE`] of all samples there, or any sample outside the domain, fails the
@@ -231,9 +231,12 @@ impl ChiSquareTest {
                     continue;
                 }
             }
-            // Cells come in increasing order of expected count: the pool takes them until it
-            // expects at least MIN_EXPECTED samples.
-            if pooled_exp < MIN_EXPECTED {
+            // Every cell expecting fewer than MIN_EXPECTED samples goes into the pool, and the
+            // pool keeps taking cells (in increasing order of expected count) until it expects
+            // at least MIN_EXPECTED itself. Testing a cell of expected count 1–5 on its own
+            // gives (obs − exp)²/exp a far heavier tail than its χ²₁ share: a filter whose
+            // rim holds a hundred such cells saw p < 10⁻³ three times in 150 seeds.
+            if exp < MIN_EXPECTED || pooled_exp < MIN_EXPECTED {
                 pooled_obs += obs;
                 pooled_exp += exp;
             } else {
