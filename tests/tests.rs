@@ -9,6 +9,7 @@ mod camera;
 mod cli;
 mod image_io;
 mod light_transport;
+mod material_reference;
 mod materials;
 mod monte_carlo;
 mod motion;
