@@ -8,6 +8,7 @@ mod accel_agreement;
 mod camera;
 mod cli;
 mod image_io;
+mod light_reference;
 mod light_transport;
 mod material_reference;
 mod materials;
