@@ -7,7 +7,9 @@
 //!   (`docs/light-transport.md`: `u = (π + atan2(x, −z)) / 2π`, `v = acos(y)/π`, top row up,
 //!   centre column −z) at the poles and the axes, and a map with one bright texel whose
 //!   irradiance vector `L ∫ ω dω` over the texel's lat-long bounds is a closed form.
-//! - Spot light in its smoothstep zone, the sun at oblique incidence.
+//! - Spot light in its smoothstep zone, the sun at oblique incidence, the disk light seen from
+//!   off its axis (Howell's B-13 form factor), the sphere light from surfaces whose horizon cuts
+//!   the cone it subtends.
 
 use std::f64::consts::PI;
 
@@ -213,5 +215,127 @@ fn sun_at_oblique_incidence() {
             DVec3::splat(s.radiance.x as f64 * c / s.pdf as f64)
         });
         assert_within_4_sigma(&format!("sun at θ = {theta_deg}°"), (est.x, se.x), truth);
+    }
+}
+
+/// A scene holding only `shape` as an emitter of radiance 1 (parsed, never rendered): its
+/// geometry and its one light.
+fn emitter(shape: &str) -> (strata::geometry::Geometry, strata::light::Light) {
+    let text = format!(
+        "[camera]\nfrom = [0, 5, 5]\nto = [0, 0, 0]\nfov = 40\n[materials.light]\nalbedo = [0, 0, 0]\n\
+         emission = [1, 1, 1]\n[[shapes]]\nmaterial = \"light\"\n{shape}\n"
+    );
+    let scene =
+        strata::scene::parse(&text, std::path::Path::new("light.toml"), std::path::Path::new(".")).unwrap();
+    assert_eq!(scene.lights.lights.len(), 1);
+    (scene.geometry, scene.lights.lights[0].clone())
+}
+
+/// `E = mean(L max(0, n·ωi) / pdf)` over `n_samples` samples of `light` from `p`.
+fn nee_irradiance(
+    geometry: &strata::geometry::Geometry,
+    light: &strata::light::Light,
+    p: DVec3,
+    normal: DVec3,
+    strategy: strata::light::LightSampling,
+    n_samples: usize,
+    rng: &mut impl Rng,
+) -> (f64, f64) {
+    let (m, se) = mean_and_error(n_samples, || {
+        let (u_tri, u) = (rng.random::<f32>(), Vec2::new(rng.random(), rng.random()));
+        match light.sample(geometry, p.as_vec3(), 0.0, strategy, u_tri, u) {
+            Some(s) => {
+                let c = s.wi.as_dvec3().dot(normal).max(0.0);
+                DVec3::splat(s.radiance.x as f64 * c / s.pdf as f64)
+            }
+            None => DVec3::ZERO,
+        }
+    });
+    (m.x, se.x)
+}
+
+/// A disk of radius R seen from a point at height h below it and horizontal offset d, the
+/// receiver parallel to the disk: `E = πL/2 · (1 − (h² + d² − R²)/√((h² + d² + R²)² − 4R²d²))`
+/// (the form factor from a differential area to a parallel coaxial-offset disk; Howell's
+/// catalogue, configuration B-13). The light is a 256-segment fan inscribed in the circle: the
+/// missing slivers (area `πR² − 128 R² sin(2π/256)`) can lower E by at most
+/// `L · ΔA · max(cos cos / r²) ≤ L · ΔA / h²`, added to the tolerance.
+#[test]
+fn disk_light_off_axis() {
+    use strata::light::LightSampling;
+    let (r, h) = (1.0f64, 2.0f64);
+    let (geometry, light) = emitter("type = \"disk\"\ncenter = [0, 2, 0]\nradius = 1\nnormal = [0, -1, 0]");
+    let missing = PI * r * r - 128.0 * r * r * (2.0 * PI / 256.0).sin();
+    // Seed 7, fixed before the test was first run.
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+    for d in [0.0f64, 0.5, 1.0, 2.0, 4.0] {
+        let s2 = h * h + d * d + r * r;
+        let truth = PI / 2.0 * (1.0 - (h * h + d * d - r * r) / (s2 * s2 - 4.0 * r * r * d * d).sqrt());
+        let slack = missing / (h * h);
+        for strategy in [LightSampling::Area, LightSampling::SolidAngle] {
+            let (est, se) = nee_irradiance(
+                &geometry,
+                &light,
+                DVec3::new(d, 0.0, 0.0),
+                DVec3::Y,
+                strategy,
+                200_000,
+                &mut rng,
+            );
+            println!("disk at offset {d}, {}: {est:.6} ± {se:.6}, closed form {truth:.6}", strategy.name());
+            assert!(
+                est <= truth + 4.0 * se && est >= truth - 4.0 * se - slack,
+                "disk at offset {d}, {}: {est} ± {se}, closed form {truth} (tessellation slack {slack:.1e})",
+                strategy.name()
+            );
+        }
+    }
+}
+
+/// `∫ max(0, ω·n) dω` over the cone of half-angle `a` whose axis is `theta` from the normal:
+/// a midpoint quadrature in cone coordinates (β from the axis, γ around it), where
+/// `ω·n = cos β cos θ − sin β cos γ sin θ`.
+fn clipped_cone_cosine_integral(a: f64, theta: f64) -> f64 {
+    let (nb, ng) = (1500, 3000);
+    let mut sum = 0.0;
+    for i in 0..nb {
+        let b = a * (i as f64 + 0.5) / nb as f64;
+        for j in 0..ng {
+            let g = 2.0 * PI * (j as f64 + 0.5) / ng as f64;
+            sum += (b.cos() * theta.cos() - b.sin() * g.cos() * theta.sin()).max(0.0) * b.sin();
+        }
+    }
+    sum * (a / nb as f64) * (2.0 * PI / ng as f64)
+}
+
+/// A sphere light seen by surfaces whose horizon cuts the cone it subtends (the grazing range):
+/// E is the cone's cosine integral clipped at the horizon (quadrature above; fully visible it
+/// is `π sin²α cos θ`, checked too). The sphere's cone sampling assumes every direction of the
+/// cone reaches the light (the tessellation is inscribed; the integrator's visibility handles
+/// the rest), so the truth here is the exact sphere.
+#[test]
+fn sphere_light_in_the_grazing_range() {
+    use strata::light::LightSampling;
+    let (geometry, light) = emitter("type = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\nsubdivisions = 3");
+    // Seed 11, fixed before the test was first run.
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+    let dist = 3.0f64;
+    let p = DVec3::new(0.0, 0.0, dist);
+    let a = (1.0 / dist).asin();
+    for theta_deg in [0.0f64, 60.0, 80.0, 90.0, 100.0, 105.0] {
+        let theta = theta_deg.to_radians();
+        // The normal at angle θ from the direction to the centre (−z), tilted towards +x.
+        let normal = DVec3::new(theta.sin(), 0.0, -theta.cos());
+        let truth = clipped_cone_cosine_integral(a, theta);
+        if theta + a <= PI / 2.0 {
+            assert!((truth - PI * a.sin().powi(2) * theta.cos()).abs() < 1e-5 * truth, "quadrature check");
+        }
+        let (est, se) =
+            nee_irradiance(&geometry, &light, p, normal, LightSampling::SolidAngle, 200_000, &mut rng);
+        assert_within_4_sigma(
+            &format!("sphere light, normal {theta_deg}° from its centre"),
+            (est, se),
+            truth,
+        );
     }
 }
