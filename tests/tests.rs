@@ -9,6 +9,7 @@ mod camera;
 mod cli;
 mod image_io;
 mod light_reference;
+mod light_selection;
 mod light_transport;
 mod material_reference;
 mod materials;
