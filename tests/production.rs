@@ -42,6 +42,16 @@ fn run(scene: &Scene, job: &RenderJob) -> (Film, strata::render::RenderStats) {
     })
 }
 
+/// The image mean (over pixels and channels) and its standard error: pixels are independent.
+fn mean_and_error(film: &Film) -> (f64, f64) {
+    let n = (film.pixels.len() * 3) as f64;
+    let mean = film.pixels.iter().map(|p| p.mean.iter().sum::<f64>()).sum::<f64>() / n;
+    // The three channels of one pixel are correlated: the pixel's channel mean is one
+    // estimate, with variance at most the mean of the channels' variances.
+    let var: f64 = film.pixels.iter().map(|p| p.mean_variance().iter().sum::<f64>() / 3.0).sum();
+    (mean, var.sqrt() / film.pixels.len() as f64)
+}
+
 fn attr<'a>(attrs: &'a [(String, String)], key: &str) -> &'a str {
     attrs
         .iter()
@@ -254,10 +264,13 @@ fn adaptive_sampling_reaches_the_target_or_max_spp_and_saves_samples() {
     assert!(spent < 0.5 * options.spp as f64, "no savings: {spent} spp with the pilot");
     let counts: Vec<u32> = film.pixels.iter().map(|p| p.count).collect();
     assert!(counts.iter().max() > counts.iter().min(), "every pixel got the same count");
-    // Unbiased: the image mean agrees with a uniform render within its noise.
+    // The image mean agrees with a uniform render within 4 standard errors of the difference
+    // (unbiasedness itself: `adaptive_sampling_is_unbiased_over_many_seeds`).
     let (uniform, _) = run(&scene, &RenderJob::new(RenderOptions { spp: 256, seed: 2, ..options }));
-    let (ma, mb) = (film.mean().0, uniform.mean().0);
-    assert!((ma / mb - 1.0).abs() < 0.01, "adaptive mean {ma} vs uniform {mb}");
+    let ((ma, sa), (mb, sb)) = (mean_and_error(&film), mean_and_error(&uniform));
+    let z = (ma - mb) / (sa * sa + sb * sb).sqrt();
+    eprintln!("adaptive mean {ma:.5} ± {sa:.5}, uniform {mb:.5} ± {sb:.5} (z {z:+.2})");
+    assert!(z.abs() < 4.0, "adaptive mean {ma} ± {sa} vs uniform {mb} ± {sb} (z = {z:.2})");
 }
 
 #[test]
@@ -290,6 +303,9 @@ fn time_limit_stops_with_a_valid_image() {
             "100000",
             "--time-limit",
             "1.5s",
+            // Small, so the first pass finishes within the limit on a loaded machine too.
+            "--resolution",
+            "64x64",
             "-o",
             "t.exr",
             "-o",
@@ -342,20 +358,46 @@ fn interrupted_by(signal: &str) {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Let it render a few passes, then send a real SIGINT.
-    std::thread::sleep(Duration::from_millis(2500));
+    // Send a real signal once the progress lines show two passes' worth of samples (so at
+    // least the first pass is whole; a fixed sleep is too short on a loaded machine).
+    let area = {
+        let scene = scene::load(&s).unwrap();
+        scene.film.width as u64 * scene.film.height as u64
+    };
+    let stderr = child.stderr.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel::<String>();
+    let reader = std::thread::spawn(move || {
+        use std::io::BufRead;
+        for line in std::io::BufReader::new(stderr).lines().map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    let mut se = String::new();
+    let start = Instant::now();
+    loop {
+        let line = rx.recv_timeout(Duration::from_secs(120)).expect("no progress from strata");
+        se.push_str(&line);
+        se.push('\n');
+        let n: u64 = line.split_whitespace().nth(2).and_then(|w| w.parse().ok()).unwrap_or(0);
+        if n >= 2 * area && start.elapsed() > Duration::from_millis(1500) {
+            break;
+        }
+    }
     let kill = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
     assert!(kill.success());
     let start = Instant::now();
-    let out = loop {
-        if let Some(_status) = child.try_wait().unwrap() {
-            break child.wait_with_output().unwrap();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
         }
-        assert!(start.elapsed() < Duration::from_secs(20), "strata did not stop after SIGINT");
+        assert!(start.elapsed() < Duration::from_secs(20), "strata did not stop after {signal}");
         std::thread::sleep(Duration::from_millis(50));
     };
-    let (so, se) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    assert_eq!(out.status.code(), Some(130), "{so} {se}");
+    reader.join().unwrap();
+    se.extend(rx.try_iter().map(|l| l + "\n"));
+    let mut so = String::new();
+    std::io::Read::read_to_string(&mut child.stdout.take().unwrap(), &mut so).unwrap();
+    assert_eq!(status.code(), Some(130), "{so} {se}");
     assert!(so.contains("interrupted"), "{so}");
     // Not a terminal: plain periodic progress lines with the rate and an ETA.
     assert!(
@@ -370,6 +412,17 @@ fn interrupted_by(signal: &str) {
     assert!(img.pixels.iter().all(|v| v.is_finite()));
     let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(left.len(), 1, "temporary files left: {left:?}");
+    // The partial image is exactly a render of the sample range it records (whole passes, the
+    // interrupted one discarded, indices from 0): bit-identical.
+    let range = attr(&attrs, "strata:sample_range").to_string();
+    assert_eq!(range, format!("0..{spp}"));
+    let args =
+        ["render", s.to_str().unwrap(), "--spp", "100000", "--sample-range", &range, "-o", "r.exr", "-q"];
+    ok(&strata(&args, dir.path()));
+    let (again, _) = image_io::read_image_with(&dir.path().join("r.exr")).unwrap();
+    for name in ["R", "G", "B"] {
+        assert!(channel(&img, name) == channel(&again, name), "{name}: the partial image is not {range}");
+    }
 }
 
 #[test]
@@ -573,4 +626,96 @@ fn converge_compares_light_sampling_strategies() {
     };
     // BSDF sampling alone of a 2 × 2 light is the worst of the three here.
     assert!(rmse_at_8("bsdf") > rmse_at_8("mis"), "bsdf {} vs mis {}", rmse_at_8("bsdf"), rmse_at_8("mis"));
+}
+
+/// An orthographic camera at height 0.1 looking straight down at a floor; ambient occlusion
+/// under a 1 × 1 square at height 0.5 (above the camera, so no camera ray meets it). Each AO
+/// sample is 0 or 1: the skewed, value-dependent variance under which adaptive sampling that
+/// let the samples decide their own count would be biased.
+const AO_UNDER_A_SQUARE: &str = r#"
+[camera]
+type = "orthographic"
+from = [0, 0.1, 0]
+to = [0, 0, 0]
+up = [0, 0, -1]
+height = 2
+[film]
+resolution = [16, 16]
+sampler = "independent"
+filter = { type = "box" }
+[render]
+integrator = "ao"
+[materials.white]
+albedo = [1, 1, 1]
+[[shapes]]
+type = "quad"
+material = "white"
+vertices = [[-20, 0, 20], [20, 0, 20], [20, 0, -20], [-20, 0, -20]]
+[[shapes]]
+type = "quad"
+material = "white"
+vertices = [[-0.5, 0.5, -0.5], [0.5, 0.5, -0.5], [0.5, 0.5, 0.5], [-0.5, 0.5, 0.5]]
+"#;
+
+#[test]
+fn adaptive_sampling_is_unbiased_over_many_seeds() {
+    use glam::DVec3;
+    // The image covers x, z in [-1, 1]; its mean is the mean of AO(x) = 1 − E(x)/π there,
+    // with E Lambert's polygon formula for the square seen from x (midpoint quadrature,
+    // 400 × 400: the integrand is smooth, the error far below 1e-6).
+    let square = [(-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5)].map(|(x, z)| DVec3::new(x, 0.5, z));
+    let k = 400;
+    let mut truth = 0.0;
+    for i in 0..k {
+        for j in 0..k {
+            let x = DVec3::new(
+                -1.0 + 2.0 * (i as f64 + 0.5) / k as f64,
+                0.0,
+                -1.0 + 2.0 * (j as f64 + 0.5) / k as f64,
+            );
+            let mut e = 0.0;
+            for v in 0..4 {
+                let a = (square[v] - x).normalize();
+                let b = (square[(v + 1) % 4] - x).normalize();
+                e += a.dot(b).clamp(-1.0, 1.0).acos() * a.cross(b).normalize().y;
+            }
+            truth += 1.0 - 0.5 * e.abs() / std::f64::consts::PI;
+        }
+    }
+    truth /= (k * k) as f64;
+    let scene = scene::parse(AO_UNDER_A_SQUARE, Path::new("ao.toml"), Path::new(".")).unwrap();
+    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
+    let integrator = Integrator::for_scene(&scene);
+    let a = Adaptive { target: 0.05, floor: 0.01, min_spp: 8 };
+    // Seeds 0..48, fixed before the test was first run: 48 independent adaptive renders, whose
+    // image means are compared with the truth by their own spread.
+    let seeds = 48;
+    let mut means = strata::sampling::Estimator::<f64>::new();
+    let mut spp = 0.0;
+    for seed in 0..seeds {
+        let options = RenderOptions { spp: 512, seed, sampler: scene.film.sampler };
+        let job = RenderJob { adaptive: Some(a), ..RenderJob::new(options) };
+        let (film, stats) = render_job(
+            &scene,
+            accel.as_ref(),
+            &integrator,
+            &job,
+            &AtomicU64::new(0),
+            &AtomicBool::new(false),
+        );
+        means.add(film.mean().0);
+        spp += stats.samples as f64 / film.pixels.len() as f64 / seeds as f64;
+    }
+    let z = (means.mean() - truth) / means.std_error();
+    eprintln!(
+        "adaptive AO over {seeds} seeds: {:.6} ± {:.6} vs {truth:.6} (z {z:+.2}; {spp:.0} spp mean)",
+        means.mean(),
+        means.std_error()
+    );
+    assert!(
+        z.abs() < 4.0,
+        "adaptive sampling is biased: {} ± {} vs {truth} (z = {z:.2})",
+        means.mean(),
+        means.std_error()
+    );
 }

@@ -2,13 +2,13 @@
 //! with a closed-form answer, and the Cornell box against its converged reference.
 
 use std::path::Path;
-use std::sync::atomic::AtomicU64;
+use std::sync::atomic::{AtomicBool, AtomicU64};
 
 use strata::accel::{self, Backend};
 use strata::cli::ab::compare;
 use strata::film::Film;
 use strata::integrator::Integrator;
-use strata::render::{render, RenderOptions};
+use strata::render::{render, render_job, RenderJob, RenderOptions};
 use strata::scene::{self, Scene};
 
 use crate::util;
@@ -41,18 +41,49 @@ fn mean_and_error(film: &Film) -> ([f64; 3], [f64; 3]) {
     (mean, var.map(f64::sqrt))
 }
 
-#[test]
-fn same_seed_same_image_at_any_thread_count() {
+backend_test!(same_seed_same_image_at_any_thread_count_and_pass_split, |backend| {
+    // The accelerator is built inside each pool too (obvhs builds its BLAS in parallel).
     let mut scene = scene::load(&util::scene_path("cornell-box")).unwrap();
     scene.film.width = 40;
     scene.film.height = 40;
     scene.camera = scene.camera.resized(40, 40);
-    let one = render_scene(&scene, Backend::Embree, 8, 5, 1);
-    let two = render_scene(&scene, Backend::Embree, 8, 5, 2);
-    assert_eq!(one, two, "thread count changed the image");
-    let other_seed = render_scene(&scene, Backend::Embree, 8, 6, 2);
-    assert_ne!(one, other_seed, "the seed has no effect");
-}
+    let options = RenderOptions { spp: 19, seed: 5, sampler: scene.film.sampler };
+    let render_in = |threads: usize, range: Option<std::ops::Range<u32>>, options: RenderOptions| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .start_handler(|_| accel::embree::enable_flush_to_zero())
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let accel = accel::build(backend, &scene.geometry).unwrap();
+            let job = RenderJob { sample_range: range, ..RenderJob::new(options) };
+            let integrator = Integrator::for_scene(&scene);
+            render_job(&scene, accel.as_ref(), &integrator, &job, &AtomicU64::new(0), &AtomicBool::new(false))
+                .0
+        })
+    };
+    let one = render_in(1, None, options);
+    let two = render_in(2, None, options);
+    assert!(one == two, "{backend:?}: the thread count changed the image");
+    // Uneven sample ranges (so uneven passes: 1 | 1, 2 | 1 | 1, 2, 3 | 1, 2, 4, 1), merged in
+    // order, at one and two threads, give the same estimates as the whole render's passes of
+    // 1, 2, 4, 8, 4.
+    for threads in [1, 2] {
+        let mut merged = Film::new(40, 40);
+        for r in [0..1, 1..4, 4..5, 5..11, 11..19] {
+            merged.merge(&render_in(threads, Some(r), options));
+        }
+        for (a, b) in one.pixels.iter().zip(&merged.pixels) {
+            assert_eq!(
+                (a.count, a.sum, a.estimate()),
+                (b.count, b.sum, b.estimate()),
+                "{backend:?}, {threads} threads"
+            );
+        }
+    }
+    let other_seed = render_in(2, None, RenderOptions { seed: 6, ..options });
+    assert!(one != other_seed, "the seed has no effect");
+});
 
 fn ab_passes(name: &str, spp: u32) {
     let scene = scene::load(&util::scene_path(name)).unwrap();

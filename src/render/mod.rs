@@ -108,7 +108,7 @@ pub fn render<A: Accel + ?Sized>(
     render_job(scene, accel, integrator, &RenderJob::new(*options), progress, &AtomicBool::new(false))
 }
 
-/// Renders a job progressively: passes of sample indices (1, 1, 2, 4, … up to 64 per pass,
+/// Renders a job progressively: passes of sample indices (1, 2, 4, … up to 64 per pass,
 /// smaller near a time limit), each sample added to its pixel in index order, so the image is
 /// bit-identical to a one-pass render whatever the pass sizes. A pass interrupted by `stop`
 /// (or the time limit) is discarded: the film always holds whole passes.
