@@ -22,6 +22,7 @@ fn backends_agree_on_random_rays_with_motion() {
     let geometry = util::motion_zoo();
     let embree = accel::build(Backend::Embree, &geometry).unwrap();
     let bvh = accel::build(Backend::Bvh, &geometry).unwrap();
+    // Seed 7 since the test was written; the bounds below come from seeds 0..16 (see there).
     let mut rng = Pcg64Mcg::seed_from_u64(7);
     let n = 100_000;
     let (mut agree, mut hits, mut same_prim, mut worst_dt) = (0, 0, 0, 0.0f32);
@@ -53,8 +54,13 @@ fn backends_agree_on_random_rays_with_motion() {
     let prim_share = same_prim as f64 / hits as f64;
     eprintln!("hit/miss agree {agree_share:.6}, prim agree {prim_share:.6} of {hits} hits, worst |dt|/t {worst_dt:e}");
     assert!(hits > n / 5, "too few hits ({hits}) for a meaningful test");
-    assert!(agree_share >= 0.9999, "hit/miss agree on {agree_share}");
-    assert!(prim_share >= 0.999, "same primitive on {prim_share}");
+    // Measured over seeds 0..16 (1.6·10⁶ rays, 3.7·10⁵ hits): no hit/miss disagreement; a
+    // different primitive (an edge shared by two triangles) on 1 hit in 23 000 in 2 seeds;
+    // the worst |Δt|/t 7·10⁻⁷ … 3.2·10⁻⁵ (seed 7: 2.2·10⁻⁶). The bounds are Poisson
+    // upper limits from those rates, p ≈ 10⁻³ or less of failing for a correct pair: at most 2
+    // disagreements in 10⁵ rays, at most 5 different primitives, |Δt|/t < 10⁻⁴.
+    assert!(n - agree <= 2, "hit/miss disagree on {} of {n} rays", n - agree);
+    assert!(hits - same_prim <= 5, "different primitive on {} of {hits} hits", hits - same_prim);
     assert!(worst_dt < 1e-4, "worst relative t difference {worst_dt}");
 }
 

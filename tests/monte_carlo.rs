@@ -362,32 +362,97 @@ fn convergence_rates() {
             "{}: slope uniform {s_uniform:+.3}, stratified {s_stratified:+.3}, sobol {s_sobol:+.3}",
             integrand.name()
         );
+        // Around the documented slopes (docs/monte-carlo.md, other seeds and N ≤ 16384) within
+        // 0.1, about 3× the fit's noise; uniform around the 1/√N law.
+        let (doc_stratified, doc_sobol) = match integrand {
+            Integrand::QuarterCircle => (-1.41, -1.34),
+            _ => (-1.02, -1.41),
+        };
         assert!((-0.62..=-0.38).contains(&s_uniform), "{}: uniform slope {s_uniform}", integrand.name());
-        assert!(s_stratified <= -0.9, "{}: stratified slope {s_stratified}", integrand.name());
-        assert!(s_sobol <= -0.9, "{}: sobol slope {s_sobol}", integrand.name());
+        assert!(
+            (s_stratified - doc_stratified).abs() <= 0.1,
+            "{}: stratified slope {s_stratified}",
+            integrand.name()
+        );
+        assert!((s_sobol - doc_sobol).abs() <= 0.1, "{}: sobol slope {s_sobol}", integrand.name());
+    }
+}
+
+/// The slope `strata integrate` fits (docs/monte-carlo.md, "Measured slopes"): mean |error|
+/// over 32 repetitions seeded `hash(seed, rep, N)`, at `N = 16 … 16384`, seed 1.
+fn documented_slope(integrand: Integrand, strategy: Strategy) -> f64 {
+    use strata::sampling::hash::hash_u64s;
+    let ns: Vec<u32> = (4..=14).map(|k| 1u32 << k).collect();
+    let errs: Vec<f64> = ns
+        .iter()
+        .map(|&n| {
+            (0..32u64)
+                .map(|r| {
+                    (integrand.integrate(strategy, hash_u64s(&[1, r, n as u64]), n).mean - integrand.truth())
+                        .abs()
+                })
+                .sum::<f64>()
+                / 32.0
+        })
+        .collect();
+    let ns: Vec<f64> = ns.iter().map(|&n| n as f64).collect();
+    fit_loglog(&ns, &errs).expect("fit").slope
+}
+
+#[test]
+fn measured_slopes_are_the_documented_ones() {
+    // The table of docs/monte-carlo.md, recomputed the way it was made (deterministic at its
+    // seed, so the margin is its rounding to two decimals). A sampler change that moves a rate
+    // must regenerate the table; `convergence_rates` checks the rates over other seeds.
+    use SamplerType::{Halton, Independent, Lhs, Sobol, Stratified};
+    let table = [
+        (Integrand::QuarterCircle, [-0.47, -1.41, -1.45, -1.34, -0.98]),
+        (Integrand::Smooth2D, [-0.50, -1.02, -0.75, -1.41, -0.95]),
+        (Integrand::Disk, [-0.49, -0.78, -0.76, -0.79, -0.77]),
+    ];
+    for (integrand, documented) in table {
+        for (kind, doc) in [Independent, Stratified, Lhs, Sobol, Halton].into_iter().zip(documented) {
+            let slope = documented_slope(integrand, Strategy::Sampler(kind));
+            println!("{} {kind}: slope {slope:+.3}, documented {doc:+.2}", integrand.name());
+            assert!(
+                (slope - doc).abs() <= 0.005 + 1e-9,
+                "{} {kind}: slope {slope:.4}, docs say {doc}",
+                integrand.name()
+            );
+        }
     }
 }
 
 #[test]
-fn importance_sampling_reduces_variance() {
-    // Per-sample variance of f/p with the matched pdf against uniform sampling.
-    let expected_min = [
-        (Integrand::QuarterCircle, 5.0),
-        (Integrand::Smooth2D, 4.0),
-        (Integrand::Disk, 3.0),
-        (Integrand::Product(4), 50.0),
+fn importance_sampling_reduces_variance_by_the_documented_ratios() {
+    // Per-sample variance of f/p with the matched pdf against uniform sampling, at N = 65536
+    // over seeds 0..8 (fixed when the test was written), against docs/monte-carlo.md's table
+    // (N = 16384, 32 repetitions, rounded). Tolerance: 4σ of the difference, σ² = s²/8 for our
+    // mean plus s²·(65536/16384)/32 = s²/8 for the table's (s the spread of one ratio over the
+    // seeds), plus the table's rounding.
+    let documented = [
+        (Integrand::QuarterCircle, 9.3, 0.05),
+        (Integrand::Smooth2D, 7.5, 0.05),
+        (Integrand::Disk, 4.7, 0.05),
+        (Integrand::Product(4), 134.0, 0.5),
     ];
-    for (integrand, min_ratio) in expected_min {
-        let u = integrand.integrate(Strategy::Sampler(SamplerType::Independent), 5, 1 << 16);
-        let is = integrand.integrate(Strategy::Importance, 5, 1 << 16);
-        let ratio = u.variance / is.variance;
-        println!(
-            "{}: variance uniform {:.5}, importance {:.5}, ratio {ratio:.2}",
-            integrand.name(),
-            u.variance,
-            is.variance
+    for (integrand, doc, rounding) in documented {
+        let ratios: Vec<f64> = (0..8u64)
+            .map(|seed| {
+                let u = integrand.integrate(Strategy::Sampler(SamplerType::Independent), seed, 1 << 16);
+                let is = integrand.integrate(Strategy::Importance, seed, 1 << 16);
+                u.variance / is.variance
+            })
+            .collect();
+        let mean = ratios.iter().sum::<f64>() / 8.0;
+        let sd = (ratios.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / 7.0).sqrt();
+        let tol = 4.0 * sd * (1.0f64 / 8.0 + 1.0 / 8.0).sqrt() + rounding;
+        println!("{}: variance ratio {mean:.3} (spread {sd:.3}), documented {doc}", integrand.name());
+        assert!(
+            (mean - doc).abs() <= tol,
+            "{}: variance ratio {mean} vs documented {doc} (±{tol:.3})",
+            integrand.name()
         );
-        assert!(ratio > min_ratio, "{}: variance ratio {ratio} ≤ {min_ratio}", integrand.name());
     }
 }
 
