@@ -1,6 +1,7 @@
 //! Scene loading never panics: a deterministic mutation fuzzer (the stable-toolchain stand-in
 //! for `fuzz/`'s cargo-fuzz targets) feeds mutated scene files and OBJ meshes to
-//! `scene::parse` and `shapes::load_obj`, and every input kept in `tests/fuzz-regressions/`
+//! `scene::parse` and `shapes::load_obj`; every scene that parses is built by both
+//! accelerators and rendered (4 × 4, 1 spp); and every input kept in `tests/fuzz-regressions/`
 //! (crashes found before, by either fuzzer) is replayed.
 //!
 //! `STRATA_FUZZ_SECONDS` runs it for longer than the test suite's default budget (scripts/fuzz).
@@ -103,7 +104,9 @@ fn try_input(dir: &Path, scene_text: &str, mesh: Option<&str>) -> Result<(), Str
         std::fs::write(dir.join("mesh.obj"), m).unwrap();
     }
     let r = catch_unwind(AssertUnwindSafe(|| {
-        let _ = scene::parse(scene_text, &dir.join("scene.toml"), dir);
+        if let Ok(scene) = scene::parse(scene_text, &dir.join("scene.toml"), dir) {
+            build_and_render(scene);
+        }
         if mesh.is_some() {
             let _ = shapes::load_obj(&dir.join("mesh.obj"));
         }
@@ -114,6 +117,37 @@ fn try_input(dir: &Path, scene_text: &str, mesh: Option<&str>) -> Result<(), Str
             .or(e.downcast_ref::<&str>().map(|s| s.to_string()))
             .unwrap_or_default()
     })
+}
+
+/// Renders done by [`build_and_render`] (both backends count).
+static RENDERED: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// A scene that parsed: both accelerators build (or refuse with an error) and a 4 × 4 render
+/// at 1 spp, depth 3, runs on each, all without panicking. Scenes over 50 000 triangles (a
+/// mutated `subdivisions`) are only built by obvhs, to keep the fuzzer's rate.
+fn build_and_render(mut scene: strata::scene::Scene) {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    use strata::accel::{self, Backend};
+    use strata::render::{render, RenderOptions};
+    scene.film.width = 4;
+    scene.film.height = 4;
+    scene.camera = scene.camera.resized(4, 4);
+    scene.max_depth = scene.max_depth.min(3);
+    let big = scene.geometry.triangle_count() > 50_000;
+    for backend in [Backend::Embree, Backend::Bvh] {
+        if big && backend == Backend::Embree {
+            continue;
+        }
+        let Ok(accel) = accel::build(backend, &scene.geometry) else { continue };
+        if big {
+            continue;
+        }
+        let integrator = strata::integrator::Integrator::for_scene(&scene);
+        let options = RenderOptions { spp: 1, seed: 0, sampler: scene.film.sampler };
+        let (film, _) = render(&scene, accel.as_ref(), &integrator, &options, &AtomicU64::new(0));
+        RENDERED.fetch_add(1, Ordering::Relaxed);
+        assert!(film.pixels.iter().all(|p| p.mean.iter().all(|v| v.is_finite())), "non-finite pixel");
+    }
 }
 
 fn seeds() -> (Vec<String>, Vec<String>) {
@@ -161,8 +195,9 @@ fn scene_loading_never_panics_on_mutated_input() {
         runs += 1;
     }
     std::panic::set_hook(hook);
+    let rendered = RENDERED.load(std::sync::atomic::Ordering::Relaxed);
     eprintln!(
-        "scene fuzz: {runs} inputs in {:.1} s, {} crashes",
+        "scene fuzz: {runs} inputs in {:.1} s, {rendered} renders of the scenes that parsed, {} crashes",
         start.elapsed().as_secs_f64(),
         crashes.len()
     );
@@ -181,6 +216,7 @@ fn scene_loading_never_panics_on_mutated_input() {
         );
     }
     assert!(runs > 100, "only {runs} inputs");
+    assert!(rendered > 10, "only {rendered} fuzzed scenes were rendered");
 }
 
 #[test]
