@@ -5,8 +5,10 @@
 
 pub mod accel;
 pub mod camera;
-pub mod cli;
+pub mod compare;
+pub mod context;
 pub mod film;
+pub mod fsutil;
 pub mod geometry;
 pub mod image_io;
 pub mod integrator;
@@ -16,3 +18,4 @@ pub mod render;
 pub mod sampling;
 pub mod scene;
 pub mod stats;
+pub mod world;

@@ -227,8 +227,8 @@ fn emitter(shape: &str) -> (strata::geometry::Geometry, strata::light::Light) {
     );
     let scene =
         strata::scene::parse(&text, std::path::Path::new("light.toml"), std::path::Path::new(".")).unwrap();
-    assert_eq!(scene.lights.lights.len(), 1);
-    (scene.geometry, scene.lights.lights[0].clone())
+    assert_eq!(scene.world.lights.lights.len(), 1);
+    (scene.world.geometry, scene.world.lights.lights[0].clone())
 }
 
 /// `E = mean(L max(0, n·ωi) / pdf)` over `n_samples` samples of `light` from `p`.
@@ -282,11 +282,11 @@ fn disk_light_off_axis() {
                 200_000,
                 &mut rng,
             );
-            println!("disk at offset {d}, {}: {est:.6} ± {se:.6}, closed form {truth:.6}", strategy.name());
+            println!("disk at offset {d}, {}: {est:.6} ± {se:.6}, closed form {truth:.6}", strategy);
             assert!(
                 est <= truth + 4.0 * se && est >= truth - 4.0 * se - slack,
                 "disk at offset {d}, {}: {est} ± {se}, closed form {truth} (tessellation slack {slack:.1e})",
-                strategy.name()
+                strategy
             );
         }
     }

@@ -12,16 +12,19 @@
 //!   estimator and both selection rules.
 
 use std::f64::consts::PI;
-use std::path::Path;
 
 use glam::{DVec3, UVec2, Vec3};
 use rand::{Rng, SeedableRng};
-use strata::accel::{self, Backend, Ray};
-use strata::integrator::{Integrator, PathTracer};
+use strata::accel::Backend;
+use strata::geometry::Ray;
+use strata::integrator::IntegratorType;
 use strata::light::{Light, LightSampling};
+use strata::render::Renderer;
 use strata::sampling::{Estimator, Sampler, SamplerConfig, SamplerType};
-use strata::scene::{self, Scene};
+use strata::scene::LoadedScene as Scene;
 use strata::stats::chi_square_sf;
+
+use crate::util;
 
 /// Rectangle A: 2 × 2 at y = 2, radiance 0.5 (power 2π); rectangle B: 0.1 × 0.1 at y = 2,
 /// radiance 150 (power 1.5π); a sphere of radius 0.3 at y = 3, radiance 8 (power ≈ 8.8π);
@@ -83,14 +86,14 @@ fn scene_with(selection: &str) -> Scene {
         "#,
         lights_toml()
     );
-    scene::parse(&text, Path::new("lights.toml"), Path::new(".")).unwrap()
+    util::parse_named(&text, "lights.toml")
 }
 
 /// The world triangles of an area light's object.
 fn triangles(scene: &Scene, object: u32) -> Vec<[DVec3; 3]> {
-    let mesh = &scene.geometry.meshes[scene.geometry.objects[object as usize].mesh as usize];
+    let mesh = &scene.world.geometry.meshes[scene.world.geometry.objects[object as usize].mesh as usize];
     (0..mesh.len() as u32)
-        .map(|prim| scene.geometry.world_triangle(object, prim, 0.0).map(|v| v.as_dvec3()))
+        .map(|prim| scene.world.geometry.world_triangle(object, prim, 0.0).map(|v| v.as_dvec3()))
         .collect()
 }
 
@@ -111,6 +114,7 @@ fn polygon_irradiance(x: DVec3, n: DVec3, polygon: &[DVec3]) -> f64 {
 /// are exactly the visible ones, and they do not overlap as seen from `x`).
 fn irradiance_per_light(scene: &Scene, x: DVec3) -> Vec<f64> {
     scene
+        .world
         .lights
         .lights
         .iter()
@@ -139,6 +143,7 @@ fn irradiance_per_light(scene: &Scene, x: DVec3) -> Vec<f64> {
 /// sphere's bounding box, projected from `x` onto y = 2, must miss both rectangles.
 fn assert_unoccluded(scene: &Scene, x: DVec3) {
     let rects: Vec<(DVec3, DVec3)> = scene
+        .world
         .lights
         .lights
         .iter()
@@ -174,6 +179,7 @@ fn assert_unoccluded(scene: &Scene, x: DVec3) {
 /// triangles), `4π I` for point lights, normalised; or 1/N.
 fn expected_probabilities(scene: &Scene, by_power: bool) -> Vec<f64> {
     let powers: Vec<f64> = scene
+        .world
         .lights
         .lights
         .iter()
@@ -199,7 +205,7 @@ fn light_selection_follows_power_or_is_uniform() {
     for (rule, by_power, seed) in [("power", true, 101u64), ("uniform", false, 102)] {
         // Seeds 101 and 102 were fixed before the test was first run.
         let scene = scene_with(rule);
-        let lights = &scene.lights;
+        let lights = &scene.world.lights;
         let expected = expected_probabilities(&scene, by_power);
         assert_eq!(lights.lights.len(), 4);
         eprintln!("{rule}: probabilities {:?}, expected {expected:.5?}", lights.probabilities);
@@ -230,19 +236,22 @@ fn light_selection_follows_power_or_is_uniform() {
     }
 }
 
-/// Mean and standard error of one-sample estimates of the radiance leaving the floor at `x`.
-fn estimate_at(scene: &Scene, integrator: &Integrator, x: Vec3, n: u32, seed: u64) -> Estimator<f64> {
-    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
-    let mut sampler = SamplerConfig::new(SamplerType::Independent, n, seed).build();
-    let mut est = Estimator::<f64>::new();
-    // Look down at x from just above it, tilted so the ray misses every light.
-    let o = x + Vec3::new(0.0, 0.05, 0.01);
-    let ray = Ray::new(o, (x - o).normalize(), 0.0);
-    for i in 0..n {
-        sampler.start_pixel_sample(UVec2::ZERO, i);
-        est.add(integrator.li(ray, scene, accel.as_ref(), &mut sampler).radiance.x as f64);
-    }
-    est
+/// Mean and standard error of one-sample estimates of the radiance leaving the floor at `x`,
+/// by `renderer`'s integrator on one of its render threads.
+fn estimate_at(renderer: &Renderer, x: Vec3, n: u32, seed: u64) -> Estimator<f64> {
+    renderer.install(|| {
+        let (integrator, ctx) = (renderer.integrator(), renderer.context());
+        let mut sampler = SamplerConfig::new(SamplerType::Independent, n, seed).build();
+        let mut est = Estimator::<f64>::new();
+        // Look down at x from just above it, tilted so the ray misses every light.
+        let o = x + Vec3::new(0.0, 0.05, 0.01);
+        let ray = Ray::new(o, (x - o).normalize(), 0.0);
+        for i in 0..n {
+            sampler.start_pixel_sample(UVec2::ZERO, i);
+            est.add(integrator.li(ray, ctx, &mut sampler).radiance.x as f64);
+        }
+        est
+    })
 }
 
 #[test]
@@ -260,25 +269,22 @@ fn unequal_lights_sum_to_their_closed_forms_for_every_estimator_and_selection_ru
             for strategy in
                 [LightSampling::Area, LightSampling::SolidAngle, LightSampling::Bsdf, LightSampling::Mis]
             {
-                let integrator =
-                    Integrator::Path(PathTracer { light_sampling: strategy, ..PathTracer::new(2) });
+                let mut s = scene.clone();
+                assert_eq!(s.settings.integrator, IntegratorType::Direct);
+                s.settings.light_sampling = strategy;
+                let renderer = util::renderer(&s, Backend::Embree);
                 // BSDF sampling finds the 0.1 × 0.1 light rarely: more samples (σ/mean ≈ 2.5%).
                 let n = if strategy == LightSampling::Bsdf { 400_000 } else { 100_000 };
-                let est = estimate_at(&scene, &integrator, x.as_vec3(), n, seed);
+                let est = estimate_at(&renderer, x.as_vec3(), n, seed);
                 let z = (est.mean() - truth) / est.std_error();
                 eprintln!(
                     "{rule} x {x}: {:<11} {:.5} vs {truth:.5} (z {z:+.2}, σ/mean {:.1e}; parts {:.4?})",
-                    strategy.name(),
+                    strategy,
                     est.mean(),
                     est.std_error() / truth,
                     parts.iter().map(|e| e / PI).collect::<Vec<_>>()
                 );
-                assert!(
-                    z.abs() < 4.0,
-                    "{rule}, {} at {x}: {} vs {truth} (z = {z:.2})",
-                    strategy.name(),
-                    est.mean()
-                );
+                assert!(z.abs() < 4.0, "{rule}, {} at {x}: {} vs {truth} (z = {z:.2})", strategy, est.mean());
             }
         }
     }

@@ -3,15 +3,14 @@
 
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
-use std::sync::atomic::{AtomicBool, AtomicU64};
+use std::sync::atomic::AtomicU64;
 use std::time::{Duration, Instant};
 
-use strata::accel::{self, Backend};
+use strata::accel::Backend;
 use strata::film::{self, Film};
 use strata::image_io::{self, Image};
-use strata::integrator::{Integrator, PathTracer};
-use strata::render::{render_job, Adaptive, RenderJob, RenderOptions, Window};
-use strata::scene::{self, Scene};
+use strata::render::{Adaptive, RenderJob, RenderStats, Window};
+use strata::scene::LoadedScene;
 
 use crate::util;
 
@@ -25,27 +24,28 @@ fn ok(out: &Output) -> String {
     format!("{so}{se}")
 }
 
-fn cornell(size: u32) -> Scene {
-    let mut scene = scene::load(&util::scene_path("cornell-box")).unwrap();
-    scene.film.width = size;
-    scene.film.height = size;
-    scene.camera = scene.camera.resized(size, size);
+fn cornell(size: u32) -> LoadedScene {
+    let mut scene = util::load("cornell-box");
+    scene.set_resolution(size, size);
     scene
 }
 
-fn run(scene: &Scene, job: &RenderJob) -> (Film, strata::render::RenderStats) {
-    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-    let integrator = Integrator::Path(PathTracer::new(scene.max_depth));
-    pool.install(|| {
-        render_job(scene, accel.as_ref(), &integrator, job, &AtomicU64::new(0), &AtomicBool::new(false))
-    })
+/// `scene` with `spp` samples per pixel and `seed`.
+fn with(scene: &LoadedScene, spp: u32, seed: u64) -> LoadedScene {
+    let mut s = scene.clone();
+    s.settings.film.spp = spp;
+    s.settings.film.seed = seed;
+    s
+}
+
+fn run(scene: &LoadedScene, job: &RenderJob) -> (Film, RenderStats) {
+    util::render_job(scene, job)
 }
 
 /// The image mean (over pixels and channels) and its standard error: pixels are independent.
 fn mean_and_error(film: &Film) -> (f64, f64) {
     let n = (film.pixels.len() * 3) as f64;
-    let mean = film.pixels.iter().map(|p| p.mean.iter().sum::<f64>()).sum::<f64>() / n;
+    let mean = film.pixels.iter().map(|p| p.mean().iter().sum::<f64>()).sum::<f64>() / n;
     // The three channels of one pixel are correlated: the pixel's channel mean is one
     // estimate, with variance at most the mean of the channels' variances.
     let var: f64 = film.pixels.iter().map(|p| p.mean_variance().iter().sum::<f64>() / 3.0).sum();
@@ -67,37 +67,29 @@ fn channel(img: &Image, name: &str) -> Vec<f32> {
 
 #[test]
 fn progressive_passes_equal_one_pass_and_sample_ranges_merge_exactly() {
-    let scene = cornell(32);
-    let options = RenderOptions { spp: 24, seed: 3, sampler: scene.film.sampler };
-    let (full, stats) = run(&scene, &RenderJob::new(options));
+    let scene = with(&cornell(32), 24, 3);
+    let (full, stats) = run(&scene, &RenderJob::default());
     assert_eq!((stats.spp_done, stats.complete), (24, true));
     assert!(stats.passes > 1, "the render should be progressive");
     // The same samples one by one, no passes: bit-identical.
-    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
-    let one = strata::render::render(
-        &scene,
-        accel.as_ref(),
-        &Integrator::Path(PathTracer::new(8)),
-        &options,
-        &AtomicU64::new(0),
-    )
-    .0;
+    let one = util::renderer_with_threads(&scene, Backend::Embree, 1).render(&AtomicU64::new(0)).0;
     assert_eq!(one.pixels, full.pixels);
     // Three sample ranges times two crop halves, merged in order.
     let mut merged = Film::new(32, 32);
     for range in [0..7, 7..8, 8..24] {
         for crop in [Window { x0: 0, y0: 0, x1: 32, y1: 13 }, Window { x0: 0, y0: 13, x1: 32, y1: 32 }] {
             let job =
-                RenderJob { crop: Some(crop), sample_range: Some(range.clone()), ..RenderJob::new(options) };
+                RenderJob { crop: Some(crop), sample_range: Some(range.clone()), ..RenderJob::default() };
             merged.merge(&run(&scene, &job).0);
         }
     }
     for (a, b) in full.pixels.iter().zip(&merged.pixels) {
         // The estimate is an exact sum over the count: bit-identical, in f64 already.
-        assert_eq!((a.count, a.sum, a.estimate()), (b.count, b.sum, b.estimate()));
+        assert_eq!((a.count(), a.sum, a.estimate()), (b.count(), b.sum, b.estimate()));
         for c in 0..3 {
             // Welford's variance merges within f64 rounding.
-            assert!((a.m2[c] - b.m2[c]).abs() <= 1e-9 * a.m2[c].abs().max(1e-6), "{a:?} vs {b:?}");
+            let (ma, mb) = (a.moments.m2(), b.moments.m2());
+            assert!((ma[c] - mb[c]).abs() <= 1e-9 * ma[c].abs().max(1e-6), "{a:?} vs {b:?}");
         }
     }
     assert_eq!(full.to_image().pixels, merged.to_image().pixels);
@@ -225,15 +217,15 @@ fn aovs_are_layers_with_channel_names_and_metadata() {
 
 #[test]
 fn adaptive_sampling_reaches_the_target_or_max_spp_and_saves_samples() {
-    let scene = cornell(32);
-    let options = RenderOptions { spp: 1024, seed: 1, sampler: scene.film.sampler };
+    let max_spp = 1024;
+    let scene = with(&cornell(32), max_spp, 1);
     let a = Adaptive { target: 0.1, floor: 0.01, min_spp: 16 };
-    let (film, stats) = run(&scene, &RenderJob { adaptive: Some(a), ..RenderJob::new(options) });
+    let (film, stats) = run(&scene, &RenderJob { adaptive: Some(a), ..RenderJob::default() });
     let n = film.pixels.len();
     let mut reached = 0;
     let mut capped = 0;
     for p in &film.pixels {
-        if p.count >= options.spp {
+        if p.count() >= max_spp {
             capped += 1;
         } else if film::relative_error(p, a.floor) <= 1.25 * a.target {
             reached += 1;
@@ -243,7 +235,7 @@ fn adaptive_sampling_reaches_the_target_or_max_spp_and_saves_samples() {
     let mut ratios: Vec<f64> = film
         .pixels
         .iter()
-        .filter(|p| p.count < options.spp)
+        .filter(|p| p.count() < max_spp)
         .map(|p| film::relative_error(p, a.floor) / a.target)
         .collect();
     ratios.sort_by(f64::total_cmp);
@@ -261,12 +253,12 @@ fn adaptive_sampling_reaches_the_target_or_max_spp_and_saves_samples() {
     assert!(q(0.5) <= 1.0 && q(0.9) <= 1.35, "error / target quantiles {} {}", q(0.5), q(0.9));
     assert!(reached + capped >= n * 8 / 10, "{reached} + {capped} of {n}");
     let spent = mean_spp + stats.pilot_samples as f64 / n as f64;
-    assert!(spent < 0.5 * options.spp as f64, "no savings: {spent} spp with the pilot");
-    let counts: Vec<u32> = film.pixels.iter().map(|p| p.count).collect();
+    assert!(spent < 0.5 * max_spp as f64, "no savings: {spent} spp with the pilot");
+    let counts: Vec<u32> = film.pixels.iter().map(|p| p.count()).collect();
     assert!(counts.iter().max() > counts.iter().min(), "every pixel got the same count");
     // The image mean agrees with a uniform render within 4 standard errors of the difference
     // (unbiasedness itself: `adaptive_sampling_is_unbiased_over_many_seeds`).
-    let (uniform, _) = run(&scene, &RenderJob::new(RenderOptions { spp: 256, seed: 2, ..options }));
+    let (uniform, _) = run(&with(&scene, 256, 2), &RenderJob::default());
     let ((ma, sa), (mb, sb)) = (mean_and_error(&film), mean_and_error(&uniform));
     let z = (ma - mb) / (sa * sa + sb * sb).sqrt();
     eprintln!("adaptive mean {ma:.5} ± {sa:.5}, uniform {mb:.5} ± {sb:.5} (z {z:+.2})");
@@ -275,18 +267,16 @@ fn adaptive_sampling_reaches_the_target_or_max_spp_and_saves_samples() {
 
 #[test]
 fn adaptive_sample_ranges_merge_like_uniform_ones() {
-    let scene = cornell(16);
-    let options = RenderOptions { spp: 128, seed: 4, sampler: scene.film.sampler };
+    let scene = with(&cornell(16), 128, 4);
     let a = Some(Adaptive { target: 0.1, floor: 0.01, min_spp: 8 });
-    let (full, _) = run(&scene, &RenderJob { adaptive: a, ..RenderJob::new(options) });
+    let (full, _) = run(&scene, &RenderJob { adaptive: a, ..RenderJob::default() });
     let mut merged = Film::new(16, 16);
     for r in [0..40, 40..128] {
-        merged.merge(
-            &run(&scene, &RenderJob { adaptive: a, sample_range: Some(r), ..RenderJob::new(options) }).0,
-        );
+        merged
+            .merge(&run(&scene, &RenderJob { adaptive: a, sample_range: Some(r), ..RenderJob::default() }).0);
     }
     for (x, y) in full.pixels.iter().zip(&merged.pixels) {
-        assert_eq!((x.count, x.estimate()), (y.count, y.estimate()));
+        assert_eq!((x.count(), x.estimate()), (y.count(), y.estimate()));
     }
 }
 
@@ -358,46 +348,48 @@ fn interrupted_by(signal: &str) {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Send a real signal once the progress lines show two passes' worth of samples (so at
-    // least the first pass is whole; a fixed sleep is too short on a loaded machine).
-    let area = {
-        let scene = scene::load(&s).unwrap();
-        scene.film.width as u64 * scene.film.height as u64
-    };
+    // Let it finish a few passes (the progress lines count samples; three samples per pixel
+    // of the 256 × 256 film are past the first two passes, whatever the machine's load), then
+    // send a real signal. A pass the signal interrupts is discarded, so waiting a fixed time
+    // would fail on a loaded machine that had not finished the first pass yet.
     let stderr = child.stderr.take().unwrap();
-    let (tx, rx) = std::sync::mpsc::channel::<String>();
+    let (tx, rx) = std::sync::mpsc::channel();
     let reader = std::thread::spawn(move || {
         use std::io::BufRead;
+        let mut all = String::new();
         for line in std::io::BufReader::new(stderr).lines().map_while(Result::ok) {
-            let _ = tx.send(line);
+            let _ = tx.send(line.clone());
+            all.push_str(&line);
+            all.push('\n');
         }
+        all
     });
-    let mut se = String::new();
+    let samples = |line: &str| -> Option<u64> {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let at = words.iter().position(|w| *w == "samples")?;
+        words.get(at.checked_sub(1)?)?.parse().ok()
+    };
     let start = Instant::now();
     loop {
-        let line = rx.recv_timeout(Duration::from_secs(120)).expect("no progress from strata");
-        se.push_str(&line);
-        se.push('\n');
-        let n: u64 = line.split_whitespace().nth(2).and_then(|w| w.parse().ok()).unwrap_or(0);
-        if n >= 2 * area && start.elapsed() > Duration::from_millis(1500) {
+        let line = rx.recv_timeout(Duration::from_secs(120)).expect("strata stopped printing progress");
+        if samples(&line).is_some_and(|n| n >= 3 * 256 * 256) {
             break;
         }
+        assert!(start.elapsed() < Duration::from_secs(120), "no progress in 120 s");
     }
     let kill = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
     assert!(kill.success());
     let start = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break status;
+    let out = loop {
+        if let Some(_status) = child.try_wait().unwrap() {
+            break child.wait_with_output().unwrap();
         }
         assert!(start.elapsed() < Duration::from_secs(20), "strata did not stop after {signal}");
         std::thread::sleep(Duration::from_millis(50));
     };
-    reader.join().unwrap();
-    se.extend(rx.try_iter().map(|l| l + "\n"));
-    let mut so = String::new();
-    std::io::Read::read_to_string(&mut child.stdout.take().unwrap(), &mut so).unwrap();
-    assert_eq!(status.code(), Some(130), "{so} {se}");
+    let se = reader.join().unwrap();
+    let so = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(130), "{so} {se}");
     assert!(so.contains("interrupted"), "{so}");
     // Not a terminal: plain periodic progress lines with the rate and an ETA.
     assert!(
@@ -683,9 +675,9 @@ fn adaptive_sampling_is_unbiased_over_many_seeds() {
         }
     }
     truth /= (k * k) as f64;
-    let scene = scene::parse(AO_UNDER_A_SQUARE, Path::new("ao.toml"), Path::new(".")).unwrap();
-    let accel = accel::build(Backend::Embree, &scene.geometry).unwrap();
-    let integrator = Integrator::for_scene(&scene);
+    let mut scene = util::parse_named(AO_UNDER_A_SQUARE, "ao.toml");
+    scene.settings.film.spp = 512;
+    let mut renderer = util::renderer(&scene, Backend::Embree);
     let a = Adaptive { target: 0.05, floor: 0.01, min_spp: 8 };
     // Seeds 0..48, fixed before the test was first run: 48 independent adaptive renders, whose
     // image means are compared with the truth by their own spread.
@@ -693,16 +685,12 @@ fn adaptive_sampling_is_unbiased_over_many_seeds() {
     let mut means = strata::sampling::Estimator::<f64>::new();
     let mut spp = 0.0;
     for seed in 0..seeds {
-        let options = RenderOptions { spp: 512, seed, sampler: scene.film.sampler };
-        let job = RenderJob { adaptive: Some(a), ..RenderJob::new(options) };
-        let (film, stats) = render_job(
-            &scene,
-            accel.as_ref(),
-            &integrator,
-            &job,
-            &AtomicU64::new(0),
-            &AtomicBool::new(false),
-        );
+        let mut settings = scene.settings.clone();
+        settings.film.seed = seed;
+        renderer.set_settings(settings);
+        let job = RenderJob { adaptive: Some(a), ..RenderJob::default() };
+        let (film, stats) =
+            renderer.render_job(&job, &AtomicU64::new(0), &std::sync::atomic::AtomicBool::new(false));
         means.add(film.mean().0);
         spp += stats.samples as f64 / film.pixels.len() as f64 / seeds as f64;
     }

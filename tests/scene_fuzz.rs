@@ -1,6 +1,6 @@
 //! Scene loading never panics: a deterministic mutation fuzzer (the stable-toolchain stand-in
 //! for `fuzz/`'s cargo-fuzz targets) feeds mutated scene files and OBJ meshes to
-//! `scene::parse` and `shapes::load_obj`; every scene that parses is built by both
+//! `scene::parse` and `obj::load_obj`; every scene that parses is built by both
 //! accelerators and rendered (4 × 4, 1 spp); and every input kept in `tests/fuzz-regressions/`
 //! (crashes found before, by either fuzzer) is replayed.
 //!
@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
-use strata::scene::{self, shapes};
+use strata::scene::{self, obj};
 
 use crate::util;
 
@@ -108,7 +108,7 @@ fn try_input(dir: &Path, scene_text: &str, mesh: Option<&str>) -> Result<(), Str
             build_and_render(scene);
         }
         if mesh.is_some() {
-            let _ = shapes::load_obj(&dir.join("mesh.obj"));
+            let _ = obj::load_obj(&dir.join("mesh.obj"));
         }
     }));
     r.map_err(|e| {
@@ -125,28 +125,28 @@ static RENDERED: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::ne
 /// A scene that parsed: both accelerators build (or refuse with an error) and a 4 × 4 render
 /// at 1 spp, depth 3, runs on each, all without panicking. Scenes over 50 000 triangles (a
 /// mutated `subdivisions`) are only built by obvhs, to keep the fuzzer's rate.
-fn build_and_render(mut scene: strata::scene::Scene) {
+fn build_and_render(mut scene: strata::scene::LoadedScene) {
     use std::sync::atomic::{AtomicU64, Ordering};
-    use strata::accel::{self, Backend};
-    use strata::render::{render, RenderOptions};
-    scene.film.width = 4;
-    scene.film.height = 4;
-    scene.camera = scene.camera.resized(4, 4);
-    scene.max_depth = scene.max_depth.min(3);
-    let big = scene.geometry.triangle_count() > 50_000;
+    use strata::accel::Backend;
+    use strata::render::Renderer;
+    scene.set_resolution(4, 4);
+    scene.settings.film.spp = 1;
+    scene.settings.max_depth = scene.settings.max_depth.min(3);
+    let big = scene.world.geometry.triangle_count() > 50_000;
     for backend in [Backend::Embree, Backend::Bvh] {
         if big && backend == Backend::Embree {
             continue;
         }
-        let Ok(accel) = accel::build(backend, &scene.geometry) else { continue };
+        let Ok(renderer) = Renderer::new(scene.world.clone(), scene.settings.clone(), backend, Some(1))
+        else {
+            continue;
+        };
         if big {
             continue;
         }
-        let integrator = strata::integrator::Integrator::for_scene(&scene);
-        let options = RenderOptions { spp: 1, seed: 0, sampler: scene.film.sampler };
-        let (film, _) = render(&scene, accel.as_ref(), &integrator, &options, &AtomicU64::new(0));
+        let (film, _) = renderer.render(&AtomicU64::new(0));
         RENDERED.fetch_add(1, Ordering::Relaxed);
-        assert!(film.pixels.iter().all(|p| p.mean.iter().all(|v| v.is_finite())), "non-finite pixel");
+        assert!(film.pixels.iter().all(|p| p.mean().iter().all(|v| v.is_finite())), "non-finite pixel");
     }
 }
 

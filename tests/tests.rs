@@ -5,6 +5,7 @@ mod macros;
 mod util;
 
 mod accel_agreement;
+mod architecture;
 mod camera;
 mod cli;
 mod image_io;
@@ -15,6 +16,8 @@ mod material_reference;
 mod materials;
 mod monte_carlo;
 mod motion;
+mod output_safety;
 mod production;
 mod render;
+mod scene_format;
 mod scene_fuzz;

@@ -8,45 +8,11 @@
 pub mod bvh;
 pub mod embree;
 
-use glam::Vec3;
 use thiserror::Error;
 
 use crate::geometry::Geometry;
-
-/// A ray `o + t·d` for `t` in `[t_min, t_max]`, at shutter time `time`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Ray {
-    pub o: Vec3,
-    pub d: Vec3,
-    pub t_min: f32,
-    pub t_max: f32,
-    pub time: f32,
-}
-
-impl Ray {
-    /// A ray from `o` along `d` with `t` in `[0, ∞)` at `time`.
-    #[inline]
-    pub fn new(o: Vec3, d: Vec3, time: f32) -> Self {
-        Ray { o, d, t_min: 0.0, t_max: f32::INFINITY, time }
-    }
-
-    /// The point at parameter `t`.
-    #[inline]
-    pub fn at(&self, t: f32) -> Vec3 {
-        self.o + self.d * t
-    }
-}
-
-/// The closest hit along a ray: distance, object (index into `Geometry::objects`), triangle,
-/// and the barycentrics of the hit point (`p = (1−u−v)·v0 + u·v1 + v·v2`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Hit {
-    pub t: f32,
-    pub geom_id: u32,
-    pub prim_id: u32,
-    pub u: f32,
-    pub v: f32,
-}
+// The types of the trait's signature, defined in the leaf `geometry::ray`.
+pub use crate::geometry::{Hit, Ray};
 
 /// A built acceleration structure. Queries are thread-safe.
 pub trait Accel: Send + Sync {
@@ -59,7 +25,7 @@ pub trait Accel: Send + Sync {
 }
 
 /// The ray-tracing backend, chosen at run time (`--accel embree|bvh`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Backend {
     /// Intel Embree (the system's Embree 3 or 4).
@@ -67,6 +33,23 @@ pub enum Backend {
     Embree,
     /// The pure-Rust obvhs compressed wide BVH.
     Bvh,
+}
+
+impl Backend {
+    /// Both backends.
+    pub const ALL: [Backend; 2] = [Backend::Embree, Backend::Bvh];
+}
+
+/// A backend name that is neither `embree` nor `bvh`.
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+#[error("unknown backend '{0}' (known: embree, bvh)")]
+pub struct UnknownBackend(pub String);
+
+impl std::str::FromStr for Backend {
+    type Err = UnknownBackend;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Backend::ALL.into_iter().find(|b| b.to_string() == s).ok_or_else(|| UnknownBackend(s.into()))
+    }
 }
 
 impl std::fmt::Display for Backend {
@@ -129,7 +112,10 @@ pub fn validate(geometry: &Geometry) -> Result<(), AccelError> {
             for k in 0..m.steps() {
                 let x = m.key(k);
                 let det = x.matrix3.determinant();
-                if !(x.is_finite() && det.is_finite() && det.abs() > 1e-20) {
+                if !(x.is_finite()
+                    && det.is_finite()
+                    && det.abs() >= crate::geometry::MIN_INVERTIBLE_DETERMINANT)
+                {
                     return Err(AccelError::InvalidGeometry(format!(
                         "object {i}: instance key {k} is not finite or not invertible"
                     )));

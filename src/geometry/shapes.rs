@@ -1,10 +1,10 @@
-//! Shape tessellation (quads, boxes, icospheres) and mesh import from OBJ (through `tobj`).
-
-use std::path::Path;
+//! Shape tessellation: quads, disks, tubes, boxes and icospheres as triangle meshes (the
+//! icosphere by repeated midpoint subdivision projected onto the sphere; pbrt-v4 §6 keeps
+//! analytic shapes, Strata traces triangles only, see ARCHITECTURE.md "Spheres are icospheres").
 
 use glam::{Vec2, Vec3};
 
-use crate::geometry::TriangleMesh;
+use super::TriangleMesh;
 
 /// A quad `v0 v1 v2 v3` as triangles (v0,v1,v2), (v0,v2,v3): front normal `(v1−v0)×(v2−v0)`.
 pub fn quad(v: &[Vec3]) -> TriangleMesh {
@@ -16,7 +16,7 @@ pub fn quad(v: &[Vec3]) -> TriangleMesh {
 /// A disk of `radius` around `center` facing `normal`, as a fan of `segments` triangles (the
 /// polygon's area is `(n/2π)·sin(2π/n)` of the circle's: 1 − 1.0·10⁻⁴ for 256 segments).
 pub fn disk(center: Vec3, normal: Vec3, radius: f32, segments: u32) -> TriangleMesh {
-    let frame = crate::material::Frame::from_normal(normal.normalize());
+    let frame = super::Frame::from_normal(normal.normalize());
     let mut positions = vec![center];
     let mut uvs = vec![Vec2::splat(0.5)];
     for i in 0..segments {
@@ -36,7 +36,7 @@ pub fn disk(center: Vec3, normal: Vec3, radius: f32, segments: u32) -> TriangleM
 /// so area sampling is exactly uniform sampling of the line parameter `t` and the angle `φ`.
 pub fn tube(from: Vec3, to: Vec3, radius: f32, segments: u32) -> TriangleMesh {
     let axis = to - from;
-    let frame = crate::material::Frame::from_normal(axis.normalize());
+    let frame = super::Frame::from_normal(axis.normalize());
     let mut positions = Vec::with_capacity(2 * segments as usize);
     let mut normals = Vec::with_capacity(2 * segments as usize);
     for i in 0..segments {
@@ -144,45 +144,6 @@ pub fn sphere(center: Vec3, radius: f32, level: u32) -> TriangleMesh {
     let mut m = TriangleMesh::new(positions, faces);
     m.normals = Some(vec![normals]);
     m
-}
-
-/// Loads every model of an OBJ file into one mesh (positions, and normals and uvs when every
-/// model has them).
-pub fn load_obj(path: &Path) -> Result<TriangleMesh, String> {
-    let options = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
-    let (models, _materials) = tobj::load_obj(path, &options).map_err(|e| e.to_string())?;
-    let mut positions = Vec::new();
-    let mut normals = Vec::new();
-    let mut uvs = Vec::new();
-    let mut indices = Vec::new();
-    let all_normals = models.iter().all(|m| !m.mesh.normals.is_empty());
-    let all_uvs = models.iter().all(|m| !m.mesh.texcoords.is_empty());
-    for model in &models {
-        let m = &model.mesh;
-        let base = positions.len() as u32;
-        positions.extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
-        if all_normals {
-            normals.extend(m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2])));
-        }
-        if all_uvs {
-            uvs.extend(m.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], t[1])));
-        }
-        indices.extend(m.indices.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]]));
-    }
-    if indices.is_empty() {
-        return Err("the file has no faces".into());
-    }
-    if let Some(bad) = positions.iter().position(|p| !p.is_finite()) {
-        return Err(format!("vertex {} is not finite", bad + 1));
-    }
-    let mut mesh = TriangleMesh::new(positions, indices);
-    if all_normals && normals.len() == mesh.positions[0].len() {
-        mesh.normals = Some(vec![normals]);
-    }
-    if all_uvs && uvs.len() == mesh.positions[0].len() {
-        mesh.uvs = Some(uvs);
-    }
-    Ok(mesh)
 }
 
 #[cfg(test)]
