@@ -1,9 +1,12 @@
 //! The renderer end to end: determinism, backend A/B on the shipped scenes, a furnace test
 //! with a closed-form answer, and the Cornell box against its converged reference.
 
+use std::sync::atomic::{AtomicBool, AtomicU64};
+
 use strata::accel::Backend;
 use strata::compare::compare;
 use strata::film::Film;
+use strata::render::RenderJob;
 use strata::scene::LoadedScene;
 
 use crate::util;
@@ -31,16 +34,42 @@ fn mean_and_error(film: &Film) -> ([f64; 3], [f64; 3]) {
     (mean, var.map(f64::sqrt))
 }
 
-#[test]
-fn same_seed_same_image_at_any_thread_count() {
+backend_test!(same_seed_same_image_at_any_thread_count_and_pass_split, |backend| {
     let mut scene = util::load("cornell-box");
     scene.set_resolution(40, 40);
-    let one = render_scene(&scene, Backend::Embree, 8, 5, 1);
-    let two = render_scene(&scene, Backend::Embree, 8, 5, 2);
-    assert_eq!(one, two, "thread count changed the image");
-    let other_seed = render_scene(&scene, Backend::Embree, 8, 6, 2);
-    assert_ne!(one, other_seed, "the seed has no effect");
-}
+    scene.settings.film.spp = 19;
+    scene.settings.film.seed = 5;
+    let render_in = |threads: usize, range: Option<std::ops::Range<u32>>, scene: &LoadedScene| {
+        // The acceleration structure is built on a pool of the same size too (obvhs builds its
+        // BLAS in parallel).
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let renderer = pool.install(|| util::renderer_with_threads(scene, backend, threads));
+        let job = RenderJob { sample_range: range, ..RenderJob::default() };
+        renderer.render_job(&job, &AtomicU64::new(0), &AtomicBool::new(false)).0
+    };
+    let one = render_in(1, None, &scene);
+    let two = render_in(2, None, &scene);
+    assert!(one == two, "{backend:?}: the thread count changed the image");
+    // Uneven sample ranges (so uneven passes: 1 | 1, 2 | 1 | 1, 2, 3 | 1, 2, 4, 1), merged in
+    // order, at one and two threads, give the same estimates as the whole render's passes of
+    // 1, 2, 4, 8, 4.
+    for threads in [1, 2] {
+        let mut merged = Film::new(40, 40);
+        for r in [0..1, 1..4, 4..5, 5..11, 11..19] {
+            merged.merge(&render_in(threads, Some(r), &scene));
+        }
+        for (a, b) in one.pixels.iter().zip(&merged.pixels) {
+            assert_eq!(
+                (a.count(), a.sum, a.estimate()),
+                (b.count(), b.sum, b.estimate()),
+                "{backend:?}, {threads} threads"
+            );
+        }
+    }
+    let mut other = scene.clone();
+    other.settings.film.seed = 6;
+    assert!(one != render_in(2, None, &other), "the seed has no effect");
+});
 
 fn ab_passes(name: &str, spp: u32) {
     let scene = util::load(name);

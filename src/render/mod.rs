@@ -227,7 +227,7 @@ impl Renderer {
         self.render_job(&RenderJob::default(), progress, &AtomicBool::new(false))
     }
 
-    /// Renders a job progressively: passes of sample indices (1, 1, 2, 4, … up to 64 per
+    /// Renders a job progressively: passes of sample indices (1, 2, 4, … up to 64 per
     /// pass, smaller near a time limit), each sample added to its pixel in index order, so the
     /// image is bit-identical to a one-pass render whatever the pass sizes. `stop` and the
     /// time limit are checked between tiles (and tile rows); a pass they interrupt is
