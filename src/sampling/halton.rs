@@ -38,7 +38,7 @@ const fn first_primes() -> [u32; HALTON_PRIMES] {
         let mut d = 2;
         let mut prime = true;
         while d * d <= candidate {
-            if candidate % d == 0 {
+            if candidate.is_multiple_of(d) {
                 prime = false;
                 break;
             }

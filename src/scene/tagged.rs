@@ -143,7 +143,7 @@ pub fn key_at(text: &str, span: Range<usize>) -> Option<String> {
 fn consider(span: Range<usize>, path: &str, target: &Range<usize>, best: &mut Option<(usize, String)>) {
     let width = span.end.saturating_sub(span.start);
     let holds = span.start <= target.start && target.end <= span.end;
-    if holds && best.as_ref().map_or(true, |(w, _)| width <= *w) {
+    if holds && best.as_ref().is_none_or(|(w, _)| width <= *w) {
         *best = Some((width, path.to_string()));
     }
 }

@@ -94,5 +94,5 @@ const _: () = {
     assert!(std::mem::size_of::<sys::RTCRay>() == 48);
     assert!(std::mem::align_of::<sys::RTCRayHit>() == 16);
     assert!(std::mem::size_of::<sys::RTCHit>() >= 32);
-    assert!(std::mem::size_of::<sys::RTCRayHit>() % 16 == 0);
+    assert!(std::mem::size_of::<sys::RTCRayHit>().is_multiple_of(16));
 };
