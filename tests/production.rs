@@ -336,9 +336,8 @@ fn interrupted_by(signal: &str) {
             s.to_str().unwrap(),
             "--spp",
             "100000",
-            // Small passes (12288 samples): the first one ends well inside the 2.5 s below also
-            // on a loaded machine (at the scene's 256x256, 65536 a pass, a run at load 9 had
-            // done 37184 samples when the signal came, and wrote no image).
+            // Small passes (12288 samples), so the first ones end quickly on a loaded machine
+            // too; the re-render below uses the same size.
             "--resolution",
             "128x96",
             "-o",
@@ -354,7 +353,7 @@ fn interrupted_by(signal: &str) {
         .spawn()
         .unwrap();
     // Let it finish a few passes (the progress lines count samples; three samples per pixel
-    // of the 256 × 256 film are past the first two passes, whatever the machine's load), then
+    // of the 128 × 96 film are past the first two passes, whatever the machine's load), then
     // send a real signal. A pass the signal interrupts is discarded, so waiting a fixed time
     // would fail on a loaded machine that had not finished the first pass yet.
     let stderr = child.stderr.take().unwrap();
@@ -377,7 +376,7 @@ fn interrupted_by(signal: &str) {
     let start = Instant::now();
     loop {
         let line = rx.recv_timeout(Duration::from_secs(120)).expect("strata stopped printing progress");
-        if samples(&line).is_some_and(|n| n >= 3 * 256 * 256) {
+        if samples(&line).is_some_and(|n| n >= 3 * 128 * 96) {
             break;
         }
         assert!(start.elapsed() < Duration::from_secs(120), "no progress in 120 s");
@@ -413,8 +412,19 @@ fn interrupted_by(signal: &str) {
     // interrupted one discarded, indices from 0): bit-identical.
     let range = attr(&attrs, "strata:sample_range").to_string();
     assert_eq!(range, format!("0..{spp}"));
-    let args =
-        ["render", s.to_str().unwrap(), "--spp", "100000", "--sample-range", &range, "-o", "r.exr", "-q"];
+    let args = [
+        "render",
+        s.to_str().unwrap(),
+        "--spp",
+        "100000",
+        "--resolution",
+        "128x96",
+        "--sample-range",
+        &range,
+        "-o",
+        "r.exr",
+        "-q",
+    ];
     ok(&strata(&args, dir.path()));
     let (again, _) = image_io::read_image_with(&dir.path().join("r.exr")).unwrap();
     for name in ["R", "G", "B"] {
@@ -711,4 +721,71 @@ fn adaptive_sampling_is_unbiased_over_many_seeds() {
         means.mean(),
         means.std_error()
     );
+}
+
+/// Issue 15.9: bounded work. A closed white box at `max_depth = 1000000000` took 10.5 s per
+/// sample on a9f95b4 and `--time-limit 1s` ran on for minutes (SIGTERM too waits for the tile):
+/// now such a depth is refused at load, naming the key, within seconds. At the cap (1024) a
+/// 512x512 pass takes minutes, and the deadline, checked between tiles and tile rows, still
+/// stops the render within seconds; having no whole pass, it writes nothing and says so.
+#[test]
+fn time_limit_is_checked_between_tiles() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("white-box.toml");
+    std::fs::write(
+        &scene,
+        r#"
+[camera]
+from = [0, 0, 0]
+to = [0, 0, -1]
+fov = 90
+[film]
+resolution = [512, 512]
+spp = 64
+[render]
+max_depth = 1024
+[materials.white]
+albedo = [1, 1, 1]
+emission = [0.1, 0.1, 0.1]
+two_sided = true
+[[shapes]]
+type = "box"
+material = "white"
+transform = { scale = [2, 2, 2] }
+"#,
+    )
+    .unwrap();
+    let deep = dir.path().join("deep.toml");
+    std::fs::write(&deep, std::fs::read_to_string(&scene).unwrap().replace("1024", "1000000000")).unwrap();
+    let out = strata(&["render", deep.to_str().unwrap(), "--time-limit", "1s", "-o", "d.exr"], dir.path());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("deep.toml: render.max_depth: 1000000000 is more than the limit of 1024"),
+        "{stderr}"
+    );
+
+    let start = Instant::now();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_strata"))
+        .args(["render", scene.to_str().unwrap(), "--time-limit", "1s", "-q", "-o", "w.exr"])
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > Duration::from_secs(20) {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            panic!("--time-limit 1s still rendering after 20 s");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let took = start.elapsed();
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(stderr.contains("time limit reached before the first pass finished"), "{stderr}");
+    assert!(took < Duration::from_secs(10), "took {took:?}");
+    assert!(!dir.path().join("w.exr").exists());
 }
