@@ -6,7 +6,7 @@ CARGO ?= cargo
 export PATH := $(shell scripts/install-deps --path)
 OUT ?= out
 
-.PHONY: deps build render test test-deb test-debian13 fuzz lint bench clean
+.PHONY: deps build render test test-deb test-debian13 test-slurm fuzz lint bench clean
 
 deps:
 	scripts/install-deps
@@ -37,6 +37,11 @@ test-deb: deps
 # OpenImageIO 2.5 (root/sudo; the chroot is cached in /var/cache/strata).
 test-debian13: deps
 	scripts/test-debian13
+
+# Run docs/render-farm.md's Slurm job scripts (docs/farm/) on a one-node Slurm cluster started
+# for the test (installs slurm-wlm and munge when missing): splits, merges and faults.
+test-slurm: build
+	scripts/test-slurm
 
 # Fuzz the scene parser and mesh loaders for a bounded time (FUZZ_SECONDS, default 30).
 fuzz: deps

@@ -25,6 +25,9 @@ pub struct World {
     pub camera: Camera,
     /// Shutter open and close times.
     pub shutter: (f32, f32),
+    /// Every file the scene loaded besides the scene file itself (meshes, textures,
+    /// environment maps), in load order: what a render depends on (`strata:inputs`).
+    pub files: Vec<std::path::PathBuf>,
 }
 
 impl World {

@@ -42,6 +42,16 @@ fn run(scene: &LoadedScene, job: &RenderJob) -> (Film, RenderStats) {
     util::render_job(scene, job)
 }
 
+/// The image mean (over pixels and channels) and its standard error: pixels are independent.
+fn mean_and_error(film: &Film) -> (f64, f64) {
+    let n = (film.pixels.len() * 3) as f64;
+    let mean = film.pixels.iter().map(|p| p.mean().iter().sum::<f64>()).sum::<f64>() / n;
+    // The three channels of one pixel are correlated: the pixel's channel mean is one
+    // estimate, with variance at most the mean of the channels' variances.
+    let var: f64 = film.pixels.iter().map(|p| p.mean_variance().iter().sum::<f64>() / 3.0).sum();
+    (mean, var.sqrt() / film.pixels.len() as f64)
+}
+
 fn attr<'a>(attrs: &'a [(String, String)], key: &str) -> &'a str {
     attrs
         .iter()
@@ -246,10 +256,13 @@ fn adaptive_sampling_reaches_the_target_or_max_spp_and_saves_samples() {
     assert!(spent < 0.5 * max_spp as f64, "no savings: {spent} spp with the pilot");
     let counts: Vec<u32> = film.pixels.iter().map(|p| p.count()).collect();
     assert!(counts.iter().max() > counts.iter().min(), "every pixel got the same count");
-    // Unbiased: the image mean agrees with a uniform render within its noise.
+    // The image mean agrees with a uniform render within 4 standard errors of the difference
+    // (unbiasedness itself: `adaptive_sampling_is_unbiased_over_many_seeds`).
     let (uniform, _) = run(&with(&scene, 256, 2), &RenderJob::default());
-    let (ma, mb) = (film.mean().0, uniform.mean().0);
-    assert!((ma / mb - 1.0).abs() < 0.01, "adaptive mean {ma} vs uniform {mb}");
+    let ((ma, sa), (mb, sb)) = (mean_and_error(&film), mean_and_error(&uniform));
+    let z = (ma - mb) / (sa * sa + sb * sb).sqrt();
+    eprintln!("adaptive mean {ma:.5} ± {sa:.5}, uniform {mb:.5} ± {sb:.5} (z {z:+.2})");
+    assert!(z.abs() < 4.0, "adaptive mean {ma} ± {sa} vs uniform {mb} ± {sb} (z = {z:.2})");
 }
 
 #[test]
@@ -280,6 +293,9 @@ fn time_limit_stops_with_a_valid_image() {
             "100000",
             "--time-limit",
             "1.5s",
+            // Small, so the first pass finishes within the limit on a loaded machine too.
+            "--resolution",
+            "64x64",
             "-o",
             "t.exr",
             "-o",
@@ -320,9 +336,8 @@ fn interrupted_by(signal: &str) {
             s.to_str().unwrap(),
             "--spp",
             "100000",
-            // Small passes (12288 samples): the first one ends well inside the 2.5 s below also
-            // on a loaded machine (at the scene's 256x256, 65536 a pass, a run at load 9 had
-            // done 37184 samples when the signal came, and wrote no image).
+            // Small passes (12288 samples), so the first ones end quickly on a loaded machine
+            // too; the re-render below uses the same size.
             "--resolution",
             "128x96",
             "-o",
@@ -338,7 +353,7 @@ fn interrupted_by(signal: &str) {
         .spawn()
         .unwrap();
     // Let it finish a few passes (the progress lines count samples; three samples per pixel
-    // of the 256 × 256 film are past the first two passes, whatever the machine's load), then
+    // of the 128 × 96 film are past the first two passes, whatever the machine's load), then
     // send a real signal. A pass the signal interrupts is discarded, so waiting a fixed time
     // would fail on a loaded machine that had not finished the first pass yet.
     let stderr = child.stderr.take().unwrap();
@@ -361,7 +376,7 @@ fn interrupted_by(signal: &str) {
     let start = Instant::now();
     loop {
         let line = rx.recv_timeout(Duration::from_secs(120)).expect("strata stopped printing progress");
-        if samples(&line).is_some_and(|n| n >= 3 * 256 * 256) {
+        if samples(&line).is_some_and(|n| n >= 3 * 128 * 96) {
             break;
         }
         assert!(start.elapsed() < Duration::from_secs(120), "no progress in 120 s");
@@ -393,6 +408,28 @@ fn interrupted_by(signal: &str) {
     assert!(img.pixels.iter().all(|v| v.is_finite()));
     let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(left.len(), 1, "temporary files left: {left:?}");
+    // The partial image is exactly a render of the sample range it records (whole passes, the
+    // interrupted one discarded, indices from 0): bit-identical.
+    let range = attr(&attrs, "strata:sample_range").to_string();
+    assert_eq!(range, format!("0..{spp}"));
+    let args = [
+        "render",
+        s.to_str().unwrap(),
+        "--spp",
+        "100000",
+        "--resolution",
+        "128x96",
+        "--sample-range",
+        &range,
+        "-o",
+        "r.exr",
+        "-q",
+    ];
+    ok(&strata(&args, dir.path()));
+    let (again, _) = image_io::read_image_with(&dir.path().join("r.exr")).unwrap();
+    for name in ["R", "G", "B"] {
+        assert!(channel(&img, name) == channel(&again, name), "{name}: the partial image is not {range}");
+    }
 }
 
 #[test]
@@ -596,4 +633,159 @@ fn converge_compares_light_sampling_strategies() {
     };
     // BSDF sampling alone of a 2 × 2 light is the worst of the three here.
     assert!(rmse_at_8("bsdf") > rmse_at_8("mis"), "bsdf {} vs mis {}", rmse_at_8("bsdf"), rmse_at_8("mis"));
+}
+
+/// An orthographic camera at height 0.1 looking straight down at a floor; ambient occlusion
+/// under a 1 × 1 square at height 0.5 (above the camera, so no camera ray meets it). Each AO
+/// sample is 0 or 1: the skewed, value-dependent variance under which adaptive sampling that
+/// let the samples decide their own count would be biased.
+const AO_UNDER_A_SQUARE: &str = r#"
+[camera]
+type = "orthographic"
+from = [0, 0.1, 0]
+to = [0, 0, 0]
+up = [0, 0, -1]
+height = 2
+[film]
+resolution = [16, 16]
+sampler = "independent"
+filter = { type = "box" }
+[render]
+integrator = "ao"
+[materials.white]
+albedo = [1, 1, 1]
+[[shapes]]
+type = "quad"
+material = "white"
+vertices = [[-20, 0, 20], [20, 0, 20], [20, 0, -20], [-20, 0, -20]]
+[[shapes]]
+type = "quad"
+material = "white"
+vertices = [[-0.5, 0.5, -0.5], [0.5, 0.5, -0.5], [0.5, 0.5, 0.5], [-0.5, 0.5, 0.5]]
+"#;
+
+#[test]
+fn adaptive_sampling_is_unbiased_over_many_seeds() {
+    use glam::DVec3;
+    // The image covers x, z in [-1, 1]; its mean is the mean of AO(x) = 1 − E(x)/π there,
+    // with E Lambert's polygon formula for the square seen from x (midpoint quadrature,
+    // 400 × 400: the integrand is smooth, the error far below 1e-6).
+    let square = [(-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5)].map(|(x, z)| DVec3::new(x, 0.5, z));
+    let k = 400;
+    let mut truth = 0.0;
+    for i in 0..k {
+        for j in 0..k {
+            let x = DVec3::new(
+                -1.0 + 2.0 * (i as f64 + 0.5) / k as f64,
+                0.0,
+                -1.0 + 2.0 * (j as f64 + 0.5) / k as f64,
+            );
+            let mut e = 0.0;
+            for v in 0..4 {
+                let a = (square[v] - x).normalize();
+                let b = (square[(v + 1) % 4] - x).normalize();
+                e += a.dot(b).clamp(-1.0, 1.0).acos() * a.cross(b).normalize().y;
+            }
+            truth += 1.0 - 0.5 * e.abs() / std::f64::consts::PI;
+        }
+    }
+    truth /= (k * k) as f64;
+    let mut scene = util::parse_named(AO_UNDER_A_SQUARE, "ao.toml");
+    scene.settings.film.spp = 512;
+    let mut renderer = util::renderer(&scene, Backend::Embree);
+    let a = Adaptive { target: 0.05, floor: 0.01, min_spp: 8 };
+    // Seeds 0..48, fixed before the test was first run: 48 independent adaptive renders, whose
+    // image means are compared with the truth by their own spread.
+    let seeds = 48;
+    let mut means = strata::sampling::Estimator::<f64>::new();
+    let mut spp = 0.0;
+    for seed in 0..seeds {
+        let mut settings = scene.settings.clone();
+        settings.film.seed = seed;
+        renderer.set_settings(settings);
+        let job = RenderJob { adaptive: Some(a), ..RenderJob::default() };
+        let (film, stats) =
+            renderer.render_job(&job, &AtomicU64::new(0), &std::sync::atomic::AtomicBool::new(false));
+        means.add(film.mean().0);
+        spp += stats.samples as f64 / film.pixels.len() as f64 / seeds as f64;
+    }
+    let z = (means.mean() - truth) / means.std_error();
+    eprintln!(
+        "adaptive AO over {seeds} seeds: {:.6} ± {:.6} vs {truth:.6} (z {z:+.2}; {spp:.0} spp mean)",
+        means.mean(),
+        means.std_error()
+    );
+    assert!(
+        z.abs() < 4.0,
+        "adaptive sampling is biased: {} ± {} vs {truth} (z = {z:.2})",
+        means.mean(),
+        means.std_error()
+    );
+}
+
+/// Issue 15.9: bounded work. A closed white box at `max_depth = 1000000000` took 10.5 s per
+/// sample on a9f95b4 and `--time-limit 1s` ran on for minutes (SIGTERM too waits for the tile):
+/// now such a depth is refused at load, naming the key, within seconds. At the cap (1024) a
+/// 512x512 pass takes minutes, and the deadline, checked between tiles and tile rows, still
+/// stops the render within seconds; having no whole pass, it writes nothing and says so.
+#[test]
+fn time_limit_is_checked_between_tiles() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("white-box.toml");
+    std::fs::write(
+        &scene,
+        r#"
+[camera]
+from = [0, 0, 0]
+to = [0, 0, -1]
+fov = 90
+[film]
+resolution = [512, 512]
+spp = 64
+[render]
+max_depth = 1024
+[materials.white]
+albedo = [1, 1, 1]
+emission = [0.1, 0.1, 0.1]
+two_sided = true
+[[shapes]]
+type = "box"
+material = "white"
+transform = { scale = [2, 2, 2] }
+"#,
+    )
+    .unwrap();
+    let deep = dir.path().join("deep.toml");
+    std::fs::write(&deep, std::fs::read_to_string(&scene).unwrap().replace("1024", "1000000000")).unwrap();
+    let out = strata(&["render", deep.to_str().unwrap(), "--time-limit", "1s", "-o", "d.exr"], dir.path());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("deep.toml: render.max_depth: 1000000000 is more than the limit of 1024"),
+        "{stderr}"
+    );
+
+    let start = Instant::now();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_strata"))
+        .args(["render", scene.to_str().unwrap(), "--time-limit", "1s", "-q", "-o", "w.exr"])
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > Duration::from_secs(20) {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            panic!("--time-limit 1s still rendering after 20 s");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let took = start.elapsed();
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(stderr.contains("time limit reached before the first pass finished"), "{stderr}");
+    assert!(took < Duration::from_secs(10), "took {took:?}");
+    assert!(!dir.path().join("w.exr").exists());
 }

@@ -14,7 +14,16 @@ use crate::geometry::Geometry;
 // The types of the trait's signature, defined in the leaf `geometry::ray`.
 pub use crate::geometry::{Hit, Ray};
 
+/// Whether a ray time lies in the frame `[0, 1]`, the only times either backend traces (Embree
+/// asserts it); rays at other times (or NaN) miss everything on both backends.
+#[inline]
+pub(crate) fn traceable_time(time: f32) -> bool {
+    (0.0..=1.0).contains(&time)
+}
+
 /// A built acceleration structure. Queries are thread-safe.
+///
+/// Ray times outside the frame `[0, 1]` (which the loader's shutter check rules out) miss.
 pub trait Accel: Send + Sync {
     /// The closest hit along `ray`, if any.
     fn intersect(&self, ray: &Ray) -> Option<Hit>;
@@ -71,16 +80,27 @@ pub enum AccelError {
 }
 
 /// Builds the acceleration structure for `geometry` with `backend`.
+///
+/// Each backend's constructor validates `geometry` (with [`validate`]) itself, so no caller can
+/// skip the check.
 pub fn build(backend: Backend, geometry: &Geometry) -> Result<Box<dyn Accel>, AccelError> {
-    validate(geometry)?;
     Ok(match backend {
         Backend::Embree => Box::new(embree::EmbreeAccel::build(geometry)?),
         Backend::Bvh => Box::new(bvh::BvhAccel::build(geometry)?),
     })
 }
 
-/// Checks the invariants both backends rely on.
-pub fn validate(geometry: &Geometry) -> Result<(), AccelError> {
+/// The shortest time between neighbouring time steps either backend accepts. Embree's
+/// motion-blur builders assert (segments of 3·10⁻⁸) or hang (8·10⁻⁹) on shorter ones; 10⁻⁶ is 13×
+/// the shortest that was seen to work (7.8·10⁻⁸, 129 keys over 10⁻⁵).
+pub const MIN_TIME_SEGMENT: f32 = 1.0e-6;
+
+/// Checks the invariants both backends rely on: every index in range, finite vertices, time
+/// steps of one size, invertible instance keys, and time ranges inside the frame `[0, 1]` with
+/// `start < end` ([`crate::geometry::TimeRange::new`]) and time steps at least
+/// [`MIN_TIME_SEGMENT`] apart. Called by each backend's constructor,
+/// once; nothing that fails it reaches Embree.
+pub(crate) fn validate(geometry: &Geometry) -> Result<(), AccelError> {
     for (i, mesh) in geometry.meshes.iter().enumerate() {
         let Some(first) = mesh.positions.first() else {
             return Err(AccelError::InvalidGeometry(format!("mesh {i} has no time steps")));
@@ -99,11 +119,21 @@ pub fn validate(geometry: &Geometry) -> Result<(), AccelError> {
         if o.mesh as usize >= geometry.meshes.len() {
             return Err(AccelError::InvalidGeometry(format!("object {i} refers to a missing mesh")));
         }
-        if !matches!(
-            o.time_range.start.partial_cmp(&o.time_range.end),
-            Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
-        ) {
-            return Err(AccelError::InvalidGeometry(format!("object {i}: time range start after end")));
+        if let Err(e) = o.time_range.check() {
+            return Err(AccelError::InvalidGeometry(format!("object {i}: time range {e}")));
+        }
+        let steps = match &o.placement {
+            crate::geometry::Placement::Instance(m) => m.steps(),
+            crate::geometry::Placement::World => 1,
+        }
+        .max(geometry.meshes[o.mesh as usize].steps());
+        let segment = (o.time_range.end - o.time_range.start) / steps.saturating_sub(1).max(1) as f32;
+        if segment < MIN_TIME_SEGMENT {
+            return Err(AccelError::InvalidGeometry(format!(
+                "object {i}: time range [{}, {}) is too short for its {steps} time steps \
+                 (each step must span at least {MIN_TIME_SEGMENT:e} of the frame)",
+                o.time_range.start, o.time_range.end
+            )));
         }
         if let crate::geometry::Placement::Instance(m) = &o.placement {
             if m.steps() == 0 {

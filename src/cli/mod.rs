@@ -12,6 +12,7 @@ pub mod info;
 pub mod integrate;
 pub mod merge;
 pub mod names;
+pub mod part;
 pub mod plot;
 pub mod render;
 

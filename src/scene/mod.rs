@@ -80,7 +80,7 @@ pub fn parse(text: &str, path: &Path, base: &Path) -> Result<LoadedScene, SceneE
     tagged::untag_scene(doc.get_mut()).map_err(|e| syntax(Some(e.span), &e.message))?;
     let file = SceneFile::deserialize(toml::de::Deserializer::from(doc))
         .map_err(|e| syntax(e.span(), e.message()))?;
-    Builder { path, base }.build(file)
+    Builder { path, base, loaded: Default::default() }.build(file)
 }
 
 /// 1-based line and column of byte `offset`.
@@ -98,6 +98,8 @@ struct Builder<'a> {
     path: &'a Path,
     /// Where relative file names (meshes, images) start.
     base: &'a Path,
+    /// Every file read besides the scene file (meshes, textures, environment maps), in order.
+    loaded: std::cell::RefCell<Vec<PathBuf>>,
 }
 
 impl Builder<'_> {
@@ -166,9 +168,8 @@ impl Builder<'_> {
         if ao_distance <= 0.0 {
             return Err(self.invalid("render.ao_distance", "must be positive"));
         }
-        if shutter.0 > shutter.1 {
-            return Err(self.invalid("render.shutter", "open time is after close time"));
-        }
+        crate::geometry::motion::check_shutter(shutter.0, shutter.1)
+            .map_err(|e| self.invalid("render.shutter", e.to_string()))?;
 
         // Camera and pixel filter.
         let camera = self.camera(&file.camera, width, height)?;
@@ -186,6 +187,7 @@ impl Builder<'_> {
         let mut geometry = Geometry::default();
         let mut object_materials = Vec::new();
         let mut object_names = Vec::new();
+        let mut emitter_shapes = Vec::new();
         for (i, shape) in file.shapes.iter().enumerate() {
             let key = format!("shapes[{i}]");
             let material = names.iter().position(|n| *n == shape.material).ok_or_else(|| {
@@ -195,6 +197,7 @@ impl Builder<'_> {
                 )
             })?;
             let (mesh, placement, time_range) = self.shape(shape, &key)?;
+            emitter_shapes.push(self.emitter_shape(shape, &mesh, &placement, &key)?);
             geometry.meshes.push(mesh);
             geometry.objects.push(Object { mesh: geometry.meshes.len() as u32 - 1, placement, time_range });
             object_materials.push(material as u32);
@@ -217,7 +220,8 @@ impl Builder<'_> {
         for (o, &m) in object_materials.iter().enumerate() {
             let mat = &materials[m as usize];
             if mat.is_emissive() {
-                if let Some(l) = AreaLight::new(&geometry, o as u32, mat.emission, mat.two_sided) {
+                let shape = emitter_shapes[o];
+                if let Some(l) = AreaLight::new(&geometry, o as u32, shape, mat.emission, mat.two_sided) {
                     lights.push(Light::Area(l));
                 }
             }
@@ -237,6 +241,7 @@ impl Builder<'_> {
             lights: LightSet::with_selection(lights, object_count, radius, by_power),
             camera,
             shutter,
+            files: self.loaded.take(),
         };
         let settings = RenderSettings {
             film: FilmSettings { width, height, spp: file.film.spp, seed: file.film.seed, sampler },

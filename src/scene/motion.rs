@@ -122,7 +122,7 @@ impl Builder<'_> {
     }
 
     /// Translation, rotation and scale of `t` (each optional).
-    fn trs(&self, t: &TransformSpec, key: &str) -> Result<(Vec3, Quat, Vec3), SceneError> {
+    pub(super) fn trs(&self, t: &TransformSpec, key: &str) -> Result<(Vec3, Quat, Vec3), SceneError> {
         let translate = t.translate.map(|v| v.0).unwrap_or(Vec3::ZERO);
         let rotate = match &t.rotate {
             None => Quat::IDENTITY,
@@ -146,7 +146,7 @@ impl Builder<'_> {
     }
 
     /// The affine map `translate · rotate · scale` of `t`.
-    fn transform(&self, t: &TransformSpec, key: &str) -> Result<Affine3A, SceneError> {
+    pub(super) fn transform(&self, t: &TransformSpec, key: &str) -> Result<Affine3A, SceneError> {
         let (tr, r, s) = self.trs(t, key)?;
         Ok(Affine3A::from_scale_rotation_translation(s, r, tr))
     }

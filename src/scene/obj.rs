@@ -73,6 +73,7 @@ impl Builder<'_> {
         let mut steps = Vec::new();
         for (key, f) in files {
             let file = self.base.join(f);
+            self.loaded.borrow_mut().push(file.clone());
             let m = load_obj(&file).map_err(|source| SceneError::Mesh {
                 path: self.path.into(),
                 key: key.clone(),

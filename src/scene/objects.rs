@@ -7,7 +7,8 @@ use glam::Vec3;
 use super::format::{GeometrySpec, ShapeSpec};
 use super::{Builder, SceneError};
 use crate::geometry::shapes;
-use crate::geometry::{Placement, TimeRange, TriangleMesh};
+use crate::geometry::{InstanceMotion, Placement, TimeRange, TriangleMesh};
+use crate::light::{is_rectangle, EmitterShape};
 
 impl Builder<'_> {
     /// One shape's mesh (object space, static transform baked in), placement and time range.
@@ -22,8 +23,8 @@ impl Builder<'_> {
         }
         let time_range = match s.time_range {
             None => TimeRange::FULL,
-            Some(r) if r.0[0].0 < r.0[1].0 => TimeRange { start: r.0[0].0, end: r.0[1].0 },
-            Some(_) => return Err(self.invalid(format!("{key}.time_range"), "start must be before end")),
+            Some(r) => TimeRange::new(r.0[0].0, r.0[1].0)
+                .map_err(|e| self.invalid(format!("{key}.time_range"), e.to_string()))?,
         };
         let placement = match &s.motion {
             None => Placement::World,
@@ -121,6 +122,55 @@ impl Builder<'_> {
                 };
                 self.obj_steps(&files)?
             }
+        })
+    }
+
+    /// What shape `s` (already made into `mesh` and `placement`) is as an emitter, for light
+    /// sampling: from its type and placement, so the light never has to guess it from vertices.
+    pub(super) fn emitter_shape(
+        &self,
+        s: &ShapeSpec,
+        mesh: &TriangleMesh,
+        placement: &Placement,
+        key: &str,
+    ) -> Result<EmitterShape, SceneError> {
+        // Whether the instance motion keeps right angles at every time.
+        let rigid = match placement {
+            Placement::World => true,
+            Placement::Instance(InstanceMotion::Quaternions(keys)) => keys.iter().all(|k| k.is_similarity()),
+            Placement::Instance(_) => false,
+        };
+        Ok(match &s.geometry {
+            // The corners after the static transform, so a shearing transform is seen.
+            GeometrySpec::Quad(_) => {
+                let v = &mesh.positions;
+                let rectangle = v.len() == 1 && is_rectangle([v[0][0], v[0][1], v[0][2], v[0][3]]);
+                if rectangle && rigid {
+                    EmitterShape::Rectangle
+                } else {
+                    EmitterShape::Mesh
+                }
+            }
+            GeometrySpec::Sphere(sphere) => {
+                let mut centre = sphere.center.map_or(Vec3::ZERO, |c| c.0);
+                let mut radius = sphere.radius.map_or(1.0, |r| r.0);
+                let mut uniform = true;
+                if let Some(t) = &s.transform {
+                    let tkey = format!("{key}.transform");
+                    let (_, _, scale) = self.trs(t, &tkey)?;
+                    uniform = scale.x == scale.y && scale.y == scale.z;
+                    centre = self.transform(t, &tkey)?.transform_point3(centre);
+                    radius *= scale.x.abs();
+                }
+                if uniform && *placement == Placement::World && mesh.steps() == 1 {
+                    EmitterShape::Sphere { centre, radius }
+                } else {
+                    EmitterShape::Mesh
+                }
+            }
+            GeometrySpec::Disk(_) => EmitterShape::Disk,
+            GeometrySpec::Tube(_) => EmitterShape::Tube,
+            GeometrySpec::Box(_) | GeometrySpec::Obj(_) => EmitterShape::Mesh,
         })
     }
 }
