@@ -17,12 +17,13 @@ render: build
 
 lint: deps
 	$(CARGO) fmt --all -- --check
-	$(CARGO) clippy --release --all-targets -- -D warnings
+	$(CARGO) clippy --release --workspace --all-targets -- -D warnings
 
-# The whole test suite: formatting, lints, unit and integration tests (release: the
-# statistical tests take many samples), and the benchmarks' code compiled as tests.
+# The whole test suite of both packages (the library `strata` and the binary `strata-cli` in
+# cli/): formatting, lints, unit and integration tests (release: the statistical tests take
+# many samples), and the benchmarks' code compiled as tests.
 test: lint
-	$(CARGO) test --release --all-targets
+	$(CARGO) test --release --workspace --all-targets
 
 # Build the Debian package, install it, render an installed scene, remove it (needs root/sudo).
 test-deb: deps
@@ -43,7 +44,7 @@ test-embree4: deps
 
 bench: build
 	./target/release/strata bench
-	$(CARGO) bench
+	$(CARGO) bench --workspace
 
 clean:
 	$(CARGO) clean

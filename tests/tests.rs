@@ -1,4 +1,5 @@
-//! Strata's integration tests, one binary (as ripgrep does): each module is one area.
+//! Strata's integration tests, one binary (as ripgrep does): each module is one area. The
+//! tests that run the `strata` binary are the binary package's (`cli/tests/`).
 
 #[macro_use]
 mod macros;
@@ -7,9 +8,7 @@ mod util;
 mod accel_agreement;
 mod architecture;
 mod camera;
-mod cli;
 mod emitters;
-mod farm;
 mod image_io;
 mod light_reference;
 mod light_selection;
@@ -18,8 +17,5 @@ mod material_reference;
 mod materials;
 mod monte_carlo;
 mod motion;
-mod output_safety;
-mod production;
 mod render;
-mod scene_format;
 mod scene_fuzz;

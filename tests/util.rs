@@ -28,9 +28,12 @@ pub fn floor_scene(extra: &str) -> LoadedScene {
     parse_named(&FLOOR.replace("{extra}", extra), "floor.toml")
 }
 
-/// The repository root.
+/// The repository root (the library's package folder; `cli/` for the binary's tests is one
+/// below it).
 pub fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = manifest.ancestors().find(|d| d.join("src/lib.rs").is_file());
+    root.unwrap_or_else(|| panic!("no src/lib.rs above {}", manifest.display())).to_path_buf()
 }
 
 /// A scene folder's file.

@@ -1,20 +1,20 @@
-//! The command line (`clap`), a module of the `strata` binary, not of the library: raw flags
-//! are validated into settings before anything runs, and every failure becomes one
-//! `strata: error: …` line and a non-zero exit. `clap`, `anyhow`, `indicatif`, `ctrlc` and
-//! `plotters` are used here only.
+//! The `strata` binary (package `strata-cli`), the command line of the `strata` library:
+//! raw flags are parsed (`clap`) and validated into settings before anything runs, and every
+//! failure becomes one `strata: error: …` line and a non-zero exit. `clap`, `anyhow`,
+//! `indicatif`, `ctrlc`, `plotters` and `sha2` are dependencies of this package only.
 
-pub mod ab;
-pub mod assets;
-pub mod bench;
-pub mod common;
-pub mod converge;
-pub mod info;
-pub mod integrate;
-pub mod merge;
-pub mod names;
-pub mod part;
-pub mod plot;
-pub mod render;
+mod ab;
+mod assets;
+mod bench;
+mod common;
+mod converge;
+mod info;
+mod integrate;
+mod merge;
+mod names;
+mod part;
+mod plot;
+mod render;
 
 use std::process::ExitCode;
 
@@ -51,8 +51,18 @@ pub enum Command {
     Assets(assets::AssetsArgs),
 }
 
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("strata: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
 /// Runs the parsed command line.
-pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Render(args) => render::run(&args),
         Command::Ab(args) => ab::run(&args),

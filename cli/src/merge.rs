@@ -7,12 +7,12 @@
 //! count) are bit-identical to a single run's. The variance is merged with Chan et al.'s
 //! parallel update (in a fixed order: first sample index, then crop origin), within f32
 //! rounding of a single run's; AOVs are count-weighted means, also within rounding.
-//! tests/production.rs checks all of it.
+//! cli/tests/production.rs checks all of it.
 //!
 //! Before adding anything, the parts must be pieces of one render (see [`super::part`]): the
 //! same size and identity attributes, and no sample index of a pixel held twice (also through
 //! merged files, which carry the union of their inputs' `strata:holds`). What no part holds
-//! is listed (`--check` exits 1 on it; a merge writes it as a warning); tests/farm.rs.
+//! is listed (`--check` exits 1 on it; a merge writes it as a warning); cli/tests/farm.rs.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
