@@ -13,14 +13,11 @@
 
 use std::f64::consts::PI;
 
-use glam::{DVec3, UVec2, Vec3};
+use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use strata::accel::Backend;
-use strata::geometry::Ray;
 use strata::integrator::IntegratorType;
 use strata::light::{Light, LightSampling};
-use strata::render::Renderer;
-use strata::sampling::{Estimator, Sampler, SamplerConfig, SamplerType};
 use strata::scene::LoadedScene as Scene;
 use strata::stats::chi_square_sf;
 
@@ -236,24 +233,6 @@ fn light_selection_follows_power_or_is_uniform() {
     }
 }
 
-/// Mean and standard error of one-sample estimates of the radiance leaving the floor at `x`,
-/// by `renderer`'s integrator on one of its render threads.
-fn estimate_at(renderer: &Renderer, x: Vec3, n: u32, seed: u64) -> Estimator<f64> {
-    renderer.install(|| {
-        let (integrator, ctx) = (renderer.integrator(), renderer.context());
-        let mut sampler = SamplerConfig::new(SamplerType::Independent, n, seed).build();
-        let mut est = Estimator::<f64>::new();
-        // Look down at x from just above it, tilted so the ray misses every light.
-        let o = x + Vec3::new(0.0, 0.05, 0.01);
-        let ray = Ray::new(o, (x - o).normalize(), 0.0);
-        for i in 0..n {
-            sampler.start_pixel_sample(UVec2::ZERO, i);
-            est.add(integrator.li(ray, ctx, &mut sampler).radiance.x as f64);
-        }
-        est
-    })
-}
-
 #[test]
 fn unequal_lights_sum_to_their_closed_forms_for_every_estimator_and_selection_rule() {
     let points = [DVec3::ZERO, DVec3::new(-1.0, 0.0, 0.5), DVec3::new(1.2, 0.0, 0.3)];
@@ -275,7 +254,7 @@ fn unequal_lights_sum_to_their_closed_forms_for_every_estimator_and_selection_ru
                 let renderer = util::renderer(&s, Backend::Embree);
                 // BSDF sampling finds the 0.1 × 0.1 light rarely: more samples (σ/mean ≈ 2.5%).
                 let n = if strategy == LightSampling::Bsdf { 400_000 } else { 100_000 };
-                let est = estimate_at(&renderer, x.as_vec3(), n, seed);
+                let est = util::estimate_at(&renderer, x.as_vec3(), n, seed);
                 let z = (est.mean() - truth) / est.std_error();
                 eprintln!(
                     "{rule} x {x}: {:<11} {:.5} vs {truth:.5} (z {z:+.2}, σ/mean {:.1e}; parts {:.4?})",

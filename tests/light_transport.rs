@@ -59,26 +59,6 @@ fn ambient_occlusion(scene: &LoadedScene, distance: f32) -> Renderer {
     util::renderer(&s, Backend::Embree)
 }
 
-/// Mean and variance of one-sample estimates of the radiance leaving the floor at `x` upwards,
-/// by `renderer`'s integrator on one of its render threads.
-fn estimate_at(renderer: &Renderer, x: Vec3, n: u32, seed: u64) -> Estimator<f64> {
-    renderer.install(|| estimate_at_here(renderer, x, n, seed))
-}
-
-fn estimate_at_here(renderer: &Renderer, x: Vec3, n: u32, seed: u64) -> Estimator<f64> {
-    let (integrator, ctx) = (renderer.integrator(), renderer.context());
-    let mut sampler = SamplerConfig::new(SamplerType::Independent, n, seed).build();
-    let mut est = Estimator::<f64>::new();
-    // Look down at x from just above it, slightly tilted so the ray misses the light.
-    let o = x + Vec3::new(0.0, 0.05, 0.01);
-    let ray = Ray::new(o, (x - o).normalize(), 0.0);
-    for i in 0..n {
-        sampler.start_pixel_sample(UVec2::ZERO, i);
-        est.add(integrator.li(ray, ctx, &mut sampler).radiance.x as f64);
-    }
-    est
-}
-
 #[test]
 fn direct_lighting_matches_lamberts_polygon_formula_for_every_estimator() {
     let (scene, polygon) = floor_and_light(0.5, 1.0);
@@ -86,7 +66,7 @@ fn direct_lighting_matches_lamberts_polygon_formula_for_every_estimator() {
         // Radiance of a white Lambertian floor: E/π.
         let truth = polygon_irradiance(x.as_dvec3(), DVec3::Y, &polygon, 1.0) / std::f64::consts::PI;
         for strategy in STRATEGIES {
-            let est = estimate_at(&direct(&scene, strategy), x, 40_000, 3);
+            let est = util::estimate_at(&direct(&scene, strategy), x, 40_000, 3);
             let z = (est.mean() - truth) / est.std_error();
             eprintln!(
                 "x {x}: {:<11} {:.5} vs {truth:.5}  (z {z:+.2}, σ {:.2e})",
@@ -102,7 +82,7 @@ fn direct_lighting_matches_lamberts_polygon_formula_for_every_estimator() {
 #[test]
 fn solid_angle_sampling_beats_area_sampling_near_a_large_light() {
     let (scene, _) = floor_and_light(2.0, 0.3);
-    let var = |strategy| estimate_at(&direct(&scene, strategy), Vec3::ZERO, 20_000, 5).variance();
+    let var = |strategy| util::estimate_at(&direct(&scene, strategy), Vec3::ZERO, 20_000, 5).variance();
     let (area, solid) = (var(LightSampling::Area), var(LightSampling::SolidAngle));
     eprintln!(
         "variance near a large light: area {area:.3e}, solid angle {solid:.3e} (ratio {:.1})",
@@ -118,14 +98,14 @@ fn ambient_occlusion_under_a_square_is_one_minus_its_projected_solid_angle() {
     for x in [Vec3::ZERO, Vec3::new(0.6, 0.0, 0.0)] {
         // The open fraction is 1 − (1/π)·(projected solid angle) = 1 − E/π for L = 1.
         let truth = 1.0 - polygon_irradiance(x.as_dvec3(), DVec3::Y, &polygon, 1.0) / std::f64::consts::PI;
-        let est = estimate_at(&ao, x, 40_000, 8);
+        let est = util::estimate_at(&ao, x, 40_000, 8);
         let z = (est.mean() - truth) / est.std_error();
         eprintln!("ao at {x}: {:.5} vs {truth:.5} (z {z:+.2})", est.mean());
         assert!(z.abs() < 4.0, "ao at {x}: {} vs {truth}", est.mean());
     }
     // A short reach sees nothing at height 0.5.
     let short = ambient_occlusion(&scene, 0.4);
-    assert_eq!(estimate_at(&short, Vec3::ZERO, 1000, 9).mean(), 1.0);
+    assert_eq!(util::estimate_at(&short, Vec3::ZERO, 1000, 9).mean(), 1.0);
 }
 
 /// χ² of `n` directions drawn by `sample` (from a fixed-seed independent sampler) against the
@@ -313,7 +293,7 @@ fn floor_with(lights: &str) -> LoadedScene {
 /// variance), from `samples` samples with `seed`.
 fn check_strategies(scene: &LoadedScene, x: Vec3, truth: f64, rel: f64, samples: u32, seed: u64, name: &str) {
     for strategy in STRATEGIES {
-        let est = estimate_at(&direct(scene, strategy), x, samples, seed);
+        let est = util::estimate_at(&direct(scene, strategy), x, samples, seed);
         let err = (est.mean() - truth).abs();
         eprintln!(
             "{name} at {x}: {:<11} {:.6} vs {truth:.6} (σ {:.2e})",
@@ -553,8 +533,9 @@ fn sphere_lights_are_sampled_by_their_cone() {
     // Cone sampling (solid angle) of a sphere light beats area sampling of its triangles, which
     // wastes the far half and cannot use spherical triangles this small.
     let scene = floor_under("type = \"sphere\"\ncenter = [0, 2, 0]\nradius = 0.5\nsubdivisions = 6");
-    let var =
-        |strategy| estimate_at(&direct(&scene, strategy), Vec3::new(0.7, 0.0, 0.0), 20_000, 5).variance();
+    let var = |strategy| {
+        util::estimate_at(&direct(&scene, strategy), Vec3::new(0.7, 0.0, 0.0), 20_000, 5).variance()
+    };
     let (area, cone) = (var(LightSampling::Area), var(LightSampling::SolidAngle));
     eprintln!("sphere light variance: area {area:.3e}, cone {cone:.3e} (ratio {:.0})", area / cone);
     assert!(cone * 100.0 < area, "cone sampling should be far better: {cone} vs {area}");

@@ -7,12 +7,13 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64};
 
-use glam::Vec3;
+use glam::{UVec2, Vec3};
 use strata::accel::Backend;
 use strata::film::Film;
-use strata::geometry::shapes;
+use strata::geometry::{shapes, Ray};
 use strata::geometry::{Geometry, InstanceMotion, Object, Placement, TimeRange, TriangleMesh};
 use strata::render::{RenderJob, RenderStats, Renderer};
+use strata::sampling::{Estimator, Sampler, SamplerConfig, SamplerType};
 use strata::scene::{self, LoadedScene, SceneError};
 
 /// Render threads of every test render (images do not depend on it).
@@ -80,6 +81,25 @@ pub fn render(scene: &LoadedScene, backend: Backend) -> Film {
 /// Renders `job` of `scene` on the Embree backend.
 pub fn render_job(scene: &LoadedScene, job: &RenderJob) -> (Film, RenderStats) {
     renderer(scene, Backend::Embree).render_job(job, &AtomicU64::new(0), &AtomicBool::new(false))
+}
+
+/// Mean and variance of `n` one-sample estimates (independent sampler, `seed`) of the radiance
+/// leaving the floor (y = 0) at `x` upwards, by `renderer`'s integrator on one of its render
+/// threads: the light-transport tests' closed-form checks.
+pub fn estimate_at(renderer: &Renderer, x: Vec3, n: u32, seed: u64) -> Estimator<f64> {
+    renderer.install(|| {
+        let (integrator, ctx) = (renderer.integrator(), renderer.context());
+        let mut sampler = SamplerConfig::new(SamplerType::Independent, n, seed).build();
+        let mut est = Estimator::<f64>::new();
+        // Look down at x from just above it, slightly tilted so the ray misses every light.
+        let o = x + Vec3::new(0.0, 0.05, 0.01);
+        let ray = Ray::new(o, (x - o).normalize(), 0.0);
+        for i in 0..n {
+            sampler.start_pixel_sample(UVec2::ZERO, i);
+            est.add(integrator.li(ray, ctx, &mut sampler).radiance.x as f64);
+        }
+        est
+    })
 }
 
 /// One world-space object with `mesh`.
