@@ -73,14 +73,10 @@ fn scene_with(selection: &str) -> Scene {
         [render]
         integrator = "direct"
         light_selection = "{selection}"
-        [materials.white]
-        albedo = [1, 1, 1]
-        [[shapes]]
-        type = "quad"
-        material = "white"
-        vertices = [[-20, 0, 20], [20, 0, 20], [20, 0, -20], [-20, 0, -20]]
+        {}
         {}
         "#,
+        util::WHITE_FLOOR,
         lights_toml()
     );
     util::parse_named(&text, "lights.toml")

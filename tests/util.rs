@@ -24,6 +24,17 @@ pub const THREADS: usize = 2;
 /// (shapes or lights). The light-transport tests' one fixture.
 pub const FLOOR: &str = include_str!("fixtures/floor.toml");
 
+/// The white floor of [`FLOOR`] alone (material `white`, albedo 1; the quad y = 0, 40 × 40), for
+/// scenes that need another camera or other settings than [`FLOOR`]'s.
+pub const WHITE_FLOOR: &str = r#"
+[materials.white]
+albedo = [1, 1, 1]
+[[shapes]]
+type = "quad"
+material = "white"
+vertices = [[-20, 0, 20], [20, 0, 20], [20, 0, -20], [-20, 0, -20]]
+"#;
+
 /// [`FLOOR`] with `extra` (shapes or `[[lights]]` tables) added.
 pub fn floor_scene(extra: &str) -> LoadedScene {
     parse_named(&FLOOR.replace("{extra}", extra), "floor.toml")

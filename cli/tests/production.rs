@@ -639,7 +639,9 @@ fn converge_compares_light_sampling_strategies() {
 /// under a 1 × 1 square at height 0.5 (above the camera, so no camera ray meets it). Each AO
 /// sample is 0 or 1: the skewed, value-dependent variance under which adaptive sampling that
 /// let the samples decide their own count would be biased.
-const AO_UNDER_A_SQUARE: &str = r#"
+fn ao_under_a_square() -> String {
+    format!(
+        r#"
 [camera]
 type = "orthographic"
 from = [0, 0.1, 0]
@@ -649,20 +651,18 @@ height = 2
 [film]
 resolution = [16, 16]
 sampler = "independent"
-filter = { type = "box" }
+filter = {{ type = "box" }}
 [render]
 integrator = "ao"
-[materials.white]
-albedo = [1, 1, 1]
-[[shapes]]
-type = "quad"
-material = "white"
-vertices = [[-20, 0, 20], [20, 0, 20], [20, 0, -20], [-20, 0, -20]]
+{}
 [[shapes]]
 type = "quad"
 material = "white"
 vertices = [[-0.5, 0.5, -0.5], [0.5, 0.5, -0.5], [0.5, 0.5, 0.5], [-0.5, 0.5, 0.5]]
-"#;
+"#,
+        util::WHITE_FLOOR
+    )
+}
 
 #[test]
 fn adaptive_sampling_is_unbiased_over_many_seeds() {
@@ -690,7 +690,7 @@ fn adaptive_sampling_is_unbiased_over_many_seeds() {
         }
     }
     truth /= (k * k) as f64;
-    let mut scene = util::parse_named(AO_UNDER_A_SQUARE, "ao.toml");
+    let mut scene = util::parse_named(&ao_under_a_square(), "ao.toml");
     scene.settings.film.spp = 512;
     let mut renderer = util::renderer(&scene, Backend::Embree);
     let a = Adaptive { target: 0.05, floor: 0.01, min_spp: 8 };
