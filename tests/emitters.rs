@@ -1,28 +1,15 @@
 //! Emissive shapes: the loader tells each area light what shape it is, and that shape (not a
 //! guess from the vertices) picks its sampling technique.
 
-use std::path::Path;
-
 use strata::light::Light;
 use strata::scene;
 
 use crate::util;
 
-/// `(is_rectangle, is_sphere)` of each area light of a scene with these emissive shapes.
+/// `(is_rectangle, is_sphere)` of each area light of the floor scene (`tests/fixtures/floor.toml`,
+/// whose floor does not emit) with these emissive shapes (material `light`).
 fn techniques(shapes: &str) -> Vec<(bool, bool)> {
-    let text = format!(
-        r#"
-        [camera]
-        from = [0, 0, 5]
-        to = [0, 0, 0]
-        fov = 40
-        [materials.light]
-        albedo = [0, 0, 0]
-        emission = [1, 1, 1]
-        {shapes}
-        "#
-    );
-    let scene = scene::parse(&text, Path::new("emitters.toml"), Path::new(".")).unwrap();
+    let scene = util::floor_scene(shapes);
     scene
         .world
         .lights
