@@ -163,6 +163,39 @@ fn negative_zero_directions_and_very_close_hits() {
     assert!(a.occluded(&ray(Vec3::new(0.1, 0.1, 1e-6), -Vec3::Z, 0.0)));
 }
 
+/// Fires `n` rays from inside the closed `mesh`, from `origin(k, rng)` for ray `k`, in random
+/// directions and aimed exactly at its vertices, edge midpoints and points along its edges,
+/// and checks that every one hits it at a point `on_surface` accepts and that `occluded`
+/// agrees.
+fn assert_watertight(
+    name: &str,
+    mesh: &TriangleMesh,
+    rng: &mut Pcg64Mcg,
+    n: usize,
+    mut origin: impl FnMut(usize, &mut Pcg64Mcg) -> Vec3,
+    on_surface: impl Fn(Vec3) -> bool,
+) {
+    let a = build(&world(mesh.clone()));
+    let verts = &mesh.positions[0];
+    for k in 0..n {
+        let o = origin(k, rng);
+        let tri = mesh.indices[rng.random_range(0..mesh.len())];
+        let (i, j) = (tri[rng.random_range(0..3)] as usize, tri[rng.random_range(0..3)] as usize);
+        let d = match k % 4 {
+            0 => unit_vector(rng),
+            1 => verts[i] - o,
+            // An edge midpoint (a vertex if i == j).
+            2 => (verts[i] + verts[j]) * 0.5 - o,
+            _ => verts[i].lerp(verts[j], rng.random::<f32>()) - o,
+        };
+        let r = ray(o, d, 0.5);
+        let h = a.intersect(&r).unwrap_or_else(|| panic!("ray {k} escaped the {name}: {r:?}"));
+        let p = r.at(h.t);
+        assert!(on_surface(p), "ray {k}: hit at {p} (radius {}) is not on the {name}", p.length());
+        assert!(a.occluded(&r), "ray {k}: occluded disagrees");
+    }
+}
+
 /// Every ray from inside a closed mesh hits it, including rays aimed exactly at vertices and
 /// edges shared by several triangles.
 #[test]
@@ -171,61 +204,32 @@ fn closed_meshes_are_watertight() {
     const N: usize = 100_000;
 
     // Lattice cube [-4, 4]³: integer vertices, half-integer edge midpoints, both exact.
-    let cube = lattice_cube(8);
-    let g = world(cube.clone());
-    let a = build(&g);
-    let verts = &cube.positions[0];
-    for k in 0..N {
-        let o = match k % 3 {
-            // Lattice points inside: ray directions through vertices are exact integers.
-            0 => Vec3::new(
-                rng.random_range(-3..=3) as f32,
-                rng.random_range(-3..=3) as f32,
-                rng.random_range(-3..=3) as f32,
-            ),
-            _ => Vec3::new(
-                rng.random_range(-3.99..3.99),
-                rng.random_range(-3.99..3.99),
-                rng.random_range(-3.99..3.99),
-            ),
-        };
-        let tri = cube.indices[rng.random_range(0..cube.len())];
-        let (i, j) = (tri[rng.random_range(0..3)] as usize, tri[rng.random_range(0..3)] as usize);
-        let d = match k % 4 {
-            0 => unit_vector(&mut rng),
-            1 => verts[i] - o,
-            // An edge midpoint (a vertex if i == j).
-            2 => (verts[i] + verts[j]) * 0.5 - o,
-            _ => verts[i].lerp(verts[j], rng.random::<f32>()) - o,
-        };
-        let r = ray(o, d, 0.5);
-        let h = a.intersect(&r).unwrap_or_else(|| panic!("ray {k} escaped the cube: {r:?}"));
-        let p = r.at(h.t);
-        assert!((p.abs().max_element() - 4.0).abs() < 1e-4, "ray {k}: hit at {p} is not on the cube");
-        assert!(a.occluded(&r), "ray {k}: occluded disagrees");
-    }
+    let lattice_point = |k: usize, rng: &mut Pcg64Mcg| match k % 3 {
+        // Lattice points inside: ray directions through vertices are exact integers.
+        0 => Vec3::new(
+            rng.random_range(-3..=3) as f32,
+            rng.random_range(-3..=3) as f32,
+            rng.random_range(-3..=3) as f32,
+        ),
+        _ => Vec3::new(
+            rng.random_range(-3.99..3.99),
+            rng.random_range(-3.99..3.99),
+            rng.random_range(-3.99..3.99),
+        ),
+    };
+    let on_cube = |p: Vec3| (p.abs().max_element() - 4.0).abs() < 1e-4;
+    assert_watertight("cube", &lattice_cube(8), &mut rng, N, lattice_point, on_cube);
 
     // Icosphere: 20·4⁴ = 5120 triangles; its faces are at least 0.99 from the centre.
-    let sphere = icosphere(4);
-    let g = world(sphere.clone());
-    let a = build(&g);
-    let verts = &sphere.positions[0];
-    for k in 0..N {
-        let o = if k % 10 == 0 { Vec3::ZERO } else { unit_vector(&mut rng) * rng.random_range(0.0f32..0.9) };
-        let tri = sphere.indices[rng.random_range(0..sphere.len())];
-        let (i, j) = (tri[rng.random_range(0..3)] as usize, tri[rng.random_range(0..3)] as usize);
-        let d = match k % 4 {
-            0 => unit_vector(&mut rng),
-            1 => verts[i] - o,
-            2 => (verts[i] + verts[j]) * 0.5 - o,
-            _ => verts[i].lerp(verts[j], rng.random::<f32>()) - o,
-        };
-        let r = ray(o, d, 0.5);
-        let h = a.intersect(&r).unwrap_or_else(|| panic!("ray {k} escaped the sphere: {r:?}"));
-        let len = r.at(h.t).length();
-        assert!((0.99..=1.0001).contains(&len), "ray {k}: hit at radius {len}");
-        assert!(a.occluded(&r), "ray {k}: occluded disagrees");
-    }
+    let inside = |k: usize, rng: &mut Pcg64Mcg| {
+        if k.is_multiple_of(10) {
+            Vec3::ZERO
+        } else {
+            unit_vector(rng) * rng.random_range(0.0f32..0.9)
+        }
+    };
+    let on_sphere = |p: Vec3| (0.99..=1.0001).contains(&p.length());
+    assert_watertight("sphere", &icosphere(4), &mut rng, N, inside, on_sphere);
 }
 
 #[test]
