@@ -288,15 +288,9 @@ impl Film {
         self.to_image_with(&[])
     }
 
-    /// The pixel means (`R`, `G`, `B`) followed by the channels of each AOV in `aovs` (see
-    /// [`Aov::channels`]), as f32.
-    /// How many channels [`Film::to_image_with`] writes for `aovs` (R, G, B, then each layer's).
-    pub fn channel_count(aovs: &[Aov]) -> usize {
-        Film::new(1, 1).to_image_with(aovs).channels.len()
-    }
-
-    pub fn to_image_with(&self, aovs: &[Aov]) -> Image {
-        let mut names: Vec<String> = ["R", "G", "B"].map(String::from).to_vec();
+    /// The AOV layers [`Film::to_image_with`] writes for `aovs`, in order, each once; `merge`
+    /// brings the `samples` and `variance` layers it needs.
+    fn layers(aovs: &[Aov]) -> Vec<Aov> {
         let mut list: Vec<Aov> = Vec::new();
         for &a in aovs {
             // `merge` needs the count and the variance too.
@@ -308,9 +302,28 @@ impl Film {
                 }
             }
         }
-        for a in &list {
+        list
+    }
+
+    /// The channels [`Film::to_image_with`] writes for `aovs`: `R`, `G`, `B`, then those of each
+    /// layer (see [`Aov::channels`]).
+    pub fn channel_names(aovs: &[Aov]) -> Vec<String> {
+        let mut names: Vec<String> = ["R", "G", "B"].map(String::from).to_vec();
+        for a in Film::layers(aovs) {
             names.extend(a.channels().iter().map(|c| c.to_string()));
         }
+        names
+    }
+
+    /// How many channels [`Film::to_image_with`] writes for `aovs`.
+    pub fn channel_count(aovs: &[Aov]) -> usize {
+        Film::channel_names(aovs).len()
+    }
+
+    /// The pixel means (`R`, `G`, `B`) followed by the channels of each AOV in `aovs` (see
+    /// [`Film::channel_names`]), as f32.
+    pub fn to_image_with(&self, aovs: &[Aov]) -> Image {
+        let (names, list) = (Film::channel_names(aovs), Film::layers(aovs));
         let nc = names.len();
         let mut pixels = Vec::with_capacity(self.pixels.len() * nc);
         for (p, a) in self.pixels.iter().zip(&self.aovs) {
@@ -477,5 +490,19 @@ mod tests {
             assert_eq!(join_sum(split_sum(s)), Some(s));
         }
         assert_eq!(join_sum([0.5, 0.0, 0.0, 0.0]), None);
+    }
+
+    #[test]
+    fn channel_names_are_the_channels_of_the_image() {
+        let film = Film::new(2, 1);
+        for aovs in
+            [&[][..], &[Aov::Depth], &[Aov::Merge, Aov::Albedo], &[Aov::Variance, Aov::Merge, Aov::Samples]]
+        {
+            let image = film.to_image_with(aovs);
+            assert_eq!(Film::channel_names(aovs), image.channels, "{aovs:?}");
+            assert_eq!(Film::channel_count(aovs) * 2, image.pixels.len(), "{aovs:?}");
+        }
+        let merge = Film::channel_names(&[Aov::Merge]);
+        assert_eq!(merge.len(), 3 + 1 + 3 + 12, "{merge:?}");
     }
 }
