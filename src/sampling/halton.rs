@@ -97,15 +97,7 @@ impl HaltonSampler {
 }
 
 impl Sampler for HaltonSampler {
-    #[inline]
-    fn cursor(&self) -> &SampleCursor {
-        &self.cursor
-    }
-
-    #[inline]
-    fn cursor_mut(&mut self) -> &mut SampleCursor {
-        &mut self.cursor
-    }
+    cursor_field!();
 
     #[inline]
     fn sample_1d(&mut self) -> f32 {

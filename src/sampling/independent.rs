@@ -32,15 +32,7 @@ impl IndependentSampler {
 }
 
 impl Sampler for IndependentSampler {
-    #[inline]
-    fn cursor(&self) -> &SampleCursor {
-        &self.cursor
-    }
-
-    #[inline]
-    fn cursor_mut(&mut self) -> &mut SampleCursor {
-        &mut self.cursor
-    }
+    cursor_field!();
 
     /// Also moves the pixel's PCG stream to `(index, dimension)`.
     #[inline]

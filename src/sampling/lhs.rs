@@ -55,15 +55,7 @@ impl LhsSampler {
 }
 
 impl Sampler for LhsSampler {
-    #[inline]
-    fn cursor(&self) -> &SampleCursor {
-        &self.cursor
-    }
-
-    #[inline]
-    fn cursor_mut(&mut self) -> &mut SampleCursor {
-        &mut self.cursor
-    }
+    cursor_field!();
 
     #[inline]
     fn sample_1d(&mut self) -> f32 {

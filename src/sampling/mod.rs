@@ -29,6 +29,24 @@
 //!
 //! [`SamplerKind`] stores any of them and forwards by `match` (static dispatch).
 
+/// [`Sampler::cursor`] and [`Sampler::cursor_mut`] of a sampler that keeps its
+/// [`SampleCursor`] in a field `cursor`, as every sampler here does:
+/// `impl Sampler for S { cursor_field!(); … }`. (Defined before the sampler modules, which
+/// use it.)
+macro_rules! cursor_field {
+    () => {
+        #[inline]
+        fn cursor(&self) -> &$crate::sampling::SampleCursor {
+            &self.cursor
+        }
+
+        #[inline]
+        fn cursor_mut(&mut self) -> &mut $crate::sampling::SampleCursor {
+            &mut self.cursor
+        }
+    };
+}
+
 pub mod distribution;
 pub mod estimator;
 pub mod halton;
@@ -103,8 +121,9 @@ impl SampleCursor {
 /// function of `(seed, pixel, index, dimension)`; `next_1d` consumes one dimension and
 /// `next_2d` / `next_pixel_2d` two. Implementations allocate nothing per sample.
 ///
-/// An implementation provides its [`SampleCursor`] and the coordinates at the cursor
-/// (`sample_1d`, `sample_2d`); the default methods start samples and advance the cursor.
+/// An implementation provides its [`SampleCursor`] (`cursor_field!()` writes the two accessors
+/// for a field `cursor`) and the coordinates at the cursor (`sample_1d`, `sample_2d`); the
+/// default methods start samples and advance the cursor.
 pub trait Sampler {
     /// The sampler's position.
     fn cursor(&self) -> &SampleCursor;

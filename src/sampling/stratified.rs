@@ -57,15 +57,7 @@ impl StratifiedSampler {
 }
 
 impl Sampler for StratifiedSampler {
-    #[inline]
-    fn cursor(&self) -> &SampleCursor {
-        &self.cursor
-    }
-
-    #[inline]
-    fn cursor_mut(&mut self) -> &mut SampleCursor {
-        &mut self.cursor
-    }
+    cursor_field!();
 
     #[inline]
     fn sample_1d(&mut self) -> f32 {
