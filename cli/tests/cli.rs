@@ -16,6 +16,13 @@ pub(crate) fn strata<S: AsRef<std::ffi::OsStr>>(args: &[S], dir: &Path) -> Outpu
     Command::new(binary()).args(args).current_dir(dir).output().expect("runs strata")
 }
 
+/// Asserts a successful run; returns its stdout and stderr.
+pub(crate) fn ok(out: &Output) -> String {
+    let (so, se) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "strata failed ({:?}): {so} {se}", out.status);
+    format!("{so}{se}")
+}
+
 /// Asserts a failed run: non-zero exit, one line on stderr containing every `needle`, no panic.
 pub(crate) fn assert_fails(out: &Output, needles: &[&str]) {
     let stderr = String::from_utf8_lossy(&out.stderr);

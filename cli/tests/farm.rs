@@ -4,21 +4,11 @@
 //! as one line naming both files, `--check`'s list of missing blocks, and merges of merges.
 
 use std::path::Path;
-use std::process::{Command, Output};
 
 use strata::image_io::{self, Image};
 
+use crate::cli::{ok, strata};
 use crate::util;
-
-fn strata(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_strata")).args(args).current_dir(dir).output().expect("runs strata")
-}
-
-fn ok(out: &Output) -> String {
-    let (so, se) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    assert!(out.status.success(), "strata failed ({:?}): {so} {se}", out.status);
-    format!("{so}{se}")
-}
 
 /// Runs a merge that must fail; returns its one-line error, which names both `files`.
 fn refused(args: &[&str], dir: &Path, files: [&str; 2], what: &str) -> String {

@@ -1,8 +1,7 @@
 //! Production features end to end: AOV layers, crop windows and sample ranges that merge into
 //! the single render, adaptive sampling, time limits, Ctrl-C, progress output, NaN counting.
 
-use std::path::Path;
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::sync::atomic::AtomicU64;
 use std::time::{Duration, Instant};
 
@@ -12,17 +11,8 @@ use strata::image_io::{self, Image};
 use strata::render::{Adaptive, RenderJob, RenderStats, Window};
 use strata::scene::LoadedScene;
 
+use crate::cli::{binary, ok, strata};
 use crate::util;
-
-fn strata(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_strata")).args(args).current_dir(dir).output().expect("runs strata")
-}
-
-fn ok(out: &Output) -> String {
-    let (so, se) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    assert!(out.status.success(), "strata failed ({:?}): {so} {se}", out.status);
-    format!("{so}{se}")
-}
 
 fn cornell(size: u32) -> LoadedScene {
     let mut scene = util::load("cornell-box");
@@ -330,7 +320,7 @@ fn sigterm_as_from_a_batch_scheduler_does_the_same() {
 fn interrupted_by(signal: &str) {
     let dir = tempfile::tempdir().unwrap();
     let s = util::scene_path("cornell-box");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_strata"))
+    let mut child = Command::new(binary())
         .args([
             "render",
             s.to_str().unwrap(),
@@ -766,7 +756,7 @@ transform = { scale = [2, 2, 2] }
     );
 
     let start = Instant::now();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_strata"))
+    let mut child = Command::new(binary())
         .args(["render", scene.to_str().unwrap(), "--time-limit", "1s", "-q", "-o", "w.exr"])
         .current_dir(dir.path())
         .stdout(std::process::Stdio::null())
