@@ -21,12 +21,13 @@ render: build
 
 lint: deps
 	$(CARGO) fmt --all -- --check
-	$(CARGO) clippy --release --all-targets -- -D warnings
+	$(CARGO) clippy --release --workspace --all-targets -- -D warnings
 
-# The whole test suite: formatting, lints, unit and integration tests (release: the
-# statistical tests take many samples), and the benchmarks' code compiled as tests.
+# The whole test suite of both packages (the library `strata` and the binary `strata-cli` in
+# cli/): formatting, lints, unit and integration tests (release: the statistical tests take
+# many samples), and the benchmarks' code compiled as tests.
 test: lint
-	$(CARGO) test --release --all-targets
+	$(CARGO) test --release --workspace --all-targets
 
 # The Debian source package built with dpkg-buildpackage on this machine (Debian 12 or 13) by
 # Debian's Rust, lintian-clean, installed, every shipped scene rendered, removed (root/sudo).
@@ -49,7 +50,7 @@ fuzz: deps
 
 bench: build
 	./target/release/strata bench
-	$(CARGO) bench
+	$(CARGO) bench --workspace
 
 clean:
 	$(CARGO) clean

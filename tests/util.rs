@@ -7,12 +7,13 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64};
 
-use glam::Vec3;
+use glam::{UVec2, Vec3};
 use strata::accel::Backend;
 use strata::film::Film;
-use strata::geometry::shapes;
+use strata::geometry::{shapes, Ray};
 use strata::geometry::{Geometry, InstanceMotion, Object, Placement, TimeRange, TriangleMesh};
 use strata::render::{RenderJob, RenderStats, Renderer};
+use strata::sampling::{Estimator, Sampler, SamplerConfig, SamplerType};
 use strata::scene::{self, LoadedScene, SceneError};
 
 /// Render threads of every test render (images do not depend on it).
@@ -23,14 +24,28 @@ pub const THREADS: usize = 2;
 /// (shapes or lights). The light-transport tests' one fixture.
 pub const FLOOR: &str = include_str!("fixtures/floor.toml");
 
+/// The white floor of [`FLOOR`] alone (material `white`, albedo 1; the quad y = 0, 40 × 40), for
+/// scenes that need another camera or other settings than [`FLOOR`]'s.
+pub const WHITE_FLOOR: &str = r#"
+[materials.white]
+albedo = [1, 1, 1]
+[[shapes]]
+type = "quad"
+material = "white"
+vertices = [[-20, 0, 20], [20, 0, 20], [20, 0, -20], [-20, 0, -20]]
+"#;
+
 /// [`FLOOR`] with `extra` (shapes or `[[lights]]` tables) added.
 pub fn floor_scene(extra: &str) -> LoadedScene {
     parse_named(&FLOOR.replace("{extra}", extra), "floor.toml")
 }
 
-/// The repository root.
+/// The repository root (the library's package folder; `cli/` for the binary's tests is one
+/// below it).
 pub fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = manifest.ancestors().find(|d| d.join("src/lib.rs").is_file());
+    root.unwrap_or_else(|| panic!("no src/lib.rs above {}", manifest.display())).to_path_buf()
 }
 
 /// A scene folder's file.
@@ -77,6 +92,25 @@ pub fn render(scene: &LoadedScene, backend: Backend) -> Film {
 /// Renders `job` of `scene` on the Embree backend.
 pub fn render_job(scene: &LoadedScene, job: &RenderJob) -> (Film, RenderStats) {
     renderer(scene, Backend::Embree).render_job(job, &AtomicU64::new(0), &AtomicBool::new(false))
+}
+
+/// Mean and variance of `n` one-sample estimates (independent sampler, `seed`) of the radiance
+/// leaving the floor (y = 0) at `x` upwards, by `renderer`'s integrator on one of its render
+/// threads: the light-transport tests' closed-form checks.
+pub fn estimate_at(renderer: &Renderer, x: Vec3, n: u32, seed: u64) -> Estimator<f64> {
+    renderer.install(|| {
+        let (integrator, ctx) = (renderer.integrator(), renderer.context());
+        let mut sampler = SamplerConfig::new(SamplerType::Independent, n, seed).build();
+        let mut est = Estimator::<f64>::new();
+        // Look down at x from just above it, slightly tilted so the ray misses every light.
+        let o = x + Vec3::new(0.0, 0.05, 0.01);
+        let ray = Ray::new(o, (x - o).normalize(), 0.0);
+        for i in 0..n {
+            sampler.start_pixel_sample(UVec2::ZERO, i);
+            est.add(integrator.li(ray, ctx, &mut sampler).radiance.x as f64);
+        }
+        est
+    })
 }
 
 /// One world-space object with `mesh`.

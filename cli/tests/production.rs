@@ -1,8 +1,7 @@
 //! Production features end to end: AOV layers, crop windows and sample ranges that merge into
 //! the single render, adaptive sampling, time limits, Ctrl-C, progress output, NaN counting.
 
-use std::path::Path;
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::sync::atomic::AtomicU64;
 use std::time::{Duration, Instant};
 
@@ -12,17 +11,8 @@ use strata::image_io::{self, Image};
 use strata::render::{Adaptive, RenderJob, RenderStats, Window};
 use strata::scene::LoadedScene;
 
+use crate::cli::{binary, ok, strata};
 use crate::util;
-
-fn strata(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_strata")).args(args).current_dir(dir).output().expect("runs strata")
-}
-
-fn ok(out: &Output) -> String {
-    let (so, se) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    assert!(out.status.success(), "strata failed ({:?}): {so} {se}", out.status);
-    format!("{so}{se}")
-}
 
 fn cornell(size: u32) -> LoadedScene {
     let mut scene = util::load("cornell-box");
@@ -330,7 +320,7 @@ fn sigterm_as_from_a_batch_scheduler_does_the_same() {
 fn interrupted_by(signal: &str) {
     let dir = tempfile::tempdir().unwrap();
     let s = util::scene_path("cornell-box");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_strata"))
+    let mut child = Command::new(binary())
         .args([
             "render",
             s.to_str().unwrap(),
@@ -639,7 +629,9 @@ fn converge_compares_light_sampling_strategies() {
 /// under a 1 × 1 square at height 0.5 (above the camera, so no camera ray meets it). Each AO
 /// sample is 0 or 1: the skewed, value-dependent variance under which adaptive sampling that
 /// let the samples decide their own count would be biased.
-const AO_UNDER_A_SQUARE: &str = r#"
+fn ao_under_a_square() -> String {
+    format!(
+        r#"
 [camera]
 type = "orthographic"
 from = [0, 0.1, 0]
@@ -649,20 +641,18 @@ height = 2
 [film]
 resolution = [16, 16]
 sampler = "independent"
-filter = { type = "box" }
+filter = {{ type = "box" }}
 [render]
 integrator = "ao"
-[materials.white]
-albedo = [1, 1, 1]
-[[shapes]]
-type = "quad"
-material = "white"
-vertices = [[-20, 0, 20], [20, 0, 20], [20, 0, -20], [-20, 0, -20]]
+{}
 [[shapes]]
 type = "quad"
 material = "white"
 vertices = [[-0.5, 0.5, -0.5], [0.5, 0.5, -0.5], [0.5, 0.5, 0.5], [-0.5, 0.5, 0.5]]
-"#;
+"#,
+        util::WHITE_FLOOR
+    )
+}
 
 #[test]
 fn adaptive_sampling_is_unbiased_over_many_seeds() {
@@ -690,7 +680,7 @@ fn adaptive_sampling_is_unbiased_over_many_seeds() {
         }
     }
     truth /= (k * k) as f64;
-    let mut scene = util::parse_named(AO_UNDER_A_SQUARE, "ao.toml");
+    let mut scene = util::parse_named(&ao_under_a_square(), "ao.toml");
     scene.settings.film.spp = 512;
     let mut renderer = util::renderer(&scene, Backend::Embree);
     let a = Adaptive { target: 0.05, floor: 0.01, min_spp: 8 };
@@ -766,7 +756,7 @@ transform = { scale = [2, 2, 2] }
     );
 
     let start = Instant::now();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_strata"))
+    let mut child = Command::new(binary())
         .args(["render", scene.to_str().unwrap(), "--time-limit", "1s", "-q", "-o", "w.exr"])
         .current_dir(dir.path())
         .stdout(std::process::Stdio::null())
