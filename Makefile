@@ -6,7 +6,7 @@ CARGO ?= cargo
 export PATH := $(shell scripts/install-deps --path)
 OUT ?= out
 
-.PHONY: deps build render test test-deb test-debian13 test-slurm fuzz lint bench clean
+.PHONY: deps build render test tests test-deb test-debian13 test-slurm fuzz lint bench clean
 
 deps:
 	scripts/install-deps
@@ -26,7 +26,11 @@ lint: deps
 # The whole test suite of both packages (the library `strata` and the binary `strata-cli` in
 # cli/): formatting, lints, unit and integration tests (release: the statistical tests take
 # many samples), and the benchmarks' code compiled as tests.
-test: lint
+test: lint tests
+
+# The tests alone (scripts/test-debian13 runs these inside Debian 13: fmt and clippy are
+# checked once, here, with the PATH's toolchain).
+tests: deps
 	$(CARGO) test --release --workspace --all-targets
 
 # The Debian source package built with dpkg-buildpackage on this machine (Debian 12 or 13) by
