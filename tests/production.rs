@@ -68,7 +68,8 @@ fn channel(img: &Image, name: &str) -> Vec<f32> {
 #[test]
 fn progressive_passes_equal_one_pass_and_sample_ranges_merge_exactly() {
     let scene = with(&cornell(32), 24, 3);
-    let (full, stats) = run(&scene, &RenderJob::default());
+    let aovs = RenderJob { first_hit_aovs: true, ..RenderJob::default() };
+    let (full, stats) = run(&scene, &aovs);
     assert_eq!((stats.spp_done, stats.complete), (24, true));
     assert!(stats.passes > 1, "the render should be progressive");
     // The same samples one by one, no passes: bit-identical.
@@ -78,21 +79,21 @@ fn progressive_passes_equal_one_pass_and_sample_ranges_merge_exactly() {
     let mut merged = Film::new(32, 32);
     for range in [0..7, 7..8, 8..24] {
         for crop in [Window { x0: 0, y0: 0, x1: 32, y1: 13 }, Window { x0: 0, y0: 13, x1: 32, y1: 32 }] {
-            let job =
-                RenderJob { crop: Some(crop), sample_range: Some(range.clone()), ..RenderJob::default() };
+            let job = RenderJob { crop: Some(crop), sample_range: Some(range.clone()), ..aovs.clone() };
             merged.merge(&run(&scene, &job).0);
         }
     }
     for (a, b) in full.pixels.iter().zip(&merged.pixels) {
         // The estimate is an exact sum over the count: bit-identical, in f64 already.
-        assert_eq!((a.count(), a.sum, a.estimate()), (b.count(), b.sum, b.estimate()));
+        assert_eq!((a.count(), a.sum(), a.estimate()), (b.count(), b.sum(), b.estimate()));
         for c in 0..3 {
             // Welford's variance merges within f64 rounding.
-            let (ma, mb) = (a.moments.m2(), b.moments.m2());
+            let (ma, mb) = (a.m2(), b.m2());
             assert!((ma[c] - mb[c]).abs() <= 1e-9 * ma[c].abs().max(1e-6), "{a:?} vs {b:?}");
         }
     }
     assert_eq!(full.to_image().pixels, merged.to_image().pixels);
+    assert_eq!((full.aovs.len(), merged.aovs.len()), (32 * 32, 32 * 32));
     for (a, b) in full.aovs.iter().zip(&merged.aovs) {
         assert!((a.depth - b.depth).abs() <= 1e-9 * a.depth.max(1.0));
         assert!((0..3).all(|c| (a.albedo[c] - b.albedo[c]).abs() <= 1e-12));

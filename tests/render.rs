@@ -60,8 +60,8 @@ backend_test!(same_seed_same_image_at_any_thread_count_and_pass_split, |backend|
         }
         for (a, b) in one.pixels.iter().zip(&merged.pixels) {
             assert_eq!(
-                (a.count(), a.sum, a.estimate()),
-                (b.count(), b.sum, b.estimate()),
+                (a.count(), a.sum(), a.estimate()),
+                (b.count(), b.sum(), b.estimate()),
                 "{backend:?}, {threads} threads"
             );
         }
@@ -184,9 +184,11 @@ fn ambient_occlusion_albedo_shows_the_texture() {
         vertices = [[-2, -2, 0], [2, -2, 0], [2, 2, 0], [-2, 2, 0]]
     "#;
     let mut scene = util::parse(text);
-    let path = util::render(&scene, Backend::Embree);
+    let job = RenderJob { first_hit_aovs: true, ..RenderJob::default() };
+    let path = util::render_job(&scene, &job).0;
     scene.settings.integrator = strata::integrator::IntegratorType::Ao;
-    let ao = util::render(&scene, Backend::Embree);
+    let ao = util::render_job(&scene, &job).0;
+    assert_eq!(ao.aovs.len(), 32 * 32);
     assert_eq!(ao.aovs, path.aovs, "AO and path tracing disagree on the first-hit AOVs");
     let albedo: Vec<f64> = ao.aovs.iter().map(|a| a.albedo[0]).collect();
     let (lo, hi) = albedo.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &a| (lo.min(a), hi.max(a)));

@@ -173,6 +173,7 @@ fn job(args: &RenderArgs, scene: &mut LoadedScene) -> anyhow::Result<(RenderJob,
     if job.adaptive.is_some() {
         aovs.push(Aov::Samples);
     }
+    job.first_hit_aovs = Aov::needs_first_hit(&aovs);
     Ok((job, aovs))
 }
 
@@ -229,7 +230,13 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
     let inputs = part::input_hash(&scene.world)?;
     let f = &scene.settings.film;
     common::check_memory(
-        strata::film::peak_bytes(f.width, f.height, job.adaptive.is_some(), Film::channel_count(&aovs)),
+        strata::film::peak_bytes(
+            f.width,
+            f.height,
+            job.adaptive.is_some(),
+            job.first_hit_aovs,
+            Film::channel_count(&aovs),
+        ),
         &format!(
             "a {}x{} film ({} B of statistics per pixel)",
             f.width,

@@ -1,5 +1,6 @@
-//! The film: per-pixel running mean and variance of the radiance samples (the library's one
-//! Welford estimator, [`Estimator`], in f64), so every render also knows its own standard error.
+//! The film: per-pixel exact sums and Welford variance of the radiance samples (64 bytes a
+//! pixel, [`PixelStats`]), so every render also knows its own standard error; first-hit AOV
+//! means only when they are asked for.
 //!
 //! Each pixel is the plain mean of its own samples, each already weighted by the pixel filter's
 //! importance-sampling weight ([`filter`]: `sign(f)·∫|f|/∫f`, exactly 1 for positive filters):
@@ -13,7 +14,6 @@ use glam::Vec3;
 pub use filter::{Filter, FilterKind, FilterSample};
 
 use crate::image_io::Image;
-use crate::sampling::Estimator;
 
 /// What one camera sample measured: the radiance, and the first hit's albedo, shading normal
 /// (world space, facing the camera) and distance, for AOVs (all zero when the ray escapes).
@@ -29,6 +29,11 @@ pub struct PathSample {
 /// Fractional bits of [`PixelStats::sum`]: samples are added as integers in units of 2^-48.
 pub const FIXED_BITS: i32 = 48;
 
+/// The exact sums' range: they are 96-bit integers (the `merge.*` channels carry 96 bits, so a
+/// wider sum could not be merged exactly anyway), saturating at ±2^95 units, i.e. a pixel
+/// total of ±2^47 ≈ 1.4e14.
+pub const SUM_MAX: i128 = (1i128 << 95) - 1;
+
 /// `x` in fixed point (units of 2^-[`FIXED_BITS`]), rounded: exact for |x| ≥ 2^-25 (an f32
 /// holds 24 significant bits), saturating for |x| ≥ 2^79.
 #[inline]
@@ -36,60 +41,120 @@ pub fn to_fixed(x: f32) -> i128 {
     (x as f64 * (FIXED_BITS as f64).exp2()).round() as i128
 }
 
-/// Streaming statistics of one pixel's samples.
+/// Streaming statistics of one pixel's samples, in 64 bytes: the count, the exact sum of the
+/// samples per channel (a 96-bit fixed-point integer, split into a low `u64` and a high `i32`
+/// so the struct packs without the 16-byte alignment of `i128`), and the sum of squared
+/// deviations M2 per channel.
 ///
-/// `sum` adds the samples exactly, as fixed-point integers, so the pixel estimate
-/// [`PixelStats::estimate`] depends only on the set of samples, never on the order they were
-/// added or merged in: partial renders merge into exactly the single render. `moments` is the
-/// library's one Welford estimator ([`Estimator`]: running mean and sum of squared
-/// deviations, Chan's merge) for the variance, which is therefore order-independent only up
-/// to f64 rounding.
+/// The sum adds the samples exactly, so the pixel estimate [`PixelStats::estimate`] depends
+/// only on the set of samples, never on the order they were added or merged in: partial
+/// renders merge into exactly the single render. M2 is Welford's update (Chan's for a merge)
+/// with the running mean taken from the exact sum instead of a stored one, which saves
+/// 24 bytes per pixel and makes the mean itself order-independent; M2 is order-independent
+/// up to f64 rounding.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PixelStats {
-    /// Welford's mean and M2 of the samples, per channel; its count is the pixel's.
-    pub moments: Estimator<[f64; 3]>,
-    /// Exact sum of the samples in units of 2^-[`FIXED_BITS`] (see [`to_fixed`]).
-    pub sum: [i128; 3],
+    sum_lo: [u64; 3],
+    sum_hi: [i32; 3],
+    n: u32,
+    m2: [f64; 3],
 }
 
+/// 2^-[`FIXED_BITS`].
+const UNIT: f64 = 1.0 / (1u64 << FIXED_BITS) as f64;
+
 impl PixelStats {
+    /// The sum of channel `c` (units of 2^-[`FIXED_BITS`]).
+    #[inline]
+    fn sum_of(&self, c: usize) -> i128 {
+        ((self.sum_hi[c] as i128) << 64) | self.sum_lo[c] as i128
+    }
+
+    /// Sets the sum of channel `c`, saturating at ±[`SUM_MAX`].
+    #[inline]
+    fn set_sum(&mut self, c: usize, s: i128) {
+        let s = s.clamp(-SUM_MAX - 1, SUM_MAX);
+        self.sum_lo[c] = s as u64;
+        self.sum_hi[c] = (s >> 64) as i32;
+    }
+
+    /// The mean of channel `c` from the exact sum (0 without samples).
+    #[inline]
+    fn mean_of(&self, c: usize) -> f64 {
+        if self.n == 0 {
+            0.0
+        } else {
+            self.sum_of(c) as f64 * UNIT / self.n as f64
+        }
+    }
+
+    /// Exact sum of the samples in units of 2^-[`FIXED_BITS`] (see [`to_fixed`]), per
+    /// channel, saturating at ±[`SUM_MAX`].
+    pub fn sum(&self) -> [i128; 3] {
+        [0, 1, 2].map(|c| self.sum_of(c))
+    }
+
+    /// Welford's sum of squared deviations from the mean, per channel.
+    pub fn m2(&self) -> [f64; 3] {
+        self.m2
+    }
+
+    /// A pixel of `count` samples with exact sums `sum` and squared deviations `m2`.
+    pub fn from_parts(count: u32, sum: [i128; 3], m2: [f64; 3]) -> PixelStats {
+        let mut p = PixelStats { n: count, m2, ..PixelStats::default() };
+        for (c, s) in sum.into_iter().enumerate() {
+            p.set_sum(c, s);
+        }
+        p
+    }
+
     /// Adds one sample.
     #[inline]
     pub fn add(&mut self, v: Vec3) {
-        for (s, x) in self.sum.iter_mut().zip(v.to_array()) {
-            *s = s.saturating_add(to_fixed(x));
+        let first = self.n == 0;
+        let old = [0, 1, 2].map(|c| self.mean_of(c));
+        for (c, x) in v.to_array().into_iter().enumerate() {
+            self.set_sum(c, self.sum_of(c).saturating_add(to_fixed(x)));
         }
-        self.moments.add(v.as_dvec3().to_array());
+        self.n = self.n.saturating_add(1);
+        if first {
+            return;
+        }
+        for (c, x) in v.to_array().into_iter().enumerate() {
+            let x = x as f64;
+            self.m2[c] += (x - old[c]) * (x - self.mean_of(c));
+        }
     }
 
     /// Combines two sets of samples (Chan et al. 1979 parallel update).
     pub fn merge(&mut self, other: &PixelStats) {
-        for (s, o) in self.sum.iter_mut().zip(other.sum) {
-            *s = s.saturating_add(o);
+        let (na, nb) = (self.n as f64, other.n as f64);
+        if other.n == 0 {
+            return;
         }
-        self.moments.merge(&other.moments);
+        let delta = [0, 1, 2].map(|c| other.mean_of(c) - self.mean_of(c));
+        for c in 0..3 {
+            self.set_sum(c, self.sum_of(c).saturating_add(other.sum_of(c)));
+            self.m2[c] += other.m2[c] + delta[c] * delta[c] * na * nb / (na + nb);
+        }
+        self.n = self.n.saturating_add(other.n);
     }
 
     /// The number of samples.
     #[inline]
     pub fn count(&self) -> u32 {
-        self.moments.count() as u32
+        self.n
     }
 
-    /// Welford's running mean, per channel (equal to [`PixelStats::estimate`] up to f64
-    /// rounding).
+    /// The mean, per channel: the exact sum over the count, as [`PixelStats::estimate`].
     #[inline]
     pub fn mean(&self) -> [f64; 3] {
-        self.moments.mean()
+        self.estimate()
     }
 
     /// The pixel estimate: the exact sum over the count, per channel (0 without samples).
     pub fn estimate(&self) -> [f64; 3] {
-        let n = self.count();
-        if n == 0 {
-            return [0.0; 3];
-        }
-        self.sum.map(|s| s as f64 * (-FIXED_BITS as f64).exp2() / n as f64)
+        [0, 1, 2].map(|c| self.mean_of(c))
     }
 
     /// The unbiased sample variance of one sample, per channel.
@@ -98,7 +163,7 @@ impl PixelStats {
         if n < 2 {
             return [0.0; 3];
         }
-        self.moments.m2().map(|m| m / (n - 1) as f64)
+        self.m2.map(|m| m.max(0.0) / (n - 1) as f64)
     }
 
     /// The variance of the pixel's mean (variance / count), per channel.
@@ -172,6 +237,12 @@ impl Aov {
     pub const ALL: [Aov; 7] =
         [Aov::Albedo, Aov::Normal, Aov::Depth, Aov::Samples, Aov::Variance, Aov::Stderr, Aov::Merge];
 
+    /// Whether writing `aovs` needs the first-hit statistics (albedo, normal or depth), which
+    /// the film keeps only then ([`Film::with_aovs`]).
+    pub fn needs_first_hit(aovs: &[Aov]) -> bool {
+        aovs.iter().any(|a| matches!(a, Aov::Albedo | Aov::Normal | Aov::Depth))
+    }
+
     /// The EXR channel names this AOV adds.
     pub fn channels(self) -> &'static [&'static str] {
         match self {
@@ -237,27 +308,46 @@ pub struct Film {
     pub width: u32,
     pub height: u32,
     pub pixels: Vec<PixelStats>,
-    /// First-hit AOV means, one per pixel.
+    /// First-hit AOV means, one per pixel, or empty when the film keeps none
+    /// ([`Film::with_aovs`]; they cost [`AOV_BYTES_PER_PIXEL`]).
     pub aovs: Vec<AovStats>,
 }
 
-/// Bytes of statistics the film keeps per pixel (radiance and first-hit AOVs).
-pub const BYTES_PER_PIXEL: u64 = (std::mem::size_of::<PixelStats>() + std::mem::size_of::<AovStats>()) as u64;
+/// Bytes of radiance statistics the film keeps per pixel.
+pub const BYTES_PER_PIXEL: u64 = std::mem::size_of::<PixelStats>() as u64;
+
+/// Bytes per pixel of the first-hit AOV statistics, kept only when albedo, normal or depth is
+/// asked for ([`Aov::needs_first_hit`]).
+pub const AOV_BYTES_PER_PIXEL: u64 = std::mem::size_of::<AovStats>() as u64;
 
 /// About how many bytes rendering a `width` x `height` film takes at its peak, before any
 /// geometry: the film, the pass buffers (together one more film's statistics), a pilot film
-/// under adaptive sampling, and the output image of `channels` f32 channels.
-pub fn peak_bytes(width: u32, height: u32, adaptive: bool, channels: usize) -> u64 {
+/// under adaptive sampling (radiance statistics only), and the output image of `channels` f32
+/// channels; `first_hit` when the first-hit AOVs are kept.
+pub fn peak_bytes(width: u32, height: u32, adaptive: bool, first_hit: bool, channels: usize) -> u64 {
     let pixels = width as u64 * height as u64;
-    let films = if adaptive { 3 } else { 2 };
-    pixels * (films * BYTES_PER_PIXEL + 4 * channels as u64)
+    let film = BYTES_PER_PIXEL + if first_hit { AOV_BYTES_PER_PIXEL } else { 0 };
+    let pilot = if adaptive { BYTES_PER_PIXEL + 4 } else { 0 };
+    pixels * (2 * film + pilot + 4 * channels as u64)
 }
 
 impl Film {
-    /// An empty film.
+    /// An empty film of radiance statistics only.
     pub fn new(width: u32, height: u32) -> Film {
         let n = width as usize * height as usize;
-        Film { width, height, pixels: vec![PixelStats::default(); n], aovs: vec![AovStats::default(); n] }
+        Film { width, height, pixels: vec![PixelStats::default(); n], aovs: Vec::new() }
+    }
+
+    /// An empty film that also keeps the first-hit AOVs (albedo, normal, depth).
+    pub fn with_aovs(width: u32, height: u32) -> Film {
+        let mut f = Film::new(width, height);
+        f.aovs = vec![AovStats::default(); f.pixels.len()];
+        f
+    }
+
+    /// Whether the film keeps the first-hit AOVs.
+    pub fn has_aovs(&self) -> bool {
+        !self.aovs.is_empty()
     }
 
     /// The statistics of pixel `(x, y)`.
@@ -270,15 +360,23 @@ impl Film {
     /// was, when the radiance is NaN or infinite.
     #[inline]
     pub fn add(&mut self, index: usize, sample: &PathSample) -> bool {
-        add_sample(&mut self.pixels[index], &mut self.aovs[index], sample)
+        add_sample(&mut self.pixels[index], self.aovs.get_mut(index), sample)
     }
 
-    /// Merges `other` (same size) into this film, pixel by pixel.
+    /// Merges `other` (same size) into this film, pixel by pixel. The first-hit AOVs are kept
+    /// if either film has them (a film without them counts as all zero, as an image without
+    /// the AOV channels reads).
     pub fn merge(&mut self, other: &Film) {
         assert_eq!((self.width, self.height), (other.width, other.height), "films of different sizes");
+        if other.has_aovs() && !self.has_aovs() {
+            self.aovs = vec![AovStats::default(); self.pixels.len()];
+        }
+        let none = AovStats::default();
         for i in 0..self.pixels.len() {
             let (na, nb) = (self.pixels[i].count(), other.pixels[i].count());
-            self.aovs[i].merge(&other.aovs[i], na, nb);
+            if let Some(a) = self.aovs.get_mut(i) {
+                a.merge(other.aovs.get(i).unwrap_or(&none), na, nb);
+            }
             self.pixels[i].merge(&other.pixels[i]);
         }
     }
@@ -313,7 +411,9 @@ impl Film {
         }
         let nc = names.len();
         let mut pixels = Vec::with_capacity(self.pixels.len() * nc);
-        for (p, a) in self.pixels.iter().zip(&self.aovs) {
+        let none = AovStats::default();
+        for (i, p) in self.pixels.iter().enumerate() {
+            let a = self.aovs.get(i).unwrap_or(&none);
             pixels.extend(p.estimate().map(|m| m as f32));
             for aov in &list {
                 match aov {
@@ -324,7 +424,7 @@ impl Film {
                     Aov::Variance => pixels.extend(p.variance().map(|v| v as f32)),
                     Aov::Stderr => pixels.extend(p.mean_variance().map(|v| v.sqrt() as f32)),
                     Aov::Merge => {
-                        for s in p.sum {
+                        for s in p.sum() {
                             pixels.extend(split_sum(s));
                         }
                     }
@@ -352,7 +452,12 @@ impl Film {
         let albedo = [ch("albedo.R"), ch("albedo.G"), ch("albedo.B")];
         let normal = [ch("normal.X"), ch("normal.Y"), ch("normal.Z")];
         let depth = ch("depth.Z");
-        let mut film = Film::new(image.width, image.height);
+        let first_hit = albedo.iter().chain(&normal).chain(&[depth]).any(Option::is_some);
+        let mut film = if first_hit {
+            Film::with_aovs(image.width, image.height)
+        } else {
+            Film::new(image.width, image.height)
+        };
         let nc = image.channels.len();
         for (i, px) in image.pixels.chunks_exact(nc).enumerate() {
             let n = px[count];
@@ -360,16 +465,13 @@ impl Film {
                 return Err(FilmError::SampleCount { pixel: i, count: n });
             }
             let n = n as u32;
-            let p = &mut film.pixels[i];
-            let mut m2 = [0.0; 3];
+            let (mut sum, mut m2) = ([0i128; 3], [0.0; 3]);
             for c in 0..3 {
-                p.sum[c] = join_sum(pieces[c].map(|k| px[k])).ok_or(FilmError::MergeValues { pixel: i })?;
+                sum[c] = join_sum(pieces[c].map(|k| px[k])).ok_or(FilmError::MergeValues { pixel: i })?;
                 m2[c] = if n >= 2 { px[var[c]] as f64 * (n - 1) as f64 } else { 0.0 };
             }
-            // Images hold no running mean: the exact estimate (count first) stands in for it.
-            p.moments = Estimator::from_parts(n as u64, [0.0; 3], m2);
-            p.moments = Estimator::from_parts(n as u64, p.estimate(), m2);
-            let a = &mut film.aovs[i];
+            film.pixels[i] = PixelStats::from_parts(n, sum, m2);
+            let Some(a) = film.aovs.get_mut(i) else { continue };
             for c in 0..3 {
                 a.albedo[c] = albedo[c].map_or(0.0, |k| px[k] as f64);
                 a.normal[c] = normal[c].map_or(0.0, |k| px[k] as f64);
@@ -395,7 +497,7 @@ impl Film {
 
 /// An exact sum as four f32 pieces of 24 bits (the last one signed), least significant first.
 fn split_sum(s: i128) -> [f32; 4] {
-    let s = s.clamp(-(1i128 << 95), (1i128 << 95) - 1);
+    let s = s.clamp(-SUM_MAX - 1, SUM_MAX);
     [(s & 0xFF_FFFF) as f32, ((s >> 24) & 0xFF_FFFF) as f32, ((s >> 48) & 0xFF_FFFF) as f32, (s >> 72) as f32]
 }
 
@@ -408,15 +510,17 @@ fn join_sum(p: [f32; 4]) -> Option<i128> {
     Some(((p[3] as i128) << 72) | ((p[2] as i128) << 48) | ((p[1] as i128) << 24) | p[0] as i128)
 }
 
-/// Adds `sample` to one pixel's statistics and AOVs, unless its radiance is NaN or infinite
+/// Adds `sample` to one pixel's statistics and AOVs (if kept), unless its radiance is NaN or infinite
 /// (then returns false and changes nothing).
 #[inline]
-pub fn add_sample(stats: &mut PixelStats, aov: &mut AovStats, sample: &PathSample) -> bool {
+pub fn add_sample(stats: &mut PixelStats, aov: Option<&mut AovStats>, sample: &PathSample) -> bool {
     if !sample.radiance.is_finite() {
         return false;
     }
     stats.add(sample.radiance);
-    aov.add(sample, stats.count());
+    if let Some(a) = aov {
+        a.add(sample, stats.count());
+    }
     true
 }
 
@@ -470,12 +574,48 @@ mod tests {
         xs[..3].iter().for_each(|&x| split.add(Vec3::splat(x)));
         xs[3..].iter().for_each(|&x| tail.add(Vec3::splat(x)));
         split.merge(&tail);
-        assert_eq!(fwd.sum, rev.sum);
-        assert_eq!(fwd.sum, split.sum);
+        assert_eq!(fwd.sum(), rev.sum());
+        assert_eq!(fwd.sum(), split.sum());
         assert_eq!(fwd.estimate(), split.estimate());
         for s in [0i128, 1, -1, 123_456_789_012_345_678, -(1 << 90), (1 << 95) - 1] {
             assert_eq!(join_sum(split_sum(s)), Some(s));
         }
         assert_eq!(join_sum([0.5, 0.0, 0.0, 0.0]), None);
+    }
+
+    /// Issue 10's film target: at most 64 bytes of statistics per pixel at default AOVs.
+    #[test]
+    fn a_pixel_costs_64_bytes_and_aovs_only_when_asked() {
+        assert_eq!(std::mem::size_of::<PixelStats>(), 64);
+        assert_eq!(BYTES_PER_PIXEL, 64);
+        assert!(!Film::new(8, 8).has_aovs());
+        assert_eq!(Film::with_aovs(8, 8).aovs.len(), 64);
+        assert!(!Aov::needs_first_hit(&[Aov::Merge, Aov::Variance, Aov::Samples, Aov::Stderr]));
+        assert!(Aov::needs_first_hit(&[Aov::Depth]));
+    }
+
+    #[test]
+    fn sums_saturate_at_96_bits_in_both_directions_and_round_trip() {
+        let mut p = PixelStats::default();
+        for _ in 0..3 {
+            p.add(Vec3::new(1e30, -1e30, 1.0));
+        }
+        assert_eq!(p.sum(), [SUM_MAX, -SUM_MAX - 1, 3 << FIXED_BITS]);
+        for s in p.sum() {
+            assert_eq!(join_sum(split_sum(s)), Some(s));
+        }
+        let q = PixelStats::from_parts(3, p.sum(), p.m2());
+        assert_eq!(q, p);
+        // Carries between the two words of a sum, both ways.
+        let mut c = PixelStats::from_parts(1, [(1 << 64) - 1, -(1 << 64), 0], [0.0; 3]);
+        c.merge(&PixelStats::from_parts(1, [1, -1, 0], [0.0; 3]));
+        assert_eq!(c.sum(), [1 << 64, -(1 << 64) - 1, 0]);
+    }
+
+    #[test]
+    fn a_constant_pixel_has_zero_variance() {
+        let mut p = PixelStats::default();
+        (0..1000).for_each(|_| p.add(Vec3::new(0.1, 17.0, 3.0e-7)));
+        assert_eq!(p.variance(), [0.0; 3]);
     }
 }

@@ -87,6 +87,9 @@ pub struct RenderJob {
     pub adaptive: Option<Adaptive>,
     /// Stop at the last pass finished before this moment.
     pub time_limit: Option<Duration>,
+    /// Keep the first-hit AOV statistics (albedo, normal, depth: [`film::Aov::needs_first_hit`]);
+    /// without them the film costs [`film::BYTES_PER_PIXEL`] per pixel.
+    pub first_hit_aovs: bool,
 }
 
 /// Counts from a render.
@@ -285,7 +288,7 @@ impl Renderer {
                 })
             })
             .collect();
-        let mut film = Film::new(w, h);
+        let mut film = if job.first_hit_aovs { Film::with_aovs(w, h) } else { Film::new(w, h) };
         let mut stats = RenderStats { range_start: range.start, complete: true, ..Default::default() };
         let should_stop = || stop.load(Ordering::Relaxed) || deadline.is_some_and(|d| Instant::now() >= d);
 
@@ -394,12 +397,14 @@ impl Renderer {
         let invalid = AtomicU64::new(0);
         let w = film.width as usize;
         let src = &*film;
-        type Tile = (Window, Vec<(PixelStats, AovStats)>);
+        let first_hit = film.has_aovs();
+        type Tile = (Window, Vec<PixelStats>, Vec<AovStats>);
         let rendered: Option<Vec<Tile>> = tiles
             .par_iter()
             .map(|&t| {
                 let mut sampler = SamplerConfig::new(stream.sampler, stream.spp, stream.seed).build();
                 let mut out = Vec::with_capacity(t.area() as usize);
+                let mut out_aovs = Vec::with_capacity(if first_hit { t.area() as usize } else { 0 });
                 let mut bad = 0;
                 for y in t.y0..t.y1 {
                     if stop() {
@@ -408,30 +413,34 @@ impl Renderer {
                     let mut taken = 0u64;
                     for x in t.x0..t.x1 {
                         let i = y as usize * w + x as usize;
-                        let (mut p, mut a) = (src.pixels[i], src.aovs[i]);
+                        let mut p = src.pixels[i];
+                        let mut a = src.aovs.get(i).copied();
                         let end = caps.map_or(range.end, |c| range.end.min(c[i]));
                         for index in range.start..end {
                             let s = self.sample(&mut sampler, UVec2::new(x, y), index);
-                            if !film::add_sample(&mut p, &mut a, &s) {
+                            if !film::add_sample(&mut p, a.as_mut(), &s) {
                                 bad += 1;
                             }
                         }
                         taken += end.saturating_sub(range.start) as u64;
-                        out.push((p, a));
+                        out.push(p);
+                        out_aovs.extend(a);
                     }
                     progress.fetch_add(taken, Ordering::Relaxed);
                 }
                 invalid.fetch_add(bad, Ordering::Relaxed);
-                Some((t, out))
+                Some((t, out, out_aovs))
             })
             .collect();
         let rendered = rendered?;
-        for (t, px) in rendered {
+        for (t, px, aovs) in rendered {
             let tw = (t.x1 - t.x0) as usize;
-            for (k, (p, a)) in px.into_iter().enumerate() {
-                let i = (t.y0 as usize + k / tw) * w + t.x0 as usize + k % tw;
-                film.pixels[i] = p;
-                film.aovs[i] = a;
+            let at = |k: usize| (t.y0 as usize + k / tw) * w + t.x0 as usize + k % tw;
+            for (k, p) in px.into_iter().enumerate() {
+                film.pixels[at(k)] = p;
+            }
+            for (k, a) in aovs.into_iter().enumerate() {
+                film.aovs[at(k)] = a;
             }
         }
         Some(invalid.into_inner())
