@@ -7,6 +7,7 @@
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
+#include <algorithm>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -90,6 +91,9 @@ ImageData oiio_decode(rust::Str format_name, rust::Slice<const std::uint8_t> byt
                                  std::to_string(spec.height) + " pixels of " +
                                  std::to_string(spec.nchannels) + " channels, more than the " +
                                  std::to_string(max_values) + " values Strata reads");
+    if (spec.depth > 1)
+        throw std::runtime_error("the image is a volume (depth " + std::to_string(spec.depth) +
+                                 "); Strata reads flat images");
     ImageData data;
     data.width = std::uint32_t(spec.width);
     data.height = std::uint32_t(spec.height);
@@ -100,15 +104,35 @@ ImageData oiio_decode(rust::Str format_name, rust::Slice<const std::uint8_t> byt
         data.attributes.push_back(rust::String(attr));
         data.attributes.push_back(rust::String(std::string(p.get_string())));
     }
-    std::vector<float> pixels(count);
-    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, pixels.data())) {
-        std::string err = in->geterror();
-        in->close();
-        throw std::runtime_error(err);
+    // Decoded in bands of rows, the output growing only as pixels actually decode: a file
+    // whose header declares far more pixels than it holds (truncated, corrupt or crafted)
+    // fails at its first missing band having allocated one band, not the declared size.
+    const bool tiled = spec.tile_width > 0;
+    const int tile_h = std::max(1, spec.tile_height);
+    const int band = tiled ? tile_h * std::max(1, 64 / tile_h) : 64;
+    const std::size_t row = std::size_t(spec.width) * std::size_t(spec.nchannels);
+    std::vector<float> buf;
+    for (int y0 = 0; y0 < spec.height; y0 += band) {
+        const int y1 = std::min(spec.height, y0 + band);
+        buf.assign(std::size_t(y1 - y0) * row, 0.0f);
+        const bool ok =
+            tiled ? in->read_tiles(0, 0, spec.x, spec.x + spec.width, spec.y + y0, spec.y + y1, spec.z,
+                                   spec.z + 1, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, buf.data())
+                  : in->read_scanlines(0, 0, spec.y + y0, spec.y + y1, spec.z, 0, spec.nchannels,
+                                       OIIO::TypeDesc::FLOAT, buf.data());
+        if (!ok) {
+            std::string err = in->geterror();
+            in->close();
+            throw std::runtime_error(err.empty() ? "cannot decode rows " + std::to_string(y0) + ".." +
+                                                       std::to_string(y1)
+                                                 : err);
+        }
+        const std::size_t need = data.pixels.size() + buf.size();
+        if (data.pixels.capacity() < need)
+            data.pixels.reserve(std::min<std::size_t>(count, std::max(need, 2 * data.pixels.capacity())));
+        for (float v : buf) data.pixels.push_back(v);
     }
     in->close();
-    data.pixels.reserve(count);
-    for (float v : pixels) data.pixels.push_back(v);
     return data;
 }
 

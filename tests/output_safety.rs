@@ -352,7 +352,7 @@ fn messages_name_the_file_and_do_not_repeat() {
 
 /// Issue 15.5: a film larger than the machine's memory is refused before anything is
 /// allocated (it was "memory allocation of 120259084288 bytes failed", SIGABRT, exit 134),
-/// with the estimate and the memory available. 32768² needs about 350 GiB, more than any
+/// with the estimate and the memory available. 32768² needs about 140 GiB, more than any
 /// machine this runs on.
 #[test]
 fn an_oversized_film_is_refused_with_the_estimate() {

@@ -790,3 +790,42 @@ transform = { scale = [2, 2, 2] }
     assert!(took < Duration::from_secs(10), "took {took:?}");
     assert!(!dir.path().join("w.exr").exists());
 }
+
+/// Issue 10's film target through the binary: a 1024 × 1024 render at 1 spp (ambient
+/// occlusion, default AOVs) peaks at most 160 bytes per pixel above a 16 × 16 render of the same
+/// scene — the film's 64 B, its pass buffers' 64 B, the RGB image's 12 B, and 20 B of margin for
+/// the encoder (before: 335 B per pixel measured this way, the 168-byte film twice).
+/// Resident memory is sampled every 2 ms (a peak shorter than that could be missed; the
+/// film and the pass buffers are held for the whole pass).
+#[test]
+fn the_film_costs_at_most_160_bytes_per_pixel_at_peak() {
+    let dir = tempfile::tempdir().unwrap();
+    let peak = |res: &str| {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_strata"))
+            .args(["render", util::scene_path("cornell-box").to_str().unwrap(), "--integrator", "ao"])
+            .args(["--spp", "1", "--threads", "2", "--quiet", "--resolution", res, "-o", "x.exr"])
+            .current_dir(dir.path())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut kib = 0u64;
+        while child.try_wait().unwrap().is_none() {
+            let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).unwrap_or_default();
+            if let Some(k) =
+                status.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1))
+            {
+                kib = kib.max(k.parse().unwrap());
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        let out = child.wait_with_output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        kib
+    };
+    let (small, big) = (peak("16x16"), peak("1024x1024"));
+    let per_pixel = (big.saturating_sub(small) * 1024) as f64 / (1024.0 * 1024.0 - 256.0);
+    eprintln!("film peak: {small} KiB at 16x16, {big} KiB at 1024x1024: {per_pixel:.1} B per pixel");
+    assert!(big > small, "no growth measured ({small} -> {big} KiB)");
+    assert!(per_pixel <= 160.0, "{per_pixel:.1} bytes per pixel at peak");
+}

@@ -14,6 +14,7 @@ mod image_io;
 mod light_reference;
 mod light_selection;
 mod light_transport;
+mod loader_fuzz;
 mod material_reference;
 mod materials;
 mod monte_carlo;
