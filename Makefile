@@ -33,7 +33,8 @@ test-deb: deps
 test-slurm: build
 	scripts/test-slurm
 
-# Fuzz the scene parser and mesh loaders for a bounded time (FUZZ_SECONDS, default 30).
+# Fuzz the scene parser and mesh loaders for a bounded time (FUZZ_SECONDS, default 30), and
+# run every loader on special files and damaged copies of the shipped files (FUZZ_LOADER_CASES).
 fuzz: deps
 	scripts/fuzz
 

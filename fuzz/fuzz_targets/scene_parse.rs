@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
-use strata::scene::{self, shapes};
+use strata::scene::{self, obj};
 
 fn dir() -> &'static PathBuf {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
@@ -25,7 +25,7 @@ fuzz_target!(|data: &[u8]| {
     let dir = dir();
     if let Some(m) = mesh {
         std::fs::write(dir.join("mesh.obj"), m).unwrap();
-        let _ = shapes::load_obj(&dir.join("mesh.obj"));
+        let _ = obj::load_obj(&dir.join("mesh.obj"));
     }
     if let Ok(text) = std::str::from_utf8(scene_bytes) {
         let _ = scene::parse(text, &dir.join("scene.toml"), dir);
