@@ -132,10 +132,10 @@ impl PixelStats {
         if other.n == 0 {
             return;
         }
-        let delta = [0, 1, 2].map(|c| other.mean_of(c) - self.mean_of(c));
         for c in 0..3 {
+            let delta = other.mean_of(c) - self.mean_of(c);
             self.set_sum(c, self.sum_of(c).saturating_add(other.sum_of(c)));
-            self.m2[c] += other.m2[c] + delta[c] * delta[c] * na * nb / (na + nb);
+            self.m2[c] += other.m2[c] + delta * delta * na * nb / (na + nb);
         }
         self.n = self.n.saturating_add(other.n);
     }
