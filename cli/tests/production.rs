@@ -58,7 +58,8 @@ fn channel(img: &Image, name: &str) -> Vec<f32> {
 #[test]
 fn progressive_passes_equal_one_pass_and_sample_ranges_merge_exactly() {
     let scene = with(&cornell(32), 24, 3);
-    let (full, stats) = run(&scene, &RenderJob::default());
+    let aovs = RenderJob { first_hit_aovs: true, ..RenderJob::default() };
+    let (full, stats) = run(&scene, &aovs);
     assert_eq!((stats.spp_done, stats.complete), (24, true));
     assert!(stats.passes > 1, "the render should be progressive");
     // The same samples one by one, no passes: bit-identical.
@@ -68,21 +69,21 @@ fn progressive_passes_equal_one_pass_and_sample_ranges_merge_exactly() {
     let mut merged = Film::new(32, 32);
     for range in [0..7, 7..8, 8..24] {
         for crop in [Window { x0: 0, y0: 0, x1: 32, y1: 13 }, Window { x0: 0, y0: 13, x1: 32, y1: 32 }] {
-            let job =
-                RenderJob { crop: Some(crop), sample_range: Some(range.clone()), ..RenderJob::default() };
+            let job = RenderJob { crop: Some(crop), sample_range: Some(range.clone()), ..aovs.clone() };
             merged.merge(&run(&scene, &job).0);
         }
     }
     for (a, b) in full.pixels.iter().zip(&merged.pixels) {
         // The estimate is an exact sum over the count: bit-identical, in f64 already.
-        assert_eq!((a.count(), a.sum, a.estimate()), (b.count(), b.sum, b.estimate()));
+        assert_eq!((a.count(), a.sum(), a.estimate()), (b.count(), b.sum(), b.estimate()));
         for c in 0..3 {
             // Welford's variance merges within f64 rounding.
-            let (ma, mb) = (a.moments.m2(), b.moments.m2());
+            let (ma, mb) = (a.m2(), b.m2());
             assert!((ma[c] - mb[c]).abs() <= 1e-9 * ma[c].abs().max(1e-6), "{a:?} vs {b:?}");
         }
     }
     assert_eq!(full.to_image().pixels, merged.to_image().pixels);
+    assert_eq!((full.aovs.len(), merged.aovs.len()), (32 * 32, 32 * 32));
     for (a, b) in full.aovs.iter().zip(&merged.aovs) {
         assert!((a.depth - b.depth).abs() <= 1e-9 * a.depth.max(1.0));
         assert!((0..3).all(|c| (a.albedo[c] - b.albedo[c]).abs() <= 1e-12));
@@ -778,4 +779,43 @@ transform = { scale = [2, 2, 2] }
     assert!(stderr.contains("time limit reached before the first pass finished"), "{stderr}");
     assert!(took < Duration::from_secs(10), "took {took:?}");
     assert!(!dir.path().join("w.exr").exists());
+}
+
+/// Issue 10's film target through the binary: a 1024 × 1024 render at 1 spp (ambient
+/// occlusion, default AOVs) peaks at most 160 bytes per pixel above a 16 × 16 render of the same
+/// scene — the film's 64 B, its pass buffers' 64 B, the RGB image's 12 B, and 20 B of margin for
+/// the encoder (before: 335 B per pixel measured this way, the 168-byte film twice).
+/// Resident memory is sampled every 2 ms (a peak shorter than that could be missed; the
+/// film and the pass buffers are held for the whole pass).
+#[test]
+fn the_film_costs_at_most_160_bytes_per_pixel_at_peak() {
+    let dir = tempfile::tempdir().unwrap();
+    let peak = |res: &str| {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_strata"))
+            .args(["render", util::scene_path("cornell-box").to_str().unwrap(), "--integrator", "ao"])
+            .args(["--spp", "1", "--threads", "2", "--quiet", "--resolution", res, "-o", "x.exr"])
+            .current_dir(dir.path())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut kib = 0u64;
+        while child.try_wait().unwrap().is_none() {
+            let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).unwrap_or_default();
+            if let Some(k) =
+                status.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1))
+            {
+                kib = kib.max(k.parse().unwrap());
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        let out = child.wait_with_output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        kib
+    };
+    let (small, big) = (peak("16x16"), peak("1024x1024"));
+    let per_pixel = (big.saturating_sub(small) * 1024) as f64 / (1024.0 * 1024.0 - 256.0);
+    eprintln!("film peak: {small} KiB at 16x16, {big} KiB at 1024x1024: {per_pixel:.1} B per pixel");
+    assert!(big > small, "no growth measured ({small} -> {big} KiB)");
+    assert!(per_pixel <= 160.0, "{per_pixel:.1} bytes per pixel at peak");
 }
