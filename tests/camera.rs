@@ -8,7 +8,7 @@
 use glam::{DVec2, UVec2, Vec2};
 use strata::accel::Backend;
 use strata::camera::Camera;
-use strata::compare::compare;
+use strata::compare::{compare_paired, DEFAULT_TOLERANCE_PERCENT};
 use strata::film::{Film, Filter, FilterKind};
 use strata::sampling::{IndependentSampler, Sampler, SamplerType};
 use strata::scene::{self, LoadedScene};
@@ -518,13 +518,14 @@ fn stratified_camera_dimensions_beat_independent_sampling() {
 // -------------------------------------------------------------------------------------------
 // Scenes: parse, and Embree/obvhs agreement
 
+/// `strata ab` on a shipped scene at `spp`, seed 1: the paired comparison passes at the default
+/// tolerance.
 fn ab_passes(name: &str, file: &str, spp: u32) {
-    let scene = scene::load(&util::root().join("scenes").join(name).join(file)).unwrap();
-    let a = render_with(&scene, Backend::Embree, spp, 1, scene.settings.film.sampler);
-    let b = render_with(&scene, Backend::Bvh, spp, 1, scene.settings.film.sampler);
-    let c = compare(&a, &b);
+    let mut scene = scene::load(&util::root().join("scenes").join(name).join(file)).unwrap();
+    (scene.settings.film.spp, scene.settings.film.seed) = (spp, 1);
+    let c = compare_paired(&util::paired_ab(&scene));
     eprintln!("{name}/{file}: {c:?}");
-    assert!(c.differing_pixels_percent <= 0.5, "{name}/{file}: {c:?}");
+    assert!(c.differing_pixels_percent <= DEFAULT_TOLERANCE_PERCENT, "{name}/{file}: {c:?}");
 }
 
 #[test]

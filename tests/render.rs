@@ -4,7 +4,7 @@
 use std::sync::atomic::{AtomicBool, AtomicU64};
 
 use strata::accel::Backend;
-use strata::compare::compare;
+use strata::compare::{compare, compare_paired, render_paired, DEFAULT_TOLERANCE_PERCENT};
 use strata::film::Film;
 use strata::render::RenderJob;
 use strata::scene::LoadedScene;
@@ -71,13 +71,14 @@ backend_test!(same_seed_same_image_at_any_thread_count_and_pass_split, |backend|
     assert!(one != render_in(2, None, &other), "the seed has no effect");
 });
 
+/// `strata ab` on a shipped scene at `spp`, seed 1: the paired comparison passes at the default
+/// tolerance (every shipped scene measures 0.000% here; docs/light-transport.md).
 fn ab_passes(name: &str, spp: u32) {
-    let scene = util::load(name);
-    let a = render_scene(&scene, Backend::Embree, spp, 1, 2);
-    let b = render_scene(&scene, Backend::Bvh, spp, 1, 2);
-    let c = compare(&a, &b);
+    let mut scene = util::load(name);
+    (scene.settings.film.spp, scene.settings.film.seed) = (spp, 1);
+    let c = compare_paired(&util::paired_ab(&scene));
     eprintln!("{name}: {c:?}");
-    assert!(c.differing_pixels_percent <= 0.5, "{name}: {c:?}");
+    assert!(c.differing_pixels_percent <= DEFAULT_TOLERANCE_PERCENT, "{name}: {c:?}");
 }
 
 #[test]
@@ -203,4 +204,86 @@ fn scene_max_depth_is_capped_like_the_command_line() {
     assert_eq!(util::parse(&text(limit)).settings.max_depth, limit);
     let e = util::try_parse(&text(limit + 1), "t.toml").unwrap_err().to_string();
     assert!(e.contains("render.max_depth") && e.contains("1024"), "{e}");
+}
+
+// -------------------------------------------------------------------------------------------
+// The paired A/B noise model (issue 12 item 8). "Backend bugs" are injected by rendering the
+// second image from an edited world on the same backend: the comparison sees only two
+// renderers that should agree sample for sample. Seed 1 throughout, fixed in advance.
+
+/// The Cornell box at 64 × 64 and `spp`, seed 1, from `text` (the shipped file, edited).
+fn cornell_from(text: &str, spp: u32) -> LoadedScene {
+    let path = util::scene_path("cornell-box");
+    let mut scene = strata::scene::parse(text, &path, path.parent().unwrap()).unwrap();
+    scene.set_resolution(64, 64);
+    (scene.settings.film.spp, scene.settings.film.seed) = (spp, 1);
+    scene
+}
+
+/// The paired render of `a` and `b` on Embree.
+fn paired(a: &LoadedScene, b: &LoadedScene) -> strata::compare::PairedRender {
+    let (ra, rb) = (util::renderer(a, Backend::Embree), util::renderer(b, Backend::Embree));
+    render_paired(&ra, &rb, &AtomicU64::new(0)).unwrap()
+}
+
+#[test]
+fn paired_render_films_are_each_backends_own_render() {
+    let scene = cornell_from(&std::fs::read_to_string(util::scene_path("cornell-box")).unwrap(), 4);
+    let p = util::paired_ab(&scene);
+    assert!(p.a == util::render(&scene, Backend::Embree), "the paired Embree film differs from a render");
+    assert!(p.b == util::render(&scene, Backend::Bvh), "the paired obvhs film differs from a render");
+    assert_eq!(p.invalid_pairs, 0);
+    let mut other = scene.clone();
+    other.settings.film.spp = 8;
+    let (ra, rb) = (util::renderer(&scene, Backend::Embree), util::renderer(&other, Backend::Bvh));
+    assert!(render_paired(&ra, &rb, &AtomicU64::new(0)).is_err(), "different settings were paired");
+}
+
+#[test]
+fn paired_identical_renders_never_differ() {
+    let scene = cornell_from(&std::fs::read_to_string(util::scene_path("cornell-box")).unwrap(), 8);
+    let p = paired(&scene, &scene);
+    assert!(p.diff.iter().all(|d| d.mean() == [0.0; 3] && d.variance() == [0.0; 3]));
+    let c = compare_paired(&p);
+    assert_eq!((c.differing_pixels_percent, c.rmse, c.max_abs_diff), (0.0, 0.0, 0.0));
+}
+
+#[test]
+fn ab_catches_a_one_percent_shading_bias_the_independent_model_passes() {
+    // The second renderer shades the small box with 99% of its albedo (a "backend" whose
+    // shading of one object is biased by 1%). At 16 spp the independent model's σ of a pixel
+    // difference is about 10% of the pixel, so a 1% shift is invisible to it; the paired
+    // differences are about 1% of every sample on the box, with a spread of about 1% of the
+    // samples' own, so their z is about the pixel's own signal-to-noise ratio.
+    let text = std::fs::read_to_string(util::scene_path("cornell-box")).unwrap();
+    let with_box = |albedo: &str| {
+        text.replace("name = \"small box\"\nmaterial = \"white\"", "name = \"small box\"\nmaterial = \"box\"")
+            + &format!("\n[materials.box]\nalbedo = {albedo}\n")
+    };
+    let a = cornell_from(&with_box("[0.725, 0.71, 0.68]"), 16);
+    let b = cornell_from(&with_box("[0.71775, 0.7029, 0.6732]"), 16);
+    let p = paired(&a, &b);
+    let (new, old) = (compare_paired(&p), compare(&p.a, &p.b));
+    eprintln!("1% bias on the small box: paired {new:?}; independent {old:?}");
+    assert!(old.differing_pixels_percent <= 0.5, "the old model already failed: {old:?}");
+    // Flagged: the box's pixels whose own signal-to-noise ratio at 16 spp exceeds 4 (its lit
+    // top, 0.66% of the image, measured), far beyond the default tolerance.
+    assert!(new.differing_pixels_percent > DEFAULT_TOLERANCE_PERCENT, "the paired model passed: {new:?}");
+}
+
+#[test]
+fn ab_catches_a_few_wrong_pixels_the_independent_model_allowed() {
+    // The second renderer sees a black 0.16 × 0.16 patch on the back wall (a "backend" that
+    // resolves ~9 of 4096 pixels' rays differently, 0.2%): under the old 0.5% allowance this
+    // passed whatever the noise model (both flag about 0.2% here); the paired default
+    // tolerance, 0.01%, fails it.
+    let text = std::fs::read_to_string(util::scene_path("cornell-box")).unwrap();
+    let patch = "\n[materials.black]\nalbedo = [0, 0, 0]\n[[shapes]]\ntype = \"quad\"\nmaterial = \"black\"\n\
+                 vertices = [[0.42, 0.32, -0.99], [0.58, 0.32, -0.99], [0.58, 0.48, -0.99], [0.42, 0.48, -0.99]]\n";
+    let (a, b) = (cornell_from(&text, 16), cornell_from(&(text.clone() + patch), 16));
+    let p = paired(&a, &b);
+    let (new, old) = (compare_paired(&p), compare(&p.a, &p.b));
+    eprintln!("black patch: paired {new:?}; independent {old:?}");
+    assert!(old.differing_pixels_percent <= 0.5, "the old model already failed: {old:?}");
+    assert!(new.differing_pixels_percent > DEFAULT_TOLERANCE_PERCENT, "the paired model passed: {new:?}");
 }

@@ -163,3 +163,9 @@ pub fn motion_zoo() -> Geometry {
     ];
     Geometry { meshes: vec![sphere, cube, quad], objects }
 }
+
+/// The paired A/B render of `scene` (Embree vs obvhs from the same samples, as `strata ab`).
+pub fn paired_ab(scene: &LoadedScene) -> strata::compare::PairedRender {
+    let (a, b) = (renderer(scene, Backend::Embree), renderer(scene, Backend::Bvh));
+    strata::compare::render_paired(&a, &b, &AtomicU64::new(0)).unwrap()
+}

@@ -1,6 +1,6 @@
 //! `strata ab`: the A/B check of the two backends. Both render the same scene from the same
-//! samples, so the images differ only where a ray is resolved differently; the comparison
-//! itself is [`strata::compare`].
+//! samples, so the images differ only where a ray is resolved differently; the paired render
+//! and its noise model are [`strata::compare`].
 
 use std::process::ExitCode;
 
@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use super::common::{self, SceneArgs};
 use strata::accel::Backend;
-use strata::compare::{compare, Comparison};
+use strata::compare::{self, Comparison};
 
 #[derive(Debug, clap::Args)]
 pub struct AbArgs {
@@ -17,8 +17,9 @@ pub struct AbArgs {
     /// Print the figures as one JSON object.
     #[arg(long)]
     pub json: bool,
-    /// Largest share of pixels allowed to differ beyond noise, in percent (0 to 100).
-    #[arg(long, default_value_t = 0.5, value_parser = parse_percent, allow_negative_numbers = true)]
+    /// Largest share of pixels allowed to differ beyond the noise of the paired per-sample
+    /// differences, in percent (0 to 100).
+    #[arg(long, default_value_t = compare::DEFAULT_TOLERANCE_PERCENT, value_parser = parse_percent, allow_negative_numbers = true)]
     pub tolerance: f64,
 }
 
@@ -44,16 +45,14 @@ struct Report {
 pub fn run(args: &AbArgs) -> anyhow::Result<ExitCode> {
     let scene = common::load_scene(&args.scene)?;
     let (path, spp) = (scene.world.path.display().to_string(), scene.settings.film.spp);
-    let mut films = Vec::new();
-    let mut times = Vec::new();
-    for backend in [Backend::Embree, Backend::Bvh] {
-        let renderer = common::renderer(scene.clone(), backend, args.scene.threads)?;
-        let quiet = args.scene.quiet || args.json;
-        let (film, _stats, time) = common::render_with_progress(&renderer, quiet, &backend.to_string());
-        films.push(film);
-        times.push(time.as_secs_f64());
+    let embree = common::renderer(scene.clone(), Backend::Embree, args.scene.threads)?;
+    let bvh = common::renderer(scene, Backend::Bvh, args.scene.threads)?;
+    if !(args.scene.quiet || args.json) {
+        eprintln!("rendering with embree and bvh from the same samples");
     }
-    let comparison = compare(&films[0], &films[1]);
+    let paired = compare::render_paired(&embree, &bvh, &std::sync::atomic::AtomicU64::new(0))?;
+    let comparison = compare::compare_paired(&paired);
+    let times = paired.seconds;
     let agree = comparison.differing_pixels_percent <= args.tolerance;
     let report = Report {
         scene: path,

@@ -152,13 +152,6 @@ pub fn renderer(scene: LoadedScene, backend: Backend, threads: Option<u32>) -> a
         .with_context(|| path.to_string())
 }
 
-/// Renders the whole film with a progress bar on a terminal (unless `quiet`), returning the
-/// film, the counts and the render time.
-pub fn render_with_progress(renderer: &Renderer, quiet: bool, label: &str) -> (Film, RenderStats, Duration) {
-    let show = if quiet { Progress::Quiet } else { Progress::Auto(10.0) };
-    run_job(renderer, &RenderJob::default(), show, label, &AtomicBool::new(false))
-}
-
 /// How to show progress.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Progress {
