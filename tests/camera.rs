@@ -523,8 +523,10 @@ fn stratified_camera_dimensions_beat_independent_sampling() {
 fn ab_passes(name: &str, file: &str, spp: u32) {
     let mut scene = scene::load(&util::root().join("scenes").join(name).join(file)).unwrap();
     (scene.settings.film.spp, scene.settings.film.seed) = (spp, 1);
-    let c = compare_paired(&util::paired_ab(&scene));
-    eprintln!("{name}/{file}: {c:?}");
+    let p = util::paired_ab(&scene);
+    let c = compare_paired(&p);
+    let old = strata::compare::compare(&p.a, &p.b).differing_pixels_percent;
+    eprintln!("{name}/{file}: {c:?} (the independent model: {old:.3}%)");
     assert!(c.differing_pixels_percent <= DEFAULT_TOLERANCE_PERCENT, "{name}/{file}: {c:?}");
 }
 

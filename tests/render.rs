@@ -76,8 +76,9 @@ backend_test!(same_seed_same_image_at_any_thread_count_and_pass_split, |backend|
 fn ab_passes(name: &str, spp: u32) {
     let mut scene = util::load(name);
     (scene.settings.film.spp, scene.settings.film.seed) = (spp, 1);
-    let c = compare_paired(&util::paired_ab(&scene));
-    eprintln!("{name}: {c:?}");
+    let p = util::paired_ab(&scene);
+    let c = compare_paired(&p);
+    eprintln!("{name}: {c:?} (the independent model: {:.3}%)", compare(&p.a, &p.b).differing_pixels_percent);
     assert!(c.differing_pixels_percent <= DEFAULT_TOLERANCE_PERCENT, "{name}: {c:?}");
 }
 
