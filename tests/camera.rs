@@ -484,7 +484,13 @@ pub fn stratification_errors(
 /// The (RMSE, relative MSE) of independent, stratified and Sobol sampling at `spp` and each of
 /// `seeds` against one 1024-spp Sobol reference (seed 99), on scene `name` as shipped except
 /// for its resolution, `w × h`.
-fn stratification_errors_as_shipped(name: &str, w: u32, h: u32, spp: u32, seeds: &[u64]) -> Vec<[(f64, f64); 3]> {
+fn stratification_errors_as_shipped(
+    name: &str,
+    w: u32,
+    h: u32,
+    spp: u32,
+    seeds: &[u64],
+) -> Vec<[(f64, f64); 3]> {
     let mut scene = util::load(name);
     scene.set_resolution(w, h);
     let reference = render_with(&scene, Backend::Embree, 1024, 99, SamplerType::Sobol);
@@ -499,46 +505,25 @@ fn stratification_errors_as_shipped(name: &str, w: u32, h: u32, spp: u32, seeds:
         .collect()
 }
 
-/// The RMSE ratios independent/stratified and independent/Sobol of one seed's errors.
-fn rmse_ratios(e: &[(f64, f64); 3]) -> (f64, f64) {
-    (e[0].0 / e[1].0, e[0].0 / e[2].0)
-}
-
-/// Mean and sample standard deviation.
-fn mean_sd(xs: &[f64]) -> (f64, f64) {
-    let n = xs.len() as f64;
-    let m = xs.iter().sum::<f64>() / n;
-    (m, (xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt())
-}
-
-/// The spread behind [`DOF_AS_SHIPPED`]: seeds 1..=6 (fixed before any was run) of the test
-/// below. `cargo test --release --test tests camera::measure_dof_as_shipped -- --ignored --nocapture`.
-#[test]
-#[ignore = "a measurement (about a minute); its figures are DOF_AS_SHIPPED and docs/camera.md"]
-fn measure_dof_as_shipped() {
-    let errors = stratification_errors_as_shipped("dof", 64, 36, 32, &[1, 2, 3, 4, 5, 6]);
-    let ratios: Vec<(f64, f64)> = errors.iter().map(rmse_ratios).collect();
-    println!("dof as shipped, RMSE ratios (indep/strat, indep/sobol) per seed: {ratios:.3?}");
-    let (strat, sobol): (Vec<f64>, Vec<f64>) = ratios.into_iter().unzip();
-    println!("indep/strat {:.3?}, indep/sobol {:.3?} (mean, sd)", mean_sd(&strat), mean_sd(&sobol));
-}
-
-/// The DOF scene as shipped (lamps on, max depth 4, Gaussian filter), at 64 × 36 and 32 spp:
-/// the RMSE ratios independent/stratified and independent/Sobol over seeds 1..=6, mean and
-/// standard deviation ([`measure_dof_as_shipped`]).
-const DOF_AS_SHIPPED: [(f64, f64); 2] = [(0.0, 0.0), (0.0, 0.0)];
-
 #[test]
 fn stratified_camera_dimensions_on_the_dof_scene_as_shipped() {
-    // With its lamps on the DOF scene's error is dominated by the out-of-focus lamps, on which
-    // stratification gains little (see the test above), so the claim is only what was measured:
-    // seed 1's ratios within 4 standard deviations of the six-seed mean (the seeds fixed before
-    // the measurement, seed 1 being one of them).
-    let e = stratification_errors_as_shipped("dof", 64, 36, 32, &[1]);
-    let (strat, sobol) = rmse_ratios(&e[0]);
-    println!("dof as shipped: RMSE ratios indep/strat {strat:.3}, indep/sobol {sobol:.3}; measured {DOF_AS_SHIPPED:?}");
-    for (what, r, (m, sd)) in [("stratified", strat, DOF_AS_SHIPPED[0]), ("sobol", sobol, DOF_AS_SHIPPED[1])] {
-        assert!((r - m).abs() <= 4.0 * sd, "{what}: ratio {r} vs measured {m} ± {sd}");
+    // The DOF scene as shipped (lamps on, max depth 4, its Gaussian filter) at 64 × 36, 32 spp.
+    // Its error is dominated by the out-of-focus lamps, on which stratification gains little
+    // (see the test below), and one image's RMSE ratio spreads widely (measured per seed: 0.62
+    // to 1.46 for stratified), so the claim is pooled over seeds 1..=6 (fixed before any was
+    // run): stratified and Sobol sampling are not significantly worse than independent,
+    // ratio > 1 − 4 standard errors (delta method over the seeds).
+    let seeds = [1, 2, 3, 4, 5, 6];
+    let errors = stratification_errors_as_shipped("dof", 64, 36, 32, &seeds);
+    for (k, what) in [(1, "stratified"), (2, "sobol")] {
+        let pairs: Vec<(f64, f64)> = errors.iter().map(|e| (e[0].0.powi(2), e[k].0.powi(2))).collect();
+        let (q, se_q) = util::pooled_ratio(&pairs);
+        let (r, se) = (q.sqrt(), se_q / (2.0 * q.sqrt()));
+        println!(
+            "dof as shipped: pooled RMSE ratio independent/{what} {r:.3} ± {se:.3} over {} seeds",
+            seeds.len()
+        );
+        assert!(r > 1.0 - 4.0 * se, "{what}: pooled ratio {r} ± {se}: worse than independent sampling");
     }
 }
 

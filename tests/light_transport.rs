@@ -507,6 +507,66 @@ fn veach_scene_every_strategy_agrees_and_mis_has_the_least_variance() {
 }
 
 #[test]
+fn veach_scene_as_shipped_mis_has_the_least_error() {
+    // scenes/mis as shipped (roughness 0.08–0.5, radii 0.05–1) at 96 × 64: no per-block z-test
+    // is valid here (see the test above), so the claims are the documented ones, pooled over
+    // seeds 1..=4 (fixed before any was run): each strategy alone has a larger RMSE against a
+    // 1024-spp MIS reference (seed 99) at 16 spp than MIS, the pooled ratio beyond 1 + 4
+    // standard errors (delta method over the seeds). The total per-pixel variance ratio is only
+    // printed: on the shipped extremes it is carried by rare huge samples (area sampling of the
+    // 0.05 sphere on the sharpest plate), so four seeds' variance estimates spread too widely for
+    // a 4σ claim (area measured 9.9 ± 3.1); the narrowed test above asserts the ordering.
+    let mut scene = util::load("mis");
+    scene.set_resolution(96, 64);
+    let render = |strategy, spp, seed| {
+        let mut s = scene.clone();
+        s.settings.light_sampling = strategy;
+        (s.settings.film.spp, s.settings.film.seed) = (spp, seed);
+        s.settings.film.sampler = SamplerType::Independent;
+        util::render(&s, Backend::Embree)
+    };
+    let reference = render(LightSampling::Mis, 1024, 99);
+    let mse = |film: &Film| -> f64 {
+        let sq: f64 = film
+            .pixels
+            .iter()
+            .zip(&reference.pixels)
+            .map(|(a, b)| (0..3).map(|c| (a.mean()[c] - b.mean()[c]).powi(2)).sum::<f64>())
+            .sum();
+        sq / (3 * film.pixels.len()) as f64
+    };
+    let variance =
+        |film: &Film| -> f64 { film.pixels.iter().map(|p| p.variance().iter().sum::<f64>()).sum() };
+    let seeds = [1u64, 2, 3, 4];
+    let figures = |strategy| -> Vec<(f64, f64)> {
+        seeds
+            .iter()
+            .map(|&seed| {
+                let film = render(strategy, 16, seed);
+                (mse(&film), variance(&film))
+            })
+            .collect()
+    };
+    let mis = figures(LightSampling::Mis);
+    for strategy in [LightSampling::Area, LightSampling::SolidAngle, LightSampling::Bsdf] {
+        let other = figures(strategy);
+        let pair = |k: usize| -> Vec<(f64, f64)> {
+            other.iter().zip(&mis).map(|(o, m)| if k == 0 { (o.0, m.0) } else { (o.1, m.1) }).collect()
+        };
+        let (q, se_q) = util::pooled_ratio(&pair(0));
+        let (rmse, se_rmse) = (q.sqrt(), se_q / (2.0 * q.sqrt()));
+        let (var, se_var) = util::pooled_ratio(&pair(1));
+        let rmse_mis = (mis.iter().map(|m| m.0).sum::<f64>() / mis.len() as f64).sqrt();
+        eprintln!(
+            "{strategy} as shipped: RMSE {:.4} vs MIS {rmse_mis:.4}: ratio {rmse:.2} ± {se_rmse:.2}; \
+             total variance ratio {var:.2} ± {se_var:.2}",
+            rmse * rmse_mis
+        );
+        assert!(rmse > 1.0 + 4.0 * se_rmse, "{strategy}: RMSE ratio {rmse} ± {se_rmse}");
+    }
+}
+
+#[test]
 fn line_light_matches_its_line_integral() {
     // A thin emissive tube (radius r ≪ distance) along x at height 1: each length element
     // shows a projected width 2r·sin ψ, so E = ∫ L 2r sin ψ cos θ / d² dl, here by quadrature.

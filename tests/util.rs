@@ -169,3 +169,21 @@ pub fn paired_ab(scene: &LoadedScene) -> strata::compare::PairedRender {
     let (a, b) = (renderer(scene, Backend::Embree), renderer(scene, Backend::Bvh));
     strata::compare::render_paired(&a, &b, &AtomicU64::new(0)).unwrap()
 }
+
+/// The ratio `Σ a / Σ b` of paired per-seed figures `(a, b)` (e.g. the mean squared errors of
+/// two samplers from the same seeds) and its standard error by the delta method over the seeds:
+/// `Var(ā/b̄) ≈ (s_a² − 2q s_ab + q² s_b²) / (n b̄²)`.
+pub fn pooled_ratio(pairs: &[(f64, f64)]) -> (f64, f64) {
+    let n = pairs.len() as f64;
+    let ma = pairs.iter().map(|p| p.0).sum::<f64>() / n;
+    let mb = pairs.iter().map(|p| p.1).sum::<f64>() / n;
+    let (mut va, mut vb, mut vab) = (0.0, 0.0, 0.0);
+    for &(a, b) in pairs {
+        va += (a - ma) * (a - ma) / (n - 1.0);
+        vb += (b - mb) * (b - mb) / (n - 1.0);
+        vab += (a - ma) * (b - mb) / (n - 1.0);
+    }
+    let q = ma / mb;
+    let var_q = (va - 2.0 * q * vab + q * q * vb) / (n * mb * mb);
+    (q, var_q.max(0.0).sqrt())
+}
