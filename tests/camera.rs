@@ -8,7 +8,7 @@
 use glam::{DVec2, UVec2, Vec2};
 use strata::accel::Backend;
 use strata::camera::Camera;
-use strata::compare::compare;
+use strata::compare::{compare_paired, DEFAULT_TOLERANCE_PERCENT};
 use strata::film::{Film, Filter, FilterKind};
 use strata::sampling::{IndependentSampler, Sampler, SamplerType};
 use strata::scene::{self, LoadedScene};
@@ -481,6 +481,52 @@ pub fn stratification_errors(
     })
 }
 
+/// The (RMSE, relative MSE) of independent, stratified and Sobol sampling at `spp` and each of
+/// `seeds` against one 1024-spp Sobol reference (seed 99), on scene `name` as shipped except
+/// for its resolution, `w × h`.
+fn stratification_errors_as_shipped(
+    name: &str,
+    w: u32,
+    h: u32,
+    spp: u32,
+    seeds: &[u64],
+) -> Vec<[(f64, f64); 3]> {
+    let mut scene = util::load(name);
+    scene.set_resolution(w, h);
+    let reference = render_with(&scene, Backend::Embree, 1024, 99, SamplerType::Sobol);
+    seeds
+        .iter()
+        .map(|&seed| {
+            [SamplerType::Independent, SamplerType::Stratified, SamplerType::Sobol].map(|s| {
+                let film = render_with(&scene, Backend::Embree, spp, seed, s);
+                (rmse(&film, &reference), rel_mse(&film, &reference))
+            })
+        })
+        .collect()
+}
+
+#[test]
+fn stratified_camera_dimensions_on_the_dof_scene_as_shipped() {
+    // The DOF scene as shipped (lamps on, max depth 4, its Gaussian filter) at 64 × 36, 32 spp.
+    // Its error is dominated by the out-of-focus lamps, on which stratification gains little
+    // (see the test below), and one image's RMSE ratio spreads widely (measured per seed: 0.62
+    // to 1.46 for stratified), so the claim is pooled over seeds 1..=6 (fixed before any was
+    // run): stratified and Sobol sampling are not significantly worse than independent,
+    // ratio > 1 − 4 standard errors (delta method over the seeds).
+    let seeds = [1, 2, 3, 4, 5, 6];
+    let errors = stratification_errors_as_shipped("dof", 64, 36, 32, &seeds);
+    for (k, what) in [(1, "stratified"), (2, "sobol")] {
+        let pairs: Vec<(f64, f64)> = errors.iter().map(|e| (e[0].0.powi(2), e[k].0.powi(2))).collect();
+        let (q, se_q) = util::pooled_ratio(&pairs);
+        let (r, se) = (q.sqrt(), se_q / (2.0 * q.sqrt()));
+        println!(
+            "dof as shipped: pooled RMSE ratio independent/{what} {r:.3} ± {se:.3} over {} seeds",
+            seeds.len()
+        );
+        assert!(r > 1.0 - 4.0 * se, "{what}: pooled ratio {r} ± {se}: worse than independent sampling");
+    }
+}
+
 /// The DOF scene without its four background lamps (see the test below).
 pub fn lamps_off(text: String) -> String {
     text.replace("emission = [90, 68, 40]", "emission = [0, 0, 0]")
@@ -518,13 +564,16 @@ fn stratified_camera_dimensions_beat_independent_sampling() {
 // -------------------------------------------------------------------------------------------
 // Scenes: parse, and Embree/obvhs agreement
 
+/// `strata ab` on a shipped scene at `spp`, seed 1: the paired comparison passes at the default
+/// tolerance.
 fn ab_passes(name: &str, file: &str, spp: u32) {
-    let scene = scene::load(&util::root().join("scenes").join(name).join(file)).unwrap();
-    let a = render_with(&scene, Backend::Embree, spp, 1, scene.settings.film.sampler);
-    let b = render_with(&scene, Backend::Bvh, spp, 1, scene.settings.film.sampler);
-    let c = compare(&a, &b);
-    eprintln!("{name}/{file}: {c:?}");
-    assert!(c.differing_pixels_percent <= 0.5, "{name}/{file}: {c:?}");
+    let mut scene = scene::load(&util::root().join("scenes").join(name).join(file)).unwrap();
+    (scene.settings.film.spp, scene.settings.film.seed) = (spp, 1);
+    let p = util::paired_ab(&scene);
+    let c = compare_paired(&p);
+    let old = strata::compare::compare(&p.a, &p.b).differing_pixels_percent;
+    eprintln!("{name}/{file}: {c:?} (the independent model: {old:.3}%)");
+    assert!(c.differing_pixels_percent <= DEFAULT_TOLERANCE_PERCENT, "{name}/{file}: {c:?}");
 }
 
 #[test]
