@@ -26,7 +26,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use thiserror::Error;
 
-use crate::film::{self, AovStats, Film, PixelStats};
+use crate::film::{self, Film, PixelStats};
 use crate::render::Renderer;
 use crate::sampling::SamplerConfig;
 
@@ -127,7 +127,7 @@ pub fn render_paired(a: &Renderer, b: &Renderer, progress: &AtomicU64) -> Result
     let f = &a.settings().film;
     let (w, h, spp) = (f.width, f.height, f.spp);
     let config = SamplerConfig::new(f.sampler, spp, f.seed);
-    type Row = (Vec<(PixelStats, AovStats)>, Vec<(PixelStats, AovStats)>, Vec<PixelStats>, u64, [f64; 2]);
+    type Row = (Vec<PixelStats>, Vec<PixelStats>, Vec<PixelStats>, u64, [f64; 2]);
     let rows: Vec<Row> = a.install(|| {
         (0..h)
             .into_par_iter()
@@ -141,18 +141,17 @@ pub fn render_paired(a: &Renderer, b: &Renderer, progress: &AtomicU64) -> Result
                 for x in 0..w {
                     let pixel = UVec2::new(x, y);
                     let [mut sa, mut sb, mut sd] = [PixelStats::default(); 3];
-                    let [mut aa, mut ab] = [AovStats::default(); 2];
                     radiance.clear();
                     let t0 = Instant::now();
                     for index in 0..spp {
                         let s = a.sample(&mut sampler, pixel, index);
-                        film::add_sample(&mut sa, &mut aa, &s);
+                        film::add_sample(&mut sa, None, &s);
                         radiance.push(s.radiance);
                     }
                     let t1 = Instant::now();
                     for (index, ra) in (0..spp).zip(&radiance) {
                         let s = b.sample(&mut sampler, pixel, index);
-                        film::add_sample(&mut sb, &mut ab, &s);
+                        film::add_sample(&mut sb, None, &s);
                         if ra.is_finite() && s.radiance.is_finite() {
                             sd.add(*ra - s.radiance);
                         } else {
@@ -161,8 +160,8 @@ pub fn render_paired(a: &Renderer, b: &Renderer, progress: &AtomicU64) -> Result
                     }
                     secs[0] += (t1 - t0).as_secs_f64();
                     secs[1] += t1.elapsed().as_secs_f64();
-                    pa.push((sa, aa));
-                    pb.push((sb, ab));
+                    pa.push(sa);
+                    pb.push(sb);
                     pd.push(sd);
                 }
                 progress.fetch_add(2 * w as u64 * spp as u64, Ordering::Relaxed);
@@ -180,12 +179,12 @@ pub fn render_paired(a: &Renderer, b: &Renderer, progress: &AtomicU64) -> Result
     };
     let (mut i, mut j) = (0, 0);
     for (pa, pb, pd, bad, secs) in rows {
-        for (s, aov) in pa {
-            (out.a.pixels[i], out.a.aovs[i]) = (s, aov);
+        for s in pa {
+            out.a.pixels[i] = s;
             i += 1;
         }
-        for (s, aov) in pb {
-            (out.b.pixels[j], out.b.aovs[j]) = (s, aov);
+        for s in pb {
+            out.b.pixels[j] = s;
             j += 1;
         }
         out.diff.extend(pd);
