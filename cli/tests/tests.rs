@@ -7,6 +7,7 @@ mod util;
 
 mod cli;
 mod farm;
+mod loader_fuzz;
 mod output_safety;
 mod production;
 mod scene_format;
