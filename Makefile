@@ -2,7 +2,7 @@
 CARGO ?= cargo
 OUT ?= out
 
-.PHONY: deps build render test test-deb test-slurm fuzz test-embree4 lint bench clean
+.PHONY: deps build render test test-deb test-slurm fuzz test-embree4 lint bench bench-peers clean
 
 deps:
 	scripts/install-deps
@@ -44,6 +44,11 @@ test-embree4: deps
 bench: build
 	./target/release/strata bench
 	$(CARGO) bench
+
+# Strata vs Mitsuba 3.9.1 (llvm_ad_rgb): seconds to RMSE 0.0029 on the Cornell box and a heavy
+# scene, with peak RSS (docs/benchmarks.md). Installs libllvm19 and a venv; BENCH_SMOKE=1: tiny.
+bench-peers: deps
+	scripts/bench-peers
 
 clean:
 	$(CARGO) clean
