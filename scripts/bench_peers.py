@@ -407,6 +407,9 @@ def bench_scene(args, scene, mi):
         rows.append({"renderer": "mitsuba", "sampler": sampler, "points": pts, "peak_rss_mb": rss})
     for row in rows:
         row["seconds_to_target"], row["slope"] = fit_time_to(row["points"], args.target)
+        # The same from the largest spp alone, assuming RMSE falls as 1/sqrt(t) from there on.
+        last = row["points"][-1]
+        row["seconds_to_target_sqrt"] = last["seconds"] * (last["rmse"] / args.target) ** 2
     best = {r: min(x["seconds_to_target"] for x in rows if x["renderer"] == r) for r in ("strata", "mitsuba")}
     result = {"scene": scene, "triangles": tris, "rows": rows, "best_ratio": best["strata"] / best["mitsuba"],
               "independent_ratio": rows[1]["seconds_to_target"] / rows[3]["seconds_to_target"]}
@@ -418,14 +421,14 @@ def bench_scene(args, scene, mi):
 def print_table(results, target):
     print(f"\nseconds to RMSE {target} (fit of log RMSE vs log t over the ladder; render time only)")
     print(f"{'scene':8} {'renderer':8} {'sampler':11} {'spp ladder':>18} {'s @ max spp':>11} {'RMSE @ max':>10} "
-          f"{'mean vs ref':>11} {'slope':>6} {'s to target':>11} {'peak RSS':>9}")
+          f"{'mean vs ref':>11} {'slope':>6} {'s to target':>11} {'(1/sqrt t)':>10} {'peak RSS':>9}")
     for res in results:
         for row in res["rows"]:
             last = row["points"][-1]
             ladder = ",".join(str(p["spp"]) for p in row["points"])
             print(f"{res['scene']:8} {row['renderer']:8} {row['sampler']:11} {ladder:>18} {last['seconds']:11.2f} "
                   f"{last['rmse']:10.5f} {100 * last['mean_rel']:+10.2f}% {row['slope']:6.2f} "
-                  f"{row['seconds_to_target']:11.2f} {row['peak_rss_mb']:7.0f}MB")
+                  f"{row['seconds_to_target']:11.2f} {row['seconds_to_target_sqrt']:10.2f} {row['peak_rss_mb']:7.0f}MB")
         print(f"{res['scene']:8} Strata/Mitsuba, best sampler each: {res['best_ratio']:.2f}; "
               f"independent vs independent: {res['independent_ratio']:.2f}")
         if "reference_mean_diff" in res:
@@ -453,8 +456,8 @@ def main():
     smoke = os.environ.get("BENCH_SMOKE") == "1"
     p.add_argument("--ladder", type=int, nargs="+", default=[4, 16] if smoke else [16, 64, 256])
     p.add_argument("--heavy-ladder", type=int, nargs="+", default=[4, 16] if smoke else [16, 64, 256])
-    p.add_argument("--ref-spp", type=int, default=32 if smoke else 16384)
-    p.add_argument("--heavy-ref-spp", type=int, default=8 if smoke else 2048)
+    p.add_argument("--ref-spp", type=int, default=32 if smoke else 8192)
+    p.add_argument("--heavy-ref-spp", type=int, default=8 if smoke else 1024)
     args = p.parse_args()
     args.dir = os.path.abspath(args.dir)
     args.strata = os.path.abspath(args.strata)
