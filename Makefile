@@ -6,7 +6,7 @@ CARGO ?= cargo
 export PATH := $(shell scripts/install-deps --path)
 OUT ?= out
 
-.PHONY: deps build render test tests test-deb test-debian13 test-slurm fuzz lint bench clean
+.PHONY: deps build render test tests test-deb test-debian13 test-slurm fuzz lint bench bench-peers clean
 
 deps:
 	scripts/install-deps
@@ -56,6 +56,11 @@ fuzz: deps
 bench: build
 	./target/release/strata bench
 	$(CARGO) bench --workspace
+
+# Strata vs Mitsuba 3.9.1 (llvm_ad_rgb): seconds to RMSE 0.0029 on the Cornell box and a heavy
+# scene, with peak RSS (docs/benchmarks.md). Installs libllvm19 and a venv; BENCH_SMOKE=1: tiny.
+bench-peers: deps
+	scripts/bench-peers
 
 clean:
 	$(CARGO) clean
