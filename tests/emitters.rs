@@ -68,9 +68,36 @@ fn quads_are_rectangles_only_when_they_stay_rectangles() {
 }
 
 #[test]
-fn spheres_use_their_cone_only_when_static_and_round() {
+fn analytic_spheres_use_their_cone_and_ellipsoid_lights_are_refused() {
     let sphere = |extra: &str| {
         format!("[[shapes]]\ntype = \"sphere\"\nmaterial = \"light\"\ncenter = [1, 1.8, 1.2]\nradius = 0.15\n{extra}")
+    };
+    // Moving and scaled analytic spheres stay spheres: sampled by their cone at the shading time.
+    for extra in [
+        "",
+        "transform = { scale = 2, translate = [0, 1, 0] }",
+        "motion = { keys = [{ translate = [0, 0, 0] }, { translate = [1, 0, 0] }] }",
+        "motion = { keys = [{ scale = 1 }, { scale = 2, rotate = { axis = [0, 1, 0], degrees = 90 } }] }",
+        "velocity = [0, 1, 0]",
+    ] {
+        assert_eq!(techniques(&sphere(extra)), vec![(false, true)], "sphere with `{extra}`");
+    }
+    // An emissive ellipsoid cannot be sampled as a sphere: an error naming the shape.
+    let text = format!(
+        "[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\nfov = 40\n[materials.light]\nalbedo = [0, 0, 0]\n\
+         emission = [1, 1, 1]\n{}",
+        sphere("transform = { scale = [1, 2, 1] }")
+    );
+    let e = scene::parse(&text, Path::new("emitters.toml"), Path::new("."))
+        .err()
+        .expect("ellipsoid light accepted");
+    assert!(e.to_string().contains("shapes[0]") && e.to_string().contains("icosphere"), "{e}");
+}
+
+#[test]
+fn icospheres_use_their_cone_only_when_static_and_round() {
+    let sphere = |extra: &str| {
+        format!("[[shapes]]\ntype = \"icosphere\"\nmaterial = \"light\"\ncenter = [1, 1.8, 1.2]\nradius = 0.15\n{extra}")
     };
     let cases = [
         ("", true),

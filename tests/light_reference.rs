@@ -310,13 +310,12 @@ fn clipped_cone_cosine_integral(a: f64, theta: f64) -> f64 {
 
 /// A sphere light seen by surfaces whose horizon cuts the cone it subtends (the grazing range):
 /// E is the cone's cosine integral clipped at the horizon (quadrature above; fully visible it
-/// is `π sin²α cos θ`, checked too). The sphere's cone sampling assumes every direction of the
-/// cone reaches the light (the tessellation is inscribed; the integrator's visibility handles
-/// the rest), so the truth here is the exact sphere.
+/// is `π sin²α cos θ`, checked too). The sphere is analytic: every direction of the cone
+/// reaches it, so the truth here is the exact sphere.
 #[test]
 fn sphere_light_in_the_grazing_range() {
     use strata::light::LightSampling;
-    let (geometry, light) = emitter("type = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\nsubdivisions = 3");
+    let (geometry, light) = emitter("type = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1");
     // Seed 11, fixed before the test was first run.
     let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
     let dist = 3.0f64;
@@ -337,5 +336,60 @@ fn sphere_light_in_the_grazing_range() {
             (est, se),
             truth,
         );
+    }
+}
+
+/// Inside a two-sided analytic sphere light every direction sees it: `E = π L` for any normal,
+/// from any point inside (the sphere is sampled by area there, `d² / (A |cos θ_light|)`). And
+/// outside, facing its centre, `E = π L (r/d)²` for near and far spheres, by cone and by area,
+/// with the shadow ray of each sample traced (area samples on the far side are hidden).
+#[test]
+fn sphere_light_irradiance_inside_and_facing_it() {
+    use strata::accel::{self, Backend};
+    use strata::geometry::Ray;
+    use strata::light::LightSampling;
+    let text =
+        "[camera]\nfrom = [0, 5, 5]\nto = [0, 0, 0]\nfov = 40\n[materials.light]\nalbedo = [0, 0, 0]\n\
+                emission = [1, 1, 1]\ntwo_sided = true\n[[shapes]]\nmaterial = \"light\"\ntype = \"sphere\"\n\
+                center = [0, 0, 0]\nradius = 1\n";
+    let scene =
+        strata::scene::parse(text, std::path::Path::new("light.toml"), std::path::Path::new(".")).unwrap();
+    let (geometry, light) = (scene.world.geometry, scene.world.lights.lights[0].clone());
+    // Seed 5, fixed before the test was first run.
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+    for backend in Backend::ALL {
+        let accel = accel::build(backend, &geometry).unwrap();
+        let mut irradiance = |p: DVec3, normal: DVec3, strategy| {
+            let (m, se) = mean_and_error(100_000, || {
+                let (u_tri, u) = (rng.random::<f32>(), Vec2::new(rng.random(), rng.random()));
+                let Some(s) = light.sample(&geometry, p.as_vec3(), 0.0, strategy, u_tri, u) else {
+                    return DVec3::ZERO;
+                };
+                let shadow =
+                    Ray { o: p.as_vec3(), d: s.wi * s.dist, t_min: 0.0, t_max: 1.0 - 1e-4, time: 0.0 };
+                if accel.occluded(&shadow) {
+                    return DVec3::ZERO;
+                }
+                DVec3::splat(s.radiance.x as f64 * s.wi.as_dvec3().dot(normal).max(0.0) / s.pdf as f64)
+            });
+            (m.x, se.x)
+        };
+        for (p, normal) in [
+            (DVec3::ZERO, DVec3::Y),
+            (DVec3::new(0.3, -0.5, 0.2), DVec3::new(1.0, 1.0, 0.0).normalize()),
+            (DVec3::new(0.0, 0.0, 0.9), DVec3::Z),
+        ] {
+            for strategy in [LightSampling::Area, LightSampling::SolidAngle] {
+                let e = irradiance(p, normal, strategy);
+                assert_within_4_sigma(&format!("{backend}: inside at {p}, {strategy}"), e, PI);
+            }
+        }
+        for d in [1.5f64, 4.0, 50.0] {
+            let p = DVec3::new(0.0, 0.0, d);
+            for strategy in [LightSampling::Area, LightSampling::SolidAngle] {
+                let e = irradiance(p, -DVec3::Z, strategy);
+                assert_within_4_sigma(&format!("{backend}: facing at d = {d}, {strategy}"), e, PI / (d * d));
+            }
+        }
     }
 }

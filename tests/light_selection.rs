@@ -52,7 +52,7 @@ fn lights_toml() -> String {
     material = "b"
     vertices = [[0.95, 2, 0.45], [1.05, 2, 0.45], [1.05, 2, 0.55], [0.95, 2, 0.55]]
     [[shapes]]
-    type = "sphere"
+    type = "icosphere"
     material = "c"
     center = [0.5, 3, -1.5]
     radius = 0.3
@@ -91,7 +91,8 @@ fn scene_with(selection: &str) -> Scene {
 
 /// The world triangles of an area light's object.
 fn triangles(scene: &Scene, object: u32) -> Vec<[DVec3; 3]> {
-    let mesh = &scene.world.geometry.meshes[scene.world.geometry.objects[object as usize].mesh as usize];
+    let mesh = &scene.world.geometry.meshes
+        [scene.world.geometry.objects[object as usize].mesh_id().unwrap() as usize];
     (0..mesh.len() as u32)
         .map(|prim| scene.world.geometry.world_triangle(object, prim, 0.0).map(|v| v.as_dvec3()))
         .collect()

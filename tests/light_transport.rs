@@ -446,14 +446,19 @@ fn disk_light_on_its_axis() {
 #[test]
 fn sphere_light_gives_pi_l_sin2_alpha_cos_theta() {
     // A sphere of radius R at distance D, straight above: E = π L (R/D)², radiance L (R/D)².
-    // Its level-6 icosphere loses about 4e-5 of the solid angle at the silhouette.
-    let scene = floor_under("type = \"sphere\"\ncenter = [0, 2, 0]\nradius = 0.5\nsubdivisions = 6");
-    assert_all_strategies_within(&scene, Vec3::ZERO, 0.0625, 3e-4, "sphere light");
+    // The sphere is analytic and its cone and area densities exact: no tessellation slack
+    // (it was 3·10⁻⁴ for the level-6 icosphere this test used before).
+    let scene = floor_under("type = \"sphere\"\ncenter = [0, 2, 0]\nradius = 0.5");
+    assert_all_strategies(&scene, Vec3::ZERO, 0.0625, "sphere light");
     // Off to the side the sphere is seen at θ from the normal: E = π L sin²α cos θ.
     let x = Vec3::new(1.5, 0.0, 0.0);
     let d = (Vec3::new(0.0, 2.0, 0.0) - x).length() as f64;
     let truth = (0.5 / d).powi(2) * (2.0 / d);
-    assert_all_strategies_within(&scene, x, truth, 3e-4, "sphere light, oblique");
+    assert_all_strategies(&scene, x, truth, "sphere light, oblique");
+    // The same sphere as a level-6 icosphere, sampled by its circumscribed cone, still agrees
+    // within its tessellation slack.
+    let ico = floor_under("type = \"icosphere\"\ncenter = [0, 2, 0]\nradius = 0.5\nsubdivisions = 6");
+    assert_all_strategies_within(&ico, Vec3::ZERO, 0.0625, 3e-4, "icosphere light");
 }
 
 #[test]
@@ -550,9 +555,9 @@ fn clamping_bounds_every_sample_and_is_off_by_default() {
 
 #[test]
 fn sphere_lights_are_sampled_by_their_cone() {
-    // Cone sampling (solid angle) of a sphere light beats area sampling of its triangles, which
-    // wastes the far half and cannot use spherical triangles this small.
-    let scene = floor_under("type = \"sphere\"\ncenter = [0, 2, 0]\nradius = 0.5\nsubdivisions = 6");
+    // Cone sampling (solid angle) of a sphere light beats area sampling of its surface, which
+    // wastes the far half.
+    let scene = floor_under("type = \"sphere\"\ncenter = [0, 2, 0]\nradius = 0.5");
     let var =
         |strategy| estimate_at(&direct(&scene, strategy), Vec3::new(0.7, 0.0, 0.0), 20_000, 5).variance();
     let (area, cone) = (var(LightSampling::Area), var(LightSampling::SolidAngle));

@@ -532,7 +532,6 @@ fn furnace_render(material: &str, max_depth: u32) -> (f64, f64) {
         type = "sphere"
         material = "sky"
         radius = 10
-        subdivisions = 3
     "#
     );
     let mut scene = crate::util::parse_named(&text, "furnace.toml");

@@ -5,7 +5,7 @@ use strata::accel;
 use strata::geometry::shapes;
 use strata::geometry::Ray;
 use strata::geometry::{
-    Geometry, InstanceMotion, Object, Placement, QuatDecomposition, TimeRange, TriangleMesh,
+    Geometry, InstanceMotion, Object, Placement, QuatDecomposition, Shape, TimeRange, TriangleMesh,
 };
 
 use crate::util;
@@ -63,9 +63,10 @@ backend_test!(translation_keys_move_the_object, |backend| {
         Affine3A::from_translation(Vec3::new(2.0, 0.0, -3.0)),
     ];
     let geometry = Geometry {
+        spheres: Vec::new(),
         meshes: vec![shapes::unit_box()],
         objects: vec![Object {
-            mesh: 0,
+            shape: Shape::Mesh(0),
             placement: Placement::Instance(InstanceMotion::Matrices(keys)),
             time_range: TimeRange::FULL,
         }],
@@ -88,9 +89,10 @@ backend_test!(translation_keys_move_the_object, |backend| {
 /// Where the tip of a bar of half-length 1, spinning 90° about z, is seen half-way.
 fn spinning_bar_tip(backend: strata::accel::Backend, motion: InstanceMotion) -> f32 {
     let geometry = Geometry {
+        spheres: Vec::new(),
         meshes: vec![wall()],
         objects: vec![Object {
-            mesh: 0,
+            shape: Shape::Mesh(0),
             placement: Placement::Instance(motion),
             time_range: TimeRange::FULL,
         }],

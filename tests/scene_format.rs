@@ -136,7 +136,7 @@ fn shape_and_light_key_and_type_errors_name_the_key_where_it_is() {
         (
             "[[shapes]]\ntype = \"sphere\"\nmaterial = \"m\"\nnormal = [0, 1, 0]\n",
             "normal",
-            "shapes[0].normal: unknown field `normal`, expected one of `center`, `radius`, `subdivisions`",
+            "shapes[0].normal: unknown field `normal`, expected one of `center`, `radius`",
         ),
         ("[[shapes]]\ntype = \"cone\"\nmaterial = \"m\"\n", "\"cone\"", "shapes[0].type: unknown variant `cone`"),
         ("[[shapes]]\nmaterial = \"m\"\n", "[[shapes]]", "shapes[0]: missing field `type`"),

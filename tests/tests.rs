@@ -23,3 +23,4 @@ mod production;
 mod render;
 mod scene_format;
 mod scene_fuzz;
+mod spheres;

@@ -11,7 +11,7 @@ use glam::Vec3;
 use strata::accel::Backend;
 use strata::film::Film;
 use strata::geometry::shapes;
-use strata::geometry::{Geometry, InstanceMotion, Object, Placement, TimeRange, TriangleMesh};
+use strata::geometry::{Geometry, InstanceMotion, Object, Placement, Shape, TimeRange, TriangleMesh};
 use strata::render::{RenderJob, RenderStats, Renderer};
 use strata::scene::{self, LoadedScene, SceneError};
 
@@ -82,8 +82,9 @@ pub fn render_job(scene: &LoadedScene, job: &RenderJob) -> (Film, RenderStats) {
 /// One world-space object with `mesh`.
 pub fn single(mesh: TriangleMesh, range: TimeRange) -> Geometry {
     Geometry {
+        spheres: Vec::new(),
         meshes: vec![mesh],
-        objects: vec![Object { mesh: 0, placement: Placement::World, time_range: range }],
+        objects: vec![Object::mesh(0, Placement::World, range)],
     }
 }
 
@@ -112,15 +113,15 @@ pub fn motion_zoo() -> Geometry {
     };
     let objects = vec![
         Object {
-            mesh: 0,
+            shape: Shape::Mesh(0),
             placement: Placement::Instance(InstanceMotion::Static(Affine3A::from_translation(Vec3::new(
                 -2.5, 0.0, -4.0,
             )))),
             time_range: TimeRange::FULL,
         },
-        Object { mesh: 2, placement: Placement::World, time_range: TimeRange::FULL },
+        Object::mesh(2, Placement::World, TimeRange::FULL),
         Object {
-            mesh: 1,
+            shape: Shape::Mesh(1),
             placement: Placement::Instance(InstanceMotion::Matrices(vec![
                 Affine3A::from_scale_rotation_translation(
                     Vec3::splat(0.4),
@@ -136,21 +137,21 @@ pub fn motion_zoo() -> Geometry {
             time_range: TimeRange::FULL,
         },
         Object {
-            mesh: 1,
+            shape: Shape::Mesh(1),
             placement: Placement::Instance(InstanceMotion::Matrices(
                 spin(Vec3::new(2.5, -1.5, -4.0)).map(|k| k.to_affine()).to_vec(),
             )),
             time_range: TimeRange::FULL,
         },
         Object {
-            mesh: 1,
+            shape: Shape::Mesh(1),
             placement: Placement::Instance(InstanceMotion::Quaternions(
                 spin(Vec3::new(0.0, -2.0, -4.5)).to_vec(),
             )),
             time_range: TimeRange::FULL,
         },
         Object {
-            mesh: 0,
+            shape: Shape::Mesh(0),
             placement: Placement::Instance(InstanceMotion::Static(
                 Affine3A::from_scale_rotation_translation(
                     Vec3::splat(0.6),
@@ -161,5 +162,5 @@ pub fn motion_zoo() -> Geometry {
             time_range: TimeRange { start: 0.3, end: 0.7 },
         },
     ];
-    Geometry { meshes: vec![sphere, cube, quad], objects }
+    Geometry { spheres: Vec::new(), meshes: vec![sphere, cube, quad], objects }
 }

@@ -10,7 +10,7 @@ pub mod embree;
 
 use thiserror::Error;
 
-use crate::geometry::Geometry;
+use crate::geometry::{Geometry, Shape};
 // The types of the trait's signature, defined in the leaf `geometry::ray`.
 pub use crate::geometry::{Hit, Ray};
 
@@ -95,7 +95,8 @@ pub fn build(backend: Backend, geometry: &Geometry) -> Result<Box<dyn Accel>, Ac
 /// the shortest that was seen to work (7.8·10⁻⁸, 129 keys over 10⁻⁵).
 pub const MIN_TIME_SEGMENT: f32 = 1.0e-6;
 
-/// Checks the invariants both backends rely on: every index in range, finite vertices, time
+/// Checks the invariants both backends rely on: every index in range, finite vertices, finite
+/// sphere centres with positive finite radii, time
 /// steps of one size, invertible instance keys, and time ranges inside the frame `[0, 1]` with
 /// `start < end` ([`crate::geometry::TimeRange::new`]) and time steps at least
 /// [`MIN_TIME_SEGMENT`] apart. Called by each backend's constructor,
@@ -115,9 +116,30 @@ pub(crate) fn validate(geometry: &Geometry) -> Result<(), AccelError> {
             return Err(AccelError::InvalidGeometry(format!("mesh {i}: non-finite vertex position")));
         }
     }
+    for (i, spheres) in geometry.spheres.iter().enumerate() {
+        let Some(first) = spheres.steps.first() else {
+            return Err(AccelError::InvalidGeometry(format!("sphere set {i} has no time steps")));
+        };
+        if spheres.steps.iter().any(|s| s.len() != first.len()) {
+            return Err(AccelError::InvalidGeometry(format!(
+                "sphere set {i}: time steps differ in sphere count"
+            )));
+        }
+        if spheres.steps.iter().flatten().any(|s| !(s.is_finite() && s.w > 0.0)) {
+            return Err(AccelError::InvalidGeometry(format!(
+                "sphere set {i}: non-finite centre or radius, or a radius that is not positive"
+            )));
+        }
+    }
     for (i, o) in geometry.objects.iter().enumerate() {
-        if o.mesh as usize >= geometry.meshes.len() {
-            return Err(AccelError::InvalidGeometry(format!("object {i} refers to a missing mesh")));
+        let missing = match o.shape {
+            Shape::Mesh(m) => m as usize >= geometry.meshes.len(),
+            Shape::Spheres(s) => s as usize >= geometry.spheres.len(),
+        };
+        if missing {
+            return Err(AccelError::InvalidGeometry(format!(
+                "object {i} refers to a missing mesh or sphere set"
+            )));
         }
         if let Err(e) = o.time_range.check() {
             return Err(AccelError::InvalidGeometry(format!("object {i}: time range {e}")));
@@ -126,7 +148,7 @@ pub(crate) fn validate(geometry: &Geometry) -> Result<(), AccelError> {
             crate::geometry::Placement::Instance(m) => m.steps(),
             crate::geometry::Placement::World => 1,
         }
-        .max(geometry.meshes[o.mesh as usize].steps());
+        .max(geometry.shape_steps(o.shape));
         let segment = (o.time_range.end - o.time_range.start) / steps.saturating_sub(1).max(1) as f32;
         if segment < MIN_TIME_SEGMENT {
             return Err(AccelError::InvalidGeometry(format!(

@@ -51,8 +51,9 @@ fn test_geometry(level: u32) -> Geometry {
     }
     mesh.normals = None;
     Geometry {
+        spheres: Vec::new(),
         meshes: vec![mesh],
-        objects: vec![Object { mesh: 0, placement: Placement::World, time_range: TimeRange::FULL }],
+        objects: vec![Object::mesh(0, Placement::World, TimeRange::FULL)],
     }
 }
 

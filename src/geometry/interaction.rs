@@ -5,7 +5,8 @@
 use glam::{Vec2, Vec3};
 
 use super::ray::{Hit, Ray};
-use super::{Geometry, Placement};
+use super::sphere::sphere_uv;
+use super::{Geometry, Placement, Shape};
 
 /// Position, normals and texture coordinates of a surface point.
 #[derive(Clone, Copy, Debug)]
@@ -29,7 +30,10 @@ impl Geometry {
     #[inline]
     pub fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
         let object = &self.objects[hit.geom_id as usize];
-        let mesh = &self.meshes[object.mesh as usize];
+        let mesh = match object.shape {
+            Shape::Mesh(m) => &self.meshes[m as usize],
+            Shape::Spheres(s) => return self.sphere_interaction(ray, hit, s),
+        };
         let [v0, v1, v2] = self.world_triangle(hit.geom_id, hit.prim_id, ray.time);
         let (u, v) = (hit.u, hit.v);
         let p = v0 * (1.0 - u - v) + v1 * u + v2 * v;
@@ -62,6 +66,38 @@ impl Geometry {
             None => Vec2::new(u, v),
         };
         SurfaceInteraction { p, ng, ns, uv, object: hit.geom_id, prim: hit.prim_id, time: ray.time }
+    }
+}
+
+impl Geometry {
+    /// The surface of an analytic sphere at `hit` (`geometry::sphere`, "Hit semantics"): in the
+    /// sphere's object space at the ray's time, from `t` alone.
+    #[inline]
+    fn sphere_interaction(&self, ray: &Ray, hit: &Hit, set: u32) -> SurfaceInteraction {
+        let object = &self.objects[hit.geom_id as usize];
+        let (c, r) = self.spheres[set as usize].sphere_at(hit.prim_id, &object.time_range, ray.time);
+        let p_world = ray.at(hit.t);
+        let (p, n_obj, ng) = match &object.placement {
+            Placement::World => {
+                let n = (p_world - c).normalize_or_zero();
+                (c + n * r, n, n)
+            }
+            Placement::Instance(m) => {
+                let x = m.at(&object.time_range, ray.time);
+                let n = (x.inverse().transform_point3(p_world) - c).normalize_or_zero();
+                let ng = (x.matrix3.inverse().transpose() * n).normalize_or_zero();
+                (x.transform_point3(c + n * r), n, ng)
+            }
+        };
+        SurfaceInteraction {
+            p,
+            ng,
+            ns: ng,
+            uv: sphere_uv(n_obj),
+            object: hit.geom_id,
+            prim: hit.prim_id,
+            time: ray.time,
+        }
     }
 }
 

@@ -1,4 +1,4 @@
-//! Backend-neutral scene geometry: meshes, how objects are placed and move, and the surface
+//! Backend-neutral scene geometry: meshes, analytic spheres, how objects are placed and move, and the surface
 //! details computed from a backend's preliminary hit (pbrt-v4 §6.1, "Shapes"; §3.9.8 for motion).
 //!
 //! Both ray-tracing backends are built from a [`Geometry`] and return the same
@@ -10,6 +10,7 @@ pub mod mesh;
 pub mod motion;
 pub mod ray;
 pub mod shapes;
+pub mod sphere;
 
 use glam::{Affine3A, Vec3};
 
@@ -18,6 +19,7 @@ pub use interaction::{offset_origin, SurfaceInteraction};
 pub use mesh::TriangleMesh;
 pub use motion::{InstanceMotion, QuatDecomposition, TimeRange};
 pub use ray::{Hit, Ray};
+pub use sphere::{Spheres, SpheresId};
 
 /// The smallest `|det|` of a transform's linear part that counts as invertible, for the
 /// loader's static transforms and the backends' instance keys alike (a uniform scale of
@@ -36,19 +38,51 @@ pub enum Placement {
     Instance(InstanceMotion),
 }
 
-/// One traceable object: a mesh, its placement, and when it exists.
+/// What an object traces: one of the geometry's triangle meshes or sphere sets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Shape {
+    /// `Geometry::meshes[id]`.
+    Mesh(MeshId),
+    /// `Geometry::spheres[id]` (analytic spheres, [`sphere`]).
+    Spheres(SpheresId),
+}
+
+/// One traceable object: a mesh or a set of spheres, its placement, and when it exists.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Object {
-    pub mesh: MeshId,
+    pub shape: Shape,
     pub placement: Placement,
-    /// When the object exists; its mesh's time steps and its instance keys are spread over it.
+    /// When the object exists; its shape's time steps and its instance keys are spread over it.
     pub time_range: TimeRange,
+}
+
+impl Object {
+    /// An object tracing mesh `mesh`.
+    pub fn mesh(mesh: MeshId, placement: Placement, time_range: TimeRange) -> Object {
+        Object { shape: Shape::Mesh(mesh), placement, time_range }
+    }
+
+    /// An object tracing sphere set `spheres`.
+    pub fn spheres(spheres: SpheresId, placement: Placement, time_range: TimeRange) -> Object {
+        Object { shape: Shape::Spheres(spheres), placement, time_range }
+    }
+
+    /// The mesh it traces, if it is a mesh.
+    #[inline]
+    pub fn mesh_id(&self) -> Option<MeshId> {
+        match self.shape {
+            Shape::Mesh(m) => Some(m),
+            Shape::Spheres(_) => None,
+        }
+    }
 }
 
 /// All geometry of a scene. `Hit::geom_id` indexes `objects`.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Geometry {
     pub meshes: Vec<TriangleMesh>,
+    /// Analytic sphere sets (objects refer to them with [`Shape::Spheres`]).
+    pub spheres: Vec<Spheres>,
     pub objects: Vec<Object>,
 }
 
@@ -63,11 +97,13 @@ impl Geometry {
         }
     }
 
-    /// The world-space vertices of triangle `prim` of `object` at `time`.
+    /// The world-space vertices of triangle `prim` of `object` at `time`. `object` must be a
+    /// mesh object (a sphere object has no triangles: this panics).
     #[inline]
     pub fn world_triangle(&self, object: u32, prim: u32, time: f32) -> [Vec3; 3] {
         let o = &self.objects[object as usize];
-        let tri = self.meshes[o.mesh as usize].triangle_at(prim, &o.time_range, time);
+        let Shape::Mesh(mesh) = o.shape else { panic!("object {object} is not a triangle mesh") };
+        let tri = self.meshes[mesh as usize].triangle_at(prim, &o.time_range, time);
         match &o.placement {
             Placement::World => tri,
             Placement::Instance(m) => {
@@ -77,8 +113,71 @@ impl Geometry {
         }
     }
 
+    /// The world-space centre and radius of sphere `prim` of sphere object `object` at
+    /// `time`, for placements that keep it a sphere (world space, or an instance that is a
+    /// similarity at `time`: the radius is scaled by the transform's first column length).
+    /// `None` for mesh objects.
+    #[inline]
+    pub fn world_sphere(&self, object: u32, prim: u32, time: f32) -> Option<(Vec3, f32)> {
+        let o = &self.objects[object as usize];
+        let Shape::Spheres(set) = o.shape else { return None };
+        let (c, r) = self.spheres[set as usize].sphere_at(prim, &o.time_range, time);
+        Some(match &o.placement {
+            Placement::World => (c, r),
+            Placement::Instance(m) => {
+                let x = m.at(&o.time_range, time);
+                (x.transform_point3(c), r * x.matrix3.x_axis.length())
+            }
+        })
+    }
+
+    /// Number of time steps of `shape`.
+    pub fn shape_steps(&self, shape: Shape) -> usize {
+        match shape {
+            Shape::Mesh(m) => self.meshes[m as usize].steps(),
+            Shape::Spheres(s) => self.spheres[s as usize].steps(),
+        }
+    }
+
+    /// Number of primitives (triangles or spheres) of `shape`.
+    pub fn shape_len(&self, shape: Shape) -> usize {
+        match shape {
+            Shape::Mesh(m) => self.meshes[m as usize].len(),
+            Shape::Spheres(s) => self.spheres[s as usize].len(),
+        }
+    }
+
+    /// Object-space box of `shape` over all its time steps.
+    pub fn shape_bounds(&self, shape: Shape) -> (Vec3, Vec3) {
+        match shape {
+            Shape::Mesh(m) => self.meshes[m as usize].bounds(),
+            Shape::Spheres(s) => self.spheres[s as usize].bounds(),
+        }
+    }
+
+    /// World box of `object` over its whole motion (conservative for moving instances).
+    pub fn object_bounds(&self, object: u32) -> (Vec3, Vec3) {
+        let o = &self.objects[object as usize];
+        let (lo, hi) = self.shape_bounds(o.shape);
+        match &o.placement {
+            Placement::World => (lo, hi),
+            Placement::Instance(m) => m.world_bounds(lo, hi),
+        }
+    }
+
     /// Total triangle count over all objects (instances count their mesh each time).
     pub fn triangle_count(&self) -> usize {
-        self.objects.iter().map(|o| self.meshes[o.mesh as usize].len()).sum()
+        self.objects.iter().filter_map(|o| o.mesh_id()).map(|m| self.meshes[m as usize].len()).sum()
+    }
+
+    /// Total analytic sphere count over all objects.
+    pub fn sphere_count(&self) -> usize {
+        self.objects
+            .iter()
+            .filter_map(|o| match o.shape {
+                Shape::Spheres(s) => Some(self.spheres[s as usize].len()),
+                Shape::Mesh(_) => None,
+            })
+            .sum()
     }
 }

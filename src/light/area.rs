@@ -10,11 +10,20 @@
 //!   used for it instead, as pbrt-v4 does; [`AreaLight::pdf`] follows the same rule, so MIS
 //!   weights stay exact.
 //!
-//! A static `sphere` emitter is sampled by solid angle differently: a direction uniform in the
-//! cone that the sphere subtends (pbrt-v4 §6.2.4), whose sample sees the light when the first
-//! surface along it is the emitter. The tessellation is inscribed in the sphere, so the cone
-//! holds all of it, and the density `1/Ω_cone` is exact for every direction that reaches the
-//! light.
+//! An analytic `sphere` emitter (`geometry::sphere`) is sampled by solid angle exactly: a
+//! direction uniform in the cone the sphere subtends from `p` (pbrt-v4 §6.2.4), then the point
+//! where that direction first meets the sphere, so the sample is an ordinary point with a
+//! shadow ray and the density `1/Ω_cone` is the true one for every point the cone reaches
+//! (the visible cap). `1 − cos θ_max` is computed as `sin²θ_max / (1 + cos θ_max)`, without
+//! the cancellation of `1 − cos` for small or distant spheres. From inside a sphere, and for
+//! the `area` strategy, a point is uniform on the sphere's surface (`d² / (A·|cos θ_light|)`).
+//! A set of several spheres picks one ∝ area first, like triangles. Spheres are taken at the
+//! shading point's time (moving and scaling spheres, similarity instances).
+//!
+//! A static tessellated `icosphere` emitter is sampled by solid angle with the cone of the
+//! sphere it is inscribed in, whose sample sees the light when the first surface along it is
+//! the emitter: the cone holds all of the tessellation, so the density `1/Ω_cone` is exact for
+//! every direction that reaches the light.
 //!
 //! Which of these applies is decided once per shading point by [`AreaLight`]'s `technique`,
 //! which both [`AreaLight::sample`] and [`AreaLight::pdf`] use, so the density a BSDF-sampled
@@ -29,7 +38,8 @@
 use glam::{Vec2, Vec3};
 
 use super::LightSample;
-use crate::geometry::{Geometry, Placement};
+use crate::geometry::sphere::intersect_sphere;
+use crate::geometry::{Geometry, InstanceMotion, Placement, Shape};
 use crate::sampling::spherical::{SphericalRectangle, SphericalTriangle};
 use crate::sampling::warp::{square_to_uniform_cone, square_to_uniform_cone_pdf};
 
@@ -92,7 +102,7 @@ pub enum EmitterShape {
     /// A `quad` whose corners form a rectangle ([`is_rectangle`]) at every time, as the two
     /// triangles (v0,v1,v2), (v0,v2,v3): sampled as one spherical rectangle.
     Rectangle,
-    /// A static, world-space tessellated `sphere` (not moving, not deforming, scaled uniformly)
+    /// A static, world-space tessellated `icosphere` (not moving, not deforming, scaled uniformly)
     /// with this centre and radius (the tessellation is inscribed in it): sampled by the cone
     /// it subtends.
     Sphere { centre: Vec3, radius: f32 },
@@ -123,6 +133,61 @@ enum Sampled {
     Sphere { centre: Vec3, radius: f32 },
     /// Triangle by triangle.
     Triangles,
+    /// Analytic spheres, one ∝ area, then by its cone or its area ([`sphere_technique`]).
+    Spheres,
+}
+
+/// How one analytic sphere is sampled from a point, decided by [`sphere_technique`] for both
+/// sampling and density.
+#[derive(Clone, Copy, Debug)]
+enum SphereTechnique {
+    /// Uniform in the cone it subtends: axis towards the centre, `1 − cos θ_max`.
+    Cone { axis: Vec3, one_minus_cos: f32 },
+    /// Uniform on its surface.
+    Area,
+}
+
+/// The technique for the sphere `(c, r)` seen from `p`: its cone from outside (unless the
+/// strategy is `area`), its surface from inside or on it, or when the cone is too thin for f32
+/// (`1 − cos θ_max` = 0).
+#[inline]
+fn sphere_technique(c: Vec3, r: f32, p: Vec3, strategy: LightSampling) -> SphereTechnique {
+    let to_c = c - p;
+    let d2 = to_c.length_squared();
+    if strategy == LightSampling::Area || d2 <= r * r {
+        return SphereTechnique::Area;
+    }
+    let sin2 = r * r / d2;
+    let one_minus_cos = sin2 / (1.0 + (1.0 - sin2).max(0.0).sqrt());
+    if !(one_minus_cos > 0.0) {
+        return SphereTechnique::Area;
+    }
+    SphereTechnique::Cone { axis: to_c / d2.sqrt(), one_minus_cos }
+}
+
+/// Whether `placement` keeps a sphere a sphere at every time (world space, or instance keys
+/// that are similarities and interpolate as such): what sampling an analytic sphere light
+/// needs.
+pub fn keeps_spheres(placement: &Placement) -> bool {
+    fn similar(m: &glam::Affine3A) -> bool {
+        let (x, y, z) = (m.matrix3.x_axis, m.matrix3.y_axis, m.matrix3.z_axis);
+        let s = x.length();
+        let tol = 1e-5 * s * s;
+        (y.length() - s).abs() <= 1e-5 * s
+            && (z.length() - s).abs() <= 1e-5 * s
+            && x.dot(y).abs() <= tol
+            && x.dot(z).abs() <= tol
+            && y.dot(z).abs() <= tol
+    }
+    match placement {
+        Placement::World => true,
+        Placement::Instance(InstanceMotion::Static(m)) => similar(m),
+        Placement::Instance(InstanceMotion::Quaternions(keys)) => keys.iter().all(|k| k.is_similarity()),
+        // Matrices interpolate entry by entry: only keys that differ by a translation stay similar.
+        Placement::Instance(InstanceMotion::Matrices(keys)) => {
+            keys.iter().all(|k| similar(k) && k.matrix3 == keys[0].matrix3)
+        }
+    }
 }
 
 /// The technique for one shading point and strategy, chosen by [`AreaLight::technique`] for
@@ -153,7 +218,7 @@ pub struct AreaLight {
     pub object: u32,
     pub radiance: Vec3,
     pub two_sided: bool,
-    /// Cumulative triangle areas (at time 0), normalised to end at 1.
+    /// Cumulative triangle (or sphere) areas (at time 0), normalised to end at 1.
     cdf: Vec<f32>,
     /// Total area at time 0.
     area: f32,
@@ -163,9 +228,10 @@ pub struct AreaLight {
 
 impl AreaLight {
     /// The light of `object` in `geometry`, which the loader made from a `shape`; `None` if it
-    /// has no area. A `shape` the object's mesh or placement does not fit (a rectangle that is
-    /// not two triangles (0,1,2), (0,2,3); a sphere that moves or is instanced) is sampled as a
-    /// mesh.
+    /// has no area, or if it is an analytic sphere whose placement does not keep it a sphere
+    /// ([`keeps_spheres`]; the loader refuses those). A `shape` the object's mesh or placement
+    /// does not fit (a rectangle that is not two triangles (0,1,2), (0,2,3); an icosphere that
+    /// moves or is instanced) is sampled as a mesh; `shape` is ignored for analytic spheres.
     pub fn new(
         geometry: &Geometry,
         object: u32,
@@ -174,11 +240,18 @@ impl AreaLight {
         two_sided: bool,
     ) -> Option<AreaLight> {
         let o = &geometry.objects[object as usize];
-        let mesh = &geometry.meshes[o.mesh as usize];
+        let spheres = matches!(o.shape, Shape::Spheres(_));
+        if spheres && !keeps_spheres(&o.placement) {
+            return None;
+        }
+        let prims = geometry.shape_len(o.shape);
         let mut acc = 0.0f64;
-        let mut cdf = Vec::with_capacity(mesh.len());
-        for prim in 0..mesh.len() as u32 {
-            acc += triangle_area(geometry.world_triangle(object, prim, 0.0)) as f64;
+        let mut cdf = Vec::with_capacity(prims);
+        for prim in 0..prims as u32 {
+            acc += match geometry.world_sphere(object, prim, 0.0) {
+                Some((_, r)) => 4.0 * std::f64::consts::PI * (r as f64).powi(2),
+                None => triangle_area(geometry.world_triangle(object, prim, 0.0)) as f64,
+            };
             cdf.push(acc as f32);
         }
         if acc <= 0.0 {
@@ -191,10 +264,17 @@ impl AreaLight {
         if let Some(last) = cdf.last_mut() {
             *last = 1.0;
         }
-        let sampled = match shape {
-            EmitterShape::Rectangle if mesh.indices == [[0, 1, 2], [0, 2, 3]] => Sampled::Rectangle,
-            EmitterShape::Sphere { centre, radius }
-                if o.placement == Placement::World && mesh.steps() == 1 && radius > 0.0 =>
+        let sampled = match (o.shape, shape) {
+            (Shape::Spheres(_), _) => Sampled::Spheres,
+            (Shape::Mesh(m), EmitterShape::Rectangle)
+                if geometry.meshes[m as usize].indices == [[0, 1, 2], [0, 2, 3]] =>
+            {
+                Sampled::Rectangle
+            }
+            (Shape::Mesh(m), EmitterShape::Sphere { centre, radius })
+                if o.placement == Placement::World
+                    && geometry.meshes[m as usize].steps() == 1
+                    && radius > 0.0 =>
             {
                 Sampled::Sphere { centre, radius }
             }
@@ -214,9 +294,10 @@ impl AreaLight {
         self.sampled == Sampled::Rectangle
     }
 
-    /// Whether the emitter is sampled by the cone of its sphere (from points outside it).
+    /// Whether the emitter is sampled by the cone of its sphere (from points outside it): an
+    /// icosphere's circumscribed sphere, or analytic spheres.
     pub fn is_sphere(&self) -> bool {
-        matches!(self.sampled, Sampled::Sphere { .. })
+        matches!(self.sampled, Sampled::Sphere { .. } | Sampled::Spheres)
     }
 
     /// The one decision both [`AreaLight::sample`] and [`AreaLight::pdf`] follow: how `strategy`
@@ -248,6 +329,7 @@ impl AreaLight {
                 }
             }
             Sampled::Triangles => Technique::Triangles,
+            Sampled::Spheres => unreachable!("analytic spheres are sampled by sphere_technique"),
         }
     }
 
@@ -277,6 +359,9 @@ impl AreaLight {
         u_tri: f32,
         u: Vec2,
     ) -> Option<LightSample> {
+        if self.sampled == Sampled::Spheres {
+            return self.sample_sphere(geometry, p, time, strategy, u_tri, u);
+        }
         match self.technique(geometry, p, time, strategy) {
             Technique::Cone { axis, cos_max } => {
                 let local = square_to_uniform_cone(u, cos_max);
@@ -313,6 +398,71 @@ impl AreaLight {
                 let (prim, p_tri) = self.pick_triangle(u_tri);
                 let tri = geometry.world_triangle(self.object, prim, time);
                 self.sample_triangle_area(p, tri, p_tri, u)
+            }
+        }
+    }
+
+    /// [`AreaLight::sample`] for analytic spheres.
+    #[inline]
+    fn sample_sphere(
+        &self,
+        geometry: &Geometry,
+        p: Vec3,
+        time: f32,
+        strategy: LightSampling,
+        u_prim: f32,
+        u: Vec2,
+    ) -> Option<LightSample> {
+        let (prim, p_prim) = self.pick_triangle(u_prim);
+        let (c, r) = geometry.world_sphere(self.object, prim, time)?;
+        match sphere_technique(c, r, p, strategy) {
+            SphereTechnique::Cone { axis, one_minus_cos } => {
+                // Uniform in the cone: cos θ = 1 − w with w uniform in [0, 1 − cos θ_max].
+                let w = u.x * one_minus_cos;
+                let sin = (w * (2.0 - w)).max(0.0).sqrt();
+                let (sp, cp) = (std::f32::consts::TAU * u.y).sin_cos();
+                let wi = crate::geometry::Frame::from_normal(axis)
+                    .to_world(Vec3::new(sin * cp, sin * sp, 1.0 - w))
+                    .normalize();
+                // The first point of the sphere along it (at the rim, where rounding can miss
+                // it, the tangent point).
+                let t = intersect_sphere(p, wi, c, r, 0.0, f32::INFINITY).unwrap_or_else(|| (c - p).dot(wi));
+                let q = c + (p + wi * t - c).normalize_or_zero() * r;
+                let pdf = p_prim / (std::f32::consts::TAU * one_minus_cos);
+                self.finish(p, q, (q - c) / r, |_| pdf)
+            }
+            SphereTechnique::Area => {
+                let n = crate::sampling::warp::square_to_uniform_sphere(u);
+                let area = 4.0 * std::f32::consts::PI * r * r;
+                self.finish(p, c + n * r, n, |(d2, cos)| p_prim / area * d2 / cos)
+            }
+        }
+    }
+
+    /// [`AreaLight::pdf`] for analytic spheres.
+    #[inline]
+    fn pdf_sphere(
+        &self,
+        geometry: &Geometry,
+        p: Vec3,
+        time: f32,
+        strategy: LightSampling,
+        prim: u32,
+        q: Vec3,
+    ) -> f32 {
+        let Some((c, r)) = geometry.world_sphere(self.object, prim, time) else { return 0.0 };
+        let p_prim = self.triangle_probability(prim as usize);
+        match sphere_technique(c, r, p, strategy) {
+            SphereTechnique::Cone { one_minus_cos, .. } => p_prim / (std::f32::consts::TAU * one_minus_cos),
+            SphereTechnique::Area => {
+                let to_light = q - p;
+                let dist2 = to_light.length_squared();
+                let n = (q - c).normalize_or_zero();
+                let cos = (n.dot(to_light) / dist2.sqrt()).abs();
+                if dist2 <= 0.0 || cos == 0.0 {
+                    return 0.0;
+                }
+                p_prim / (4.0 * std::f32::consts::PI * r * r) * dist2 / cos
             }
         }
     }
@@ -369,6 +519,9 @@ impl AreaLight {
         prim: u32,
         q: Vec3,
     ) -> f32 {
+        if self.sampled == Sampled::Spheres {
+            return self.pdf_sphere(geometry, p, time, strategy, prim, q);
+        }
         let tri = geometry.world_triangle(self.object, prim, time);
         let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
         let to_light = q - p;
@@ -426,8 +579,9 @@ mod tests {
 
     fn one_object(mesh: TriangleMesh) -> Geometry {
         Geometry {
+            spheres: Vec::new(),
             meshes: vec![mesh],
-            objects: vec![Object { mesh: 0, placement: Placement::World, time_range: TimeRange::FULL }],
+            objects: vec![Object::mesh(0, Placement::World, TimeRange::FULL)],
         }
     }
 
@@ -446,10 +600,11 @@ mod tests {
                 let Some(hit) = accel.intersect(&Ray::new(p, s.wi, 0.0)) else { continue };
                 // Per-triangle densities hold for the sampled point only: skip samples whose
                 // point is hidden behind another triangle of the emitter.
-                let per_triangle = matches!(
-                    light.technique(geometry, p, 0.0, strategy),
-                    Technique::Triangles | Technique::Area
-                );
+                let per_triangle = light.sampled != Sampled::Spheres
+                    && matches!(
+                        light.technique(geometry, p, 0.0, strategy),
+                        Technique::Triangles | Technique::Area
+                    );
                 if per_triangle && hit.prim_id != light.pick_triangle(u_tri).0 {
                     continue;
                 }
@@ -497,6 +652,93 @@ mod tests {
             let compared: u32 =
                 points.iter().map(|&p| assert_sample_pdf_agree(name, &light, &geometry, p)).sum();
             assert!(compared > 3000, "{name}: only {compared} samples compared");
+        }
+    }
+
+    /// Analytic spheres: the density of every sample equals `pdf` at the point its ray hits
+    /// first, from near, far (a cone of 10⁻⁶ sr), inside (area sampling), for every strategy,
+    /// for a sphere that moves and grows over time steps (at several times) and for a set of
+    /// three spheres (picked ∝ area); and cone samples always reach the sphere.
+    #[test]
+    fn analytic_sphere_sample_and_pdf_agree() {
+        use crate::geometry::Spheres;
+        use glam::Vec4;
+        let sets = [
+            Spheres::one(Vec3::new(0.0, 2.0, 0.0), 0.5),
+            Spheres { steps: vec![vec![Vec4::new(0.0, 2.0, 0.0, 0.5)], vec![Vec4::new(0.5, 2.5, 0.0, 0.8)]] },
+            Spheres::new(vec![
+                Vec4::new(0.0, 2.0, 0.0, 0.5),
+                Vec4::new(1.5, 2.0, 0.0, 0.2),
+                Vec4::new(-1.5, 2.5, 0.5, 0.3),
+            ]),
+        ];
+        for (k, set) in sets.into_iter().enumerate() {
+            let geometry = Geometry {
+                spheres: vec![set],
+                objects: vec![Object::spheres(0, Placement::World, TimeRange::FULL)],
+                ..Default::default()
+            };
+            let light = AreaLight::new(&geometry, 0, EmitterShape::Mesh, Vec3::ONE, true).unwrap();
+            assert!(light.is_sphere());
+            let accel = BvhAccel::build(&geometry).unwrap();
+            let mut sampler = SamplerConfig::new(SamplerType::Independent, 1, 5).build();
+            let points =
+                [Vec3::new(0.2, 0.0, 0.1), Vec3::new(300.0, -600.0, 400.0), Vec3::new(0.1, 2.1, 0.0)];
+            let mut compared = 0;
+            for p in points {
+                for time in [0.0, 0.3, 0.9] {
+                    for strategy in [LightSampling::Area, LightSampling::SolidAngle, LightSampling::Mis] {
+                        for i in 0..500 {
+                            sampler.start_pixel_sample(UVec2::ZERO, i);
+                            let (u_prim, u) = (sampler.next_1d(), sampler.next_2d());
+                            let Some(s) = light.sample(&geometry, p, time, strategy, u_prim, u) else {
+                                continue;
+                            };
+                            assert!(s.dist.is_finite() && s.first_hit.is_none());
+                            let hit = accel.intersect(&Ray::new(p, s.wi, time));
+                            // From the near point (far from the rim's rounding): every cone
+                            // sample reaches the sphere where the sample says.
+                            let near = strategy != LightSampling::Area && p == points[0];
+                            if near && k != 2 {
+                                let hit = hit.expect("a cone sample missed the sphere");
+                                let rel = (hit.t - s.dist).abs() / s.dist;
+                                assert!(
+                                    rel < 1e-4,
+                                    "case {k}: cone sample at {} but the ray hits at {}",
+                                    s.dist,
+                                    hit.t
+                                );
+                            }
+                            // Area samples on the far side are hidden: compare the visible ones.
+                            let Some(hit) = hit else { continue };
+                            if (hit.t - s.dist).abs() > 1e-4 * s.dist
+                                || hit.prim_id != light.pick_triangle(u_prim).0
+                            {
+                                continue;
+                            }
+                            let q = p + s.wi * hit.t;
+                            // Area densities go as 1/cos θ_light, and the f32 point `p + t·wi`
+                            // fixes cos θ_light only to about |p|·ε / r: from 1500 radii (the far
+                            // point) that is 10⁻³, too coarse to compare area densities with
+                            // (the cone's is constant); near, grazing samples are skipped.
+                            let (c, r) = geometry.world_sphere(0, hit.prim_id, time).unwrap();
+                            let far_area = strategy == LightSampling::Area && p == points[1];
+                            if far_area || ((q - c) / r).dot(s.wi).abs() < 0.05 {
+                                continue;
+                            }
+                            let pdf = light.pdf(&geometry, p, time, strategy, hit.prim_id, q);
+                            let rel = (pdf - s.pdf).abs() / s.pdf;
+                            assert!(
+                                rel < 2e-3,
+                                "case {k}, {strategy:?} from {p} at {time}: sample pdf {} but pdf() {pdf}",
+                                s.pdf
+                            );
+                            compared += 1;
+                        }
+                    }
+                }
+            }
+            assert!(compared > 5000, "case {k}: only {compared} samples compared");
         }
     }
 

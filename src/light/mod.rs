@@ -15,7 +15,7 @@ pub mod point;
 
 use glam::{Vec2, Vec3};
 
-pub use area::{is_rectangle, AreaLight, EmitterShape, LightSampling, UnknownLightSampling};
+pub use area::{is_rectangle, keeps_spheres, AreaLight, EmitterShape, LightSampling, UnknownLightSampling};
 pub use directional::DistantLight;
 pub use environment::{EnvironmentError, EnvironmentLight};
 pub use point::{PointLight, SpotCone};

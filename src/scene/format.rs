@@ -671,6 +671,7 @@ pub enum GeometrySpec {
     Quad(QuadSpec),
     Box(NoKeys),
     Sphere(SphereSpec),
+    Icosphere(IcosphereSpec),
     Disk(DiskSpec),
     Tube(TubeSpec),
     Obj(ObjSpec),
@@ -688,7 +689,18 @@ pub struct QuadSpec {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SphereSpec {
-    /// Centre and radius (before `transform`).
+    /// Centre and radius (before `transform`) of the analytic sphere ...
+    pub center: Option<V3>,
+    pub radius: Option<Finite>,
+    /// ... or centres and/or radii per time step (spread uniformly over `time_range`).
+    pub center_steps: Option<Vec<V3>>,
+    pub radius_steps: Option<Vec<Finite>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IcosphereSpec {
+    /// Centre and radius (before `transform`) of the sphere the tessellation is inscribed in.
     pub center: Option<V3>,
     pub radius: Option<Finite>,
     /// Icosphere subdivisions (5 by default).

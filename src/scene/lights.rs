@@ -6,7 +6,7 @@ use glam::Vec3;
 
 use super::format::{LightKind, LightSpec};
 use super::{Builder, SceneError};
-use crate::geometry::{Geometry, Placement};
+use crate::geometry::Geometry;
 use crate::light::{DistantLight, EnvironmentLight, Light, PointLight, SpotCone};
 
 impl Builder<'_> {
@@ -86,15 +86,12 @@ impl Builder<'_> {
 pub(super) fn scene_radius(geometry: &Geometry) -> f32 {
     let mut lo = Vec3::splat(f32::INFINITY);
     let mut hi = Vec3::splat(f32::NEG_INFINITY);
-    for obj in &geometry.objects {
-        let (mlo, mhi) = geometry.meshes[obj.mesh as usize].bounds();
+    for (i, obj) in geometry.objects.iter().enumerate() {
+        let (mlo, mhi) = geometry.shape_bounds(obj.shape);
         if !(mlo.is_finite() && mhi.is_finite()) {
             continue;
         }
-        let (wlo, whi) = match &obj.placement {
-            Placement::World => (mlo, mhi),
-            Placement::Instance(m) => m.world_bounds(mlo, mhi),
-        };
+        let (wlo, whi) = geometry.object_bounds(i as u32);
         lo = lo.min(wlo);
         hi = hi.max(whi);
     }

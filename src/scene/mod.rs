@@ -196,10 +196,30 @@ impl Builder<'_> {
                     format!("unknown material '{}' (defined: {})", shape.material, names.join(", ")),
                 )
             })?;
-            let (mesh, placement, time_range) = self.shape(shape, &key)?;
-            emitter_shapes.push(self.emitter_shape(shape, &mesh, &placement, &key)?);
-            geometry.meshes.push(mesh);
-            geometry.objects.push(Object { mesh: geometry.meshes.len() as u32 - 1, placement, time_range });
+            let (built, placement, time_range) = self.shape(shape, &key)?;
+            emitter_shapes.push(self.emitter_shape(shape, &built, &placement, &key)?);
+            if materials[material].is_emissive()
+                && matches!(built, objects::Built::Spheres(_))
+                && !crate::light::keeps_spheres(&placement)
+            {
+                return Err(self.invalid(
+                    key,
+                    "an emissive sphere must stay a sphere (uniform scale; quaternion motion keys with \
+                     uniform scale, or matrix keys that only translate); use type = \"icosphere\" otherwise",
+                ));
+            }
+            match built {
+                objects::Built::Mesh(mesh) => {
+                    geometry.meshes.push(mesh);
+                    let id = geometry.meshes.len() as u32 - 1;
+                    geometry.objects.push(Object::mesh(id, placement, time_range));
+                }
+                objects::Built::Spheres(spheres) => {
+                    geometry.spheres.push(spheres);
+                    let id = geometry.spheres.len() as u32 - 1;
+                    geometry.objects.push(Object::spheres(id, placement, time_range));
+                }
+            }
             object_materials.push(material as u32);
             object_names.push(shape.name.clone().unwrap_or(key));
         }

@@ -1,18 +1,147 @@
 //! `[[shapes]]` → objects: each shape's mesh from the kind its `type` selects (tessellated by
-//! [`crate::geometry::shapes`], or read by [`super::obj`]), then its placement and time range
-//! ([`super::motion`]).
+//! [`crate::geometry::shapes`], or read by [`super::obj`]) or its analytic sphere, then its
+//! placement and time range ([`super::motion`]).
 
-use glam::Vec3;
+use glam::{Affine3A, Vec3};
 
-use super::format::{GeometrySpec, ShapeSpec};
+use super::format::{GeometrySpec, ShapeSpec, SphereSpec, VelocitySpec};
 use super::{Builder, SceneError};
 use crate::geometry::shapes;
-use crate::geometry::{InstanceMotion, Placement, TimeRange, TriangleMesh};
+use crate::geometry::{InstanceMotion, Placement, Spheres, TimeRange, TriangleMesh};
 use crate::light::{is_rectangle, EmitterShape};
 
+/// What a shape becomes: a triangle mesh or an analytic sphere.
+pub(super) enum Built {
+    Mesh(TriangleMesh),
+    Spheres(Spheres),
+}
+
 impl Builder<'_> {
-    /// One shape's mesh (object space, static transform baked in), placement and time range.
+    /// One shape's mesh or sphere (object space, static transform baked in), placement and
+    /// time range.
     pub(super) fn shape(
+        &self,
+        s: &ShapeSpec,
+        key: &str,
+    ) -> Result<(Built, Placement, TimeRange), SceneError> {
+        if let GeometrySpec::Sphere(sphere) = &s.geometry {
+            let (spheres, placement, range) = self.analytic_sphere(s, sphere, key)?;
+            return Ok((Built::Spheres(spheres), placement, range));
+        }
+        let (mesh, placement, range) = self.mesh_shape(s, key)?;
+        Ok((Built::Mesh(mesh), placement, range))
+    }
+
+    /// The time range of shape `s`.
+    fn time_range(&self, s: &ShapeSpec, key: &str) -> Result<TimeRange, SceneError> {
+        match s.time_range {
+            None => Ok(TimeRange::FULL),
+            Some(r) => TimeRange::new(r.0[0].0, r.0[1].0)
+                .map_err(|e| self.invalid(format!("{key}.time_range"), e.to_string())),
+        }
+    }
+
+    /// An analytic `sphere`: a static transform that keeps it a sphere (translation, rotation,
+    /// uniform scale) moves its centres and scales its radii; any other (non-uniform scale)
+    /// makes a static sphere an instance (an ellipsoid). `center_steps` / `radius_steps` give
+    /// time steps of a translating and scaling sphere, `velocity` (one vector) translates it
+    /// over two; `motion` keys are instance keys, as for meshes.
+    fn analytic_sphere(
+        &self,
+        s: &ShapeSpec,
+        sphere: &SphereSpec,
+        key: &str,
+    ) -> Result<(Spheres, Placement, TimeRange), SceneError> {
+        let centre = sphere.center.map_or(Vec3::ZERO, |c| c.0);
+        let radius = sphere.radius.map_or(1.0, |r| r.0);
+        // (centre, radius) per time step, in the shape's own space.
+        let mut steps: Vec<(Vec3, f32)> = match (&sphere.center_steps, &sphere.radius_steps) {
+            (None, None) => vec![(centre, radius)],
+            (c, r) => {
+                if sphere.center.is_some() && c.is_some() || sphere.radius.is_some() && r.is_some() {
+                    return Err(self.invalid(
+                        key,
+                        "give `center` or `center_steps`, and `radius` or `radius_steps`, not both",
+                    ));
+                }
+                let n = c.as_ref().map_or(0, Vec::len).max(r.as_ref().map_or(0, Vec::len));
+                if let (Some(c), Some(r)) = (c, r) {
+                    if c.len() != r.len() {
+                        return Err(self.invalid(
+                            format!("{key}.radius_steps"),
+                            format!("{} radii for {} centres: one per time step", r.len(), c.len()),
+                        ));
+                    }
+                }
+                if n == 0 {
+                    return Err(self.invalid(key, "`center_steps` and `radius_steps` need at least one step"));
+                }
+                (0..n)
+                    .map(|i| (c.as_ref().map_or(centre, |c| c[i].0), r.as_ref().map_or(radius, |r| r[i].0)))
+                    .collect()
+            }
+        };
+        if let Some(i) = steps.iter().position(|&(_, r)| r <= 0.0) {
+            let k = if sphere.radius_steps.is_some() {
+                format!("{key}.radius_steps[{i}]")
+            } else {
+                format!("{key}.radius")
+            };
+            return Err(self.invalid(k, "must be positive"));
+        }
+        let time_range = self.time_range(s, key)?;
+        let mut placement = match &s.motion {
+            None => Placement::World,
+            Some(m) => self.rigid_motion(m, &time_range, key)?,
+        };
+        if let Some(v) = &s.velocity {
+            let VelocitySpec::One(v) = v else {
+                return Err(self.invalid(format!("{key}.velocity"), "a sphere takes one velocity vector"));
+            };
+            if steps.len() != 1 {
+                return Err(self.invalid(format!("{key}.velocity"), "cannot be combined with time steps"));
+            }
+            let (c, r) = steps[0];
+            steps = crate::geometry::motion::velocity_steps(&[c], &[v.0], &time_range)
+                .iter()
+                .map(|p| (p[0], r))
+                .collect();
+        }
+        if let Some(t) = &s.transform {
+            let tkey = format!("{key}.transform");
+            if t.time.is_some() {
+                return Err(self.invalid(format!("{tkey}.time"), "only motion keys have times"));
+            }
+            let (_, _, scale) = self.trs(t, &tkey)?;
+            let x = self.transform(t, &tkey)?;
+            if x.matrix3.determinant().abs() < crate::geometry::MIN_INVERTIBLE_DETERMINANT {
+                return Err(self.invalid(tkey, "the transform is singular (a zero scale?)"));
+            }
+            if scale.x.abs() == scale.y.abs() && scale.y.abs() == scale.z.abs() {
+                for (c, r) in &mut steps {
+                    *c = x.transform_point3(*c);
+                    *r *= scale.x.abs();
+                }
+            } else if placement == Placement::World && steps.len() == 1 && s.velocity.is_none() {
+                // An ellipsoid: the unit sphere, placed by the transform.
+                let (c, r) = steps[0];
+                placement = Placement::Instance(InstanceMotion::Static(
+                    x * Affine3A::from_translation(c) * Affine3A::from_scale(Vec3::splat(r)),
+                ));
+                steps = vec![(Vec3::ZERO, 1.0)];
+            } else {
+                return Err(self.invalid(
+                    tkey,
+                    "a moving sphere takes a uniform scale only (use type = \"icosphere\" for a moving ellipsoid)",
+                ));
+            }
+        }
+        let spheres = Spheres { steps: steps.iter().map(|&(c, r)| vec![c.extend(r)]).collect() };
+        Ok((spheres, placement, time_range))
+    }
+
+    /// One mesh shape's mesh (object space, static transform baked in), placement and time range.
+    fn mesh_shape(
         &self,
         s: &ShapeSpec,
         key: &str,
@@ -21,11 +150,7 @@ impl Builder<'_> {
         if let Some(t) = &s.transform {
             self.bake_transform(&mut mesh, t, key)?;
         }
-        let time_range = match s.time_range {
-            None => TimeRange::FULL,
-            Some(r) => TimeRange::new(r.0[0].0, r.0[1].0)
-                .map_err(|e| self.invalid(format!("{key}.time_range"), e.to_string()))?,
-        };
+        let time_range = self.time_range(s, key)?;
         let placement = match &s.motion {
             None => Placement::World,
             Some(m) => self.rigid_motion(m, &time_range, key)?,
@@ -69,7 +194,8 @@ impl Builder<'_> {
                 m
             }
             GeometrySpec::Box(_) => shapes::unit_box(),
-            GeometrySpec::Sphere(s) => {
+            GeometrySpec::Sphere(_) => unreachable!("analytic spheres are built by analytic_sphere"),
+            GeometrySpec::Icosphere(s) => {
                 let r = s.radius.map(|r| r.0).unwrap_or(1.0);
                 if r <= 0.0 {
                     return Err(self.invalid(format!("{key}.radius"), "must be positive"));
@@ -125,15 +251,20 @@ impl Builder<'_> {
         })
     }
 
-    /// What shape `s` (already made into `mesh` and `placement`) is as an emitter, for light
+    /// What shape `s` (already made into `built` and `placement`) is as an emitter, for light
     /// sampling: from its type and placement, so the light never has to guess it from vertices.
+    /// (Analytic spheres are sampled as spheres whatever this says.)
     pub(super) fn emitter_shape(
         &self,
         s: &ShapeSpec,
-        mesh: &TriangleMesh,
+        built: &Built,
         placement: &Placement,
         key: &str,
     ) -> Result<EmitterShape, SceneError> {
+        let mesh = match built {
+            Built::Mesh(m) => m,
+            Built::Spheres(_) => return Ok(EmitterShape::Mesh),
+        };
         // Whether the instance motion keeps right angles at every time.
         let rigid = match placement {
             Placement::World => true,
@@ -151,7 +282,8 @@ impl Builder<'_> {
                     EmitterShape::Mesh
                 }
             }
-            GeometrySpec::Sphere(sphere) => {
+            GeometrySpec::Sphere(_) => EmitterShape::Mesh,
+            GeometrySpec::Icosphere(sphere) => {
                 let mut centre = sphere.center.map_or(Vec3::ZERO, |c| c.0);
                 let mut radius = sphere.radius.map_or(1.0, |r| r.0);
                 let mut uniform = true;

@@ -1,5 +1,6 @@
-//! The CWBVH builds of the obvhs backend: one BLAS per mesh over its triangles' boxes (unions
-//! over all time steps), one TLAS over the objects' boxes (over their whole motion).
+//! The CWBVH builds of the obvhs backend: one BLAS per mesh over its triangles' boxes and one
+//! per sphere set over its spheres' boxes (unions over all time steps), one TLAS over the
+//! objects' boxes (over their whole motion).
 
 use std::time::Duration;
 
@@ -8,7 +9,7 @@ use rayon::prelude::*;
 
 use super::{BvhAccel, ToObject};
 use crate::accel::AccelError;
-use crate::geometry::{Geometry, InstanceMotion, Object, Placement, TriangleMesh};
+use crate::geometry::{Geometry, InstanceMotion, Placement, Shape, Spheres, TriangleMesh};
 
 /// The obvhs build preset for both levels: `very_fast_build` (PLOC search radius 1, 1 %
 /// reinsertion, up to 3 triangles per leaf). The higher-quality presets built slower and traced
@@ -28,8 +29,12 @@ impl BvhAccel {
 
         // BLAS for every non-empty mesh some object uses, in parallel over meshes.
         let mut used = vec![false; geometry.meshes.len()];
+        let mut used_spheres = vec![false; geometry.spheres.len()];
         for o in &geometry.objects {
-            used[o.mesh as usize] = true;
+            match o.shape {
+                Shape::Mesh(m) => used[m as usize] = true,
+                Shape::Spheres(s) => used_spheres[s as usize] = true,
+            }
         }
         let blas: Vec<Option<CwBvh>> = geometry
             .meshes
@@ -37,15 +42,26 @@ impl BvhAccel {
             .zip(used.par_iter())
             .map(|(mesh, &used)| (used && !mesh.is_empty()).then(|| build_blas(mesh, params)))
             .collect();
+        let sphere_blas: Vec<Option<CwBvh>> = geometry
+            .spheres
+            .iter()
+            .zip(&used_spheres)
+            .map(|(s, &used)| (used && !s.is_empty()).then(|| build_sphere_blas(s, params)))
+            .collect();
 
-        // TLAS over the objects that have triangles.
+        // TLAS over the objects that have primitives.
         let mut boxes = Vec::with_capacity(geometry.objects.len());
         let mut objects = Vec::with_capacity(geometry.objects.len());
         for (i, o) in geometry.objects.iter().enumerate() {
-            if blas[o.mesh as usize].is_none() {
+            let built = match o.shape {
+                Shape::Mesh(m) => blas[m as usize].is_some(),
+                Shape::Spheres(s) => sphere_blas[s as usize].is_some(),
+            };
+            if !built {
                 continue;
             }
-            let b = object_bounds(o, &geometry.meshes[o.mesh as usize]);
+            let (lo, hi) = geometry.object_bounds(i as u32);
+            let b = Aabb::new(lo.into(), hi.into());
             if !(b.min.is_finite() && b.max.is_finite()) {
                 return Err(AccelError::InvalidGeometry(format!(
                     "object {i}: non-finite bounds (bad instance transform?)"
@@ -72,7 +88,7 @@ impl BvhAccel {
             })
             .collect();
 
-        Ok(BvhAccel { geometry: geometry.clone(), blas, tlas, tlas_objects, to_object })
+        Ok(BvhAccel { geometry: geometry.clone(), blas, sphere_blas, tlas, tlas_objects, to_object })
     }
 }
 
@@ -94,12 +110,13 @@ fn build_blas(mesh: &TriangleMesh, params: BvhBuildParams) -> CwBvh {
     build_cwbvh(&boxes, params, &mut Duration::default())
 }
 
-/// An object's world box over its whole motion.
-fn object_bounds(object: &Object, mesh: &TriangleMesh) -> Aabb {
-    let (lo, hi) = mesh.bounds();
-    let (lo, hi) = match &object.placement {
-        Placement::World => (lo, hi),
-        Placement::Instance(m) => m.world_bounds(lo, hi),
-    };
-    Aabb::new(lo.into(), hi.into())
+/// Builds one sphere set's BLAS over its spheres' boxes, each the union over all time steps.
+fn build_sphere_blas(spheres: &Spheres, params: BvhBuildParams) -> CwBvh {
+    let boxes: Vec<Aabb> = (0..spheres.len() as u32)
+        .map(|i| {
+            let (lo, hi) = spheres.sphere_bounds(i);
+            Aabb::new(lo.into(), hi.into())
+        })
+        .collect();
+    build_cwbvh(&boxes, params, &mut Duration::default())
 }

@@ -9,6 +9,10 @@
 //!   nodes. obvhs knows nothing about time, so each triangle's box is the union of its vertices
 //!   over *all* time steps: vertices move linearly between steps, so this bounds the triangle at
 //!   every time. A mesh used by several objects is built once.
+//! * **Spheres**: a sphere set (analytic spheres, `geometry::sphere`) gets a BLAS of the same
+//!   kind over its spheres' boxes, each the union over all time steps of `centre ± radius`
+//!   (centre and radius are linear in time between steps, so this bounds every time); its
+//!   leaves are tested with `geometry::sphere::intersect_sphere` at the ray time.
 //! * **TLAS**: one CWBVH over the objects. An object's box is its mesh box mapped through
 //!   [`InstanceMotion::world_bounds`] (conservative over the whole motion), or the mesh box itself
 //!   for [`Placement::World`]. Objects whose mesh has no triangles are left out.
@@ -70,7 +74,8 @@ use node::{intersect_node, NodeRay};
 use triangle::{intersect_triangle, ShearedRay};
 
 use super::{Accel, Backend, Hit, Ray};
-use crate::geometry::{Geometry, Placement};
+use crate::geometry::sphere::intersect_sphere;
+use crate::geometry::{Geometry, Placement, Shape};
 
 /// The obvhs backend: one CWBVH per mesh under one CWBVH over the objects.
 ///
@@ -80,6 +85,8 @@ pub struct BvhAccel {
     geometry: Geometry,
     /// One BLAS per mesh; `None` for meshes without triangles or not used by any object.
     blas: Vec<Option<CwBvh>>,
+    /// One BLAS per sphere set; `None` for empty or unused sets.
+    sphere_blas: Vec<Option<CwBvh>>,
     /// BVH over the traceable objects.
     tlas: CwBvh,
     /// TLAS primitive slot (position in `tlas.primitive_indices` order) → object index.
@@ -136,14 +143,12 @@ impl BvhAccel {
         object: u32,
         ray: &Ray,
         world: &RayFrame,
-        mut t_max: f32,
+        t_max: f32,
     ) -> Option<Hit> {
         let o = &self.geometry.objects[object as usize];
         if !o.time_range.contains(ray.time) {
             return None;
         }
-        let blas = self.blas[o.mesh as usize].as_ref()?;
-        let mesh = &self.geometry.meshes[o.mesh as usize];
 
         // Take the ray to object space (direction not normalised: same t in both spaces).
         let local;
@@ -163,7 +168,25 @@ impl BvhAccel {
         if !frame.is_finite() {
             return None;
         }
+        match o.shape {
+            Shape::Mesh(m) => self.trace_mesh::<ANY_HIT>(object, m, ray, frame, t_max),
+            Shape::Spheres(s) => self.trace_spheres::<ANY_HIT>(object, s, ray, frame, t_max),
+        }
+    }
 
+    /// Traces `frame` (the ray in the object's space) through mesh `m`'s BLAS.
+    #[inline]
+    fn trace_mesh<const ANY_HIT: bool>(
+        &self,
+        object: u32,
+        m: u32,
+        ray: &Ray,
+        frame: &RayFrame,
+        mut t_max: f32,
+    ) -> Option<Hit> {
+        let o = &self.geometry.objects[object as usize];
+        let blas = self.blas[m as usize].as_ref()?;
+        let mesh = &self.geometry.meshes[m as usize];
         let mut hit = None;
         let mut state = blas.new_traversal(Vec3A::ZERO);
         state.oct_inv4 = frame.node.oct_inv4;
@@ -175,6 +198,40 @@ impl BvhAccel {
                 if let Some((t, u, v)) = intersect_triangle(&frame.tri, &tri, ray.t_min, t_max) {
                     t_max = t;
                     hit = Some(Hit { t, geom_id: object, prim_id: prim, u, v });
+                    if ANY_HIT {
+                        break 'found;
+                    }
+                }
+            });
+        }
+        hit
+    }
+
+    /// Traces `frame` (the ray in the object's space) through sphere set `s`'s BLAS, each
+    /// sphere at the ray time ([`intersect_sphere`]; `u = v = 0`, see `geometry::sphere`).
+    #[inline]
+    fn trace_spheres<const ANY_HIT: bool>(
+        &self,
+        object: u32,
+        s: u32,
+        ray: &Ray,
+        frame: &RayFrame,
+        mut t_max: f32,
+    ) -> Option<Hit> {
+        let o = &self.geometry.objects[object as usize];
+        let blas = self.sphere_blas[s as usize].as_ref()?;
+        let spheres = &self.geometry.spheres[s as usize];
+        let mut hit = None;
+        let mut state = blas.new_traversal(Vec3A::ZERO);
+        state.oct_inv4 = frame.node.oct_inv4;
+        let mut node: &CwBvhNode;
+        'found: {
+            traverse!(blas, node, state, intersect_node(node, &frame.node, t_max), {
+                let prim = blas.primitive_indices[state.primitive_id as usize];
+                let (c, r) = spheres.sphere_at(prim, &o.time_range, ray.time);
+                if let Some(t) = intersect_sphere(frame.o, frame.d, c, r, ray.t_min, t_max) {
+                    t_max = t;
+                    hit = Some(Hit { t, geom_id: object, prim_id: prim, u: 0.0, v: 0.0 });
                     if ANY_HIT {
                         break 'found;
                     }
@@ -199,16 +256,19 @@ impl Accel for BvhAccel {
     }
 }
 
-/// A ray prepared for both tests, in one space.
+/// A ray prepared for the node and triangle tests, in one space (origin and direction kept for
+/// the sphere test).
 struct RayFrame {
     node: NodeRay,
     tri: ShearedRay,
+    o: Vec3,
+    d: Vec3,
 }
 
 impl RayFrame {
     #[inline]
     fn new(o: Vec3, d: Vec3, t_min: f32) -> Self {
-        RayFrame { node: NodeRay::new(o, d, t_min), tri: ShearedRay::new(o, d) }
+        RayFrame { node: NodeRay::new(o, d, t_min), tri: ShearedRay::new(o, d), o, d }
     }
 
     #[inline]

@@ -12,12 +12,16 @@ use crate::geometry::motion::box_corners;
 use crate::geometry::{InstanceMotion, Object, QuatDecomposition, TimeRange, TriangleMesh};
 
 fn object(mesh: u32, placement: Placement, time_range: TimeRange) -> Object {
-    Object { mesh, placement, time_range }
+    Object::mesh(mesh, placement, time_range)
 }
 
 /// One world-space mesh, existing at all times.
 fn world(mesh: TriangleMesh) -> Geometry {
-    Geometry { meshes: vec![mesh], objects: vec![object(0, Placement::World, TimeRange::FULL)] }
+    Geometry {
+        spheres: Vec::new(),
+        meshes: vec![mesh],
+        objects: vec![object(0, Placement::World, TimeRange::FULL)],
+    }
 }
 
 fn build(g: &Geometry) -> BvhAccel {
@@ -264,7 +268,11 @@ fn time_range_limits_existence_and_spreads_steps() {
         ],
         vec![[0, 1, 2], [0, 2, 3]],
     );
-    let g = Geometry { meshes: vec![quad], objects: vec![object(0, Placement::World, range)] };
+    let g = Geometry {
+        spheres: Vec::new(),
+        meshes: vec![quad],
+        objects: vec![object(0, Placement::World, range)],
+    };
     let a = build(&g);
     for (time, expect) in [
         (0.1, false),
@@ -283,6 +291,7 @@ fn time_range_limits_existence_and_spreads_steps() {
     // Two steps spread over [0.25, 0.75): at time 0.375 the quad is a quarter of the way from
     // x = 0 to x = 2, so it covers [0.5, 1.5].
     let g = Geometry {
+        spheres: Vec::new(),
         meshes: vec![moving_quad(&[(0.0, 1.0), (2.0, 1.0)])],
         objects: vec![object(0, Placement::World, range)],
     };
@@ -306,6 +315,7 @@ fn instance_translation_keys() {
     ];
     for motion in motions {
         let g = Geometry {
+            spheres: Vec::new(),
             meshes: vec![quad.clone()],
             objects: vec![object(0, Placement::Instance(motion), TimeRange::FULL)],
         };
@@ -334,13 +344,18 @@ fn instance_rotation_quaternion_vs_matrix_keys() {
     ]);
     let matrix = InstanceMotion::Matrices(vec![Affine3A::IDENTITY, Affine3A::from_quat(spin)]);
     let g = Geometry {
+        spheres: Vec::new(),
         meshes: vec![bar],
         objects: vec![
             object(0, Placement::Instance(quat), TimeRange::FULL),
             object(0, Placement::Instance(matrix), TimeRange::FULL),
         ],
     };
-    let only = |i: usize| Geometry { meshes: g.meshes.clone(), objects: vec![g.objects[i].clone()] };
+    let only = |i: usize| Geometry {
+        spheres: Vec::new(),
+        meshes: g.meshes.clone(),
+        objects: vec![g.objects[i].clone()],
+    };
     let (gq, gm) = (only(0), only(1));
     let (aq, am) = (build(&gq), build(&gm));
     let diag = Vec3::new(FRAC_1_SQRT_2, 0.0, -FRAC_1_SQRT_2);
@@ -386,6 +401,7 @@ fn closest_hit_across_objects_and_shared_meshes() {
         Placement::Instance(InstanceMotion::Static(Affine3A::from_translation(Vec3::new(x, 0.0, 0.0))))
     };
     let g = Geometry {
+        spheres: Vec::new(),
         meshes: vec![cube, TriangleMesh::new(vec![], vec![]), wall],
         objects: vec![
             object(0, at(10.0), TimeRange::FULL),
@@ -424,10 +440,12 @@ fn closest_hit_across_objects_and_shared_meshes() {
 fn empty_geometry_misses_everything() {
     let mut rng = Pcg64Mcg::seed_from_u64(3);
     let empty_mesh = Geometry {
+        spheres: Vec::new(),
         meshes: vec![TriangleMesh::new(vec![], vec![])],
         objects: vec![object(0, Placement::World, TimeRange::FULL)],
     };
-    let unused = Geometry { meshes: vec![box_mesh(Vec3::ZERO, Vec3::ONE)], objects: vec![] };
+    let unused =
+        Geometry { spheres: Vec::new(), meshes: vec![box_mesh(Vec3::ZERO, Vec3::ONE)], objects: vec![] };
     for g in [Geometry::default(), empty_mesh, unused] {
         let a = build(&g);
         for _ in 0..100 {
@@ -474,7 +492,7 @@ fn random_rays_match_brute_force() {
         let end = if i % 4 == 0 { start + 0.5 } else { 1.0 };
         objects.push(object(i % 2, Placement::Instance(motion), TimeRange { start, end }));
     }
-    let g = Geometry { meshes, objects };
+    let g = Geometry { spheres: Vec::new(), meshes, objects };
     let a = build(&g);
 
     let brute = |r: &Ray| {
@@ -484,7 +502,7 @@ fn random_rays_match_brute_force() {
             if !o.time_range.contains(r.time) {
                 continue;
             }
-            for prim in 0..g.meshes[o.mesh as usize].len() as u32 {
+            for prim in 0..g.meshes[o.mesh_id().unwrap() as usize].len() as u32 {
                 let tri = g.world_triangle(i as u32, prim, r.time);
                 let t_max = best.map_or(r.t_max, |h| h.t);
                 if let Some((t, u, v)) = intersect_triangle(&sheared, &tri, r.t_min, t_max) {

@@ -2,8 +2,9 @@
 //! [`sys`]), and [`EmbreeAccel`], which builds a two-level Embree scene from a
 //! [`Geometry`]. This folder holds all of the crate's Embree `unsafe`.
 //!
-//! World-space objects are triangle geometries of the top scene; instanced objects are instance
-//! geometries of the top scene pointing at one child scene per (mesh, time range). Each
+//! World-space objects are triangle (or, for analytic spheres, `RTC_GEOMETRY_TYPE_SPHERE_POINT`)
+//! geometries of the top scene; instanced objects are instance
+//! geometries of the top scene pointing at one child scene per (shape, time range). Each
 //! geometry is attached with its object index as its id, so `Hit::geom_id` is the object index
 //! on both backends. Motion follows [`crate::geometry::motion`]: time steps for deformation,
 //! matrix or quaternion keys for instances, `rtcSetGeometryTimeRange` for partial existence.
@@ -19,7 +20,7 @@ pub use device::{enable_flush_to_zero, Device};
 pub use scene::{CommittedScene, Scene};
 
 use super::{Accel, AccelError, Backend, Hit, Ray};
-use crate::geometry::{Geometry, InstanceMotion, Placement};
+use crate::geometry::{Geometry, InstanceMotion, Placement, Shape, TimeRange};
 
 /// A committed two-level Embree scene.
 pub struct EmbreeAccel {
@@ -41,24 +42,28 @@ impl EmbreeAccel {
     pub fn build_with(device: Device, geometry: &Geometry) -> Result<Self, AccelError> {
         super::validate(geometry)?;
         let mut children: Vec<CommittedScene> = Vec::new();
-        let mut child_of: HashMap<(u32, u32, u32), usize> = HashMap::new();
+        let mut child_of: HashMap<(Shape, u32, u32), usize> = HashMap::new();
         let mut top = Scene::new(&device)?;
+        // Attaches `shape` as geometry `id` of `scene`, existing over `range`.
+        let attach = |scene: &mut Scene, id: u32, shape: Shape, range: TimeRange| match shape {
+            Shape::Mesh(m) => scene.attach_mesh(id, &geometry.meshes[m as usize], range),
+            Shape::Spheres(s) => scene.attach_spheres(id, &geometry.spheres[s as usize], range),
+        };
         for (id, object) in geometry.objects.iter().enumerate() {
             let id = id as u32;
-            let mesh = &geometry.meshes[object.mesh as usize];
-            if mesh.is_empty() {
+            if geometry.shape_len(object.shape) == 0 {
                 continue;
             }
             let range = object.time_range;
             match &object.placement {
-                Placement::World => top.attach_mesh(id, mesh, range)?,
+                Placement::World => attach(&mut top, id, object.shape, range)?,
                 Placement::Instance(motion) => {
-                    let key = (object.mesh, range.start.to_bits(), range.end.to_bits());
+                    let key = (object.shape, range.start.to_bits(), range.end.to_bits());
                     let child = match child_of.get(&key) {
                         Some(&c) => c,
                         None => {
                             let mut scene = Scene::new(&device)?;
-                            scene.attach_mesh(0, mesh, range)?;
+                            attach(&mut scene, 0, object.shape, range)?;
                             children.push(scene.commit()?);
                             child_of.insert(key, children.len() - 1);
                             children.len() - 1
@@ -179,7 +184,8 @@ mod tests {
             TriangleMesh { positions: steps, normals: None, uvs: None, indices: vec![[0, 1, 2], [0, 2, 3]] };
         let geometry = Geometry {
             meshes: vec![mesh],
-            objects: vec![Object { mesh: 0, placement: Placement::World, time_range: range }],
+            objects: vec![Object::mesh(0, Placement::World, range)],
+            ..Default::default()
         };
         EmbreeAccel::build(&geometry).unwrap()
     }
@@ -204,7 +210,8 @@ mod tests {
             |indices| TriangleMesh { positions: vec![quad_at(-2.0)], normals: None, uvs: None, indices };
         let geometry = |mesh, time_range| Geometry {
             meshes: vec![mesh],
-            objects: vec![Object { mesh: 0, placement: Placement::World, time_range }],
+            objects: vec![Object::mesh(0, Placement::World, time_range)],
+            ..Default::default()
         };
         let bad_index = geometry(mesh(vec![[0, 1, 2], [0, 2, 4]]), TimeRange::FULL);
         let e = EmbreeAccel::build(&bad_index).err().expect("out-of-range index accepted");

@@ -1,15 +1,15 @@
-//! Embree scenes and their geometry: triangle meshes with time steps, instances with per-step
+//! Embree scenes and their geometry: triangle meshes and sphere points with time steps, instances with per-step
 //! matrices or quaternion decompositions, time ranges; a [`Scene`] must be committed into a
 //! [`CommittedScene`] before it can be traced (embree-rs's typestate; Embree API reference
 //! "rtcNewScene", "RTC_GEOMETRY_TYPE_TRIANGLE", "RTC_GEOMETRY_TYPE_INSTANCE").
 #![allow(unsafe_code)] // reason: this module wraps Embree's C API.
 
-use glam::{Affine3A, Vec3};
+use glam::{Affine3A, Vec3, Vec4};
 
 use super::device::Device;
 use super::sys;
 use crate::accel::AccelError;
-use crate::geometry::{QuatDecomposition, TimeRange, TriangleMesh};
+use crate::geometry::{QuatDecomposition, Spheres, TimeRange, TriangleMesh};
 
 /// One owned reference to an Embree scene, released on drop (as rust-openssl owns each C object).
 struct SceneHandle(sys::RTCScene);
@@ -136,6 +136,48 @@ impl<'d> Scene<'d> {
             }
             self.finish_geometry(&handle, id, range)
         }
+    }
+
+    /// Attaches analytic spheres (all their time steps) as a `RTC_GEOMETRY_TYPE_SPHERE_POINT`
+    /// geometry `id`, existing over `range`: one `RTC_FORMAT_FLOAT4` vertex buffer `(x, y, z, r)`
+    /// per time step, which Embree interpolates linearly (Embree API reference,
+    /// "RTC_GEOMETRY_TYPE_SPHERE_POINT"; the same calls in Embree 3.10+ and 4).
+    pub fn attach_spheres(&mut self, id: u32, spheres: &Spheres, range: TimeRange) -> Result<(), AccelError> {
+        let dev = self.device;
+        let handle =
+            GeometryHandle::new(dev, sys::RTC_GEOMETRY_TYPE_SPHERE_POINT, "rtcNewGeometry(sphere point)")?;
+        let geom = handle.0;
+        // As for meshes: a partial time range needs at least two (here identical) steps.
+        let steps: Vec<&Vec<Vec4>> = if spheres.steps() == 1 && range != TimeRange::FULL {
+            vec![&spheres.steps[0]; 2]
+        } else {
+            spheres.steps.iter().collect()
+        };
+        // SAFETY: `geom` is a live sphere-point geometry.
+        unsafe { sys::rtcSetGeometryTimeStepCount(geom, steps.len() as u32) };
+        for (slot, points) in steps.into_iter().enumerate() {
+            // SAFETY: Embree allocates (with its required padding) a buffer of `points.len()`
+            // float4 items of 16 bytes that the geometry owns.
+            let dst = unsafe {
+                sys::rtcSetNewGeometryBuffer(
+                    geom,
+                    sys::RTC_BUFFER_TYPE_VERTEX,
+                    slot as u32,
+                    sys::RTC_FORMAT_FLOAT4,
+                    16,
+                    points.len(),
+                )
+            } as *mut [f32; 4];
+            dev.check("sphere buffer")?;
+            if dst.is_null() && !points.is_empty() {
+                return Err(AccelError::Embree("sphere buffer allocation failed".into()));
+            }
+            for (i, p) in points.iter().enumerate() {
+                // SAFETY: `dst` has room for `points.len()` items; `i` is in range.
+                unsafe { dst.add(i).write(p.to_array()) };
+            }
+        }
+        self.finish_geometry(&handle, id, range)
     }
 
     /// Attaches an instance of `child` as geometry `id` with matrix keys spread over `range`.
