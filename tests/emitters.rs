@@ -88,9 +88,9 @@ fn analytic_spheres_use_their_cone_and_ellipsoid_lights_are_refused() {
          emission = [1, 1, 1]\n{}",
         sphere("transform = { scale = [1, 2, 1] }")
     );
-    let e = scene::parse(&text, Path::new("emitters.toml"), Path::new("."))
-        .err()
-        .expect("ellipsoid light accepted");
+    let Err(e) = scene::parse(&text, Path::new("emitters.toml"), Path::new(".")) else {
+        panic!("ellipsoid light accepted")
+    };
     assert!(e.to_string().contains("shapes[0]") && e.to_string().contains("icosphere"), "{e}");
 }
 

@@ -159,7 +159,7 @@ fn sphere_technique(c: Vec3, r: f32, p: Vec3, strategy: LightSampling) -> Sphere
     }
     let sin2 = r * r / d2;
     let one_minus_cos = sin2 / (1.0 + (1.0 - sin2).max(0.0).sqrt());
-    if !(one_minus_cos > 0.0) {
+    if one_minus_cos.is_nan() || one_minus_cos <= 0.0 {
         return SphereTechnique::Area;
     }
     SphereTechnique::Cone { axis: to_c / d2.sqrt(), one_minus_cos }
