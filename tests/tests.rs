@@ -19,3 +19,4 @@ mod monte_carlo;
 mod motion;
 mod render;
 mod scene_fuzz;
+mod spheres;
