@@ -182,29 +182,15 @@ impl BvhAccel {
         m: u32,
         ray: &Ray,
         frame: &RayFrame,
-        mut t_max: f32,
+        t_max: f32,
     ) -> Option<Hit> {
-        let o = &self.geometry.objects[object as usize];
-        let blas = self.blas[m as usize].as_ref()?;
+        let range = &self.geometry.objects[object as usize].time_range;
         let mesh = &self.geometry.meshes[m as usize];
-        let mut hit = None;
-        let mut state = blas.new_traversal(Vec3A::ZERO);
-        state.oct_inv4 = frame.node.oct_inv4;
-        let mut node: &CwBvhNode;
-        'found: {
-            traverse!(blas, node, state, intersect_node(node, &frame.node, t_max), {
-                let prim = blas.primitive_indices[state.primitive_id as usize];
-                let tri = mesh.triangle_at(prim, &o.time_range, ray.time);
-                if let Some((t, u, v)) = intersect_triangle(&frame.tri, &tri, ray.t_min, t_max) {
-                    t_max = t;
-                    hit = Some(Hit { t, geom_id: object, prim_id: prim, u, v });
-                    if ANY_HIT {
-                        break 'found;
-                    }
-                }
-            });
-        }
-        hit
+        let blas = self.blas[m as usize].as_ref()?;
+        trace_blas::<ANY_HIT>(blas, object, frame, t_max, |prim, t_max| {
+            let tri = mesh.triangle_at(prim, range, ray.time);
+            intersect_triangle(&frame.tri, &tri, ray.t_min, t_max)
+        })
     }
 
     /// Traces `frame` (the ray in the object's space) through sphere set `s`'s BLAS, each
@@ -216,30 +202,46 @@ impl BvhAccel {
         s: u32,
         ray: &Ray,
         frame: &RayFrame,
-        mut t_max: f32,
+        t_max: f32,
     ) -> Option<Hit> {
-        let o = &self.geometry.objects[object as usize];
-        let blas = self.sphere_blas[s as usize].as_ref()?;
+        let range = &self.geometry.objects[object as usize].time_range;
         let spheres = &self.geometry.spheres[s as usize];
-        let mut hit = None;
-        let mut state = blas.new_traversal(Vec3A::ZERO);
-        state.oct_inv4 = frame.node.oct_inv4;
-        let mut node: &CwBvhNode;
-        'found: {
-            traverse!(blas, node, state, intersect_node(node, &frame.node, t_max), {
-                let prim = blas.primitive_indices[state.primitive_id as usize];
-                let (c, r) = spheres.sphere_at(prim, &o.time_range, ray.time);
-                if let Some(t) = intersect_sphere(frame.o, frame.d, c, r, ray.t_min, t_max) {
-                    t_max = t;
-                    hit = Some(Hit { t, geom_id: object, prim_id: prim, u: 0.0, v: 0.0 });
-                    if ANY_HIT {
-                        break 'found;
-                    }
-                }
-            });
-        }
-        hit
+        let blas = self.sphere_blas[s as usize].as_ref()?;
+        trace_blas::<ANY_HIT>(blas, object, frame, t_max, |prim, t_max| {
+            let (c, r) = spheres.sphere_at(prim, range, ray.time);
+            intersect_sphere(frame.o, frame.d, c, r, ray.t_min, t_max).map(|t| (t, 0.0, 0.0))
+        })
     }
+}
+
+/// One BLAS traversal for any primitive kind: `hit(prim, t_max)` tests primitive `prim` and
+/// returns `(t, u, v)` of a hit closer than `t_max`; the closest hit (or, with `ANY_HIT`, the
+/// first) is returned for `object`.
+#[inline(always)]
+fn trace_blas<const ANY_HIT: bool>(
+    blas: &CwBvh,
+    object: u32,
+    frame: &RayFrame,
+    mut t_max: f32,
+    mut hit_prim: impl FnMut(u32, f32) -> Option<(f32, f32, f32)>,
+) -> Option<Hit> {
+    let mut hit = None;
+    let mut state = blas.new_traversal(Vec3A::ZERO);
+    state.oct_inv4 = frame.node.oct_inv4;
+    let mut node: &CwBvhNode;
+    'found: {
+        traverse!(blas, node, state, intersect_node(node, &frame.node, t_max), {
+            let prim = blas.primitive_indices[state.primitive_id as usize];
+            if let Some((t, u, v)) = hit_prim(prim, t_max) {
+                t_max = t;
+                hit = Some(Hit { t, geom_id: object, prim_id: prim, u, v });
+                if ANY_HIT {
+                    break 'found;
+                }
+            }
+        });
+    }
+    hit
 }
 
 impl Accel for BvhAccel {
