@@ -10,14 +10,6 @@ use strata::geometry::{Placement, TimeRange};
 
 use crate::util;
 
-/// A random direction (uniform on the sphere).
-fn direction(rng: &mut Pcg64Mcg) -> Vec3 {
-    let z: f32 = rng.random_range(-1.0..1.0);
-    let phi: f32 = rng.random_range(0.0..std::f32::consts::TAU);
-    let r = (1.0 - z * z).max(0.0).sqrt();
-    Vec3::new(r * phi.cos(), r * phi.sin(), z)
-}
-
 #[test]
 fn backends_agree_on_random_rays_with_motion() {
     let geometry = util::motion_zoo();
@@ -28,13 +20,7 @@ fn backends_agree_on_random_rays_with_motion() {
     let n = 100_000;
     let (mut agree, mut hits, mut same_prim, mut worst_dt) = (0, 0, 0, 0.0f32);
     for _ in 0..n {
-        // Rays from a box around the camera-ish region towards the zoo, and fully random ones.
-        let o =
-            Vec3::new(rng.random_range(-4.0..4.0), rng.random_range(-3.0..3.0), rng.random_range(-1.0..2.0));
-        let target =
-            Vec3::new(rng.random_range(-4.0..4.0), rng.random_range(-3.0..3.0), rng.random_range(-6.0..-2.0));
-        let d = if rng.random_bool(0.8) { (target - o).normalize() } else { direction(&mut rng) };
-        let ray = Ray::new(o, d, rng.random_range(0.0..1.0));
+        let ray = util::ab_ray(&mut rng);
         let (a, b) = (embree.intersect(&ray), bvh.intersect(&ray));
         assert_eq!(embree.occluded(&ray), a.is_some(), "embree occluded/intersect disagree");
         assert_eq!(bvh.occluded(&ray), b.is_some(), "bvh occluded/intersect disagree");
@@ -71,8 +57,8 @@ backend_test!(closed_mesh_is_watertight, |backend| {
     let accel = accel::build(backend, &geometry).unwrap();
     let mut rng = Pcg64Mcg::seed_from_u64(11);
     for i in 0..100_000 {
-        let o = direction(&mut rng) * rng.random_range(0.0f32..0.9);
-        let d = direction(&mut rng);
+        let o = util::direction(&mut rng) * rng.random_range(0.0f32..0.9);
+        let d = util::direction(&mut rng);
         assert!(accel.intersect(&Ray::new(o, d, 0.5)).is_some(), "ray {i} from {o} along {d} escaped");
     }
     use glam::Quat;
@@ -85,8 +71,8 @@ backend_test!(closed_mesh_is_watertight, |backend| {
     for i in 0..20_000 {
         let time: f32 = rng.random_range(0.0..1.0);
         let centre = Vec3::new(time, 0.0, 0.0);
-        let o = centre + direction(&mut rng) * rng.random_range(0.0f32..0.9);
-        let d = direction(&mut rng);
+        let o = centre + util::direction(&mut rng) * rng.random_range(0.0f32..0.9);
+        let d = util::direction(&mut rng);
         assert!(accel.intersect(&Ray::new(o, d, time)).is_some(), "moving: ray {i} escaped");
     }
 });
@@ -100,7 +86,7 @@ fn vertex_aimed_escapes(backend: Backend) -> f64 {
     let n = 50_000;
     let escaped = (0..n)
         .filter(|i| {
-            let o = direction(&mut rng) * rng.random_range(0.0f32..0.9);
+            let o = util::direction(&mut rng) * rng.random_range(0.0f32..0.9);
             let d = (vertices[i % vertices.len()] - o).normalize();
             accel.intersect(&Ray::new(o, d, 0.5)).is_none()
         })

@@ -5,18 +5,12 @@
 use glam::{Affine3A, Quat, Vec3, Vec4};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
+
+use crate::util;
 use strata::accel::{self, Backend};
 use strata::geometry::{
     shapes, Geometry, InstanceMotion, Object, Placement, QuatDecomposition, Ray, Spheres, TimeRange,
 };
-
-/// A random direction (uniform on the sphere).
-fn direction(rng: &mut Pcg64Mcg) -> Vec3 {
-    let z: f32 = rng.random_range(-1.0..1.0);
-    let phi: f32 = rng.random_range(0.0..std::f32::consts::TAU);
-    let r = (1.0 - z * z).max(0.0).sqrt();
-    Vec3::new(r * phi.cos(), r * phi.sin(), z)
-}
 
 /// Spheres in every placement both backends support, beside one triangle mesh: a static set of
 /// 200 small spheres (radii 0.02–0.2), a sphere translating and growing over three time steps,
@@ -89,12 +83,7 @@ fn backends_agree_on_random_rays_at_spheres() {
     let n = 100_000;
     let (mut agree, mut hits, mut same_prim, mut worst_dt, mut worst_dp) = (0, 0, 0, 0.0f32, 0.0f32);
     for _ in 0..n {
-        let o =
-            Vec3::new(rng.random_range(-4.0..4.0), rng.random_range(-3.0..3.0), rng.random_range(-1.0..2.0));
-        let target =
-            Vec3::new(rng.random_range(-4.0..4.0), rng.random_range(-3.0..3.0), rng.random_range(-6.0..-2.0));
-        let d = if rng.random_bool(0.8) { (target - o).normalize() } else { direction(&mut rng) };
-        let ray = Ray::new(o, d, rng.random_range(0.0..1.0));
+        let ray = util::ab_ray(&mut rng);
         let (a, b) = (embree.intersect(&ray), bvh.intersect(&ray));
         assert_eq!(embree.occluded(&ray), a.is_some(), "embree occluded/intersect disagree");
         assert_eq!(bvh.occluded(&ray), b.is_some(), "bvh occluded/intersect disagree");
@@ -159,8 +148,8 @@ backend_test!(rays_from_inside_an_analytic_sphere_never_escape, |backend| {
             // At `time` the moving cases are a sphere of radius 1 + time around (time, 0, 0).
             let (c, r) =
                 if name == "static" { (Vec3::ZERO, 1.0) } else { (Vec3::new(time, 0.0, 0.0), 1.0 + time) };
-            let o = c + direction(&mut rng) * rng.random_range(0.0f32..0.95);
-            let d = direction(&mut rng);
+            let o = c + util::direction(&mut rng) * rng.random_range(0.0f32..0.95);
+            let d = util::direction(&mut rng);
             let ray = Ray::new(o, d, time);
             let hit = accel.intersect(&ray);
             assert!(hit.is_some(), "{name}: ray {i} from {o} along {d} at {time} escaped");

@@ -222,3 +222,23 @@ pub fn pooled_ratio(pairs: &[(f64, f64)]) -> (f64, f64) {
     let var_q = (va - 2.0 * q * vab + q * q * vb) / (n * mb * mb);
     (q, var_q.max(0.0).sqrt())
 }
+
+/// A random direction (uniform on the sphere), for the backends' agreement tests.
+pub fn direction(rng: &mut rand_pcg::Pcg64Mcg) -> Vec3 {
+    use rand::Rng;
+    let z: f32 = rng.random_range(-1.0..1.0);
+    let phi: f32 = rng.random_range(0.0..std::f32::consts::TAU);
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    Vec3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
+/// The agreement tests' random ray: from a box around the camera-ish region, 80% towards the
+/// scene's box at z in [-6, -2] and 20% in a uniform direction, at a uniform time.
+pub fn ab_ray(rng: &mut rand_pcg::Pcg64Mcg) -> Ray {
+    use rand::Rng;
+    let o = Vec3::new(rng.random_range(-4.0..4.0), rng.random_range(-3.0..3.0), rng.random_range(-1.0..2.0));
+    let target =
+        Vec3::new(rng.random_range(-4.0..4.0), rng.random_range(-3.0..3.0), rng.random_range(-6.0..-2.0));
+    let d = if rng.random_bool(0.8) { (target - o).normalize() } else { direction(rng) };
+    Ray::new(o, d, rng.random_range(0.0..1.0))
+}
