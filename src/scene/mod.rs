@@ -19,6 +19,7 @@ mod materials;
 mod motion;
 pub mod obj;
 mod objects;
+mod split;
 pub mod tagged;
 
 use std::ops::Range;
@@ -66,7 +67,49 @@ pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
 }
 
 /// Parses scene `text`; `path` is used in messages, `base` to resolve mesh files.
+///
+/// Shapes are parsed and built one `[[shapes]]` table at a time ([`split`]), so that the
+/// file's size costs no more than its text while it loads; a file that cannot be cut that way,
+/// and every file with an error, is parsed as one document, whose messages name the line,
+/// column and key path.
 pub fn parse(text: &str, path: &Path, base: &Path) -> Result<LoadedScene, SceneError> {
+    if let Some(split) = split::split(text) {
+        if let Some(scene) = parse_split(text, &split, path, base) {
+            return Ok(scene);
+        }
+    }
+    parse_whole(text, path, base)
+}
+
+/// The scene from its [`split::Split`]: the rest as one document, then each shape's text
+/// alone. `None` on any error (the whole document is then parsed, for its message), or when
+/// the rest has a `shapes` key of its own (an array that cannot be cut).
+fn parse_split(text: &str, split: &split::Split, path: &Path, base: &Path) -> Option<LoadedScene> {
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct OneShape {
+        shapes: Vec<format::ShapeSpec>,
+    }
+    let mut doc = toml::de::DeTable::parse(&split.rest).ok()?;
+    if doc.get_ref().get("shapes").is_some() {
+        return None;
+    }
+    tagged::untag_scene(doc.get_mut()).ok()?;
+    let file = SceneFile::deserialize(toml::de::Deserializer::from(doc)).ok()?;
+    let shapes = split.shapes.iter().map(|range| {
+        let unusable =
+            || SceneError::Invalid { path: path.into(), key: "shapes".into(), message: String::new() };
+        let mut doc = toml::de::DeTable::parse(&text[range.clone()]).map_err(|_| unusable())?;
+        tagged::untag_scene(doc.get_mut()).map_err(|_| unusable())?;
+        let one = OneShape::deserialize(toml::de::Deserializer::from(doc)).map_err(|_| unusable())?;
+        let [shape] = <[_; 1]>::try_from(one.shapes).map_err(|_| unusable())?;
+        Ok(shape)
+    });
+    Builder { path, base, loaded: Default::default() }.build(file, shapes).ok()
+}
+
+/// The scene from `text` parsed as one document.
+fn parse_whole(text: &str, path: &Path, base: &Path) -> Result<LoadedScene, SceneError> {
     let syntax = |span: Option<Range<usize>>, message: &str| {
         let (line, column) = span.as_ref().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
         let message = message.trim().replace('\n', " ");
@@ -78,9 +121,10 @@ pub fn parse(text: &str, path: &Path, base: &Path) -> Result<LoadedScene, SceneE
     };
     let mut doc = toml::de::DeTable::parse(text).map_err(|e| syntax(e.span(), e.message()))?;
     tagged::untag_scene(doc.get_mut()).map_err(|e| syntax(Some(e.span), &e.message))?;
-    let file = SceneFile::deserialize(toml::de::Deserializer::from(doc))
+    let mut file = SceneFile::deserialize(toml::de::Deserializer::from(doc))
         .map_err(|e| syntax(e.span(), e.message()))?;
-    Builder { path, base, loaded: Default::default() }.build(file)
+    let shapes = std::mem::take(&mut file.shapes);
+    Builder { path, base, loaded: Default::default() }.build(file, shapes.into_iter().map(Ok))
 }
 
 /// 1-based line and column of byte `offset`.
@@ -119,7 +163,12 @@ impl Builder<'_> {
         SceneError::Image { path: self.path.into(), key, file: file.into(), reason }
     }
 
-    fn build(&self, file: SceneFile) -> Result<LoadedScene, SceneError> {
+    /// The scene from its parsed `file` and its `shapes`, built one by one as they come.
+    fn build(
+        &self,
+        file: SceneFile,
+        shapes: impl Iterator<Item = Result<format::ShapeSpec, SceneError>>,
+    ) -> Result<LoadedScene, SceneError> {
         // Film and render settings.
         let [width, height] = file.film.resolution.0;
         if width == 0 || height == 0 || width > 1 << 15 || height > 1 << 15 {
@@ -188,7 +237,8 @@ impl Builder<'_> {
         let mut object_materials = Vec::new();
         let mut object_names = Vec::new();
         let mut emitter_shapes = Vec::new();
-        for (i, shape) in file.shapes.iter().enumerate() {
+        for (i, shape) in shapes.enumerate() {
+            let shape = &shape?;
             let key = format!("shapes[{i}]");
             let material = names.iter().position(|n| *n == shape.material).ok_or_else(|| {
                 self.invalid(
