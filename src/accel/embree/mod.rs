@@ -6,7 +6,8 @@
 //! geometries of the top scene; instanced objects are instance
 //! geometries of the top scene pointing at one child scene per (shape, time range). Each
 //! geometry is attached with its object index as its id, so `Hit::geom_id` is the object index
-//! on both backends. Motion follows [`crate::geometry::motion`]: time steps for deformation,
+//! on both backends; small static world-space meshes share one geometry (a geometry costs Embree
+//! about 700 bytes of its own), whose hits are mapped back to their object and primitive. Motion follows [`crate::geometry::motion`]: time steps for deformation,
 //! matrix or quaternion keys for instances, `rtcSetGeometryTimeRange` for partial existence.
 
 mod device;
@@ -22,10 +23,18 @@ pub use scene::{CommittedScene, Scene};
 use super::{Accel, AccelError, Backend, Hit, Ray};
 use crate::geometry::{Geometry, InstanceMotion, Placement, Shape, TimeRange};
 
+/// Static world-space meshes of at most this many triangles (quads, boxes, small tessellations)
+/// share one Embree geometry: a geometry costs Embree about 700 bytes of its own, more than
+/// such a mesh's triangles.
+const MERGE_MAX_TRIANGLES: usize = 64;
+
 /// A committed two-level Embree scene.
 pub struct EmbreeAccel {
     // Field order is drop order: scenes before the device.
     top: CommittedScene,
+    /// The id of the geometry of merged small meshes, and the (object, primitive) of each of
+    /// its triangles, so that hits name the object and its own primitive as on every backend.
+    merged: Option<(u32, Vec<(u32, u32)>)>,
     _children: Vec<CommittedScene>,
     _device: Device,
 }
@@ -49,6 +58,9 @@ impl EmbreeAccel {
             Shape::Mesh(m) => scene.attach_mesh(id, &geometry.meshes[m as usize], range),
             Shape::Spheres(s) => scene.attach_spheres(id, &geometry.spheres[s as usize], range),
         };
+        // Small static world-space meshes, merged (in object order) into one geometry.
+        let mut merged_meshes = Vec::new();
+        let mut merged_prims = Vec::new();
         for (id, object) in geometry.objects.iter().enumerate() {
             let id = id as u32;
             if geometry.shape_len(object.shape) == 0 {
@@ -56,7 +68,18 @@ impl EmbreeAccel {
             }
             let range = object.time_range;
             match &object.placement {
-                Placement::World => attach(&mut top, id, object.shape, range)?,
+                Placement::World => match object.shape {
+                    Shape::Mesh(m)
+                        if range == TimeRange::FULL
+                            && geometry.meshes[m as usize].steps() == 1
+                            && geometry.meshes[m as usize].len() <= MERGE_MAX_TRIANGLES =>
+                    {
+                        let mesh = &geometry.meshes[m as usize];
+                        merged_meshes.push(mesh);
+                        merged_prims.extend((0..mesh.len() as u32).map(|p| (id, p)));
+                    }
+                    _ => attach(&mut top, id, object.shape, range)?,
+                },
                 Placement::Instance(motion) => {
                     let key = (object.shape, range.start.to_bits(), range.end.to_bits());
                     let child = match child_of.get(&key) {
@@ -84,8 +107,16 @@ impl EmbreeAccel {
                 }
             }
         }
+        let merged = if merged_meshes.is_empty() {
+            None
+        } else {
+            // An id no object has.
+            let id = geometry.objects.len() as u32;
+            top.attach_meshes(id, &merged_meshes, TimeRange::FULL)?;
+            Some((id, merged_prims))
+        };
         let top = top.commit()?;
-        Ok(EmbreeAccel { top, _children: children, _device: device })
+        Ok(EmbreeAccel { top, merged, _children: children, _device: device })
     }
 }
 
@@ -95,7 +126,13 @@ impl Accel for EmbreeAccel {
         if !super::traceable_time(ray.time) {
             return None;
         }
-        query::intersect1(&self.top, ray)
+        let mut hit = query::intersect1(&self.top, ray)?;
+        if let Some((id, prims)) = &self.merged {
+            if hit.geom_id == *id {
+                (hit.geom_id, hit.prim_id) = prims[hit.prim_id as usize];
+            }
+        }
+        Some(hit)
     }
 
     #[inline]

@@ -80,62 +80,81 @@ impl<'d> Scene<'d> {
 
     /// Attaches a triangle mesh (all its time steps) as geometry `id`, existing over `range`.
     pub fn attach_mesh(&mut self, id: u32, mesh: &TriangleMesh, range: TimeRange) -> Result<(), AccelError> {
+        self.attach_meshes(id, &[mesh], range)
+    }
+
+    /// Attaches `meshes`, which have the same number of time steps, as one triangle geometry
+    /// `id` existing over `range`: their vertices one after the other, and their triangles in
+    /// order, so that triangle `k` of `meshes[j]` is primitive `k` plus the triangle counts of
+    /// the meshes before it.
+    pub fn attach_meshes(
+        &mut self,
+        id: u32,
+        meshes: &[&TriangleMesh],
+        range: TimeRange,
+    ) -> Result<(), AccelError> {
         let dev = self.device;
         let handle = GeometryHandle::new(dev, sys::RTC_GEOMETRY_TYPE_TRIANGLE, "rtcNewGeometry(triangle)")?;
         let geom = handle.0;
-        {
-            // Embree applies a time range only to motion-blur geometry: give a static mesh
-            // with a partial range two identical steps so that it, too, exists only then.
-            let steps: Vec<&Vec<Vec3>> = if mesh.steps() == 1 && range != TimeRange::FULL {
-                vec![&mesh.positions[0]; 2]
-            } else {
-                mesh.positions.iter().collect()
-            };
-            // SAFETY: `geom` is a live triangle geometry.
-            unsafe { sys::rtcSetGeometryTimeStepCount(geom, steps.len() as u32) };
-            for (slot, positions) in steps.into_iter().enumerate() {
-                // SAFETY: Embree allocates (with its required padding) a buffer of
-                // `positions.len()` float3 items of 12 bytes that the geometry owns.
-                let dst = unsafe {
-                    sys::rtcSetNewGeometryBuffer(
-                        geom,
-                        sys::RTC_BUFFER_TYPE_VERTEX,
-                        slot as u32,
-                        sys::RTC_FORMAT_FLOAT3,
-                        12,
-                        positions.len(),
-                    )
-                } as *mut [f32; 3];
-                dev.check("vertex buffer")?;
-                if dst.is_null() && !positions.is_empty() {
-                    return Err(AccelError::Embree("vertex buffer allocation failed".into()));
-                }
-                for (i, p) in positions.iter().enumerate() {
-                    // SAFETY: `dst` has room for `positions.len()` items; `i` is in range.
-                    unsafe { dst.add(i).write(p.to_array()) };
-                }
-            }
-            // SAFETY: as above, for the index buffer of `mesh.len()` uint3 items.
-            let idx = unsafe {
+        let mesh_steps = meshes.first().map_or(1, |m| m.steps());
+        if meshes.iter().any(|m| m.steps() != mesh_steps) {
+            return Err(AccelError::Embree("merged meshes differ in their time steps".into()));
+        }
+        let vertex_count: usize = meshes.iter().map(|m| m.positions[0].len()).sum();
+        let triangle_count: usize = meshes.iter().map(|m| m.len()).sum();
+        // Embree applies a time range only to motion-blur geometry: give a static mesh
+        // with a partial range two identical steps so that it, too, exists only then.
+        let slots = if mesh_steps == 1 && range != TimeRange::FULL { 2 } else { mesh_steps };
+        // SAFETY: `geom` is a live triangle geometry.
+        unsafe { sys::rtcSetGeometryTimeStepCount(geom, slots as u32) };
+        for slot in 0..slots {
+            let step = slot.min(mesh_steps - 1);
+            // SAFETY: Embree allocates (with its required padding) a buffer of
+            // `vertex_count` float3 items of 12 bytes that the geometry owns.
+            let dst = unsafe {
                 sys::rtcSetNewGeometryBuffer(
                     geom,
-                    sys::RTC_BUFFER_TYPE_INDEX,
-                    0,
-                    sys::RTC_FORMAT_UINT3,
+                    sys::RTC_BUFFER_TYPE_VERTEX,
+                    slot as u32,
+                    sys::RTC_FORMAT_FLOAT3,
                     12,
-                    mesh.len(),
+                    vertex_count,
                 )
-            } as *mut [u32; 3];
-            dev.check("index buffer")?;
-            if idx.is_null() && !mesh.is_empty() {
-                return Err(AccelError::Embree("index buffer allocation failed".into()));
+            } as *mut [f32; 3];
+            dev.check("vertex buffer")?;
+            if dst.is_null() && vertex_count > 0 {
+                return Err(AccelError::Embree("vertex buffer allocation failed".into()));
             }
-            for (i, tri) in mesh.indices.iter().enumerate() {
-                // SAFETY: `idx` has room for `mesh.len()` items; `i` is in range.
-                unsafe { idx.add(i).write(*tri) };
+            for (i, p) in meshes.iter().flat_map(|m| &m.positions[step]).enumerate() {
+                // SAFETY: `dst` has room for `vertex_count` items; `i` is in range.
+                unsafe { dst.add(i).write(p.to_array()) };
             }
-            self.finish_geometry(&handle, id, range)
         }
+        // SAFETY: as above, for the index buffer of `triangle_count` uint3 items.
+        let idx = unsafe {
+            sys::rtcSetNewGeometryBuffer(
+                geom,
+                sys::RTC_BUFFER_TYPE_INDEX,
+                0,
+                sys::RTC_FORMAT_UINT3,
+                12,
+                triangle_count,
+            )
+        } as *mut [u32; 3];
+        dev.check("index buffer")?;
+        if idx.is_null() && triangle_count > 0 {
+            return Err(AccelError::Embree("index buffer allocation failed".into()));
+        }
+        let (mut i, mut base) = (0, 0u32);
+        for m in meshes {
+            for tri in &m.indices {
+                // SAFETY: `idx` has room for `triangle_count` items; `i` is in range.
+                unsafe { idx.add(i).write(tri.map(|v| v + base)) };
+                i += 1;
+            }
+            base += m.positions[0].len() as u32;
+        }
+        self.finish_geometry(&handle, id, range)
     }
 
     /// Attaches analytic spheres (all their time steps) as a `RTC_GEOMETRY_TYPE_SPHERE_POINT`
