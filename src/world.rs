@@ -19,8 +19,10 @@ pub struct World {
     pub materials: Vec<Material>,
     /// Material of each object (index into `materials`).
     pub object_materials: Vec<u32>,
-    /// Name of each object (the shape's `name`, or `shapes[i]`).
-    pub object_names: Vec<String>,
+    /// The `name` each object's shape was given, if any (an unnamed object is `shapes[i]`:
+    /// [`World::object_name`]); kept only where given, since most objects of a large scene
+    /// have none.
+    pub object_names: Vec<Option<Box<str>>>,
     pub lights: LightSet,
     pub camera: Camera,
     /// Shutter open and close times.
@@ -35,5 +37,18 @@ impl World {
     #[inline]
     pub fn material(&self, object: u32) -> &Material {
         &self.materials[self.object_materials[object as usize] as usize]
+    }
+
+    /// The name of `object`: its shape's `name`, or `shapes[i]` (object `i` is shape `i`).
+    pub fn object_name(&self, object: u32) -> std::borrow::Cow<'_, str> {
+        match self.object_names.get(object as usize) {
+            Some(Some(name)) => std::borrow::Cow::Borrowed(name),
+            _ => std::borrow::Cow::Owned(format!("shapes[{object}]")),
+        }
+    }
+
+    /// The first object called `name` ([`World::object_name`]).
+    pub fn object_named(&self, name: &str) -> Option<u32> {
+        (0..self.object_materials.len() as u32).find(|&o| self.object_name(o) == name)
     }
 }

@@ -593,7 +593,7 @@ fn motion_blur_scene_resamples_timed_keys_and_velocities() {
     use strata::geometry::{InstanceMotion, Placement};
     let scene = scene::load(&util::scene_path("motion-blur")).unwrap();
     let object = |name: &str| {
-        let i = scene.world.object_names.iter().position(|n| n == name).unwrap();
+        let i = scene.world.object_named(name).unwrap() as usize;
         &scene.world.geometry.objects[i]
     };
     // Keys at t = 0, 0.2, 1 land on a 5-segment grid: 6 uniform steps.

@@ -114,7 +114,7 @@ fn the_lights_example_gets_the_technique_of_each_shape() {
         .iter()
         .filter_map(|l| match l {
             Light::Area(a) => {
-                Some((scene.world.object_names[a.object as usize].clone(), a.is_rectangle(), a.is_sphere()))
+                Some((scene.world.object_name(a.object).into_owned(), a.is_rectangle(), a.is_sphere()))
             }
             _ => None,
         })

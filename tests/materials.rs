@@ -575,7 +575,7 @@ fn furnace_render_of_lossless_materials() {
 #[test]
 fn materials_scene_image_texture() {
     let scene = crate::util::load("materials").world;
-    let poster = scene.object_names.iter().position(|n| n == "poster").unwrap();
+    let poster = scene.object_named("poster").unwrap() as usize;
     let material = scene.material(poster as u32);
     let Some(Texture::Image(image)) = material.texture() else { panic!("{:?}", material.texture()) };
     assert_eq!((image.width, image.height), (128, 64));

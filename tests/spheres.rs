@@ -65,7 +65,7 @@ fn sphere_zoo() -> Geometry {
         Object::spheres(2, Placement::World, TimeRange::new(0.3, 0.7).unwrap()),
         Object::spheres(3, Placement::Instance(InstanceMotion::Quaternions(spin)), TimeRange::FULL),
         Object::spheres(3, Placement::Instance(InstanceMotion::Matrices(matrices)), TimeRange::FULL),
-        Object::spheres(3, Placement::Instance(InstanceMotion::Static(ellipsoid)), TimeRange::FULL),
+        Object::spheres(3, Placement::Instance(InstanceMotion::Static(Box::new(ellipsoid))), TimeRange::FULL),
         Object::mesh(0, Placement::World, TimeRange::FULL),
     ];
     let mut ico = shapes::sphere(Vec3::new(3.0, -1.0, -3.5), 0.5, 3);
@@ -174,7 +174,11 @@ backend_test!(sphere_hit_semantics, |backend| {
         ],
         objects: vec![
             Object::spheres(0, Placement::World, TimeRange::FULL),
-            Object::spheres(1, Placement::Instance(InstanceMotion::Static(ellipsoid)), TimeRange::FULL),
+            Object::spheres(
+                1,
+                Placement::Instance(InstanceMotion::Static(Box::new(ellipsoid))),
+                TimeRange::FULL,
+            ),
         ],
         ..Default::default()
     };

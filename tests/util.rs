@@ -148,8 +148,8 @@ pub fn motion_zoo() -> Geometry {
     let objects = vec![
         Object {
             shape: Shape::Mesh(0),
-            placement: Placement::Instance(InstanceMotion::Static(Affine3A::from_translation(Vec3::new(
-                -2.5, 0.0, -4.0,
+            placement: Placement::Instance(InstanceMotion::Static(Box::new(Affine3A::from_translation(
+                Vec3::new(-2.5, 0.0, -4.0),
             )))),
             time_range: TimeRange::FULL,
         },
@@ -186,13 +186,13 @@ pub fn motion_zoo() -> Geometry {
         },
         Object {
             shape: Shape::Mesh(0),
-            placement: Placement::Instance(InstanceMotion::Static(
+            placement: Placement::Instance(InstanceMotion::Static(Box::new(
                 Affine3A::from_scale_rotation_translation(
                     Vec3::splat(0.6),
                     Quat::IDENTITY,
                     Vec3::new(2.5, 1.5, -4.0),
                 ),
-            )),
+            ))),
             time_range: TimeRange { start: 0.3, end: 0.7 },
         },
     ];

@@ -198,7 +198,9 @@ pub fn lerp_affine(a: &Affine3A, b: &Affine3A, f: f32) -> Affine3A {
 #[derive(Clone, Debug, PartialEq)]
 pub enum InstanceMotion {
     /// One transform for all times.
-    Static(Affine3A),
+    /// (Boxed: a static transform is the rare case, and inline it would make every object,
+    /// placed in world space or not, 64 bytes larger.)
+    Static(Box<Affine3A>),
     /// Matrix keys spread uniformly over the time range, interpolated linearly.
     Matrices(Vec<Affine3A>),
     /// Quaternion-decomposition keys spread uniformly over the time range.
@@ -218,7 +220,7 @@ impl InstanceMotion {
     /// Key `k` as an affine transform.
     pub fn key(&self, k: usize) -> Affine3A {
         match self {
-            InstanceMotion::Static(m) => *m,
+            InstanceMotion::Static(m) => **m,
             InstanceMotion::Matrices(keys) => keys[k],
             InstanceMotion::Quaternions(keys) => keys[k].to_affine(),
         }
@@ -227,7 +229,7 @@ impl InstanceMotion {
     /// The object-to-world transform at `time`.
     pub fn at(&self, range: &TimeRange, time: f32) -> Affine3A {
         match self {
-            InstanceMotion::Static(m) => *m,
+            InstanceMotion::Static(m) => **m,
             InstanceMotion::Matrices(keys) => {
                 let (i, f) = range.segment(time, keys.len());
                 if keys.len() == 1 {
@@ -374,7 +376,7 @@ impl InstanceMotion {
         let r = resample_times(times, range);
         let at = step_times(range, r.steps);
         let motion = match keys {
-            InstanceMotion::Static(m) => InstanceMotion::Static(*m),
+            InstanceMotion::Static(m) => InstanceMotion::Static(m.clone()),
             InstanceMotion::Matrices(k) => {
                 InstanceMotion::Matrices(at.iter().map(|&t| eval_keys(times, k, t, lerp_affine)).collect())
             }

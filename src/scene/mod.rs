@@ -271,7 +271,7 @@ impl Builder<'_> {
                 }
             }
             object_materials.push(material as u32);
-            object_names.push(shape.name.clone().unwrap_or(key));
+            object_names.push(shape.name.as_deref().map(Box::from));
         }
 
         // Lights: every emissive object, then the others.
@@ -301,6 +301,13 @@ impl Builder<'_> {
             lights.push(self.light(spec, &format!("lights[{i}]"))?);
         }
 
+        // The per-object vectors grew by doubling: give back the unused half before the
+        // backends are built beside them.
+        geometry.meshes.shrink_to_fit();
+        geometry.spheres.shrink_to_fit();
+        geometry.objects.shrink_to_fit();
+        object_materials.shrink_to_fit();
+        object_names.shrink_to_fit();
         let radius = lights::scene_radius(&geometry);
         let world = World {
             path: self.path.into(),

@@ -125,9 +125,9 @@ impl Builder<'_> {
             } else if placement == Placement::World && steps.len() == 1 && s.velocity.is_none() {
                 // An ellipsoid: the unit sphere, placed by the transform.
                 let (c, r) = steps[0];
-                placement = Placement::Instance(InstanceMotion::Static(
+                placement = Placement::Instance(InstanceMotion::Static(Box::new(
                     x * Affine3A::from_translation(c) * Affine3A::from_scale(Vec3::splat(r)),
-                ));
+                )));
                 steps = vec![(Vec3::ZERO, 1.0)];
             } else {
                 return Err(self.invalid(

@@ -402,7 +402,9 @@ fn closest_hit_across_objects_and_shared_meshes() {
         vec![[0, 1, 2]],
     );
     let at = |x: f32| {
-        Placement::Instance(InstanceMotion::Static(Affine3A::from_translation(Vec3::new(x, 0.0, 0.0))))
+        Placement::Instance(InstanceMotion::Static(Box::new(Affine3A::from_translation(Vec3::new(
+            x, 0.0, 0.0,
+        )))))
     };
     let g = Geometry {
         spheres: Vec::new(),
@@ -488,7 +490,7 @@ fn random_rays_match_brute_force() {
             )
         };
         let motion = match i % 3 {
-            0 => InstanceMotion::Static(key(&mut rng).to_affine()),
+            0 => InstanceMotion::Static(Box::new(key(&mut rng).to_affine())),
             1 => InstanceMotion::Matrices((0..3).map(|_| key(&mut rng).to_affine()).collect()),
             _ => InstanceMotion::Quaternions((0..2).map(|_| key(&mut rng)).collect()),
         };
