@@ -17,7 +17,7 @@ pub struct RenderContext {
 impl RenderContext {
     /// Builds `backend`'s acceleration structure over `world`'s geometry.
     pub fn new(world: World, backend: Backend) -> Result<RenderContext, AccelError> {
-        let accel = accel::build(backend, &world.geometry)?;
+        let accel = accel::build_shared(backend, &world.geometry)?;
         Ok(RenderContext { world, accel })
     }
 

@@ -4,6 +4,7 @@
 //! ([`crate::scene`]) produces both.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use crate::camera::Camera;
 use crate::geometry::Geometry;
@@ -15,7 +16,8 @@ use crate::material::Material;
 pub struct World {
     /// The file it came from.
     pub path: PathBuf,
-    pub geometry: Geometry,
+    /// Shared with the obvhs backend, which traverses it (no copy).
+    pub geometry: Arc<Geometry>,
     pub materials: Vec<Material>,
     /// Material of each object (index into `materials`).
     pub object_materials: Vec<u32>,

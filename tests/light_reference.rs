@@ -228,7 +228,7 @@ fn emitter(shape: &str) -> (strata::geometry::Geometry, strata::light::Light) {
     let scene =
         strata::scene::parse(&text, std::path::Path::new("light.toml"), std::path::Path::new(".")).unwrap();
     assert_eq!(scene.world.lights.lights.len(), 1);
-    (scene.world.geometry, scene.world.lights.lights[0].clone())
+    (std::sync::Arc::unwrap_or_clone(scene.world.geometry), scene.world.lights.lights[0].clone())
 }
 
 /// `E = mean(L max(0, n·ωi) / pdf)` over `n_samples` samples of `light` from `p`.

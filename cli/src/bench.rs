@@ -87,7 +87,7 @@ fn measure(accel: &dyn Accel, rays: &[Ray], pool: &rayon::ThreadPool) -> f64 {
 }
 
 pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
-    let geometry = test_geometry(args.level);
+    let geometry = std::sync::Arc::new(test_geometry(args.level));
     let triangles = geometry.triangle_count();
     let primary_rays: Vec<Ray> = (0..args.rays).map(primary).collect();
     let mut rng = Pcg64Mcg::seed_from_u64(1);
@@ -101,7 +101,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
     }
     for backend in [Backend::Embree, Backend::Bvh] {
         let start = Instant::now();
-        let accel = accel::build(backend, &geometry)?;
+        let accel = accel::build_shared(backend, &geometry)?;
         let build = start.elapsed().as_secs_f64();
         for &threads in &args.threads {
             let pool = strata::render::thread_pool(Some(threads as usize))?;

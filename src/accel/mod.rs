@@ -8,6 +8,8 @@
 pub mod bvh;
 pub mod embree;
 
+use std::sync::Arc;
+
 use thiserror::Error;
 
 use crate::geometry::{Geometry, Shape};
@@ -83,10 +85,20 @@ pub enum AccelError {
 ///
 /// Each backend's constructor validates `geometry` (with [`validate`]) itself, so no caller can
 /// skip the check.
+/// The obvhs backend traverses its own copy of `geometry`; [`build_shared`] shares it instead.
 pub fn build(backend: Backend, geometry: &Geometry) -> Result<Box<dyn Accel>, AccelError> {
     Ok(match backend {
         Backend::Embree => Box::new(embree::EmbreeAccel::build(geometry)?),
         Backend::Bvh => Box::new(bvh::BvhAccel::build(geometry)?),
+    })
+}
+
+/// [`build`] for geometry the caller shares: the obvhs backend keeps a reference to it, not a
+/// copy (Embree copies what it needs into its own buffers either way).
+pub fn build_shared(backend: Backend, geometry: &Arc<Geometry>) -> Result<Box<dyn Accel>, AccelError> {
+    Ok(match backend {
+        Backend::Embree => Box::new(embree::EmbreeAccel::build(geometry)?),
+        Backend::Bvh => Box::new(bvh::BvhAccel::build_shared(geometry)?),
     })
 }
 

@@ -311,7 +311,7 @@ impl Builder<'_> {
         let radius = lights::scene_radius(&geometry);
         let world = World {
             path: self.path.into(),
-            geometry,
+            geometry: std::sync::Arc::new(geometry),
             materials,
             object_materials,
             object_names,

@@ -2,6 +2,7 @@
 //! per sphere set over its spheres' boxes (unions over all time steps), one TLAS over the
 //! objects' boxes (over their whole motion).
 
+use std::sync::Arc;
 use std::time::Duration;
 
 use obvhs::{aabb::Aabb, cwbvh::builder::build_cwbvh, cwbvh::CwBvh, BvhBuildParams};
@@ -18,13 +19,19 @@ use crate::geometry::{Geometry, InstanceMotion, Placement, Shape, Spheres, Trian
 pub const BUILD_PARAMS: BvhBuildParams = BvhBuildParams::very_fast_build();
 
 impl BvhAccel {
-    /// Builds the two-level BVH for `geometry` with [`BUILD_PARAMS`].
+    /// Builds the two-level BVH for a copy of `geometry` with [`BUILD_PARAMS`] (tests; a
+    /// render shares the world's geometry: [`BvhAccel::build_shared`]).
     pub fn build(geometry: &Geometry) -> Result<Self, AccelError> {
+        Self::build_with(&Arc::new(geometry.clone()), BUILD_PARAMS)
+    }
+
+    /// Builds the two-level BVH for `geometry`, which it keeps a reference to, not a copy.
+    pub fn build_shared(geometry: &Arc<Geometry>) -> Result<Self, AccelError> {
         Self::build_with(geometry, BUILD_PARAMS)
     }
 
     /// Builds the two-level BVH with the given obvhs preset.
-    pub fn build_with(geometry: &Geometry, params: BvhBuildParams) -> Result<Self, AccelError> {
+    pub fn build_with(geometry: &Arc<Geometry>, params: BvhBuildParams) -> Result<Self, AccelError> {
         crate::accel::validate(geometry)?;
 
         // BLAS for every non-empty mesh some object uses, in parallel over meshes.
@@ -88,7 +95,7 @@ impl BvhAccel {
             })
             .collect();
 
-        Ok(BvhAccel { geometry: geometry.clone(), blas, sphere_blas, tlas, tlas_objects, to_object })
+        Ok(BvhAccel { geometry: Arc::clone(geometry), blas, sphere_blas, tlas, tlas_objects, to_object })
     }
 }
 

@@ -66,6 +66,8 @@ mod triangle;
 #[cfg(test)]
 mod tests;
 
+use std::sync::Arc;
+
 use glam::{Affine3A, UVec2, Vec3, Vec3A};
 use obvhs::{cwbvh::node::CwBvhNode, cwbvh::CwBvh, traverse};
 
@@ -79,10 +81,11 @@ use crate::geometry::{Geometry, Placement, Shape};
 
 /// The obvhs backend: one CWBVH per mesh under one CWBVH over the objects.
 ///
-/// Holds a copy of the geometry. Build times are in [`BUILD_PARAMS`].
+/// Shares the geometry it traverses with the world (no copy). Build times are in
+/// [`BUILD_PARAMS`].
 pub struct BvhAccel {
-    /// A copy of the scene geometry (the accelerator must own what it traverses).
-    geometry: Geometry,
+    /// The scene geometry, shared with the world that was built from it.
+    geometry: Arc<Geometry>,
     /// One BLAS per mesh; `None` for meshes without triangles or not used by any object.
     blas: Vec<Option<CwBvh>>,
     /// One BLAS per sphere set; `None` for empty or unused sets.
