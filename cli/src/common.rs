@@ -286,6 +286,21 @@ fn canonical_target(out: &Path) -> Option<PathBuf> {
     Some(std::fs::canonicalize(dir).ok()?.join(out.file_name()?))
 }
 
+/// This process's peak resident memory so far, in bytes (`VmHWM` of `/proc/self/status`, the
+/// kernel's high-water mark); `None` where there is no such file.
+pub fn peak_resident_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let kib: u64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))?
+        .trim()
+        .strip_suffix("kB")?
+        .trim()
+        .parse()
+        .ok()?;
+    Some(kib * 1024)
+}
+
 /// A human-readable rate.
 pub fn rate(count: u64, time: Duration) -> String {
     let r = count as f64 / time.as_secs_f64().max(1e-9);

@@ -314,6 +314,10 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
         mean,
         outputs.iter().map(|o| o.display().to_string()).collect::<Vec<_>>().join(", ")
     );
+    if let Some(peak) = common::peak_resident_bytes() {
+        // After the image is written: the peak of the whole run but its exit.
+        println!("peak resident memory {:.1} MB", peak as f64 / 1e6);
+    }
     if !stats.complete {
         let why = if interrupted { "interrupted" } else { "time limit reached" };
         println!(

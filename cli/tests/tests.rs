@@ -8,6 +8,7 @@ mod util;
 mod cli;
 mod farm;
 mod loader_fuzz;
+mod memory;
 mod output_safety;
 mod production;
 mod scene_format;

@@ -133,3 +133,56 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod equivalence {
+    use std::path::Path;
+
+    use super::super::{parse_split, parse_whole};
+    use super::split;
+
+    /// Both paths, compared by their full `Debug` form (every float printed exactly).
+    fn same(text: &str, path: &Path) {
+        let base = path.parent().unwrap();
+        let cut = split(text).unwrap_or_else(|| panic!("{}: not cut", path.display()));
+        let by_shape = parse_split(text, &cut, path, base).unwrap_or_else(|| panic!("{}", path.display()));
+        let whole = parse_whole(text, path, base).unwrap();
+        assert_eq!(format!("{by_shape:?}"), format!("{whole:?}"), "{}", path.display());
+    }
+
+    /// Every shipped scene loads shape by shape exactly as it loads as one document.
+    #[test]
+    fn shipped_scenes_load_the_same_shape_by_shape() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+        let mut count = 0;
+        for dir in std::fs::read_dir(&root).unwrap() {
+            for file in std::fs::read_dir(dir.unwrap().path()).unwrap() {
+                let path = file.unwrap().path();
+                if path.extension().is_some_and(|e| e == "toml") {
+                    same(&std::fs::read_to_string(&path).unwrap(), &path);
+                    count += 1;
+                }
+            }
+        }
+        assert!(count >= 9, "{count} scenes");
+    }
+
+    /// Shapes between other tables, with sub-tables and arrays of sub-tables, load the same.
+    #[test]
+    fn interleaved_tables_and_sub_tables_load_the_same() {
+        let text = "[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\nfov = 40\n\
+                    [[shapes]]\ntype = \"box\"\nname = \"a\"\nmaterial = \"m\"\n\
+                    [shapes.transform]\ntranslate = [1, 0, 0]\nscale = 0.5\n\
+                    [materials.m]\nalbedo = 0.5\n\
+                    [[shapes]]\ntype = \"quad\"\nmaterial = \"light\"\n\
+                    vertices = [\n  [0, 1, 0],\n  [1, 1, 0],\n  [1, 1, 1],\n  [0, 1, 1],\n]\n\
+                    [[lights]]\ntype = \"point\"\nposition = [0, 3, 0]\nintensity = [1, 1, 1]\n\
+                    [materials.light]\nemission = [2, 2, 2]\n\
+                    [[shapes]]\ntype = \"icosphere\"\nsubdivisions = 1\nmaterial = \"m\"\n\
+                    [shapes.motion]\ninterpolation = \"matrix\"\n\
+                    [[shapes.motion.keys]]\ntranslate = [0, 0, 0]\n\
+                    [[shapes.motion.keys]]\ntranslate = [0, 1, 0]\n";
+        assert_eq!(split(text).unwrap().shapes.len(), 3);
+        same(text, Path::new("interleaved.toml"));
+    }
+}

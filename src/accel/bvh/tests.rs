@@ -559,3 +559,17 @@ fn random_rays_match_brute_force() {
     assert!(hits > 2_000, "too few hits ({hits}) to mean anything");
     assert!(edge_cases < 20, "{edge_cases} edge cases");
 }
+
+/// Issue 10: the backend traverses the world's geometry, not a copy of it: `build_shared`
+/// keeps one more reference to the same `Geometry`, dropped with the accelerator.
+#[test]
+fn build_shared_keeps_a_reference_not_a_copy() {
+    let geometry = std::sync::Arc::new(world(crate::geometry::shapes::unit_box()));
+    let accel = BvhAccel::build_shared(&geometry).unwrap();
+    assert!(std::sync::Arc::ptr_eq(&accel.geometry, &geometry));
+    assert_eq!(std::sync::Arc::strong_count(&geometry), 2);
+    let hit = accel.intersect(&ray(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z, 0.5)).expect("the box is hit");
+    assert_eq!(hit.geom_id, 0);
+    drop(accel);
+    assert_eq!(std::sync::Arc::strong_count(&geometry), 1);
+}
