@@ -75,8 +75,8 @@ fn an_object_costs_at_most_800_bytes_at_peak() {
 /// Issue 10's per-triangle target (120 bytes per static triangle beyond Embree's own BVH),
 /// through the binary: one static icosphere of 327,680 triangles (level 7) against one of 320
 /// (level 2). The peak on Embree, its BVH and build included, is bounded at 150 B (measured 134:
-/// the world's positions, normals, uvs and indices ~28 B, Embree's copy of positions and indices
-/// 18 B, so ~46 B beyond the BVH); the obvhs backend, which shares the world's geometry instead
+/// the world's positions, normals and indices ~24 B, Embree's copy of positions and indices
+/// 18 B, so ~42 B beyond the BVH); the obvhs backend, which shares the world's geometry instead
 /// of copying it, peaks while obvhs builds (boxes, the PLOC binary BVH and its collapse to
 /// 8-wide nodes): measured 278 B, bounded at 320.
 #[test]
