@@ -106,3 +106,84 @@ fn vertex_aimed_rays_obvhs_is_watertight_embree_nearly() {
     assert_eq!(bvh, 0.0, "obvhs leaks at vertices");
     assert!(embree < 0.01, "Embree leaks {embree} of vertex-aimed rays: is the scene robust?");
 }
+
+/// The batch queries answer each lane as the single-ray queries do, with lanes masked off by
+/// `valid` (and the tail of a short last packet) left out, on both backends: random rays
+/// through the motion zoo (every object moves) and a static icosphere, in batches of 1 to 3
+/// packets, every third lane masked off.
+///
+/// Hit or miss, occlusion and the primitive hit are always the same. The last bits of `t`, `u`
+/// and `v` are too on static geometry, but on moving geometry Embree's packet kernels
+/// interpolate the time steps with other rounding than its single-ray kernels (measured on
+/// Embree 3.13.5 AVX2, seed 23: 49 of 16 624 lanes, all on moving objects, |Δu|, |Δv| ≤ 6·10⁻⁷,
+/// |Δt|/t ≤ 10⁻⁷), so there they are bounded instead: relative 10⁻⁵ on `t`, 10⁻⁵ on `u`, `v`.
+#[test]
+fn batch_queries_match_single_ray_queries() {
+    let zoo = util::motion_zoo();
+    let ball = util::single(shapes::sphere(Vec3::new(0.0, 0.0, -4.0), 2.0, 3), TimeRange::FULL);
+    for geometry in [zoo, ball] {
+        batches_match(&geometry);
+    }
+}
+
+fn batches_match(geometry: &strata::geometry::Geometry) {
+    let moving = |object: u32| {
+        let o = &geometry.objects[object as usize];
+        matches!(o.placement, Placement::Instance(_)) || geometry.shape_steps(o.shape) > 1
+    };
+    let mut rng = Pcg64Mcg::seed_from_u64(23);
+    for backend in Backend::ALL {
+        let accel = accel::build(backend, geometry).unwrap();
+        let w = accel.batch_width();
+        assert!((1..=accel::MAX_BATCH).contains(&w), "{backend}: batch width {w}");
+        let (mut hits, mut lanes, mut static_hits, mut inexact) = (0usize, 0usize, 0usize, 0usize);
+        for round in 0..2000 {
+            let n = 1 + round % (3 * w);
+            let rays: Vec<Ray> = (0..n).map(|_| util::ab_ray(&mut rng)).collect();
+            let valid: Vec<bool> = (0..n).map(|i| (i + round) % 3 != 0).collect();
+            let mut got = vec![None; n];
+            let mut occ = vec![true; n];
+            accel.intersect_batch(&rays, &valid, &mut got);
+            accel.occluded_batch(&rays, &valid, &mut occ);
+            for i in 0..n {
+                if !valid[i] {
+                    assert!(got[i].is_none() && !occ[i], "{backend}: masked lane {i} of {n} was traced");
+                    continue;
+                }
+                lanes += 1;
+                let single = accel.intersect(&rays[i]);
+                assert_eq!(occ[i], accel.occluded(&rays[i]), "{backend}: occluded differs on {:?}", rays[i]);
+                match (got[i], single) {
+                    (None, None) => {}
+                    (Some(a), Some(b)) => {
+                        hits += 1;
+                        assert_eq!(
+                            (a.geom_id, a.prim_id),
+                            (b.geom_id, b.prim_id),
+                            "{backend}: {:?}",
+                            rays[i]
+                        );
+                        if !moving(b.geom_id) {
+                            static_hits += 1;
+                            assert_eq!(a, b, "{backend}: static hit differs on {:?}", rays[i]);
+                        } else if a != b {
+                            inexact += 1;
+                            let close = (a.t - b.t).abs() <= 1e-5 * b.t
+                                && (a.u - b.u).abs() <= 1e-5
+                                && (a.v - b.v).abs() <= 1e-5;
+                            assert!(close, "{backend}: moving hit {a:?} vs {b:?} on {:?}", rays[i]);
+                        }
+                    }
+                    (a, b) => panic!("{backend}: batch {a:?} vs single {b:?} on {:?}", rays[i]),
+                }
+            }
+        }
+        eprintln!(
+            "{backend}: width {w}, {lanes} lanes, {hits} hits ({static_hits} static), {inexact} inexact"
+        );
+        assert!(hits > lanes / 10, "{backend}: too few hits ({hits})");
+        if backend == Backend::Bvh {
+            assert_eq!(inexact, 0, "bvh batches are its single-ray queries");
+        }
+    }
+}

@@ -21,9 +21,18 @@ pub(crate) fn traceable_time(time: f32) -> bool {
     (0.0..=1.0).contains(&time)
 }
 
+/// The widest batch any backend traces in one call (Embree's AVX-512 packets of 16); batch
+/// callers size their lane pools with [`Accel::batch_width`], which is at most this.
+pub const MAX_BATCH: usize = 16;
+
 /// A built acceleration structure. Queries are thread-safe.
 ///
 /// Ray times outside the frame `[0, 1]` (which the loader's shutter check rules out) miss.
+///
+/// The batch queries answer several rays at once, each lane exactly as the single-ray query
+/// would, with a per-lane `valid` mask: lanes whose `valid` is false are not traced and get
+/// `None` / `false`. All three slices have the same length (any length; backends split it into
+/// their packets). The default implementations loop over the single-ray queries.
 pub trait Accel: Send + Sync {
     /// The closest hit along `ray`, if any.
     fn intersect(&self, ray: &Ray) -> Option<Hit>;
@@ -31,6 +40,28 @@ pub trait Accel: Send + Sync {
     fn occluded(&self, ray: &Ray) -> bool;
     /// Which backend this is.
     fn backend(&self) -> Backend;
+
+    /// The batch size this backend traces best (Embree: its packet width on this CPU, 4, 8
+    /// or 16; at most [`MAX_BATCH`]).
+    fn batch_width(&self) -> usize {
+        8
+    }
+
+    /// `hits[i] = intersect(&rays[i])` for every lane with `valid[i]`, `None` elsewhere.
+    fn intersect_batch(&self, rays: &[Ray], valid: &[bool], hits: &mut [Option<Hit>]) {
+        assert!(rays.len() == valid.len() && rays.len() == hits.len(), "batch slices differ in length");
+        for ((ray, &v), hit) in rays.iter().zip(valid).zip(hits.iter_mut()) {
+            *hit = if v { self.intersect(ray) } else { None };
+        }
+    }
+
+    /// `occluded[i] = occluded(&rays[i])` for every lane with `valid[i]`, `false` elsewhere.
+    fn occluded_batch(&self, rays: &[Ray], valid: &[bool], occluded: &mut [bool]) {
+        assert!(rays.len() == valid.len() && rays.len() == occluded.len(), "batch slices differ in length");
+        for ((ray, &v), o) in rays.iter().zip(valid).zip(occluded.iter_mut()) {
+            *o = v && self.occluded(ray);
+        }
+    }
 }
 
 /// The ray-tracing backend, chosen at run time (`--accel embree|bvh`).

@@ -256,6 +256,9 @@ impl Accel for BvhAccel {
     fn backend(&self) -> Backend {
         Backend::Bvh
     }
+
+    // The batch queries are the trait's defaults: one traversal per lane (the CWBVH loop is
+    // per ray), so a batch answers exactly what the single-ray queries answer.
 }
 
 /// A ray prepared for the node and triangle tests, in one space (origin and direction kept for

@@ -28,6 +28,19 @@ pub struct EmbreeAccel {
     top: CommittedScene,
     _children: Vec<CommittedScene>,
     _device: Device,
+    /// The packet width batches are traced in: [`packet_width`].
+    width: usize,
+}
+
+/// The packet width for this CPU and library: the ISA's vector width in rays (AVX-512 → 16,
+/// AVX/AVX2 → 8, else 4), capped by the widest packet the library supports natively.
+pub fn packet_width(device: &Device) -> usize {
+    let isa = match cpu_isa() {
+        "avx512" => 16,
+        "avx2" | "avx" => 8,
+        _ => 4,
+    };
+    isa.min(device.native_packet_width().max(4) as usize)
 }
 
 impl EmbreeAccel {
@@ -85,7 +98,8 @@ impl EmbreeAccel {
             }
         }
         let top = top.commit()?;
-        Ok(EmbreeAccel { top, _children: children, _device: device })
+        let width = packet_width(&device);
+        Ok(EmbreeAccel { top, _children: children, _device: device, width })
     }
 }
 
@@ -105,6 +119,37 @@ impl Accel for EmbreeAccel {
 
     fn backend(&self) -> Backend {
         Backend::Embree
+    }
+
+    fn batch_width(&self) -> usize {
+        self.width
+    }
+
+    /// Packets of [`Accel::batch_width`] rays (`rtcIntersect4/8/16`); a shorter last chunk
+    /// is a packet with its tail lanes masked off.
+    fn intersect_batch(&self, rays: &[Ray], valid: &[bool], hits: &mut [Option<Hit>]) {
+        assert!(rays.len() == valid.len() && rays.len() == hits.len(), "batch slices differ in length");
+        let w = self.width;
+        for ((r, v), h) in rays.chunks(w).zip(valid.chunks(w)).zip(hits.chunks_mut(w)) {
+            match w {
+                16 => query::packet16::intersect(&self.top, r, v, h),
+                8 => query::packet8::intersect(&self.top, r, v, h),
+                _ => query::packet4::intersect(&self.top, r, v, h),
+            }
+        }
+    }
+
+    /// Packets of [`Accel::batch_width`] rays (`rtcOccluded4/8/16`).
+    fn occluded_batch(&self, rays: &[Ray], valid: &[bool], occluded: &mut [bool]) {
+        assert!(rays.len() == valid.len() && rays.len() == occluded.len(), "batch slices differ in length");
+        let w = self.width;
+        for ((r, v), o) in rays.chunks(w).zip(valid.chunks(w)).zip(occluded.chunks_mut(w)) {
+            match w {
+                16 => query::packet16::occluded(&self.top, r, v, o),
+                8 => query::packet8::occluded(&self.top, r, v, o),
+                _ => query::packet4::occluded(&self.top, r, v, o),
+            }
+        }
     }
 }
 

@@ -96,3 +96,130 @@ const _: () = {
     assert!(std::mem::size_of::<sys::RTCHit>() >= 32);
     assert!(std::mem::size_of::<sys::RTCRayHit>().is_multiple_of(16));
 };
+
+/// Embree's packet valid mask: −1 for an active lane, 0 for an inactive one, aligned as the
+/// widest packet call requires (64 bytes for 16 lanes).
+#[repr(C, align(64))]
+struct ValidMask<const N: usize>([i32; N]);
+
+/// `rtcIntersect4/8/16` and `rtcOccluded4/8/16` over at most `N` rays: the rays are written
+/// into Embree's structure-of-arrays packet, lanes whose `valid` is false (or whose time is
+/// outside the frame, as in [`crate::accel::Accel`]) are masked off, and each active lane's
+/// result is read back exactly as `intersect1`/`occluded1` read theirs.
+macro_rules! packet_queries {
+    ($n:literal, $intersect:ident, $occluded:ident, $RayHit:ident, $Ray:ident, $rtc_i:ident, $rtc_o:ident) => {
+        /// Fills lanes `0..rays.len()` of a zeroed packet ray and returns the valid mask.
+        #[inline]
+        fn fill_packet(r: &mut sys::$Ray, rays: &[Ray], valid: &[bool]) -> ValidMask<$n> {
+            let mut mask = ValidMask([0i32; $n]);
+            for (i, (ray, &v)) in rays.iter().zip(valid).enumerate() {
+                if !v || !crate::accel::traceable_time(ray.time) {
+                    continue;
+                }
+                mask.0[i] = -1;
+                r.org_x[i] = ray.o.x;
+                r.org_y[i] = ray.o.y;
+                r.org_z[i] = ray.o.z;
+                r.tnear[i] = ray.t_min;
+                r.dir_x[i] = ray.d.x;
+                r.dir_y[i] = ray.d.y;
+                r.dir_z[i] = ray.d.z;
+                r.time[i] = ray.time;
+                r.tfar[i] = ray.t_max;
+                r.mask[i] = u32::MAX;
+            }
+            mask
+        }
+
+        /// Closest hits of up to N rays in one packet call.
+        pub fn $intersect(scene: &CommittedScene, rays: &[Ray], valid: &[bool], hits: &mut [Option<Hit>]) {
+            debug_assert!(rays.len() <= $n && valid.len() == rays.len() && hits.len() == rays.len());
+            // SAFETY: the packet struct holds only `f32`/`u32` arrays, for which all-zero bytes
+            // are a valid value.
+            let mut rh: sys::$RayHit = unsafe { std::mem::zeroed() };
+            let mask = fill_packet(&mut rh.ray, rays, valid);
+            rh.hit.geomID = [sys::RTC_INVALID_GEOMETRY_ID; $n];
+            for inst in rh.hit.instID.iter_mut() {
+                *inst = [sys::RTC_INVALID_GEOMETRY_ID; $n];
+            }
+            if mask.0.iter().any(|&m| m != 0) {
+                #[cfg(embree3)]
+                {
+                    let mut ctx = intersect_context();
+                    // SAFETY: the scene is committed; `mask` and `rh` are aligned to the packet
+                    // size (bindgen's `repr(align)` and `ValidMask`'s 64 bytes) and, like
+                    // `ctx`, live across the call; inactive lanes are zeroed.
+                    unsafe { sys::$rtc_i(mask.0.as_ptr(), scene.raw(), &mut ctx, &mut rh) };
+                }
+                #[cfg(embree4)]
+                {
+                    // SAFETY: as above; NULL arguments select Embree's defaults.
+                    unsafe { sys::$rtc_i(mask.0.as_ptr(), scene.raw(), &mut rh, std::ptr::null_mut()) };
+                }
+            }
+            for (i, hit) in hits.iter_mut().enumerate() {
+                let geom = rh.hit.geomID[i];
+                *hit = if mask.0[i] == 0 || geom == sys::RTC_INVALID_GEOMETRY_ID {
+                    None
+                } else {
+                    let inst = rh.hit.instID[0][i];
+                    Some(Hit {
+                        t: rh.ray.tfar[i],
+                        geom_id: if inst != sys::RTC_INVALID_GEOMETRY_ID { inst } else { geom },
+                        prim_id: rh.hit.primID[i],
+                        u: rh.hit.u[i],
+                        v: rh.hit.v[i],
+                    })
+                };
+            }
+        }
+
+        /// Occlusion of up to N rays in one packet call.
+        pub fn $occluded(scene: &CommittedScene, rays: &[Ray], valid: &[bool], occluded: &mut [bool]) {
+            debug_assert!(rays.len() <= $n && valid.len() == rays.len() && occluded.len() == rays.len());
+            // SAFETY: as in the intersect query: plain `f32`/`u32` arrays.
+            let mut r: sys::$Ray = unsafe { std::mem::zeroed() };
+            let mask = fill_packet(&mut r, rays, valid);
+            if mask.0.iter().any(|&m| m != 0) {
+                #[cfg(embree3)]
+                {
+                    let mut ctx = intersect_context();
+                    // SAFETY: as in the intersect query.
+                    unsafe { sys::$rtc_o(mask.0.as_ptr(), scene.raw(), &mut ctx, &mut r) };
+                }
+                #[cfg(embree4)]
+                {
+                    // SAFETY: as in the intersect query.
+                    unsafe { sys::$rtc_o(mask.0.as_ptr(), scene.raw(), &mut r, std::ptr::null_mut()) };
+                }
+            }
+            for (i, o) in occluded.iter_mut().enumerate() {
+                *o = mask.0[i] != 0 && r.tfar[i] == f32::NEG_INFINITY;
+            }
+        }
+    };
+}
+
+/// Packets of 4 (SSE).
+pub mod packet4 {
+    use super::*;
+    packet_queries!(4, intersect, occluded, RTCRayHit4, RTCRay4, rtcIntersect4, rtcOccluded4);
+}
+
+/// Packets of 8 (AVX, AVX2).
+pub mod packet8 {
+    use super::*;
+    packet_queries!(8, intersect, occluded, RTCRayHit8, RTCRay8, rtcIntersect8, rtcOccluded8);
+}
+
+/// Packets of 16 (AVX-512).
+pub mod packet16 {
+    use super::*;
+    packet_queries!(16, intersect, occluded, RTCRayHit16, RTCRay16, rtcIntersect16, rtcOccluded16);
+}
+
+const _: () = {
+    assert!(std::mem::align_of::<sys::RTCRayHit4>() == 16 && std::mem::align_of::<sys::RTCRay4>() == 16);
+    assert!(std::mem::align_of::<sys::RTCRayHit8>() == 32 && std::mem::align_of::<sys::RTCRay8>() == 32);
+    assert!(std::mem::align_of::<sys::RTCRayHit16>() == 64 && std::mem::align_of::<sys::RTCRay16>() == 64);
+};
