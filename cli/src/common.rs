@@ -14,7 +14,7 @@ use strata::fsutil;
 use strata::integrator::IntegratorType;
 use strata::integrator::MAX_DEPTH_LIMIT;
 use strata::light::LightSampling;
-use strata::render::{RenderJob, RenderStats, Renderer};
+use strata::render::{RenderJob, RenderPath, RenderStats, Renderer};
 use strata::sampling::SamplerType;
 use strata::scene::{self, LoadedScene};
 
@@ -42,6 +42,10 @@ pub struct SceneArgs {
     /// Direct-light estimator (overrides render.light_sampling).
     #[arg(long, value_parser = enum_parser(&LightSampling::ALL))]
     pub light_sampling: Option<LightSampling>,
+    /// How paths are traced: auto (packets with Embree, scalar with bvh), scalar or packet
+    /// (overrides render.path).
+    #[arg(long, value_parser = enum_parser(&RenderPath::ALL))]
+    pub render_path: Option<RenderPath>,
     /// Clamp each sample's radiance to at most this per channel (biased; off by default).
     #[arg(long, value_parser = parse_positive)]
     pub clamp: Option<f64>,
@@ -106,6 +110,9 @@ pub fn load_scene(args: &SceneArgs) -> anyhow::Result<LoadedScene> {
     }
     if let Some(l) = args.light_sampling {
         s.light_sampling = l;
+    }
+    if let Some(p) = args.render_path {
+        s.render_path = p;
     }
     if let Some(sm) = args.sampler {
         s.film.sampler = sm;

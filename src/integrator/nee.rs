@@ -50,6 +50,30 @@ pub const SHADOW_EPSILON: f32 = 1e-4;
 /// The light strategy that MIS pairs with BSDF sampling.
 pub const MIS_LIGHT_STRATEGY: LightSampling = LightSampling::SolidAngle;
 
+/// One light sample's direct light before its shadow test: `value` is the contribution if
+/// nothing blocks `shadow` (zero, and no ray, when the sample contributes nothing anyway).
+/// Splitting the test off lets the packet render path trace the shadow rays of many paths in
+/// one batch; [`sample_direct`] is this followed by the test.
+#[derive(Clone, Copy, Debug)]
+pub struct DirectSample {
+    pub value: Vec3,
+    pub shadow: Option<Ray>,
+}
+
+impl DirectSample {
+    const ZERO: DirectSample = DirectSample { value: Vec3::ZERO, shadow: None };
+
+    /// The contribution given whether `shadow` was found occluded.
+    #[inline]
+    pub fn resolve(&self, occluded: bool) -> Vec3 {
+        if occluded {
+            Vec3::ZERO
+        } else {
+            self.value
+        }
+    }
+}
+
 /// Direct light at `sp` from one light sample, with the MIS weight when `strategy` is `Mis`.
 /// Uses `u_light` to choose the light (and, remapped, the triangle) and `u_pos` for the point.
 #[inline]
@@ -61,39 +85,54 @@ pub fn sample_direct(
     u_light: f32,
     u_pos: Vec2,
 ) -> Vec3 {
+    let d = prepare_direct(ctx, bsdf, sp, strategy, u_light, u_pos);
+    d.resolve(d.shadow.is_some_and(|s| ctx.occluded(&s)))
+}
+
+/// [`sample_direct`] without its shadow test: the contribution and the shadow ray to test.
+/// (A direction-only light sample's probe ray, which needs the closest hit, is traced here.)
+#[inline]
+pub fn prepare_direct(
+    ctx: &RenderContext,
+    bsdf: &Bsdf,
+    sp: &ShadingPoint,
+    strategy: LightSampling,
+    u_light: f32,
+    u_pos: Vec2,
+) -> DirectSample {
     let light_strategy = if strategy == LightSampling::Mis { MIS_LIGHT_STRATEGY } else { strategy };
-    let Some((index, p_light, u_tri)) = ctx.world.lights.choose(u_light) else { return Vec3::ZERO };
+    let Some((index, p_light, u_tri)) = ctx.world.lights.choose(u_light) else { return DirectSample::ZERO };
     let light = &ctx.world.lights.lights[index];
     // With BSDF sampling alone, only delta lights (which no ray can hit) are sampled here.
     if strategy == LightSampling::Bsdf && !light.is_delta() {
-        return Vec3::ZERO;
+        return DirectSample::ZERO;
     }
     let Some(ls) = light.sample(&ctx.world.geometry, sp.p, sp.time, light_strategy, u_tri, u_pos) else {
-        return Vec3::ZERO;
+        return DirectSample::ZERO;
     };
     let wi = ls.wi;
     let wi_local = sp.frame.to_local(wi);
     if !sp.accepts(wi, wi_local.z) {
-        return Vec3::ZERO;
+        return DirectSample::ZERO;
     }
     let f = bsdf.eval(sp.wo_local, wi_local);
     let cos = wi_local.z.abs();
     if f == Vec3::ZERO || cos == 0.0 {
-        return Vec3::ZERO;
+        return DirectSample::ZERO;
     }
     let origin = offset_origin(sp.p, sp.ng, wi);
     let mut radiance = ls.radiance;
     if let Some(object) = ls.first_hit {
         // A direction-only sample: it sees the light where the first surface is the light.
         let probe = Ray::new(origin, wi, sp.time);
-        let Some(hit) = ctx.intersect(&probe) else { return Vec3::ZERO };
+        let Some(hit) = ctx.intersect(&probe) else { return DirectSample::ZERO };
         if hit.geom_id != object {
-            return Vec3::ZERO;
+            return DirectSample::ZERO;
         }
         let at = ctx.interaction(&probe, &hit);
         radiance = ctx.material(object).emitted(at.ng, -wi);
         if radiance == Vec3::ZERO {
-            return Vec3::ZERO;
+            return DirectSample::ZERO;
         }
     }
     let shadow = if ls.first_hit.is_some() {
@@ -109,16 +148,13 @@ pub fn sample_direct(
     } else {
         Some(Ray::new(origin, wi, sp.time))
     };
-    if shadow.is_some_and(|s| ctx.occluded(&s)) {
-        return Vec3::ZERO;
-    }
     let pdf_light = ls.pdf * p_light;
     let weight = if strategy == LightSampling::Mis && !ls.delta {
         power_heuristic(1, pdf_light, 1, bsdf.pdf(sp.wo_local, wi_local))
     } else {
         1.0
     };
-    f * radiance * (cos * weight / pdf_light)
+    DirectSample { value: f * radiance * (cos * weight / pdf_light), shadow }
 }
 
 /// The weight of emission found at `hit` by a BSDF-sampled ray from `prev` (sampled with

@@ -19,10 +19,10 @@
 
 use glam::Vec3;
 
-use super::nee::{emission_weight, escaped_radiance, sample_direct, ShadingPoint};
+use super::nee::{emission_weight, escaped_radiance, prepare_direct, DirectSample, ShadingPoint};
 use crate::context::RenderContext;
 use crate::film::PathSample;
-use crate::geometry::{offset_origin, Frame, Ray};
+use crate::geometry::{offset_origin, Frame, Hit, Ray};
 use crate::light::LightSampling;
 use crate::sampling::{Sampler, SamplerKind};
 
@@ -40,98 +40,185 @@ pub struct PathTracer {
     pub clamp: Option<f32>,
 }
 
-impl PathTracer {
-    /// Radiance along `ray`, with the first hit's AOVs.
-    pub fn li(&self, mut ray: Ray, ctx: &RenderContext, sampler: &mut SamplerKind) -> PathSample {
-        let strategy = self.light_sampling;
-        let mut out = PathSample::default();
-        let mut radiance = Vec3::ZERO;
-        let mut throughput = Vec3::ONE;
-        let mut segment = 1;
-        // The previous vertex, the density of its BSDF sample, and whether it was a delta lobe
-        // (for MIS on the emission that the sample finds).
-        let mut prev = (ray.o, 0.0f32, false);
-        loop {
-            let Some(hit) = ctx.intersect(&ray) else {
-                // Delta bounces count in full, like camera rays.
-                let bsdf_pdf = (segment > 1 && !prev.2).then_some(prev.1);
-                radiance += throughput * escaped_radiance(ctx, strategy, ray.d.normalize(), bsdf_pdf);
-                break;
-            };
-            let si = ctx.interaction(&ray, &hit);
-            let material = ctx.material(hit.geom_id);
-            let bsdf = material.bsdf_at(si.uv);
-            let wo = -ray.d.normalize();
+/// One path between its ray queries: the next ray, what the path has gathered, and the light
+/// sample of its last vertex while that sample's shadow ray is untraced. The scalar
+/// [`PathTracer::li`] keeps one; the packet render path keeps one per lane.
+#[derive(Clone, Copy, Debug)]
+pub struct PathState {
+    /// The ray to trace next.
+    pub ray: Ray,
+    radiance: Vec3,
+    throughput: Vec3,
+    segment: u32,
+    /// The previous vertex, the density of its BSDF sample, and whether it was a delta lobe
+    /// (for MIS on the emission that the sample finds).
+    prev: (Vec3, f32, bool),
+    out: PathSample,
+    /// The last vertex's light sample and the throughput it is weighted by, until its shadow
+    /// ray is resolved.
+    pending: Option<(Vec3, DirectSample)>,
+}
 
-            // Emission: always on the camera ray and after a delta bounce; otherwise as the
-            // strategy says.
-            let le = material.emitted(si.ng, wo);
-            if le != Vec3::ZERO {
-                let w = if segment == 1 || prev.2 {
-                    1.0
-                } else {
-                    emission_weight(ctx, strategy, prev.0, prev.1, &si)
-                };
-                radiance += throughput * le * w;
-            }
-            if segment == 1 {
-                out.albedo = bsdf.albedo();
-                out.normal = if si.ns.dot(wo) < 0.0 { -si.ns } else { si.ns };
-                out.depth = hit.t * ray.d.length();
-            }
-            if segment + 1 > self.max_depth || bsdf.is_black() {
-                break;
-            }
-            let frame = Frame::from_normal(si.ns);
-            let sp = ShadingPoint {
-                p: si.p,
-                ng: si.ng,
-                frame,
-                wo_local: frame.to_local(wo),
-                wo_ng: si.ng.dot(wo),
-                transmissive: bsdf.is_transmissive(),
-                time: ray.time,
-            };
+impl PathState {
+    /// The shadow ray [`PathState::resolve_shadow`] waits for, if any.
+    #[inline]
+    pub fn shadow_ray(&self) -> Option<Ray> {
+        self.pending.and_then(|(_, d)| d.shadow)
+    }
 
-            // Next-event estimation (not at specular-only vertices; the numbers are drawn anyway).
-            let u_light = sampler.next_1d();
-            let u_pos = sampler.next_2d();
-            if !bsdf.is_specular() {
-                radiance += throughput * sample_direct(ctx, &bsdf, &sp, strategy, u_light, u_pos);
-            }
-
-            // Continue the path with a BSDF sample. With light sampling alone, a non-specular
-            // vertex's next segment only matters if it can still shade (segment + 2 ≤ max depth).
-            let u_bsdf = sampler.next_2d();
-            let u_lobe = sampler.next_1d();
-            let u_rr = sampler.next_1d();
-            let finds_lights =
-                bsdf.is_specular() || matches!(strategy, LightSampling::Bsdf | LightSampling::Mis);
-            let needed = if finds_lights { segment + 1 } else { segment + 2 };
-            if needed > self.max_depth {
-                break;
-            }
-            let Some(bs) = bsdf.sample(sp.wo_local, u_lobe, u_bsdf) else { break };
-            let wi = frame.to_world(bs.wi);
-            if !sp.accepts(wi, bs.wi.z) {
-                break;
-            }
-            throughput *= bs.f * (bs.wi.z.abs() / bs.pdf);
-            segment += 1;
-            if segment >= self.rr_depth {
-                let p = throughput.max_element().min(1.0);
-                if p <= 0.0 || u_rr >= p {
-                    break;
-                }
-                throughput /= p;
-            }
-            prev = (si.p, bs.pdf, bs.is_specular);
-            ray = Ray::new(offset_origin(si.p, si.ng, wi), wi, ray.time);
+    /// Adds the pending light sample, given whether its shadow ray was occluded.
+    #[inline]
+    pub fn resolve_shadow(&mut self, occluded: bool) {
+        if let Some((throughput, d)) = self.pending.take() {
+            self.radiance += throughput * d.resolve(occluded);
         }
-        out.radiance = match self.clamp {
-            Some(c) if radiance.max_element() > c => radiance * (c / radiance.max_element()),
-            _ => radiance,
+    }
+}
+
+impl PathTracer {
+    /// Radiance along `ray`, with the first hit's AOVs: [`PathTracer::start`], then
+    /// [`PathTracer::shade`] at each closest hit with its shadow ray resolved right after, then
+    /// [`PathTracer::finish`].
+    pub fn li(&self, ray: Ray, ctx: &RenderContext, sampler: &mut SamplerKind) -> PathSample {
+        let mut st = self.start(ray);
+        loop {
+            let hit = ctx.intersect(&st.ray);
+            let more = self.shade(&mut st, hit, ctx, sampler);
+            if let Some(shadow) = st.shadow_ray() {
+                st.resolve_shadow(ctx.occluded(&shadow));
+            }
+            if !more {
+                break;
+            }
+        }
+        self.finish(&st)
+    }
+
+    /// A path starting along the camera ray `ray`.
+    #[inline]
+    pub fn start(&self, ray: Ray) -> PathState {
+        PathState {
+            ray,
+            radiance: Vec3::ZERO,
+            throughput: Vec3::ONE,
+            segment: 1,
+            prev: (ray.o, 0.0, false),
+            out: PathSample::default(),
+            pending: None,
+        }
+    }
+
+    /// The sample the finished path `st` gives (its radiance clamped if the settings say so).
+    #[inline]
+    pub fn finish(&self, st: &PathState) -> PathSample {
+        debug_assert!(st.pending.is_none(), "a shadow ray was left unresolved");
+        let radiance = st.radiance;
+        PathSample {
+            radiance: match self.clamp {
+                Some(c) if radiance.max_element() > c => radiance * (c / radiance.max_element()),
+                _ => radiance,
+            },
+            ..st.out
+        }
+    }
+
+    /// One vertex: `hit` is the closest hit of `st.ray` (`None`: the ray escaped). Adds the
+    /// emission found, draws the vertex's sampler dimensions, prepares its light sample (whose
+    /// shadow ray, [`PathState::shadow_ray`], the caller traces and hands to
+    /// [`PathState::resolve_shadow`] before the next `shade` or `finish`) and samples the
+    /// continuation. Returns whether the path goes on along the new `st.ray`.
+    #[inline]
+    pub fn shade(
+        &self,
+        st: &mut PathState,
+        hit: Option<Hit>,
+        ctx: &RenderContext,
+        sampler: &mut SamplerKind,
+    ) -> bool {
+        let strategy = self.light_sampling;
+        let ray = st.ray;
+        let segment = st.segment;
+        let Some(hit) = hit else {
+            // Delta bounces count in full, like camera rays.
+            let bsdf_pdf = (segment > 1 && !st.prev.2).then_some(st.prev.1);
+            st.radiance += st.throughput * escaped_radiance(ctx, strategy, ray.d.normalize(), bsdf_pdf);
+            return false;
         };
-        out
+        let si = ctx.interaction(&ray, &hit);
+        let material = ctx.material(hit.geom_id);
+        let bsdf = material.bsdf_at(si.uv);
+        let wo = -ray.d.normalize();
+
+        // Emission: always on the camera ray and after a delta bounce; otherwise as the
+        // strategy says.
+        let le = material.emitted(si.ng, wo);
+        if le != Vec3::ZERO {
+            let w = if segment == 1 || st.prev.2 {
+                1.0
+            } else {
+                emission_weight(ctx, strategy, st.prev.0, st.prev.1, &si)
+            };
+            st.radiance += st.throughput * le * w;
+        }
+        if segment == 1 {
+            st.out.albedo = bsdf.albedo();
+            st.out.normal = if si.ns.dot(wo) < 0.0 { -si.ns } else { si.ns };
+            st.out.depth = hit.t * ray.d.length();
+        }
+        if segment + 1 > self.max_depth || bsdf.is_black() {
+            return false;
+        }
+        let frame = Frame::from_normal(si.ns);
+        let sp = ShadingPoint {
+            p: si.p,
+            ng: si.ng,
+            frame,
+            wo_local: frame.to_local(wo),
+            wo_ng: si.ng.dot(wo),
+            transmissive: bsdf.is_transmissive(),
+            time: ray.time,
+        };
+
+        // Next-event estimation (not at specular-only vertices; the numbers are drawn anyway).
+        // A sample without a shadow ray is added now, one with a shadow ray when it is resolved:
+        // either way before anything else is added, so the sum is the same.
+        let u_light = sampler.next_1d();
+        let u_pos = sampler.next_2d();
+        if !bsdf.is_specular() {
+            let d = prepare_direct(ctx, &bsdf, &sp, strategy, u_light, u_pos);
+            if d.shadow.is_some() {
+                st.pending = Some((st.throughput, d));
+            } else {
+                st.radiance += st.throughput * d.resolve(false);
+            }
+        }
+
+        // Continue the path with a BSDF sample. With light sampling alone, a non-specular
+        // vertex's next segment only matters if it can still shade (segment + 2 ≤ max depth).
+        let u_bsdf = sampler.next_2d();
+        let u_lobe = sampler.next_1d();
+        let u_rr = sampler.next_1d();
+        let finds_lights = bsdf.is_specular() || matches!(strategy, LightSampling::Bsdf | LightSampling::Mis);
+        let needed = if finds_lights { segment + 1 } else { segment + 2 };
+        if needed > self.max_depth {
+            return false;
+        }
+        let Some(bs) = bsdf.sample(sp.wo_local, u_lobe, u_bsdf) else { return false };
+        let wi = frame.to_world(bs.wi);
+        if !sp.accepts(wi, bs.wi.z) {
+            return false;
+        }
+        st.throughput *= bs.f * (bs.wi.z.abs() / bs.pdf);
+        st.segment += 1;
+        if st.segment >= self.rr_depth {
+            let p = st.throughput.max_element().min(1.0);
+            if p <= 0.0 || u_rr >= p {
+                return false;
+            }
+            st.throughput /= p;
+        }
+        st.prev = (si.p, bs.pdf, bs.is_specular);
+        st.ray = Ray::new(offset_origin(si.p, si.ng, wi), wi, ray.time);
+        true
     }
 }

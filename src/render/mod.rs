@@ -8,6 +8,7 @@
 //! rayon thread pool whose workers set flush-to-zero. The command line and every test render
 //! through it.
 
+mod packet;
 pub mod settings;
 
 use std::ops::Range;
@@ -18,12 +19,13 @@ use glam::{UVec2, Vec2};
 use rayon::prelude::*;
 use thiserror::Error;
 
-pub use settings::{FilmSettings, RenderSettings};
+pub use settings::{FilmSettings, RenderPath, RenderSettings};
 
 use crate::accel::{AccelError, Backend};
 use crate::context::RenderContext;
 use crate::film::{self, AovStats, Film, PathSample, PixelStats};
-use crate::integrator::Integrator;
+use crate::geometry::Ray;
+use crate::integrator::{Integrator, PathTracer};
 use crate::sampling::{Sampler, SamplerConfig, SamplerKind, SamplerType};
 use crate::world::World;
 
@@ -251,6 +253,17 @@ impl Renderer {
     /// pixel value.
     #[inline]
     pub fn sample(&self, sampler: &mut SamplerKind, pixel: UVec2, index: u32) -> PathSample {
+        let (ray, weight) = self.camera_ray(sampler, pixel, index);
+        let mut s = self.integrator.li(ray, &self.ctx, sampler);
+        s.radiance *= weight;
+        s
+    }
+
+    /// The camera ray of sample `index` of `pixel` and its filter weight: `sampler` started at
+    /// the sample, its film, lens and time dimensions drawn (what [`Renderer::sample`] and the
+    /// packet path do before the integrator's dimensions).
+    #[inline]
+    fn camera_ray(&self, sampler: &mut SamplerKind, pixel: UVec2, index: u32) -> (Ray, f32) {
         let world = &self.ctx.world;
         sampler.start_pixel_sample(pixel, index);
         let fs = self.settings.filter.sample(sampler.next_pixel_2d());
@@ -258,10 +271,16 @@ impl Renderer {
         let lens = sampler.next_2d();
         let u_time = sampler.next_1d();
         let time = world.shutter.0 + (world.shutter.1 - world.shutter.0) * u_time;
-        let ray = world.camera.generate_ray(film, lens, time);
-        let mut s = self.integrator.li(ray, &self.ctx, sampler);
-        s.radiance *= fs.weight;
-        s
+        (world.camera.generate_ray(film, lens, time), fs.weight)
+    }
+
+    /// The path tracer to trace in packets, when the settings' render path and the backend
+    /// say packets and the integrator is a path tracer (ambient occlusion stays scalar).
+    pub fn packet_tracer(&self) -> Option<&PathTracer> {
+        match &self.integrator {
+            Integrator::Path(p) if self.settings.render_path.packets(self.backend()) => Some(p),
+            _ => None,
+        }
     }
 
     fn render_in_pool(
@@ -398,16 +417,26 @@ impl Renderer {
         let w = film.width as usize;
         let src = &*film;
         let first_hit = film.has_aovs();
+        let packets = self.packet_tracer();
         type Tile = (Window, Vec<PixelStats>, Vec<AovStats>);
         let rendered: Option<Vec<Tile>> = tiles
             .par_iter()
             .map(|&t| {
                 let mut sampler = SamplerConfig::new(stream.sampler, stream.spp, stream.seed).build();
+                // The packet path traces the whole tile first, then its samples are added
+                // below in the same order as the scalar path's.
+                let traced = match packets {
+                    Some(tracer) => {
+                        Some(self.trace_tile_packets(tracer, t, range.clone(), caps, &sampler, stop)?)
+                    }
+                    None => None,
+                };
+                let mut traced = traced.iter().flatten();
                 let mut out = Vec::with_capacity(t.area() as usize);
                 let mut out_aovs = Vec::with_capacity(if first_hit { t.area() as usize } else { 0 });
                 let mut bad = 0;
                 for y in t.y0..t.y1 {
-                    if stop() {
+                    if packets.is_none() && stop() {
                         return None;
                     }
                     let mut taken = 0u64;
@@ -417,7 +446,10 @@ impl Renderer {
                         let mut a = src.aovs.get(i).copied();
                         let end = caps.map_or(range.end, |c| range.end.min(c[i]));
                         for index in range.start..end {
-                            let s = self.sample(&mut sampler, UVec2::new(x, y), index);
+                            let s = match traced.next() {
+                                Some(s) => *s,
+                                None => self.sample(&mut sampler, UVec2::new(x, y), index),
+                            };
                             if !film::add_sample(&mut p, a.as_mut(), &s) {
                                 bad += 1;
                             }

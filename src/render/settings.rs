@@ -4,6 +4,12 @@
 //! sections; the command line may override them. [`RenderSettings::integrator`] is the one
 //! place an [`Integrator`] is built.
 
+use std::fmt;
+use std::str::FromStr;
+
+use thiserror::Error;
+
+use crate::accel::Backend;
 use crate::film::Filter;
 use crate::integrator::{AmbientOcclusion, Integrator, IntegratorType, PathTracer};
 use crate::light::LightSampling;
@@ -34,6 +40,61 @@ pub struct RenderSettings {
     pub clamp: Option<f32>,
     /// Ambient occlusion's reach.
     pub ao_distance: f32,
+    /// How paths are traced: one at a time or in packets (`render.path`, `--render-path`).
+    pub render_path: RenderPath,
+}
+
+/// How the path and direct integrators trace their paths (`render.path`, `--render-path`).
+/// Both give the same samples: on static geometry the same image bit for bit, on moving
+/// geometry the same up to Embree's rounding of the time-step interpolation (ARCHITECTURE.md,
+/// "The packet render path").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum RenderPath {
+    /// `packet` with Embree, `scalar` with the obvhs backend (whose batches are a loop over
+    /// its single-ray traversal, so packets only add bookkeeping there).
+    #[default]
+    Auto,
+    /// One path at a time, each ray traced as it is made (the reference implementation).
+    Scalar,
+    /// A pool of paths per tile, one per lane of the backend's batch width; their rays and
+    /// shadow rays are traced in batches (Embree: `rtcIntersect4/8/16`, `rtcOccluded4/8/16`).
+    Packet,
+}
+
+impl RenderPath {
+    /// Every render path.
+    pub const ALL: [RenderPath; 3] = [RenderPath::Auto, RenderPath::Scalar, RenderPath::Packet];
+
+    /// Whether paths are traced in packets on `backend`.
+    pub fn packets(self, backend: Backend) -> bool {
+        match self {
+            RenderPath::Auto => backend == Backend::Embree,
+            RenderPath::Scalar => false,
+            RenderPath::Packet => true,
+        }
+    }
+}
+
+impl fmt::Display for RenderPath {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.pad(match self {
+            RenderPath::Auto => "auto",
+            RenderPath::Scalar => "scalar",
+            RenderPath::Packet => "packet",
+        })
+    }
+}
+
+/// A render path name that is not one of [`RenderPath::ALL`].
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+#[error("unknown render path '{0}' (known: auto, scalar, packet)")]
+pub struct UnknownRenderPath(pub String);
+
+impl FromStr for RenderPath {
+    type Err = UnknownRenderPath;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        RenderPath::ALL.into_iter().find(|p| p.to_string() == s).ok_or_else(|| UnknownRenderPath(s.into()))
+    }
 }
 
 impl RenderSettings {

@@ -483,6 +483,13 @@ pub struct RenderSpec {
     /// How a light is chosen per shading point: "power" (default) or "uniform".
     #[serde(default = "default_light_selection")]
     pub light_selection: String,
+    /// How paths are traced: "auto" (default), "scalar" or "packet".
+    #[serde(default = "default_render_path")]
+    pub path: String,
+}
+
+fn default_render_path() -> String {
+    "auto".into()
 }
 
 fn default_light_selection() -> String {
@@ -499,6 +506,7 @@ impl Default for RenderSpec {
             ao_distance: None,
             clamp: None,
             light_selection: default_light_selection(),
+            path: default_render_path(),
         }
     }
 }

@@ -155,6 +155,10 @@ impl Builder<'_> {
             file.render.light_sampling.parse().map_err(|e: crate::light::UnknownLightSampling| {
                 self.invalid("render.light_sampling", e.to_string())
             })?;
+        let render_path: crate::render::settings::RenderPath =
+            file.render.path.parse().map_err(|e: crate::render::settings::UnknownRenderPath| {
+                self.invalid("render.path", e.to_string())
+            })?;
         let clamp = match file.render.clamp {
             None => None,
             Some(c) if c.0 > 0.0 => Some(c.0),
@@ -271,6 +275,7 @@ impl Builder<'_> {
             light_sampling,
             ao_distance,
             clamp,
+            render_path,
         };
         Ok(LoadedScene { world, settings })
     }
