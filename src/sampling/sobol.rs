@@ -27,7 +27,9 @@
 
 use glam::Vec2;
 
-use super::hash::{fixed_to_unit_f32, hash_dimension, mix_bits, nested_uniform_scramble};
+use super::hash::{
+    fixed_to_unit_f32, hash_dimension, laine_karras_permutation, mix_bits, nested_uniform_scramble,
+};
 pub use super::sobol_matrices::SOBOL_DIMENSIONS;
 use super::sobol_matrices::{SOBOL_BYTE_TABLES, SOBOL_MATRICES};
 use super::{SampleCursor, Sampler};
@@ -59,6 +61,15 @@ pub fn sobol_bits(mut index: u32, dimension: usize) -> u32 {
         index &= index - 1;
     }
     x
+}
+
+/// [`owen_scrambled_sobol`] in dimension 0, the one every padded request uses: dimension 0's
+/// bits are `index.reverse_bits()`, so its nested uniform scramble,
+/// `reverse(LK(reverse(reverse(index))))`, is `reverse(LK(index))`: the same bits with two bit
+/// reversals and a table lookup fewer (the sampler's hottest line, issue 10's profile).
+#[inline]
+pub fn owen_scrambled_sobol_dim0(index: u32, seed: u32) -> f32 {
+    fixed_to_unit_f32(laine_karras_permutation(index, seed).reverse_bits())
 }
 
 /// The Owen-scrambled Sobol coordinate in `[0, 1)` of `index` in `dimension` for `seed`.
@@ -107,7 +118,7 @@ impl Sampler for SobolSampler {
             owen_scrambled_sobol(c.index, c.dimension as usize, h as u32)
         } else {
             let index = nested_uniform_scramble(c.index, h as u32);
-            owen_scrambled_sobol(index, 0, (h >> 32) as u32)
+            owen_scrambled_sobol_dim0(index, (h >> 32) as u32)
         }
     }
 
@@ -125,7 +136,7 @@ impl Sampler for SobolSampler {
         } else {
             let index = nested_uniform_scramble(c.index, h as u32);
             Vec2::new(
-                owen_scrambled_sobol(index, 0, (h >> 32) as u32),
+                owen_scrambled_sobol_dim0(index, (h >> 32) as u32),
                 owen_scrambled_sobol(index, 1, h2 as u32),
             )
         }
@@ -190,6 +201,19 @@ mod tests {
                     matrix.iter().enumerate().filter(|(k, _)| (i >> k) & 1 == 1).fold(0, |x, (_, &c)| x ^ c);
                 assert_eq!(sobol_bits(i, d), x);
             }
+        }
+    }
+
+    #[test]
+    fn dimension_0_shortcut_is_the_scrambled_sobol_bit_for_bit() {
+        let mut x = 0x2545_f491_u32;
+        for _ in 0..100_000 {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            let (index, seed) = (x, x.rotate_left(11) ^ 0x9e37_79b9);
+            let a = owen_scrambled_sobol(index, 0, seed);
+            assert_eq!(a.to_bits(), owen_scrambled_sobol_dim0(index, seed).to_bits(), "{index} {seed}");
         }
     }
 
