@@ -64,6 +64,7 @@ backend_test!(translation_keys_move_the_object, |backend| {
     ];
     let geometry = Geometry {
         spheres: Vec::new(),
+        segments: Vec::new(),
         meshes: vec![shapes::unit_box()],
         objects: vec![Object {
             shape: Shape::Mesh(0),
@@ -90,6 +91,7 @@ backend_test!(translation_keys_move_the_object, |backend| {
 fn spinning_bar_tip(backend: strata::accel::Backend, motion: InstanceMotion) -> f32 {
     let geometry = Geometry {
         spheres: Vec::new(),
+        segments: Vec::new(),
         meshes: vec![wall()],
         objects: vec![Object {
             shape: Shape::Mesh(0),

@@ -52,6 +52,7 @@ fn test_geometry(level: u32) -> Geometry {
     mesh.normals = None;
     Geometry {
         spheres: Vec::new(),
+        segments: Vec::new(),
         meshes: vec![mesh],
         objects: vec![Object::mesh(0, Placement::World, TimeRange::FULL)],
     }

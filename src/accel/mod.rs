@@ -131,14 +131,40 @@ pub(crate) fn validate(geometry: &Geometry) -> Result<(), AccelError> {
             )));
         }
     }
+    for (i, segments) in geometry.segments.iter().enumerate() {
+        let Some(first) = segments.steps.first() else {
+            return Err(AccelError::InvalidGeometry(format!("segment set {i} has no time steps")));
+        };
+        if first.len() % 2 != 0 || segments.steps.iter().any(|s| s.len() != first.len()) {
+            return Err(AccelError::InvalidGeometry(format!(
+                "segment set {i}: time steps differ in vertex count, or an odd number of ends"
+            )));
+        }
+        for step in &segments.steps {
+            for e in step.chunks_exact(2) {
+                let (a, b) = (e[0], e[1]);
+                if !(a.is_finite() && b.is_finite() && a.w > 0.0 && a.w == b.w) {
+                    return Err(AccelError::InvalidGeometry(format!(
+                        "segment set {i}: non-finite end, or radii that are not positive and equal"
+                    )));
+                }
+                if a.truncate() == b.truncate() {
+                    return Err(AccelError::InvalidGeometry(format!(
+                        "segment set {i}: a segment of zero length"
+                    )));
+                }
+            }
+        }
+    }
     for (i, o) in geometry.objects.iter().enumerate() {
         let missing = match o.shape {
             Shape::Mesh(m) => m as usize >= geometry.meshes.len(),
             Shape::Spheres(s) => s as usize >= geometry.spheres.len(),
+            Shape::Segments(s) => s as usize >= geometry.segments.len(),
         };
         if missing {
             return Err(AccelError::InvalidGeometry(format!(
-                "object {i} refers to a missing mesh or sphere set"
+                "object {i} refers to a missing mesh, sphere set or segment set"
             )));
         }
         if let Err(e) = o.time_range.check() {

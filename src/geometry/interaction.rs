@@ -5,6 +5,7 @@
 use glam::{Vec2, Vec3};
 
 use super::ray::{Hit, Ray};
+use super::segment::capsule_surface;
 use super::sphere::sphere_uv;
 use super::{Geometry, Placement, Shape};
 
@@ -23,6 +24,9 @@ pub struct SurfaceInteraction {
     pub prim: u32,
     /// The ray's time.
     pub time: f32,
+    /// Whether the surface may emit here: false on the dark end caps of capsule segments
+    /// (`geometry::segment`), true everywhere else.
+    pub emits: bool,
 }
 
 impl Geometry {
@@ -33,6 +37,7 @@ impl Geometry {
         let mesh = match object.shape {
             Shape::Mesh(m) => &self.meshes[m as usize],
             Shape::Spheres(s) => return self.sphere_interaction(ray, hit, s),
+            Shape::Segments(s) => return self.segment_interaction(ray, hit, s),
         };
         let [v0, v1, v2] = self.world_triangle(hit.geom_id, hit.prim_id, ray.time);
         let (u, v) = (hit.u, hit.v);
@@ -65,7 +70,16 @@ impl Geometry {
             }
             None => Vec2::new(u, v),
         };
-        SurfaceInteraction { p, ng, ns, uv, object: hit.geom_id, prim: hit.prim_id, time: ray.time }
+        SurfaceInteraction {
+            p,
+            ng,
+            ns,
+            uv,
+            object: hit.geom_id,
+            prim: hit.prim_id,
+            time: ray.time,
+            emits: true,
+        }
     }
 }
 
@@ -97,6 +111,35 @@ impl Geometry {
             object: hit.geom_id,
             prim: hit.prim_id,
             time: ray.time,
+            emits: true,
+        }
+    }
+
+    /// The surface of a capsule segment at `hit` (`geometry::segment`, "Hit semantics"): in
+    /// its object space at the ray's time, from `t` alone.
+    #[inline]
+    fn segment_interaction(&self, ray: &Ray, hit: &Hit, set: u32) -> SurfaceInteraction {
+        let object = &self.objects[hit.geom_id as usize];
+        let (a, b, r) = self.segments[set as usize].segment_at(hit.prim_id, &object.time_range, ray.time);
+        let p_world = ray.at(hit.t);
+        let (p, ng, uv, side) = match &object.placement {
+            Placement::World => capsule_surface(p_world, a, b, r),
+            Placement::Instance(m) => {
+                let x = m.at(&object.time_range, ray.time);
+                let (p, n, uv, side) = capsule_surface(x.inverse().transform_point3(p_world), a, b, r);
+                let ng = (x.matrix3.inverse().transpose() * n).normalize_or_zero();
+                (x.transform_point3(p), ng, uv, side)
+            }
+        };
+        SurfaceInteraction {
+            p,
+            ng,
+            ns: ng,
+            uv,
+            object: hit.geom_id,
+            prim: hit.prim_id,
+            time: ray.time,
+            emits: side,
         }
     }
 }

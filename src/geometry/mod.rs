@@ -1,4 +1,4 @@
-//! Backend-neutral scene geometry: meshes, analytic spheres, how objects are placed and move, and the surface
+//! Backend-neutral scene geometry: meshes, analytic spheres, capsule segments, how objects are placed and move, and the surface
 //! details computed from a backend's preliminary hit (pbrt-v4 §6.1, "Shapes"; §3.9.8 for motion).
 //!
 //! Both ray-tracing backends are built from a [`Geometry`] and return the same
@@ -9,6 +9,7 @@ pub mod interaction;
 pub mod mesh;
 pub mod motion;
 pub mod ray;
+pub mod segment;
 pub mod shapes;
 pub mod sphere;
 
@@ -19,6 +20,7 @@ pub use interaction::{offset_origin, SurfaceInteraction};
 pub use mesh::TriangleMesh;
 pub use motion::{InstanceMotion, QuatDecomposition, TimeRange};
 pub use ray::{Hit, Ray};
+pub use segment::{Segments, SegmentsId};
 pub use sphere::{Spheres, SpheresId};
 
 /// The smallest `|det|` of a transform's linear part that counts as invertible, for the
@@ -45,6 +47,8 @@ pub enum Shape {
     Mesh(MeshId),
     /// `Geometry::spheres[id]` (analytic spheres, [`sphere`]).
     Spheres(SpheresId),
+    /// `Geometry::segments[id]` (capsule segments, [`segment`]).
+    Segments(SegmentsId),
 }
 
 /// One traceable object: a mesh or a set of spheres, its placement, and when it exists.
@@ -67,12 +71,17 @@ impl Object {
         Object { shape: Shape::Spheres(spheres), placement, time_range }
     }
 
+    /// An object tracing segment set `segments`.
+    pub fn segments(segments: SegmentsId, placement: Placement, time_range: TimeRange) -> Object {
+        Object { shape: Shape::Segments(segments), placement, time_range }
+    }
+
     /// The mesh it traces, if it is a mesh.
     #[inline]
     pub fn mesh_id(&self) -> Option<MeshId> {
         match self.shape {
             Shape::Mesh(m) => Some(m),
-            Shape::Spheres(_) => None,
+            Shape::Spheres(_) | Shape::Segments(_) => None,
         }
     }
 }
@@ -83,6 +92,8 @@ pub struct Geometry {
     pub meshes: Vec<TriangleMesh>,
     /// Analytic sphere sets (objects refer to them with [`Shape::Spheres`]).
     pub spheres: Vec<Spheres>,
+    /// Capsule segment sets (objects refer to them with [`Shape::Segments`]).
+    pub segments: Vec<Segments>,
     pub objects: Vec<Object>,
 }
 
@@ -131,11 +142,29 @@ impl Geometry {
         })
     }
 
+    /// The world-space ends and radius of segment `prim` of segment object `object` at
+    /// `time`, for placements that keep it a capsule (as [`Geometry::world_sphere`]). `None`
+    /// for other objects.
+    #[inline]
+    pub fn world_segment(&self, object: u32, prim: u32, time: f32) -> Option<(Vec3, Vec3, f32)> {
+        let o = &self.objects[object as usize];
+        let Shape::Segments(set) = o.shape else { return None };
+        let (a, b, r) = self.segments[set as usize].segment_at(prim, &o.time_range, time);
+        Some(match &o.placement {
+            Placement::World => (a, b, r),
+            Placement::Instance(m) => {
+                let x = m.at(&o.time_range, time);
+                (x.transform_point3(a), x.transform_point3(b), r * x.matrix3.x_axis.length())
+            }
+        })
+    }
+
     /// Number of time steps of `shape`.
     pub fn shape_steps(&self, shape: Shape) -> usize {
         match shape {
             Shape::Mesh(m) => self.meshes[m as usize].steps(),
             Shape::Spheres(s) => self.spheres[s as usize].steps(),
+            Shape::Segments(s) => self.segments[s as usize].steps(),
         }
     }
 
@@ -144,6 +173,7 @@ impl Geometry {
         match shape {
             Shape::Mesh(m) => self.meshes[m as usize].len(),
             Shape::Spheres(s) => self.spheres[s as usize].len(),
+            Shape::Segments(s) => self.segments[s as usize].len(),
         }
     }
 
@@ -152,6 +182,7 @@ impl Geometry {
         match shape {
             Shape::Mesh(m) => self.meshes[m as usize].bounds(),
             Shape::Spheres(s) => self.spheres[s as usize].bounds(),
+            Shape::Segments(s) => self.segments[s as usize].bounds(),
         }
     }
 
@@ -176,7 +207,18 @@ impl Geometry {
             .iter()
             .filter_map(|o| match o.shape {
                 Shape::Spheres(s) => Some(self.spheres[s as usize].len()),
-                Shape::Mesh(_) => None,
+                Shape::Mesh(_) | Shape::Segments(_) => None,
+            })
+            .sum()
+    }
+
+    /// Total capsule segment count over all objects.
+    pub fn segment_count(&self) -> usize {
+        self.objects
+            .iter()
+            .filter_map(|o| match o.shape {
+                Shape::Segments(s) => Some(self.segments[s as usize].len()),
+                Shape::Mesh(_) | Shape::Spheres(_) => None,
             })
             .sum()
     }

@@ -240,6 +240,9 @@ impl AreaLight {
         two_sided: bool,
     ) -> Option<AreaLight> {
         let o = &geometry.objects[object as usize];
+        if matches!(o.shape, Shape::Segments(_)) {
+            return None; // a line light (`light::line`)
+        }
         let spheres = matches!(o.shape, Shape::Spheres(_));
         if spheres && !keeps_spheres(&o.placement) {
             return None;
@@ -580,6 +583,7 @@ mod tests {
     fn one_object(mesh: TriangleMesh) -> Geometry {
         Geometry {
             spheres: Vec::new(),
+            segments: Vec::new(),
             meshes: vec![mesh],
             objects: vec![Object::mesh(0, Placement::World, TimeRange::FULL)],
         }

@@ -1,5 +1,5 @@
-//! The CWBVH builds of the obvhs backend: one BLAS per mesh over its triangles' boxes and one
-//! per sphere set over its spheres' boxes (unions over all time steps), one TLAS over the
+//! The CWBVH builds of the obvhs backend: one BLAS per mesh over its triangles' boxes, one
+//! per sphere set over its spheres' boxes and one per segment set over its capsules' boxes (unions over all time steps), one TLAS over the
 //! objects' boxes (over their whole motion).
 
 use std::time::Duration;
@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use super::{BvhAccel, ToObject};
 use crate::accel::AccelError;
-use crate::geometry::{Geometry, InstanceMotion, Placement, Shape, Spheres, TriangleMesh};
+use crate::geometry::{Geometry, InstanceMotion, Placement, Segments, Shape, Spheres, TriangleMesh};
 
 /// The obvhs build preset for both levels: `very_fast_build` (PLOC search radius 1, 1 %
 /// reinsertion, up to 3 triangles per leaf). The higher-quality presets built slower and traced
@@ -30,10 +30,12 @@ impl BvhAccel {
         // BLAS for every non-empty mesh some object uses, in parallel over meshes.
         let mut used = vec![false; geometry.meshes.len()];
         let mut used_spheres = vec![false; geometry.spheres.len()];
+        let mut used_segments = vec![false; geometry.segments.len()];
         for o in &geometry.objects {
             match o.shape {
                 Shape::Mesh(m) => used[m as usize] = true,
                 Shape::Spheres(s) => used_spheres[s as usize] = true,
+                Shape::Segments(s) => used_segments[s as usize] = true,
             }
         }
         let blas: Vec<Option<CwBvh>> = geometry
@@ -48,6 +50,12 @@ impl BvhAccel {
             .zip(&used_spheres)
             .map(|(s, &used)| (used && !s.is_empty()).then(|| build_sphere_blas(s, params)))
             .collect();
+        let segment_blas: Vec<Option<CwBvh>> = geometry
+            .segments
+            .iter()
+            .zip(&used_segments)
+            .map(|(s, &used)| (used && !s.is_empty()).then(|| build_segment_blas(s, params)))
+            .collect();
 
         // TLAS over the objects that have primitives.
         let mut boxes = Vec::with_capacity(geometry.objects.len());
@@ -56,6 +64,7 @@ impl BvhAccel {
             let built = match o.shape {
                 Shape::Mesh(m) => blas[m as usize].is_some(),
                 Shape::Spheres(s) => sphere_blas[s as usize].is_some(),
+                Shape::Segments(s) => segment_blas[s as usize].is_some(),
             };
             if !built {
                 continue;
@@ -88,7 +97,15 @@ impl BvhAccel {
             })
             .collect();
 
-        Ok(BvhAccel { geometry: geometry.clone(), blas, sphere_blas, tlas, tlas_objects, to_object })
+        Ok(BvhAccel {
+            geometry: geometry.clone(),
+            blas,
+            sphere_blas,
+            segment_blas,
+            tlas,
+            tlas_objects,
+            to_object,
+        })
     }
 }
 
@@ -115,6 +132,17 @@ fn build_sphere_blas(spheres: &Spheres, params: BvhBuildParams) -> CwBvh {
     let boxes: Vec<Aabb> = (0..spheres.len() as u32)
         .map(|i| {
             let (lo, hi) = spheres.sphere_bounds(i);
+            Aabb::new(lo.into(), hi.into())
+        })
+        .collect();
+    build_cwbvh(&boxes, params, &mut Duration::default())
+}
+
+/// Builds one segment set's BLAS over its capsules' boxes, each the union over all time steps.
+fn build_segment_blas(segments: &Segments, params: BvhBuildParams) -> CwBvh {
+    let boxes: Vec<Aabb> = (0..segments.len() as u32)
+        .map(|i| {
+            let (lo, hi) = segments.segment_bounds(i);
             Aabb::new(lo.into(), hi.into())
         })
         .collect();

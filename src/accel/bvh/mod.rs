@@ -13,6 +13,9 @@
 //!   kind over its spheres' boxes, each the union over all time steps of `centre ± radius`
 //!   (centre and radius are linear in time between steps, so this bounds every time); its
 //!   leaves are tested with `geometry::sphere::intersect_sphere` at the ray time.
+//! * **Segments**: a capsule segment set (`geometry::segment`) likewise, over each capsule's
+//!   box (its end spheres' boxes over all time steps), tested with
+//!   `geometry::segment::intersect_capsule` at the ray time.
 //! * **TLAS**: one CWBVH over the objects. An object's box is its mesh box mapped through
 //!   [`InstanceMotion::world_bounds`] (conservative over the whole motion), or the mesh box itself
 //!   for [`Placement::World`]. Objects whose mesh has no triangles are left out.
@@ -74,6 +77,7 @@ use node::{intersect_node, NodeRay};
 use triangle::{intersect_triangle, ShearedRay};
 
 use super::{Accel, Backend, Hit, Ray};
+use crate::geometry::segment::intersect_capsule;
 use crate::geometry::sphere::intersect_sphere;
 use crate::geometry::{Geometry, Placement, Shape};
 
@@ -87,6 +91,8 @@ pub struct BvhAccel {
     blas: Vec<Option<CwBvh>>,
     /// One BLAS per sphere set; `None` for empty or unused sets.
     sphere_blas: Vec<Option<CwBvh>>,
+    /// One BLAS per segment set; `None` for empty or unused sets.
+    segment_blas: Vec<Option<CwBvh>>,
     /// BVH over the traceable objects.
     tlas: CwBvh,
     /// TLAS primitive slot (position in `tlas.primitive_indices` order) → object index.
@@ -171,6 +177,7 @@ impl BvhAccel {
         match o.shape {
             Shape::Mesh(m) => self.trace_mesh::<ANY_HIT>(object, m, ray, frame, t_max),
             Shape::Spheres(s) => self.trace_spheres::<ANY_HIT>(object, s, ray, frame, t_max),
+            Shape::Segments(s) => self.trace_segments::<ANY_HIT>(object, s, ray, frame, t_max),
         }
     }
 
@@ -210,6 +217,28 @@ impl BvhAccel {
         trace_blas::<ANY_HIT>(blas, object, frame, t_max, |prim, t_max| {
             let (c, r) = spheres.sphere_at(prim, range, ray.time);
             intersect_sphere(frame.o, frame.d, c, r, ray.t_min, t_max).map(|t| (t, 0.0, 0.0))
+        })
+    }
+}
+
+impl BvhAccel {
+    /// Traces `frame` through segment set `s`'s BLAS, each capsule at the ray time
+    /// ([`intersect_capsule`]; `u = v = 0`, see `geometry::segment`).
+    #[inline]
+    fn trace_segments<const ANY_HIT: bool>(
+        &self,
+        object: u32,
+        s: u32,
+        ray: &Ray,
+        frame: &RayFrame,
+        t_max: f32,
+    ) -> Option<Hit> {
+        let range = &self.geometry.objects[object as usize].time_range;
+        let segments = &self.geometry.segments[s as usize];
+        let blas = self.segment_blas[s as usize].as_ref()?;
+        trace_blas::<ANY_HIT>(blas, object, frame, t_max, |prim, t_max| {
+            let (a, b, r) = segments.segment_at(prim, range, ray.time);
+            intersect_capsule(frame.o, frame.d, a, b, r, ray.t_min, t_max).map(|t| (t, 0.0, 0.0))
         })
     }
 }

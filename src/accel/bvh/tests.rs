@@ -19,6 +19,7 @@ fn object(mesh: u32, placement: Placement, time_range: TimeRange) -> Object {
 fn world(mesh: TriangleMesh) -> Geometry {
     Geometry {
         spheres: Vec::new(),
+        segments: Vec::new(),
         meshes: vec![mesh],
         objects: vec![object(0, Placement::World, TimeRange::FULL)],
     }
@@ -274,6 +275,7 @@ fn time_range_limits_existence_and_spreads_steps() {
     );
     let g = Geometry {
         spheres: Vec::new(),
+        segments: Vec::new(),
         meshes: vec![quad],
         objects: vec![object(0, Placement::World, range)],
     };
@@ -296,6 +298,7 @@ fn time_range_limits_existence_and_spreads_steps() {
     // x = 0 to x = 2, so it covers [0.5, 1.5].
     let g = Geometry {
         spheres: Vec::new(),
+        segments: Vec::new(),
         meshes: vec![moving_quad(&[(0.0, 1.0), (2.0, 1.0)])],
         objects: vec![object(0, Placement::World, range)],
     };
@@ -320,6 +323,7 @@ fn instance_translation_keys() {
     for motion in motions {
         let g = Geometry {
             spheres: Vec::new(),
+            segments: Vec::new(),
             meshes: vec![quad.clone()],
             objects: vec![object(0, Placement::Instance(motion), TimeRange::FULL)],
         };
@@ -349,6 +353,7 @@ fn instance_rotation_quaternion_vs_matrix_keys() {
     let matrix = InstanceMotion::Matrices(vec![Affine3A::IDENTITY, Affine3A::from_quat(spin)]);
     let g = Geometry {
         spheres: Vec::new(),
+        segments: Vec::new(),
         meshes: vec![bar],
         objects: vec![
             object(0, Placement::Instance(quat), TimeRange::FULL),
@@ -357,6 +362,7 @@ fn instance_rotation_quaternion_vs_matrix_keys() {
     };
     let only = |i: usize| Geometry {
         spheres: Vec::new(),
+        segments: Vec::new(),
         meshes: g.meshes.clone(),
         objects: vec![g.objects[i].clone()],
     };
@@ -406,6 +412,7 @@ fn closest_hit_across_objects_and_shared_meshes() {
     };
     let g = Geometry {
         spheres: Vec::new(),
+        segments: Vec::new(),
         meshes: vec![cube, TriangleMesh::new(vec![], vec![]), wall],
         objects: vec![
             object(0, at(10.0), TimeRange::FULL),
@@ -445,11 +452,16 @@ fn empty_geometry_misses_everything() {
     let mut rng = Pcg64Mcg::seed_from_u64(3);
     let empty_mesh = Geometry {
         spheres: Vec::new(),
+        segments: Vec::new(),
         meshes: vec![TriangleMesh::new(vec![], vec![])],
         objects: vec![object(0, Placement::World, TimeRange::FULL)],
     };
-    let unused =
-        Geometry { spheres: Vec::new(), meshes: vec![box_mesh(Vec3::ZERO, Vec3::ONE)], objects: vec![] };
+    let unused = Geometry {
+        spheres: Vec::new(),
+        segments: Vec::new(),
+        meshes: vec![box_mesh(Vec3::ZERO, Vec3::ONE)],
+        objects: vec![],
+    };
     for g in [Geometry::default(), empty_mesh, unused] {
         let a = build(&g);
         for _ in 0..100 {
@@ -496,7 +508,7 @@ fn random_rays_match_brute_force() {
         let end = if i % 4 == 0 { start + 0.5 } else { 1.0 };
         objects.push(object(i % 2, Placement::Instance(motion), TimeRange { start, end }));
     }
-    let g = Geometry { spheres: Vec::new(), meshes, objects };
+    let g = Geometry { spheres: Vec::new(), segments: Vec::new(), meshes, objects };
     let a = build(&g);
 
     let brute = |r: &Ray| {

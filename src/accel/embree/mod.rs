@@ -2,8 +2,8 @@
 //! [`sys`]), and [`EmbreeAccel`], which builds a two-level Embree scene from a
 //! [`Geometry`]. This folder holds all of the crate's Embree `unsafe`.
 //!
-//! World-space objects are triangle (or, for analytic spheres, `RTC_GEOMETRY_TYPE_SPHERE_POINT`)
-//! geometries of the top scene; instanced objects are instance
+//! World-space objects are triangle (or, for analytic spheres, `RTC_GEOMETRY_TYPE_SPHERE_POINT`;
+//! for capsule segments, `RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE`) geometries of the top scene; instanced objects are instance
 //! geometries of the top scene pointing at one child scene per (shape, time range). Each
 //! geometry is attached with its object index as its id, so `Hit::geom_id` is the object index
 //! on both backends. Motion follows [`crate::geometry::motion`]: time steps for deformation,
@@ -48,6 +48,7 @@ impl EmbreeAccel {
         let attach = |scene: &mut Scene, id: u32, shape: Shape, range: TimeRange| match shape {
             Shape::Mesh(m) => scene.attach_mesh(id, &geometry.meshes[m as usize], range),
             Shape::Spheres(s) => scene.attach_spheres(id, &geometry.spheres[s as usize], range),
+            Shape::Segments(s) => scene.attach_segments(id, &geometry.segments[s as usize], range),
         };
         for (id, object) in geometry.objects.iter().enumerate() {
             let id = id as u32;

@@ -1,4 +1,4 @@
-//! Embree scenes and their geometry: triangle meshes and sphere points with time steps, instances with per-step
+//! Embree scenes and their geometry: triangle meshes, sphere points and round linear curves with time steps, instances with per-step
 //! matrices or quaternion decompositions, time ranges; a [`Scene`] must be committed into a
 //! [`CommittedScene`] before it can be traced (embree-rs's typestate; Embree API reference
 //! "rtcNewScene", "RTC_GEOMETRY_TYPE_TRIANGLE", "RTC_GEOMETRY_TYPE_INSTANCE").
@@ -9,7 +9,7 @@ use glam::{Affine3A, Vec3, Vec4};
 use super::device::Device;
 use super::sys;
 use crate::accel::AccelError;
-use crate::geometry::{QuatDecomposition, Spheres, TimeRange, TriangleMesh};
+use crate::geometry::{QuatDecomposition, Segments, Spheres, TimeRange, TriangleMesh};
 
 /// One owned reference to an Embree scene, released on drop (as rust-openssl owns each C object).
 struct SceneHandle(sys::RTCScene);
@@ -138,22 +138,58 @@ impl<'d> Scene<'d> {
         }
     }
 
-    /// Attaches analytic spheres (all their time steps) as a `RTC_GEOMETRY_TYPE_SPHERE_POINT`
+    /// Attaches capsule segments (all their time steps) as a `RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE`
     /// geometry `id`, existing over `range`: one `RTC_FORMAT_FLOAT4` vertex buffer `(x, y, z, r)`
-    /// per time step, which Embree interpolates linearly (Embree API reference,
-    /// "RTC_GEOMETRY_TYPE_SPHERE_POINT"; the same calls in Embree 3.10+ and 4).
-    pub fn attach_spheres(&mut self, id: u32, spheres: &Spheres, range: TimeRange) -> Result<(), AccelError> {
+    /// per time step (interpolated linearly) and one `RTC_FORMAT_UINT` index buffer of segment
+    /// start vertices `0, 2, 4, …`, so no two segments are neighbours and each keeps both end
+    /// caps (Embree API reference, "RTC_GEOMETRY_TYPE_*_CURVE"; the same calls in Embree 3 and
+    /// 4, no flags buffer).
+    pub fn attach_segments(
+        &mut self,
+        id: u32,
+        segments: &Segments,
+        range: TimeRange,
+    ) -> Result<(), AccelError> {
         let dev = self.device;
-        let handle =
-            GeometryHandle::new(dev, sys::RTC_GEOMETRY_TYPE_SPHERE_POINT, "rtcNewGeometry(sphere point)")?;
+        let handle = GeometryHandle::new(
+            dev,
+            sys::RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE,
+            "rtcNewGeometry(round linear curve)",
+        )?;
         let geom = handle.0;
-        // As for meshes: a partial time range needs at least two (here identical) steps.
-        let steps: Vec<&Vec<Vec4>> = if spheres.steps() == 1 && range != TimeRange::FULL {
-            vec![&spheres.steps[0]; 2]
+        self.set_float4_steps(geom, &segments.steps, range, "segment buffer")?;
+        let n = segments.len();
+        // SAFETY: Embree allocates a buffer of `n` uint items of 4 bytes that the geometry owns.
+        let idx = unsafe {
+            sys::rtcSetNewGeometryBuffer(geom, sys::RTC_BUFFER_TYPE_INDEX, 0, sys::RTC_FORMAT_UINT, 4, n)
+        } as *mut u32;
+        dev.check("segment index buffer")?;
+        if idx.is_null() && n > 0 {
+            return Err(AccelError::Embree("segment index buffer allocation failed".into()));
+        }
+        for i in 0..n {
+            // SAFETY: `idx` has room for `n` items; `i` is in range.
+            unsafe { idx.add(i).write(2 * i as u32) };
+        }
+        self.finish_geometry(&handle, id, range)
+    }
+
+    /// Writes one `RTC_FORMAT_FLOAT4` vertex buffer per time step of `geom` (two identical
+    /// steps for a static shape with a partial time range, as for meshes).
+    fn set_float4_steps(
+        &self,
+        geom: sys::RTCGeometry,
+        steps: &[Vec<Vec4>],
+        range: TimeRange,
+        what: &str,
+    ) -> Result<(), AccelError> {
+        let dev = self.device;
+        let steps: Vec<&Vec<Vec4>> = if steps.len() == 1 && range != TimeRange::FULL {
+            vec![&steps[0]; 2]
         } else {
-            spheres.steps.iter().collect()
+            steps.iter().collect()
         };
-        // SAFETY: `geom` is a live sphere-point geometry.
+        // SAFETY: `geom` is a live geometry of a type with vertex time steps.
         unsafe { sys::rtcSetGeometryTimeStepCount(geom, steps.len() as u32) };
         for (slot, points) in steps.into_iter().enumerate() {
             // SAFETY: Embree allocates (with its required padding) a buffer of `points.len()`
@@ -168,15 +204,28 @@ impl<'d> Scene<'d> {
                     points.len(),
                 )
             } as *mut [f32; 4];
-            dev.check("sphere buffer")?;
+            dev.check(what)?;
             if dst.is_null() && !points.is_empty() {
-                return Err(AccelError::Embree("sphere buffer allocation failed".into()));
+                return Err(AccelError::Embree(format!("{what} allocation failed")));
             }
             for (i, p) in points.iter().enumerate() {
                 // SAFETY: `dst` has room for `points.len()` items; `i` is in range.
                 unsafe { dst.add(i).write(p.to_array()) };
             }
         }
+        Ok(())
+    }
+
+    /// Attaches analytic spheres (all their time steps) as a `RTC_GEOMETRY_TYPE_SPHERE_POINT`
+    /// geometry `id`, existing over `range`: one `RTC_FORMAT_FLOAT4` vertex buffer `(x, y, z, r)`
+    /// per time step, which Embree interpolates linearly (Embree API reference,
+    /// "RTC_GEOMETRY_TYPE_SPHERE_POINT"; the same calls in Embree 3.10+ and 4).
+    pub fn attach_spheres(&mut self, id: u32, spheres: &Spheres, range: TimeRange) -> Result<(), AccelError> {
+        let dev = self.device;
+        let handle =
+            GeometryHandle::new(dev, sys::RTC_GEOMETRY_TYPE_SPHERE_POINT, "rtcNewGeometry(sphere point)")?;
+        let geom = handle.0;
+        self.set_float4_steps(geom, &spheres.steps, range, "sphere buffer")?;
         self.finish_geometry(&handle, id, range)
     }
 
