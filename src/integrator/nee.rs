@@ -137,9 +137,13 @@ pub fn emission_weight(
         LightSampling::Area | LightSampling::SolidAngle => 0.0,
         LightSampling::Mis => {
             let Some(index) = ctx.world.lights.light_of(hit.object) else { return 1.0 };
-            let Light::Area(light) = &ctx.world.lights.lights[index] else { return 1.0 };
-            let pdf_light = ctx.world.lights.probabilities[index]
-                * light.pdf(&ctx.world.geometry, prev, hit.time, MIS_LIGHT_STRATEGY, hit.prim, hit.p);
+            let g = &ctx.world.geometry;
+            let pdf = match &ctx.world.lights.lights[index] {
+                Light::Area(l) => l.pdf(g, prev, hit.time, MIS_LIGHT_STRATEGY, hit.prim, hit.p),
+                Light::Line(l) => l.pdf(g, prev, hit.time, MIS_LIGHT_STRATEGY, hit.prim, hit.p),
+                _ => return 1.0,
+            };
+            let pdf_light = ctx.world.lights.probabilities[index] * pdf;
             power_heuristic(1, bsdf_pdf, 1, pdf_light)
         }
     }

@@ -64,8 +64,8 @@ impl PathTracer {
             let wo = -ray.d.normalize();
 
             // Emission: always on the camera ray and after a delta bounce; otherwise as the
-            // strategy says.
-            let le = material.emitted(si.ng, wo);
+            // strategy says. (Not on the dark end caps of a line light.)
+            let le = if si.emits { material.emitted(si.ng, wo) } else { Vec3::ZERO };
             if le != Vec3::ZERO {
                 let w = if segment == 1 || prev.2 {
                     1.0

@@ -113,6 +113,9 @@ pub enum EmitterShape {
     /// Any other emitter (box, OBJ mesh, a quad that is no rectangle, a moving sphere):
     /// sampled triangle by triangle.
     Mesh,
+    /// A `line`'s capsule segments: a [`super::LineLight`], with the technique its scene
+    /// fixed, if any.
+    Line(Option<super::LineSampling>),
 }
 
 /// Whether quad corners `v0 v1 v2 v3` (triangles (v0,v1,v2), (v0,v2,v3)) form a rectangle:

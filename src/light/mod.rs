@@ -4,6 +4,7 @@
 //! | light | domain of its integral | sampling |
 //! |---|---|---|
 //! | [`AreaLight`] (emissive quads, boxes, spheres, meshes) | surface area | by area, or by solid angle (spherical rectangle / triangles) |
+//! | [`LineLight`] (emissive capsule segments: thin cylinders) | the line | uniform by length, or uniform in the subtended angle |
 //! | [`PointLight`] (point, spot) | a point (delta) | deterministic |
 //! | [`DistantLight`] (delta directional, or a sun of angular extent) | a direction, or a cone of directions | deterministic, or uniform in the cone |
 //! | [`EnvironmentLight`] (constant or HDR lat-long) | the sphere of directions | uniform, or by the image's 2D distribution |
@@ -11,6 +12,7 @@
 pub mod area;
 pub mod directional;
 pub mod environment;
+pub mod line;
 pub mod point;
 
 use glam::{Vec2, Vec3};
@@ -18,6 +20,7 @@ use glam::{Vec2, Vec3};
 pub use area::{is_rectangle, keeps_spheres, AreaLight, EmitterShape, LightSampling, UnknownLightSampling};
 pub use directional::DistantLight;
 pub use environment::{EnvironmentError, EnvironmentLight};
+pub use line::{LineLight, LineSampling};
 pub use point::{PointLight, SpotCone};
 
 use crate::geometry::Geometry;
@@ -42,6 +45,7 @@ pub struct LightSample {
 #[derive(Clone, Debug)]
 pub enum Light {
     Area(AreaLight),
+    Line(LineLight),
     Point(PointLight),
     Distant(DistantLight),
     Environment(EnvironmentLight),
@@ -53,6 +57,7 @@ impl Light {
     pub fn power(&self, scene_radius: f32) -> f32 {
         match self {
             Light::Area(a) => a.power(),
+            Light::Line(l) => l.power(),
             Light::Point(p) => p.power(),
             Light::Distant(d) => d.power(scene_radius),
             Light::Environment(e) => e.power(scene_radius),
@@ -64,7 +69,7 @@ impl Light {
         match self {
             Light::Point(_) => true,
             Light::Distant(d) => d.cos_half_angle.is_none(),
-            Light::Area(_) | Light::Environment(_) => false,
+            Light::Area(_) | Light::Line(_) | Light::Environment(_) => false,
         }
     }
 
@@ -73,7 +78,7 @@ impl Light {
         matches!(self, Light::Distant(_) | Light::Environment(_))
     }
 
-    /// Samples the light from `p` at `time` (`strategy` matters for area lights only).
+    /// Samples the light from `p` at `time` (`strategy` matters for area and line lights only).
     #[inline]
     pub fn sample(
         &self,
@@ -86,6 +91,7 @@ impl Light {
     ) -> Option<LightSample> {
         match self {
             Light::Area(a) => a.sample(geometry, p, time, strategy, u_tri, u),
+            Light::Line(l) => l.sample(geometry, p, time, strategy, u_tri, u),
             Light::Point(l) => l.sample(p),
             Light::Distant(d) => d.sample(u),
             Light::Environment(e) => e.sample(u),
@@ -128,10 +134,13 @@ impl LightSet {
     pub fn with_selection(lights: Vec<Light>, objects: usize, scene_radius: f32, by_power: bool) -> LightSet {
         let mut of_object = vec![None; objects];
         for (i, l) in lights.iter().enumerate() {
-            if let Light::Area(a) = l {
-                if let Some(slot) = of_object.get_mut(a.object as usize) {
-                    *slot = Some(i as u32);
-                }
+            let object = match l {
+                Light::Area(a) => a.object,
+                Light::Line(l) => l.object,
+                _ => continue,
+            };
+            if let Some(slot) = of_object.get_mut(object as usize) {
+                *slot = Some(i as u32);
             }
         }
         let infinite = lights.iter().enumerate().filter(|(_, l)| l.is_infinite()).map(|(i, _)| i).collect();

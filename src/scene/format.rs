@@ -674,6 +674,7 @@ pub enum GeometrySpec {
     Icosphere(IcosphereSpec),
     Disk(DiskSpec),
     Tube(TubeSpec),
+    Line(LineSpec),
     Obj(ObjSpec),
 }
 
@@ -727,6 +728,20 @@ pub struct TubeSpec {
     pub radius: Option<Finite>,
     /// Facets around (64 by default).
     pub subdivisions: Option<u32>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LineSpec {
+    /// The segment's ends (before `transform`) ...
+    pub from: Option<V3>,
+    pub to: Option<V3>,
+    /// ... or several segments, `[from, to]` each.
+    pub segments: Option<Vec<[V3; 2]>>,
+    /// The capsule's radius (0.01 by default).
+    pub radius: Option<Finite>,
+    /// For an emitter: "length" or "angle" fixes its light-sampling technique (`light::line`).
+    pub sampling: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -30,7 +30,7 @@ use thiserror::Error;
 use crate::geometry::{Geometry, Object};
 use crate::image_io::ImageIoError;
 use crate::integrator::{IntegratorType, MAX_DEPTH_LIMIT};
-use crate::light::{AreaLight, Light, LightSampling, LightSet};
+use crate::light::{AreaLight, EmitterShape, Light, LightSampling, LightSet, LineLight};
 use crate::render::{FilmSettings, RenderSettings};
 use crate::sampling::SamplerType;
 use crate::world::World;
@@ -199,12 +199,12 @@ impl Builder<'_> {
             let (built, placement, time_range) = self.shape(shape, &key)?;
             emitter_shapes.push(self.emitter_shape(shape, &built, &placement, &key)?);
             if materials[material].is_emissive()
-                && matches!(built, objects::Built::Spheres(_))
+                && matches!(built, objects::Built::Spheres(_) | objects::Built::Segments(_))
                 && !crate::light::keeps_spheres(&placement)
             {
                 return Err(self.invalid(
                     key,
-                    "an emissive sphere must stay a sphere (uniform scale; quaternion motion keys with \
+                    "an emissive sphere or line must keep its shape (uniform scale; quaternion motion keys with \
                      uniform scale, or matrix keys that only translate); use type = \"icosphere\" otherwise",
                 ));
             }
@@ -218,6 +218,11 @@ impl Builder<'_> {
                     geometry.spheres.push(spheres);
                     let id = geometry.spheres.len() as u32 - 1;
                     geometry.objects.push(Object::spheres(id, placement, time_range));
+                }
+                objects::Built::Segments(segments) => {
+                    geometry.segments.push(segments);
+                    let id = geometry.segments.len() as u32 - 1;
+                    geometry.objects.push(Object::segments(id, placement, time_range));
                 }
             }
             object_materials.push(material as u32);
@@ -241,7 +246,13 @@ impl Builder<'_> {
             let mat = &materials[m as usize];
             if mat.is_emissive() {
                 let shape = emitter_shapes[o];
-                if let Some(l) = AreaLight::new(&geometry, o as u32, shape, mat.emission, mat.two_sided) {
+                if let EmitterShape::Line(sampling) = shape {
+                    if let Some(l) = LineLight::new(&geometry, o as u32, mat.emission, sampling) {
+                        lights.push(Light::Line(l));
+                    }
+                } else if let Some(l) =
+                    AreaLight::new(&geometry, o as u32, shape, mat.emission, mat.two_sided)
+                {
                     lights.push(Light::Area(l));
                 }
             }

@@ -4,16 +4,17 @@
 
 use glam::{Affine3A, Vec3};
 
-use super::format::{GeometrySpec, ShapeSpec, SphereSpec, VelocitySpec};
+use super::format::{GeometrySpec, LineSpec, ShapeSpec, SphereSpec, VelocitySpec};
 use super::{Builder, SceneError};
 use crate::geometry::shapes;
-use crate::geometry::{InstanceMotion, Placement, Spheres, TimeRange, TriangleMesh};
+use crate::geometry::{InstanceMotion, Placement, Segments, Spheres, TimeRange, TriangleMesh};
 use crate::light::{is_rectangle, EmitterShape};
 
 /// What a shape becomes: a triangle mesh or an analytic sphere.
 pub(super) enum Built {
     Mesh(TriangleMesh),
     Spheres(Spheres),
+    Segments(Segments),
 }
 
 impl Builder<'_> {
@@ -27,6 +28,10 @@ impl Builder<'_> {
         if let GeometrySpec::Sphere(sphere) = &s.geometry {
             let (spheres, placement, range) = self.analytic_sphere(s, sphere, key)?;
             return Ok((Built::Spheres(spheres), placement, range));
+        }
+        if let GeometrySpec::Line(line) = &s.geometry {
+            let (segments, placement, range) = self.line(s, line, key)?;
+            return Ok((Built::Segments(segments), placement, range));
         }
         let (mesh, placement, range) = self.mesh_shape(s, key)?;
         Ok((Built::Mesh(mesh), placement, range))
@@ -140,6 +145,64 @@ impl Builder<'_> {
         Ok((spheres, placement, time_range))
     }
 
+    /// A `line`: capsule segments (`geometry::segment`), static, placed by a `transform` of
+    /// uniform scale (translations, rotations) baked into the ends; motion keys make it an
+    /// instance as for meshes.
+    fn line(
+        &self,
+        s: &ShapeSpec,
+        line: &LineSpec,
+        key: &str,
+    ) -> Result<(Segments, Placement, TimeRange), SceneError> {
+        let ends: Vec<(Vec3, Vec3, String)> = match (&line.from, &line.to, &line.segments) {
+            (Some(a), Some(b), None) => vec![(a.0, b.0, format!("{key}.to"))],
+            (None, None, Some(list)) if !list.is_empty() => list
+                .iter()
+                .enumerate()
+                .map(|(i, [a, b])| (a.0, b.0, format!("{key}.segments[{i}]")))
+                .collect(),
+            _ => return Err(self.invalid(key, "a line needs `from` and `to`, or a non-empty `segments`")),
+        };
+        let mut radius = line.radius.map_or(0.01, |r| r.0);
+        if radius <= 0.0 {
+            return Err(self.invalid(format!("{key}.radius"), "must be positive"));
+        }
+        if let Some(m) = &line.sampling {
+            m.parse::<crate::light::LineSampling>()
+                .map_err(|e| self.invalid(format!("{key}.sampling"), e))?;
+        }
+        if s.velocity.is_some() {
+            return Err(self.invalid(format!("{key}.velocity"), "a line does not deform (use `motion` keys)"));
+        }
+        let mut x = Affine3A::IDENTITY;
+        if let Some(t) = &s.transform {
+            let tkey = format!("{key}.transform");
+            if t.time.is_some() {
+                return Err(self.invalid(format!("{tkey}.time"), "only motion keys have times"));
+            }
+            let (_, _, scale) = self.trs(t, &tkey)?;
+            if !(scale.x.abs() == scale.y.abs() && scale.y.abs() == scale.z.abs() && scale.x != 0.0) {
+                return Err(self.invalid(tkey, "a line takes a uniform, non-zero scale only"));
+            }
+            x = self.transform(t, &tkey)?;
+            radius *= scale.x.abs();
+        }
+        let mut list = Vec::with_capacity(ends.len());
+        for (a, b, k) in ends {
+            let (a, b) = (x.transform_point3(a), x.transform_point3(b));
+            if !((b - a).length() > 0.0) {
+                return Err(self.invalid(k, "the segment has zero length"));
+            }
+            list.push((a, b, radius));
+        }
+        let time_range = self.time_range(s, key)?;
+        let placement = match &s.motion {
+            None => Placement::World,
+            Some(m) => self.rigid_motion(m, &time_range, key)?,
+        };
+        Ok((Segments::new(&list), placement, time_range))
+    }
+
     /// One mesh shape's mesh (object space, static transform baked in), placement and time range.
     fn mesh_shape(
         &self,
@@ -195,6 +258,7 @@ impl Builder<'_> {
             }
             GeometrySpec::Box(_) => shapes::unit_box(),
             GeometrySpec::Sphere(_) => unreachable!("analytic spheres are built by analytic_sphere"),
+            GeometrySpec::Line(_) => unreachable!("lines are built by line"),
             GeometrySpec::Icosphere(s) => {
                 let r = s.radius.map(|r| r.0).unwrap_or(1.0);
                 if r <= 0.0 {
@@ -264,6 +328,11 @@ impl Builder<'_> {
         let mesh = match built {
             Built::Mesh(m) => m,
             Built::Spheres(_) => return Ok(EmitterShape::Mesh),
+            Built::Segments(_) => {
+                let GeometrySpec::Line(line) = &s.geometry else { unreachable!("segments come from lines") };
+                let sampling = line.sampling.as_deref().map(|m| m.parse().expect("checked by line()"));
+                return Ok(EmitterShape::Line(sampling));
+            }
         };
         // Whether the instance motion keeps right angles at every time.
         let rigid = match placement {
@@ -282,7 +351,7 @@ impl Builder<'_> {
                     EmitterShape::Mesh
                 }
             }
-            GeometrySpec::Sphere(_) => EmitterShape::Mesh,
+            GeometrySpec::Sphere(_) | GeometrySpec::Line(_) => EmitterShape::Mesh,
             GeometrySpec::Icosphere(sphere) => {
                 let mut centre = sphere.center.map_or(Vec3::ZERO, |c| c.0);
                 let mut radius = sphere.radius.map_or(1.0, |r| r.0);
