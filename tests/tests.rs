@@ -13,6 +13,7 @@ mod image_io;
 mod light_reference;
 mod light_selection;
 mod light_transport;
+mod line_lights;
 mod material_reference;
 mod materials;
 mod monte_carlo;

@@ -109,8 +109,14 @@ pub fn sample_direct(
     } else {
         Some(Ray::new(origin, wi, sp.time))
     };
-    if shadow.is_some_and(|s| ctx.occluded(&s)) {
-        return Vec3::ZERO;
+    match (ls.own_primitive, shadow) {
+        (Some(own), Some(s)) => {
+            if ctx.intersect(&s).is_some_and(|h| (h.geom_id, h.prim_id) != own) {
+                return Vec3::ZERO;
+            }
+        }
+        (None, Some(s)) if ctx.occluded(&s) => return Vec3::ZERO,
+        _ => {}
     }
     let pdf_light = ls.pdf * p_light;
     let weight = if strategy == LightSampling::Mis && !ls.delta {

@@ -380,6 +380,7 @@ impl AreaLight {
                     pdf,
                     delta: false,
                     first_hit: Some(self.object),
+                    own_primitive: None,
                 })
             }
             Technique::Rectangle { rect, corner, normal } => {
@@ -510,6 +511,7 @@ impl AreaLight {
             pdf,
             delta: false,
             first_hit: None,
+            own_primitive: None,
         })
     }
 

@@ -49,6 +49,7 @@ impl DistantLight {
                 pdf: 1.0,
                 delta: true,
                 first_hit: None,
+                own_primitive: None,
             }),
             Some(c) => {
                 let local = square_to_uniform_cone(u, c);
@@ -60,6 +61,7 @@ impl DistantLight {
                     pdf,
                     delta: false,
                     first_hit: None,
+                    own_primitive: None,
                 })
             }
         }

@@ -126,6 +126,7 @@ impl EnvironmentLight {
             pdf,
             delta: false,
             first_hit: None,
+            own_primitive: None,
         })
     }
 

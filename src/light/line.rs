@@ -279,6 +279,7 @@ impl LineLight {
             pdf,
             delta: false,
             first_hit: None,
+            own_primitive: Some((self.object, prim as u32)),
         })
     }
 

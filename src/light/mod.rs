@@ -39,6 +39,13 @@ pub struct LightSample {
     /// When set, the sample is a direction only: it sees the light if the first surface along
     /// `wi` is this object (on its emitting side), and the radiance is then that surface's.
     pub first_hit: Option<u32>,
+    /// When set, the sampled point lies on this `(object, primitive)`, a convex primitive
+    /// that cannot hide its own front-facing point: the shadow ray (up to `dist`) is traced for
+    /// its first hit, and the point counts as visible when there is none or it is this
+    /// primitive. Line lights use it: Embree's round-curve hits on thin capsules lie up to
+    /// ~5·10⁻⁴ off along grazing rays (measured), so a shadow ray that stops just short of the
+    /// exact point would often hit the light itself.
+    pub own_primitive: Option<(u32, u32)>,
 }
 
 /// The closed set of lights.

@@ -61,6 +61,7 @@ impl PointLight {
             pdf: 1.0,
             delta: true,
             first_hit: None,
+            own_primitive: None,
         })
     }
 
