@@ -159,7 +159,7 @@ fn cornell_box_geometry_matches_the_spec_corners() {
 
 #[test]
 fn ab_light_transport_scenes() {
-    for name in ["soft-shadows", "lights", "env-map", "mis"] {
+    for name in ["soft-shadows", "line-lights", "lights", "env-map", "mis"] {
         ab_passes(name, 8);
     }
 }
