@@ -109,14 +109,14 @@ pub fn sample_direct(
     } else {
         Some(Ray::new(origin, wi, sp.time))
     };
-    match (ls.own_primitive, shadow) {
-        (Some(own), Some(s)) => {
-            if ctx.intersect(&s).is_some_and(|h| (h.geom_id, h.prim_id) != own) {
-                return Vec3::ZERO;
-            }
-        }
-        (None, Some(s)) if ctx.occluded(&s) => return Vec3::ZERO,
-        _ => {}
+    let blocked = match (ls.own_primitive, shadow) {
+        // The sampled capsule itself may be the first hit (see `LightSample::own_primitive`).
+        (Some(own), Some(s)) => ctx.intersect(&s).is_some_and(|h| (h.geom_id, h.prim_id) != own),
+        (None, Some(s)) => ctx.occluded(&s),
+        (_, None) => false,
+    };
+    if blocked {
+        return Vec3::ZERO;
     }
     let pdf_light = ls.pdf * p_light;
     let weight = if strategy == LightSampling::Mis && !ls.delta {

@@ -139,7 +139,7 @@ impl View {
         let l0 = f.dot(w);
         let perp = f - w * l0;
         let h = perp.length();
-        if !(h > r) {
+        if h.is_nan() || h <= r {
             return None;
         }
         let c = r / h;

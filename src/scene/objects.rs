@@ -190,7 +190,7 @@ impl Builder<'_> {
         let mut list = Vec::with_capacity(ends.len());
         for (a, b, k) in ends {
             let (a, b) = (x.transform_point3(a), x.transform_point3(b));
-            if !((b - a).length() > 0.0) {
+            if (b - a).length().is_nan() || (b - a).length() <= 0.0 {
                 return Err(self.invalid(k, "the segment has zero length"));
             }
             list.push((a, b, radius));
