@@ -148,6 +148,18 @@ pub fn prepare_direct(
     } else {
         Some(Ray::new(origin, wi, sp.time))
     };
+    // A sample on a capsule may see that capsule itself first (`LightSample::own_primitive`):
+    // its shadow test needs the closest hit, so it is traced here, and no shadow ray is left
+    // for the caller (the packet path batches only the plain occlusion tests).
+    let shadow = match (ls.own_primitive, shadow) {
+        (Some(own), Some(s)) => {
+            if ctx.intersect(&s).is_some_and(|h| (h.geom_id, h.prim_id) != own) {
+                return DirectSample::ZERO;
+            }
+            None
+        }
+        (_, shadow) => shadow,
+    };
     let pdf_light = ls.pdf * p_light;
     let weight = if strategy == LightSampling::Mis && !ls.delta {
         power_heuristic(1, pdf_light, 1, bsdf.pdf(sp.wo_local, wi_local))
@@ -173,9 +185,13 @@ pub fn emission_weight(
         LightSampling::Area | LightSampling::SolidAngle => 0.0,
         LightSampling::Mis => {
             let Some(index) = ctx.world.lights.light_of(hit.object) else { return 1.0 };
-            let Light::Area(light) = &ctx.world.lights.lights[index] else { return 1.0 };
-            let pdf_light = ctx.world.lights.probabilities[index]
-                * light.pdf(&ctx.world.geometry, prev, hit.time, MIS_LIGHT_STRATEGY, hit.prim, hit.p);
+            let g = &ctx.world.geometry;
+            let pdf = match &ctx.world.lights.lights[index] {
+                Light::Area(l) => l.pdf(g, prev, hit.time, MIS_LIGHT_STRATEGY, hit.prim, hit.p),
+                Light::Line(l) => l.pdf(g, prev, hit.time, MIS_LIGHT_STRATEGY, hit.prim, hit.p),
+                _ => return 1.0,
+            };
+            let pdf_light = ctx.world.lights.probabilities[index] * pdf;
             power_heuristic(1, bsdf_pdf, 1, pdf_light)
         }
     }

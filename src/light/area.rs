@@ -113,6 +113,9 @@ pub enum EmitterShape {
     /// Any other emitter (box, OBJ mesh, a quad that is no rectangle, a moving sphere):
     /// sampled triangle by triangle.
     Mesh,
+    /// A `line`'s capsule segments: a [`super::LineLight`], with the technique its scene
+    /// fixed, if any.
+    Line(Option<super::LineSampling>),
 }
 
 /// Whether quad corners `v0 v1 v2 v3` (triangles (v0,v1,v2), (v0,v2,v3)) form a rectangle:
@@ -240,6 +243,9 @@ impl AreaLight {
         two_sided: bool,
     ) -> Option<AreaLight> {
         let o = &geometry.objects[object as usize];
+        if matches!(o.shape, Shape::Segments(_)) {
+            return None; // a line light (`light::line`)
+        }
         let spheres = matches!(o.shape, Shape::Spheres(_));
         if spheres && !keeps_spheres(&o.placement) {
             return None;
@@ -374,6 +380,7 @@ impl AreaLight {
                     pdf,
                     delta: false,
                     first_hit: Some(self.object),
+                    own_primitive: None,
                 })
             }
             Technique::Rectangle { rect, corner, normal } => {
@@ -504,6 +511,7 @@ impl AreaLight {
             pdf,
             delta: false,
             first_hit: None,
+            own_primitive: None,
         })
     }
 
@@ -580,6 +588,7 @@ mod tests {
     fn one_object(mesh: TriangleMesh) -> Geometry {
         Geometry {
             spheres: Vec::new(),
+            segments: Vec::new(),
             meshes: vec![mesh],
             objects: vec![Object::mesh(0, Placement::World, TimeRange::FULL)],
         }
