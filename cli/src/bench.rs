@@ -1,5 +1,8 @@
 //! `strata bench`: rays per second for both backends on a ~1M-triangle mesh — coherent primary
 //! rays and incoherent rays — at each thread count, plus the acceleration-structure build time.
+//! For Embree it also traces the same rays in a bare loop that calls `rtcIntersect1` directly on
+//! rays already in Embree's layout ([`strata::accel::embree::bare`]), and prints the wrapper's
+//! speed as a fraction of that (issue 10's goal: at least 90%).
 //! A benchmark, not a test: run it on a quiet machine and compare ratios within one run.
 
 use std::process::ExitCode;
@@ -11,6 +14,8 @@ use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use strata::accel::embree::bare::BareRays;
+use strata::accel::embree::EmbreeAccel;
 use strata::accel::{self, Accel, Backend};
 use strata::geometry::shapes;
 use strata::geometry::Ray;
@@ -40,6 +45,9 @@ struct Row {
     threads: u32,
     kind: &'static str,
     mrays_per_second: f64,
+    /// Embree only: the same rays in the bare `rtcIntersect1` loop.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    bare_mrays_per_second: Option<f64>,
 }
 
 /// A bumpy sphere (so the BVH has real work), centred at the origin.
@@ -76,10 +84,31 @@ fn incoherent(rng: &mut Pcg64Mcg) -> Ray {
     Ray::new(o, dir(rng), 0.0)
 }
 
+/// Measurements per cell, of which the fastest is printed.
+const REPEATS: usize = 3;
+
+/// Rays per chunk of work handed to a thread.
+const CHUNK: usize = 4096;
+
+/// Million rays per second through the `Accel` interface.
 fn measure(accel: &dyn Accel, rays: &[Ray], pool: &rayon::ThreadPool) -> f64 {
     let start = Instant::now();
     let hits: usize = pool.install(|| {
-        rays.par_chunks(4096).map(|c| c.iter().filter(|r| accel.intersect(r).is_some()).count()).sum()
+        rays.par_chunks(CHUNK).map(|c| c.iter().filter(|r| accel.intersect(r).is_some()).count()).sum()
+    });
+    let t = start.elapsed().as_secs_f64();
+    std::hint::black_box(hits);
+    rays.len() as f64 / t / 1e6
+}
+
+/// Million rays per second of the bare `rtcIntersect1` loop on the same rays, chunked the same.
+fn measure_bare(accel: &EmbreeAccel, rays: &BareRays, pool: &rayon::ThreadPool) -> f64 {
+    let start = Instant::now();
+    let hits: usize = pool.install(|| {
+        (0..rays.len().div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| rays.count_hits(accel, c * CHUNK, ((c + 1) * CHUNK).min(rays.len())))
+            .sum()
     });
     let t = start.elapsed().as_secs_f64();
     std::hint::black_box(hits);
@@ -92,29 +121,74 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<ExitCode> {
     let primary_rays: Vec<Ray> = (0..args.rays).map(primary).collect();
     let mut rng = Pcg64Mcg::seed_from_u64(1);
     let incoherent_rays: Vec<Ray> = (0..args.rays).map(|_| incoherent(&mut rng)).collect();
+    let bare = [BareRays::new(&primary_rays), BareRays::new(&incoherent_rays)];
     if !args.json {
         println!("{triangles} triangles, {} rays per measurement", args.rays);
         println!(
-            "{:<8} {:>9} {:>8} {:>18} {:>18}",
+            "{:<8} {:>9} {:>8} {:>18} {:>18}   of bare Embree",
             "backend", "build s", "threads", "primary Mrays/s", "incoherent Mrays/s"
         );
     }
     for backend in [Backend::Embree, Backend::Bvh] {
         let start = Instant::now();
-        let accel = accel::build(backend, &geometry)?;
+        // The same `dyn Accel` call the renderer makes; for Embree also the concrete scene.
+        let (embree_owned, bvh_owned);
+        let (accel, embree): (&dyn Accel, Option<&EmbreeAccel>) = match backend {
+            Backend::Embree => {
+                embree_owned = EmbreeAccel::build(&geometry)?;
+                (&embree_owned, Some(&embree_owned))
+            }
+            Backend::Bvh => {
+                bvh_owned = accel::build(backend, &geometry)?;
+                (bvh_owned.as_ref(), None)
+            }
+        };
         let build = start.elapsed().as_secs_f64();
         for &threads in &args.threads {
             let pool = strata::render::thread_pool(Some(threads as usize))?;
-            let p = measure(accel.as_ref(), &primary_rays, &pool);
-            let q = measure(accel.as_ref(), &incoherent_rays, &pool);
+            let mut cells = Vec::new();
+            let mut rows = Vec::new();
+            for (i, (kind, rays)) in
+                [("primary", &primary_rays), ("incoherent", &incoherent_rays)].into_iter().enumerate()
+            {
+                // Best of REPEATS, the wrapper and the bare loop alternating, so that a noisy
+                // moment of the machine does not land on one side only.
+                let mut m = 0.0f64;
+                let mut bare_m: Option<f64> = None;
+                for _ in 0..REPEATS {
+                    m = m.max(measure(accel, rays, &pool));
+                    if let Some(e) = embree {
+                        let b = measure_bare(e, &bare[i], &pool);
+                        bare_m = Some(bare_m.map_or(b, |x| x.max(b)));
+                    }
+                }
+                if let Some(b) = bare_m {
+                    cells.push(format!("{kind} {:.0}%", 100.0 * m / b));
+                }
+                rows.push(Row {
+                    backend,
+                    triangles,
+                    build_seconds: build,
+                    threads,
+                    kind,
+                    mrays_per_second: m,
+                    bare_mrays_per_second: bare_m,
+                });
+            }
             if args.json {
-                for (kind, m) in [("primary", p), ("incoherent", q)] {
-                    let row =
-                        Row { backend, triangles, build_seconds: build, threads, kind, mrays_per_second: m };
-                    println!("{}", serde_json::to_string(&row)?);
+                for row in &rows {
+                    println!("{}", serde_json::to_string(row)?);
                 }
             } else {
-                println!("{:<8} {:>9.3} {:>8} {:>18.2} {:>18.2}", backend.to_string(), build, threads, p, q);
+                println!(
+                    "{:<8} {:>9.3} {:>8} {:>18.2} {:>18.2}   {}",
+                    backend.to_string(),
+                    build,
+                    threads,
+                    rows[0].mrays_per_second,
+                    rows[1].mrays_per_second,
+                    if cells.is_empty() { "-".to_string() } else { cells.join(", ") }
+                );
             }
         }
     }

@@ -298,3 +298,24 @@ fn time_ranges_inside_the_frame_render_on_both_backends() {
         }
     }
 }
+
+/// `strata bench --json` gives, per backend, thread count and ray kind, one row with a positive
+/// speed; the Embree rows also carry the bare `rtcIntersect1` loop's speed, the BVH rows do not.
+#[test]
+fn bench_reports_both_backends_and_the_bare_embree_loop() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = strata(&["bench", "--level", "2", "--rays", "2000", "--threads", "1", "--json"], dir.path());
+    let text = ok(&out);
+    let rows: Vec<serde_json::Value> =
+        text.lines().filter(|l| l.starts_with('{')).map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(rows.len(), 4, "{text}");
+    for row in &rows {
+        assert!(row["mrays_per_second"].as_f64().unwrap() > 0.0, "{row}");
+        let bare = row.get("bare_mrays_per_second").and_then(|b| b.as_f64());
+        match row["backend"].as_str().unwrap() {
+            "embree" => assert!(bare.is_some_and(|b| b > 0.0), "{row}"),
+            "bvh" => assert!(bare.is_none(), "{row}"),
+            other => panic!("unknown backend {other}"),
+        }
+    }
+}

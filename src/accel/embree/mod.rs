@@ -9,6 +9,7 @@
 //! on both backends. Motion follows [`crate::geometry::motion`]: time steps for deformation,
 //! matrix or quaternion keys for instances, `rtcSetGeometryTimeRange` for partial existence.
 
+pub mod bare;
 mod device;
 mod query;
 mod scene;
@@ -31,6 +32,11 @@ pub struct EmbreeAccel {
 }
 
 impl EmbreeAccel {
+    /// The committed top-level scene (for the bare loop of [`bare`]).
+    pub(crate) fn top(&self) -> &CommittedScene {
+        &self.top
+    }
+
     /// Builds the Embree scene for `geometry` on a new default device.
     pub fn build(geometry: &Geometry) -> Result<Self, AccelError> {
         Self::build_with(Device::new()?, geometry)

@@ -11,7 +11,7 @@ use crate::accel::{Hit, Ray};
 
 /// The `RTCRay` for `ray`, with all mask bits set (Embree 4's default geometry mask is 1).
 #[inline]
-fn rtc_ray(ray: &Ray) -> sys::RTCRay {
+pub(super) fn rtc_ray(ray: &Ray) -> sys::RTCRay {
     sys::RTCRay {
         org_x: ray.o.x,
         org_y: ray.o.y,
@@ -87,6 +87,42 @@ pub fn occluded1(scene: &CommittedScene, ray: &Ray) -> bool {
         unsafe { sys::rtcOccluded1(scene.raw(), &mut r, std::ptr::null_mut()) };
     }
     r.tfar == f32::NEG_INFINITY
+}
+
+/// What `rtcIntersect1` takes besides the scene and the ray: an `RTCIntersectContext` in
+/// Embree 3, nothing (NULL arguments, Embree's defaults) in Embree 4. For callers that hold
+/// rays in Embree's own layout (the bare loop of [`super::bare`]).
+pub(super) struct IntersectContext {
+    #[cfg(embree3)]
+    ctx: sys::RTCIntersectContext,
+}
+
+impl IntersectContext {
+    pub(super) fn new() -> IntersectContext {
+        IntersectContext {
+            #[cfg(embree3)]
+            ctx: intersect_context(),
+        }
+    }
+
+    /// `rtcIntersect1` on `rh`.
+    ///
+    /// # Safety
+    /// `scene` must be a committed scene that outlives the call.
+    #[inline]
+    pub(super) unsafe fn intersect1(&mut self, scene: sys::RTCScene, rh: &mut sys::RTCRayHit) {
+        #[cfg(embree3)]
+        // SAFETY: `scene` is committed (the caller's contract); the context and `rh` are valid,
+        // aligned bindgen structs borrowed for the whole call.
+        unsafe {
+            sys::rtcIntersect1(scene, &mut self.ctx, rh)
+        };
+        #[cfg(embree4)]
+        // SAFETY: as above; NULL arguments select Embree's defaults.
+        unsafe {
+            sys::rtcIntersect1(scene, rh, std::ptr::null_mut())
+        };
+    }
 }
 
 // The structs Strata fills must match the headers it was built against: checked at compile time.
