@@ -9,7 +9,11 @@
 //! - the estimate: direct light on a white floor under two rectangles, a sphere and a point
 //!   light, whose irradiance is the sum of their closed forms (Lambert's polygon formula for
 //!   every emitting triangle that faces the point, `I cos θ / d²` for the point), for every
-//!   estimator and both selection rules.
+//!   estimator and every selection rule (power, uniform, the light tree);
+//! - the light tree's choice: a χ² of `LightSet::choose` at fixed shading points against the
+//!   probabilities `LightSet::pmf` gives (what MIS weighs with), which must also sum to 1; and
+//!   on 64 point lights, the tree's estimate against the closed form, its variance against
+//!   choosing by power, and `auto` choosing the tree from 16 lights on.
 
 use std::f64::consts::PI;
 
@@ -212,7 +216,7 @@ fn light_selection_follows_power_or_is_uniform() {
         let mut counts = vec![0u64; lights.lights.len() * deciles];
         let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
         for _ in 0..n {
-            let (i, p, u) = lights.choose(rng.random::<f32>()).unwrap();
+            let (i, p, u) = lights.choose(rng.random::<f32>(), glam::Vec3::ZERO, glam::Vec3::ZERO).unwrap();
             assert_eq!(p, lights.probabilities[i]);
             assert!((0.0..1.0).contains(&u), "remapped u {u}");
             counts[i * deciles + ((u * deciles as f32) as usize).min(deciles - 1)] += 1;
@@ -235,7 +239,7 @@ fn unequal_lights_sum_to_their_closed_forms_for_every_estimator_and_selection_ru
     let points = [DVec3::ZERO, DVec3::new(-1.0, 0.0, 0.5), DVec3::new(1.2, 0.0, 0.3)];
     // Seed 211 was fixed before the test was first run; every estimate uses it.
     let seed = 211;
-    for rule in ["power", "uniform"] {
+    for rule in ["power", "uniform", "tree"] {
         let scene = scene_with(rule);
         for x in points {
             assert_unoccluded(&scene, x);
@@ -262,6 +266,208 @@ fn unequal_lights_sum_to_their_closed_forms_for_every_estimator_and_selection_ru
                 );
                 assert!(z.abs() < 4.0, "{rule}, {} at {x}: {} vs {truth} (z = {z:.2})", strategy, est.mean());
             }
+        }
+    }
+}
+
+#[test]
+fn the_light_tree_chooses_with_the_probabilities_it_reports() {
+    let scene = scene_with("tree");
+    let lights = &scene.world.lights;
+    assert_eq!(lights.selection(), strata::light::LightSelection::Tree);
+    let n_lights = lights.lights.len();
+    // Seed 103 was fixed before the test was first run.
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(103);
+    let points = [(glam::Vec3::ZERO, glam::Vec3::Y), (glam::Vec3::new(1.2, 0.0, 0.3), glam::Vec3::Y)];
+    let (n, deciles) = (400_000usize, 5usize);
+    for (x, normal) in points {
+        let pmf: Vec<f64> = (0..n_lights).map(|i| lights.pmf(i, x, normal) as f64).collect();
+        let total: f64 = pmf.iter().sum();
+        assert!((total - 1.0).abs() < 1e-5, "pmf at {x} sums to {total}: {pmf:?}");
+        let mut counts = vec![0u64; n_lights * deciles];
+        for _ in 0..n {
+            let (i, p, u) = lights.choose(rng.random::<f32>(), x, normal).unwrap();
+            assert!(
+                ((p as f64) - pmf[i]).abs() <= 1e-6 * pmf[i].max(1e-3),
+                "choose says {p}, pmf {}",
+                pmf[i]
+            );
+            assert!((0.0..1.0).contains(&u), "remapped u {u}");
+            counts[i * deciles + ((u * deciles as f32) as usize).min(deciles - 1)] += 1;
+        }
+        let mut chi2 = 0.0;
+        let mut cells = 0;
+        for (cell, &o) in counts.iter().enumerate() {
+            let e = n as f64 * pmf[cell / deciles] / deciles as f64;
+            if e > 0.0 {
+                chi2 += (o as f64 - e).powi(2) / e;
+                cells += 1;
+            } else {
+                assert_eq!(o, 0, "light {} chosen though its probability is 0", cell / deciles);
+            }
+        }
+        let dof = (cells - 1) as f64;
+        let p_value = chi_square_sf(chi2, dof);
+        eprintln!("tree at {x}: pmf {pmf:.4?}, χ² {chi2:.1} on {dof} dof, p = {p_value:.3}");
+        // α = 0.01, Šidák-corrected over the two points.
+        assert!(p_value > 1.0 - 0.99f64.powf(0.5), "tree at {x}: χ² {chi2} on {dof} dof (p = {p_value:.2e})");
+    }
+}
+
+/// 64 point lights of intensity 0.05 … 3.2 on an 8 × 8 grid 1.5 above the floor, 2 apart.
+fn grid_lights(selection: &str) -> Scene {
+    let mut lights = String::new();
+    for k in 0..64 {
+        let (i, j) = (k % 8, k / 8);
+        let intensity = 0.05 * (1 + k) as f64;
+        lights += &format!(
+            "[[lights]]\ntype = \"point\"\nposition = [{}, 1.5, {}]\nintensity = [{intensity}, {intensity}, {intensity}]\n",
+            -7.0 + 2.0 * i as f64,
+            -7.0 + 2.0 * j as f64
+        );
+    }
+    let selection =
+        if selection.is_empty() { String::new() } else { format!("light_selection = \"{selection}\"") };
+    let text = format!(
+        r#"
+        [camera]
+        from = [0, 5, 5]
+        to = [0, 0, 0]
+        fov = 40
+        [render]
+        integrator = "direct"
+        {selection}
+        {}
+        {lights}
+        "#,
+        util::WHITE_FLOOR
+    );
+    util::parse_named(&text, "grid.toml")
+}
+
+#[test]
+fn on_many_lights_the_tree_is_unbiased_and_beats_choosing_by_power() {
+    let x = DVec3::new(-5.2, 0.0, -4.7);
+    // Closed form: Σ I cos θ / d² over the 64 point lights; the white floor reflects E/π.
+    let truth: f64 = (0..64)
+        .map(|k| {
+            let (i, j) = (k % 8, k / 8);
+            let d = DVec3::new(-7.0 + 2.0 * i as f64, 1.5, -7.0 + 2.0 * j as f64) - x;
+            0.05 * (1 + k) as f64 * (d.y / d.length()) / d.length_squared()
+        })
+        .sum::<f64>()
+        / PI;
+    // Seed 307 was fixed before the test was first run.
+    let mut std_errors = Vec::new();
+    for rule in ["tree", "power"] {
+        let scene = grid_lights(rule);
+        let renderer = util::renderer(&scene, Backend::Embree);
+        let est = util::estimate_at(&renderer, x.as_vec3(), 50_000, 307);
+        let z = (est.mean() - truth) / est.std_error();
+        eprintln!(
+            "{rule}: {:.5} vs {truth:.5} (z {z:+.2}, σ/mean {:.2e})",
+            est.mean(),
+            est.std_error() / truth
+        );
+        assert!(z.abs() < 4.0, "{rule}: {} vs {truth} (z = {z:.2})", est.mean());
+        std_errors.push(est.std_error());
+    }
+    // Near one corner of the grid, the tree picks the near lights; by power, the far bright
+    // ones dominate. Measured when written: see the eprintln; asserted: at least 2× less σ.
+    let ratio = std_errors[1] / std_errors[0];
+    eprintln!("σ(power) / σ(tree) = {ratio:.2}");
+    assert!(ratio > 2.0, "the tree's standard error is only {ratio:.2}× below power's");
+}
+
+#[test]
+fn auto_chooses_the_light_tree_from_sixteen_finite_lights() {
+    use strata::light::LightSelection;
+    assert_eq!(LightSelection::AUTO_TREE_FROM, 16);
+    assert_eq!(grid_lights("").world.lights.selection(), LightSelection::Tree);
+    assert_eq!(scene_with("auto").world.lights.selection(), LightSelection::Power);
+    let err = util::try_parse(
+        &format!(
+            "[camera]\nfrom = [0, 1, 1]\nto = [0, 0, 0]\nfov = 40\n[render]\nlight_selection = \"bvh\"\n{}",
+            util::WHITE_FLOOR
+        ),
+        "bad.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("render.light_selection") && err.contains("tree"), "{err}");
+}
+
+/// An emissive disk (a fan of triangles, sampled triangle by triangle) and a small bright
+/// rectangle over the floor: with the tree, the disk is a light per triangle.
+fn disk_scene(selection: &str) -> Scene {
+    let text = format!(
+        r#"
+        [camera]
+        from = [0, 5, 5]
+        to = [0, 0, 0]
+        fov = 40
+        [render]
+        integrator = "direct"
+        light_selection = "{selection}"
+        [materials.disk]
+        albedo = [0, 0, 0]
+        emission = [2, 2, 2]
+        [materials.b]
+        albedo = [0, 0, 0]
+        emission = [150, 150, 150]
+        [[shapes]]
+        type = "disk"
+        material = "disk"
+        center = [-0.5, 1.5, 0]
+        radius = 0.8
+        normal = [0, -1, 0]
+        [[shapes]]
+        type = "quad"
+        material = "b"
+        vertices = [[0.95, 2, 0.45], [1.05, 2, 0.45], [1.05, 2, 0.55], [0.95, 2, 0.55]]
+        {}
+        "#,
+        util::WHITE_FLOOR
+    );
+    util::parse_named(&text, "disk.toml")
+}
+
+#[test]
+fn with_the_tree_an_emissive_mesh_is_a_light_per_triangle_and_stays_unbiased() {
+    let power = disk_scene("power");
+    let tree = disk_scene("tree");
+    let fan = power.world.lights.lights.iter().find_map(|l| match l {
+        Light::Area(a) if !a.is_rectangle() => Some(a.object),
+        _ => None,
+    });
+    let fan = fan.expect("the disk is a light");
+    let fan_triangles = triangles(&power, fan).len();
+    assert!(fan_triangles >= 32, "the disk has only {fan_triangles} triangles");
+    assert_eq!(power.world.lights.lights.len(), 2);
+    assert_eq!(tree.world.lights.lights.len(), fan_triangles + 1);
+    // Every triangle of the disk is its own light, found from the hit primitive.
+    for prim in [0, 7, fan_triangles as u32 - 1] {
+        let i = tree.world.lights.light_of(fan, prim).unwrap();
+        assert!(
+            matches!(&tree.world.lights.lights[i], Light::Area(a) if a.single_triangle && a.object == fan)
+        );
+    }
+    // Closed form (Lambert's formula per triangle, all facing the floor) for MIS and light
+    // sampling alone. Seed 409 was fixed before the test was first run.
+    for x in [DVec3::new(-0.3, 0.0, 0.2), DVec3::new(1.5, 0.0, -1.0)] {
+        let mut truth = 0.0;
+        for l in &power.world.lights.lights {
+            let Light::Area(a) = l else { unreachable!() };
+            let e: f64 = triangles(&power, a.object).iter().map(|t| polygon_irradiance(x, DVec3::Y, t)).sum();
+            truth += e * a.radiance.x as f64 / PI;
+        }
+        for strategy in [LightSampling::SolidAngle, LightSampling::Mis] {
+            let mut s = tree.clone();
+            s.settings.light_sampling = strategy;
+            let est = util::estimate_at(&util::renderer(&s, Backend::Embree), x.as_vec3(), 100_000, 409);
+            let z = (est.mean() - truth) / est.std_error();
+            eprintln!("tree, disk x {x}: {strategy:<11} {:.5} vs {truth:.5} (z {z:+.2})", est.mean());
+            assert!(z.abs() < 4.0, "{strategy} at {x}: {} vs {truth} (z = {z:.2})", est.mean());
         }
     }
 }

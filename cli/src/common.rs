@@ -13,7 +13,7 @@ use strata::film::Film;
 use strata::fsutil;
 use strata::integrator::IntegratorType;
 use strata::integrator::MAX_DEPTH_LIMIT;
-use strata::light::LightSampling;
+use strata::light::{LightSampling, LightSelection};
 use strata::render::{RenderJob, RenderStats, Renderer};
 use strata::sampling::SamplerType;
 use strata::scene::{self, LoadedScene};
@@ -42,6 +42,10 @@ pub struct SceneArgs {
     /// Direct-light estimator (overrides render.light_sampling).
     #[arg(long, value_parser = enum_parser(&LightSampling::ALL))]
     pub light_sampling: Option<LightSampling>,
+    /// How each shading point chooses a light: auto, power, uniform or tree (the light BVH)
+    /// (overrides render.light_selection).
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(LightSelection::NAMES))]
+    pub light_selection: Option<String>,
     /// Clamp each sample's radiance to at most this per channel (biased; off by default).
     #[arg(long, value_parser = parse_positive)]
     pub clamp: Option<f64>,
@@ -107,6 +111,13 @@ pub fn load_scene(args: &SceneArgs) -> anyhow::Result<LoadedScene> {
     if let Some(l) = args.light_sampling {
         s.light_sampling = l;
     }
+    // clap admits only LightSelection::NAMES, which all resolve.
+    let rule =
+        args.light_selection.as_deref().and_then(|n| LightSelection::resolve(n, &scene.world.lights.lights));
+    if let Some(rule) = rule {
+        scene.set_light_selection(rule);
+    }
+    let s = &mut scene.settings;
     if let Some(sm) = args.sampler {
         s.film.sampler = sm;
     }

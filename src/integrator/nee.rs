@@ -62,7 +62,9 @@ pub fn sample_direct(
     u_pos: Vec2,
 ) -> Vec3 {
     let light_strategy = if strategy == LightSampling::Mis { MIS_LIGHT_STRATEGY } else { strategy };
-    let Some((index, p_light, u_tri)) = ctx.world.lights.choose(u_light) else { return Vec3::ZERO };
+    let Some((index, p_light, u_tri)) = ctx.world.lights.choose(u_light, sp.p, sp.ng) else {
+        return Vec3::ZERO;
+    };
     let light = &ctx.world.lights.lights[index];
     // With BSDF sampling alone, only delta lights (which no ray can hit) are sampled here.
     if strategy == LightSampling::Bsdf && !light.is_delta() {
@@ -121,14 +123,15 @@ pub fn sample_direct(
     f * radiance * (cos * weight / pdf_light)
 }
 
-/// The weight of emission found at `hit` by a BSDF-sampled ray from `prev` (sampled with
-/// solid-angle density `bsdf_pdf`): 1 unless MIS is on, or 0 when next-event estimation alone
-/// accounts for lights.
+/// The weight of emission found at `hit` by a BSDF-sampled ray from `prev` (geometric normal
+/// `prev_ng`, as [`sample_direct`] saw it there; sampled with solid-angle density `bsdf_pdf`):
+/// 1 unless MIS is on, or 0 when next-event estimation alone accounts for lights.
 #[inline]
 pub fn emission_weight(
     ctx: &RenderContext,
     strategy: LightSampling,
     prev: Vec3,
+    prev_ng: Vec3,
     bsdf_pdf: f32,
     hit: &SurfaceInteraction,
 ) -> f32 {
@@ -136,9 +139,9 @@ pub fn emission_weight(
         LightSampling::Bsdf => 1.0,
         LightSampling::Area | LightSampling::SolidAngle => 0.0,
         LightSampling::Mis => {
-            let Some(index) = ctx.world.lights.light_of(hit.object) else { return 1.0 };
+            let Some(index) = ctx.world.lights.light_of(hit.object, hit.prim) else { return 1.0 };
             let Light::Area(light) = &ctx.world.lights.lights[index] else { return 1.0 };
-            let pdf_light = ctx.world.lights.probabilities[index]
+            let pdf_light = ctx.world.lights.pmf(index, prev, prev_ng)
                 * light.pdf(&ctx.world.geometry, prev, hit.time, MIS_LIGHT_STRATEGY, hit.prim, hit.p);
             power_heuristic(1, bsdf_pdf, 1, pdf_light)
         }
@@ -165,7 +168,7 @@ pub fn escaped_radiance(
             (None, _) | (_, LightSampling::Bsdf) => 1.0,
             (Some(_), LightSampling::Area | LightSampling::SolidAngle) => 0.0,
             (Some(b), LightSampling::Mis) => {
-                power_heuristic(1, b, 1, ctx.world.lights.probabilities[index] * pdf)
+                power_heuristic(1, b, 1, ctx.world.lights.infinite_pmf(index) * pdf)
             }
         };
         sum += le * weight;

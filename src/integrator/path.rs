@@ -51,6 +51,8 @@ impl PathTracer {
         // The previous vertex, the density of its BSDF sample, and whether it was a delta lobe
         // (for MIS on the emission that the sample finds).
         let mut prev = (ray.o, 0.0f32, false);
+        // And its geometric normal (light selection at that vertex depended on it).
+        let mut prev_ng = Vec3::ZERO;
         loop {
             let Some(hit) = ctx.intersect(&ray) else {
                 // Delta bounces count in full, like camera rays.
@@ -70,7 +72,7 @@ impl PathTracer {
                 let w = if segment == 1 || prev.2 {
                     1.0
                 } else {
-                    emission_weight(ctx, strategy, prev.0, prev.1, &si)
+                    emission_weight(ctx, strategy, prev.0, prev_ng, prev.1, &si)
                 };
                 radiance += throughput * le * w;
             }
@@ -126,6 +128,7 @@ impl PathTracer {
                 throughput /= p;
             }
             prev = (si.p, bs.pdf, bs.is_specular);
+            prev_ng = si.ng;
             ray = Ray::new(offset_origin(si.p, si.ng, wi), wi, ray.time);
         }
         out.radiance = match self.clamp {

@@ -37,6 +37,7 @@
 
 use glam::{Vec2, Vec3};
 
+use super::tree::{Cone, LightBounds};
 use super::LightSample;
 use crate::geometry::sphere::intersect_sphere;
 use crate::geometry::{Geometry, InstanceMotion, Placement, Shape};
@@ -224,6 +225,11 @@ pub struct AreaLight {
     area: f32,
     /// The sampling the emitter's shape allows.
     sampled: Sampled,
+    /// The object's primitive that the light's first one is: 0 for a light of a whole
+    /// object, the triangle's index for a light of one triangle ([`AreaLight::split`]).
+    first_prim: u32,
+    /// Whether this is one triangle of an emissive mesh split into a light per triangle.
+    pub single_triangle: bool,
 }
 
 impl AreaLight {
@@ -280,13 +286,92 @@ impl AreaLight {
             }
             _ => Sampled::Triangles,
         };
-        Some(AreaLight { object, radiance, two_sided, cdf, area, sampled })
+        Some(AreaLight {
+            object,
+            radiance,
+            two_sided,
+            cdf,
+            area,
+            sampled,
+            first_prim: 0,
+            single_triangle: false,
+        })
     }
 
     /// Emitted power for light selection: `π · A · L` (per side), luminance-weighted.
     pub fn power(&self) -> f32 {
         let sides = if self.two_sided { 2.0 } else { 1.0 };
         std::f32::consts::PI * self.area * sides * luminance(self.radiance)
+    }
+
+    /// The light split into one light per triangle, for the light tree (an emissive mesh of
+    /// thousands of triangles is thousands of lights to it); `None` when the light is not a
+    /// mesh sampled triangle by triangle, or has one triangle. Triangle `k` becomes the light
+    /// at index `k` of the result, so a hit's primitive finds its light directly.
+    pub fn split(&self, geometry: &Geometry) -> Option<Vec<AreaLight>> {
+        if self.sampled != Sampled::Triangles || self.cdf.len() < 2 || self.single_triangle {
+            return None;
+        }
+        Some(
+            (0..self.cdf.len() as u32)
+                .map(|prim| AreaLight {
+                    object: self.object,
+                    radiance: self.radiance,
+                    two_sided: self.two_sided,
+                    cdf: vec![1.0],
+                    area: triangle_area(geometry.world_triangle(self.object, prim, 0.0)),
+                    sampled: Sampled::Triangles,
+                    first_prim: prim,
+                    single_triangle: true,
+                })
+                .collect(),
+        )
+    }
+
+    /// What the light tree knows of this light ([`super::tree`]): a box around its primitives
+    /// over the whole motion, its power, and the cone of its triangles' normals when the object
+    /// neither moves nor deforms (otherwise, and for spheres, every direction).
+    pub fn bounds(&self, geometry: &Geometry) -> LightBounds {
+        let o = &geometry.objects[self.object as usize];
+        let prims = self.first_prim..self.first_prim + self.cdf.len() as u32;
+        let (lo, hi) = match (o.shape, &o.placement) {
+            // A triangle of a world-space mesh stays within the hull of its vertices at every
+            // time step (positions are interpolated linearly between steps).
+            (Shape::Mesh(m), Placement::World) if self.single_triangle => {
+                let mesh = &geometry.meshes[m as usize];
+                let tri = mesh.indices[self.first_prim as usize];
+                mesh.positions
+                    .iter()
+                    .flat_map(|step| tri.map(|i| step[i as usize]))
+                    .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)))
+            }
+            _ => geometry.object_bounds(self.object),
+        };
+        let fixed = match o.shape {
+            Shape::Mesh(m) => o.placement == Placement::World && geometry.meshes[m as usize].steps() == 1,
+            Shape::Spheres(_) => false,
+        };
+        let normals = if fixed && !self.is_sphere() {
+            let normal = |prim: u32| {
+                let t = geometry.world_triangle(self.object, prim, 0.0);
+                (t[1] - t[0]).cross(t[2] - t[0])
+            };
+            // The area-weighted mean normal as the axis, and the widest normal around it.
+            let w = prims.clone().map(normal).sum::<Vec3>().normalize_or_zero();
+            if w == Vec3::ZERO {
+                Cone::ALL
+            } else {
+                let cos = prims
+                    .map(|prim| normal(prim).normalize_or_zero())
+                    .filter(|n| *n != Vec3::ZERO)
+                    .fold(1.0f32, |c, n| c.min(n.dot(w)));
+                // A little slack for the rounding of the normals.
+                Cone { w, cos_theta: (cos - 1e-4).max(-1.0) }
+            }
+        } else {
+            Cone::ALL
+        };
+        LightBounds { lo, hi, phi: self.power(), normals, cos_theta_e: 0.0, two_sided: self.two_sided }
     }
 
     /// Whether the emitter is sampled as one spherical rectangle.
@@ -333,16 +418,21 @@ impl AreaLight {
         }
     }
 
-    /// Probability of picking triangle `prim` by area.
+    /// Probability of picking the object's triangle `prim` by area (0 if it is not this
+    /// light's).
     #[inline]
     fn triangle_probability(&self, prim: usize) -> f32 {
-        self.cdf[prim] - if prim == 0 { 0.0 } else { self.cdf[prim - 1] }
+        let Some(k) = prim.checked_sub(self.first_prim as usize).filter(|&k| k < self.cdf.len()) else {
+            return 0.0;
+        };
+        self.cdf[k] - if k == 0 { 0.0 } else { self.cdf[k - 1] }
     }
 
-    /// The triangle `u_tri` picks (∝ area), with its probability.
+    /// The object's triangle `u_tri` picks (∝ area), with its probability.
     #[inline]
     fn pick_triangle(&self, u_tri: f32) -> (u32, f32) {
-        let prim = self.cdf.partition_point(|&c| c <= u_tri).min(self.cdf.len() - 1);
+        let k = self.cdf.partition_point(|&c| c <= u_tri).min(self.cdf.len() - 1);
+        let prim = self.first_prim as usize + k;
         (prim as u32, self.triangle_probability(prim))
     }
 

@@ -1,5 +1,7 @@
 //! Lights and light selection (pbrt-v4 ch. 12). The closed set of light types is an enum;
-//! [`LightSet`] picks one light per shading point with probability proportional to power.
+//! [`LightSet`] picks one light per shading point: with probability proportional to power,
+//! uniformly, or by the light tree ([`tree`], pbrt-v4 §12.6.3) by what each light can
+//! contribute at that point ([`LightSelection`]).
 //!
 //! | light | domain of its integral | sampling |
 //! |---|---|---|
@@ -12,6 +14,7 @@ pub mod area;
 pub mod directional;
 pub mod environment;
 pub mod point;
+pub mod tree;
 
 use glam::{Vec2, Vec3};
 
@@ -19,6 +22,7 @@ pub use area::{is_rectangle, keeps_spheres, AreaLight, EmitterShape, LightSampli
 pub use directional::DistantLight;
 pub use environment::{EnvironmentError, EnvironmentLight};
 pub use point::{PointLight, SpotCone};
+pub use tree::{Cone, LightBounds, LightTree};
 
 use crate::geometry::Geometry;
 
@@ -56,6 +60,32 @@ impl Light {
             Light::Point(p) => p.power(),
             Light::Distant(d) => d.power(scene_radius),
             Light::Environment(e) => e.power(scene_radius),
+        }
+    }
+
+    /// What the light tree knows of the light; `None` for lights at infinity.
+    pub fn bounds(&self, geometry: &Geometry) -> Option<LightBounds> {
+        match self {
+            Light::Area(a) => Some(a.bounds(geometry)),
+            Light::Point(p) => {
+                let (normals, cos_theta_e) = match p.cone {
+                    None => (Cone::ALL, 0.0),
+                    // Full intensity within θ_inner of the axis, falling off to θ_outer.
+                    Some(c) => (
+                        Cone { w: c.axis, cos_theta: c.cos_inner },
+                        (c.cos_outer.clamp(-1.0, 1.0).acos() - c.cos_inner.clamp(-1.0, 1.0).acos()).cos(),
+                    ),
+                };
+                Some(LightBounds {
+                    lo: p.position,
+                    hi: p.position,
+                    phi: p.power(),
+                    normals,
+                    cos_theta_e,
+                    two_sided: false,
+                })
+            }
+            Light::Distant(_) | Light::Environment(_) => None,
         }
     }
 
@@ -104,13 +134,60 @@ impl Light {
     }
 }
 
-/// All lights of a scene and a discrete distribution to choose among them.
+/// How a shading point chooses the light it samples.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LightSelection {
+    /// Proportional to each light's power, the same everywhere.
+    #[default]
+    Power,
+    /// Every light equally.
+    Uniform,
+    /// By the light tree: by what each light can contribute at the point ([`tree`]).
+    Tree,
+}
+
+impl LightSelection {
+    /// Below this many finite lights, `auto` chooses by power; from it on, by the light tree.
+    pub const AUTO_TREE_FROM: usize = 16;
+
+    /// The names a scene or the command line may give, `auto` first (the default).
+    pub const NAMES: [&'static str; 4] = ["auto", "power", "uniform", "tree"];
+
+    /// The selection `name` (one of [`LightSelection::NAMES`]) means for `lights`.
+    pub fn resolve(name: &str, lights: &[Light]) -> Option<LightSelection> {
+        match name {
+            "auto" => Some(LightSelection::auto(lights)),
+            "power" => Some(LightSelection::Power),
+            "uniform" => Some(LightSelection::Uniform),
+            "tree" => Some(LightSelection::Tree),
+            _ => None,
+        }
+    }
+
+    /// The selection `auto` makes for `lights`.
+    pub fn auto(lights: &[Light]) -> LightSelection {
+        let finite = lights.iter().filter(|l| !l.is_infinite()).count();
+        if finite >= Self::AUTO_TREE_FROM {
+            LightSelection::Tree
+        } else {
+            LightSelection::Power
+        }
+    }
+}
+
+/// All lights of a scene and how to choose among them.
 #[derive(Clone, Debug, Default)]
 pub struct LightSet {
     pub lights: Vec<Light>,
-    /// Probability of choosing each light.
+    /// Probability of choosing each light by power or uniformly (with the tree, it depends on
+    /// the point: [`LightSet::pmf`]).
     pub probabilities: Vec<f32>,
     cdf: Vec<f32>,
+    selection: LightSelection,
+    /// What sizes the lights at infinity (for [`LightSet::reselect`]).
+    scene_radius: f32,
+    /// The light tree, when lights are chosen by it.
+    tree: Option<LightTree>,
     /// The light index of each emissive object (by object index).
     of_object: Vec<Option<u32>>,
     /// Indices of the lights at infinity.
@@ -121,15 +198,66 @@ impl LightSet {
     /// Lights chosen with probability proportional to their power; `objects` is the scene's
     /// object count (for [`LightSet::light_of`]), `scene_radius` sizes lights at infinity.
     pub fn new(lights: Vec<Light>, objects: usize, scene_radius: f32) -> LightSet {
-        LightSet::with_selection(lights, objects, scene_radius, true)
+        LightSet::build(lights, objects, scene_radius, LightSelection::Power, None)
     }
 
-    /// As [`LightSet::new`], choosing by power or (`by_power = false`) uniformly.
-    pub fn with_selection(lights: Vec<Light>, objects: usize, scene_radius: f32, by_power: bool) -> LightSet {
+    /// The lights of `geometry`'s scene, chosen by `selection`.
+    pub fn with_selection(
+        lights: Vec<Light>,
+        geometry: &Geometry,
+        scene_radius: f32,
+        selection: LightSelection,
+    ) -> LightSet {
+        // For the tree, an emissive mesh is a light per triangle.
+        let lights: Vec<Light> = if selection == LightSelection::Tree {
+            lights
+                .into_iter()
+                .flat_map(|l| match &l {
+                    Light::Area(a) => match a.split(geometry) {
+                        Some(parts) => parts.into_iter().map(Light::Area).collect(),
+                        None => vec![l],
+                    },
+                    _ => vec![l],
+                })
+                .collect()
+        } else {
+            lights
+        };
+        let tree = (selection == LightSelection::Tree).then(|| {
+            // Lights at infinity are chosen beside the tree, each with probability 1/(n∞ + 1).
+            let bounds: Vec<Option<LightBounds>> = lights.iter().map(|l| l.bounds(geometry)).collect();
+            let infinite: Vec<usize> =
+                lights.iter().enumerate().filter(|(_, l)| l.is_infinite()).map(|(i, _)| i).collect();
+            LightTree::build(&bounds, &infinite)
+        });
+        LightSet::build(lights, geometry.objects.len(), scene_radius, selection, tree)
+    }
+
+    /// The same lights chosen by `selection` instead.
+    pub fn reselect(self, geometry: &Geometry, selection: LightSelection) -> LightSet {
+        let radius = self.scene_radius;
+        LightSet::with_selection(self.lights, geometry, radius, selection)
+    }
+
+    /// Which selection rule this set follows.
+    pub fn selection(&self) -> LightSelection {
+        self.selection
+    }
+
+    fn build(
+        lights: Vec<Light>,
+        objects: usize,
+        scene_radius: f32,
+        selection: LightSelection,
+        tree: Option<LightTree>,
+    ) -> LightSet {
+        // The tree's lights keep power-proportional probabilities for reporting.
+        let by_power = selection != LightSelection::Uniform;
         let mut of_object = vec![None; objects];
         for (i, l) in lights.iter().enumerate() {
             if let Light::Area(a) = l {
-                if let Some(slot) = of_object.get_mut(a.object as usize) {
+                // The first light of the object (a mesh split per triangle has one per triangle).
+                if let Some(slot @ None) = of_object.get_mut(a.object as usize) {
                     *slot = Some(i as u32);
                 }
             }
@@ -154,13 +282,17 @@ impl LightSet {
         if let Some(last) = cdf.last_mut() {
             *last = 1.0;
         }
-        LightSet { lights, probabilities, cdf, of_object, infinite }
+        LightSet { lights, probabilities, cdf, selection, scene_radius, tree, of_object, infinite }
     }
 
-    /// The light that `object` is, if it emits.
+    /// The light that primitive `prim` of `object` belongs to, if it emits.
     #[inline]
-    pub fn light_of(&self, object: u32) -> Option<usize> {
-        self.of_object.get(object as usize).copied().flatten().map(|i| i as usize)
+    pub fn light_of(&self, object: u32, prim: u32) -> Option<usize> {
+        let first = self.of_object.get(object as usize).copied().flatten()? as usize;
+        match &self.lights[first] {
+            Light::Area(a) if a.single_triangle => Some(first + prim as usize),
+            _ => Some(first),
+        }
     }
 
     /// Whether there is nothing to sample.
@@ -168,17 +300,41 @@ impl LightSet {
         self.lights.is_empty()
     }
 
-    /// Picks a light with `u` in [0, 1): its index, its probability, and `u` remapped to
-    /// [0, 1) within the chosen light's interval, so it can be used again (pbrt-v4 §A.1).
+    /// Picks a light for the point `p` with normal `n` (`Vec3::ZERO`: no normal) with `u` in
+    /// [0, 1): its index, its probability, and `u` remapped to [0, 1) within the chosen light's
+    /// interval, so it can be used again (pbrt-v4 §A.1). `None` when there is no light, or (light
+    /// tree) none that can shine on `p`.
     #[inline]
-    pub fn choose(&self, u: f32) -> Option<(usize, f32, f32)> {
+    pub fn choose(&self, u: f32, p: Vec3, n: Vec3) -> Option<(usize, f32, f32)> {
         if self.lights.is_empty() {
             return None;
+        }
+        if let Some(tree) = &self.tree {
+            return tree.choose(u, p, n);
         }
         let i = self.cdf.partition_point(|&c| c <= u).min(self.lights.len() - 1);
         let p = self.probabilities[i];
         let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
         let remapped = if p > 0.0 { ((u - lo) / p).clamp(0.0, 1.0 - f32::EPSILON) } else { 0.0 };
         Some((i, p, remapped))
+    }
+
+    /// The probability with which [`LightSet::choose`] picks light `index` at `p` (normal `n`).
+    #[inline]
+    pub fn pmf(&self, index: usize, p: Vec3, n: Vec3) -> f32 {
+        match &self.tree {
+            Some(tree) => tree.pmf(index, p, n),
+            None => self.probabilities[index],
+        }
+    }
+
+    /// The probability of choosing the light at infinity `index`, which is the same at every
+    /// point under every selection rule.
+    #[inline]
+    pub fn infinite_pmf(&self, index: usize) -> f32 {
+        match &self.tree {
+            Some(tree) => tree.infinite_probability(),
+            None => self.probabilities[index],
+        }
     }
 }

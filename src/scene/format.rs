@@ -480,13 +480,14 @@ pub struct RenderSpec {
     pub ao_distance: Option<Finite>,
     /// Largest radiance a sample may carry (per channel); off by default (unbiased).
     pub clamp: Option<Finite>,
-    /// How a light is chosen per shading point: "power" (default) or "uniform".
+    /// How a light is chosen per shading point: "auto" (default: "power" below 16 finite
+    /// lights, else "tree"), "power", "uniform" or "tree" (the light BVH).
     #[serde(default = "default_light_selection")]
     pub light_selection: String,
 }
 
 fn default_light_selection() -> String {
-    "power".into()
+    "auto".into()
 }
 
 impl Default for RenderSpec {

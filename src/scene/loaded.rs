@@ -1,6 +1,7 @@
 //! What the loader returns: the [`World`] a scene file describes and the
 //! [`RenderSettings`] it asks for, kept apart so either can change without the other.
 
+use crate::light::LightSelection;
 use crate::render::RenderSettings;
 use crate::world::World;
 
@@ -12,6 +13,12 @@ pub struct LoadedScene {
 }
 
 impl LoadedScene {
+    /// Chooses lights by `selection` from now on (the command line's `--light-selection`).
+    pub fn set_light_selection(&mut self, selection: LightSelection) {
+        let lights = std::mem::take(&mut self.world.lights);
+        self.world.lights = lights.reselect(&self.world.geometry, selection);
+    }
+
     /// Changes the film size, resizing the camera with it.
     pub fn set_resolution(&mut self, width: u32, height: u32) {
         self.settings.film.width = width;

@@ -30,7 +30,7 @@ use thiserror::Error;
 use crate::geometry::{Geometry, Object};
 use crate::image_io::ImageIoError;
 use crate::integrator::{IntegratorType, MAX_DEPTH_LIMIT};
-use crate::light::{AreaLight, Light, LightSampling, LightSet};
+use crate::light::{AreaLight, Light, LightSampling, LightSelection, LightSet};
 use crate::render::{FilmSettings, RenderSettings};
 use crate::sampling::SamplerType;
 use crate::world::World;
@@ -225,17 +225,6 @@ impl Builder<'_> {
         }
 
         // Lights: every emissive object, then the others.
-        let by_power = match file.render.light_selection.as_str() {
-            "power" => true,
-            "uniform" => false,
-            other => {
-                return Err(self.invalid(
-                    "render.light_selection",
-                    format!("unknown selection '{other}' (known: power, uniform)"),
-                ))
-            }
-        };
-        let object_count = object_materials.len();
         let mut lights = Vec::new();
         for (o, &m) in object_materials.iter().enumerate() {
             let mat = &materials[m as usize];
@@ -252,13 +241,24 @@ impl Builder<'_> {
         }
 
         let radius = lights::scene_radius(&geometry);
+        let Some(selection) = LightSelection::resolve(&file.render.light_selection, &lights) else {
+            return Err(self.invalid(
+                "render.light_selection",
+                format!(
+                    "unknown selection '{}' (known: {})",
+                    file.render.light_selection,
+                    LightSelection::NAMES.join(", ")
+                ),
+            ));
+        };
+        let lights = LightSet::with_selection(lights, &geometry, radius, selection);
         let world = World {
             path: self.path.into(),
             geometry,
             materials,
             object_materials,
             object_names,
-            lights: LightSet::with_selection(lights, object_count, radius, by_power),
+            lights,
             camera,
             shutter,
             files: self.loaded.take(),
