@@ -13,7 +13,7 @@ use strata::film::Film;
 use strata::fsutil;
 use strata::integrator::IntegratorType;
 use strata::integrator::MAX_DEPTH_LIMIT;
-use strata::light::LightSampling;
+use strata::light::{LightSampling, LightSelection};
 use strata::render::{RenderJob, RenderPath, RenderStats, Renderer};
 use strata::sampling::SamplerType;
 use strata::scene::{self, LoadedScene};
@@ -46,6 +46,10 @@ pub struct SceneArgs {
     /// (overrides render.path).
     #[arg(long, value_parser = enum_parser(&RenderPath::ALL))]
     pub render_path: Option<RenderPath>,
+    /// How each shading point chooses a light: auto, power, uniform or tree (the light BVH)
+    /// (overrides render.light_selection).
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(LightSelection::NAMES))]
+    pub light_selection: Option<String>,
     /// Clamp each sample's radiance to at most this per channel (biased; off by default).
     #[arg(long, value_parser = parse_positive)]
     pub clamp: Option<f64>,
@@ -114,6 +118,13 @@ pub fn load_scene(args: &SceneArgs) -> anyhow::Result<LoadedScene> {
     if let Some(p) = args.render_path {
         s.render_path = p;
     }
+    // clap admits only LightSelection::NAMES, which all resolve.
+    let rule =
+        args.light_selection.as_deref().and_then(|n| LightSelection::resolve(n, &scene.world.lights.lights));
+    if let Some(rule) = rule {
+        scene.set_light_selection(rule);
+    }
+    let s = &mut scene.settings;
     if let Some(sm) = args.sampler {
         s.film.sampler = sm;
     }

@@ -53,6 +53,8 @@ pub struct PathState {
     /// The previous vertex, the density of its BSDF sample, and whether it was a delta lobe
     /// (for MIS on the emission that the sample finds).
     prev: (Vec3, f32, bool),
+    /// And its geometric normal (light selection at that vertex depended on it).
+    prev_ng: Vec3,
     out: PathSample,
     /// The last vertex's light sample and the throughput it is weighted by, until its shadow
     /// ray is resolved.
@@ -103,6 +105,7 @@ impl PathTracer {
             throughput: Vec3::ONE,
             segment: 1,
             prev: (ray.o, 0.0, false),
+            prev_ng: Vec3::ZERO,
             out: PathSample::default(),
             pending: None,
         }
@@ -156,7 +159,7 @@ impl PathTracer {
             let w = if segment == 1 || st.prev.2 {
                 1.0
             } else {
-                emission_weight(ctx, strategy, st.prev.0, st.prev.1, &si)
+                emission_weight(ctx, strategy, st.prev.0, st.prev_ng, st.prev.1, &si)
             };
             st.radiance += st.throughput * le * w;
         }
@@ -218,6 +221,7 @@ impl PathTracer {
             st.throughput /= p;
         }
         st.prev = (si.p, bs.pdf, bs.is_specular);
+        st.prev_ng = si.ng;
         st.ray = Ray::new(offset_origin(si.p, si.ng, wi), wi, ray.time);
         true
     }

@@ -10,6 +10,7 @@
 //! about 700 bytes of its own), whose hits are mapped back to their object and primitive. Motion follows [`crate::geometry::motion`]: time steps for deformation,
 //! matrix or quaternion keys for instances, `rtcSetGeometryTimeRange` for partial existence.
 
+pub mod bare;
 mod device;
 mod query;
 mod scene;
@@ -53,6 +54,11 @@ pub fn packet_width(device: &Device) -> usize {
 }
 
 impl EmbreeAccel {
+    /// The committed top-level scene (for the bare loop of [`bare`]).
+    pub(crate) fn top(&self) -> &CommittedScene {
+        &self.top
+    }
+
     /// Builds the Embree scene for `geometry` on a new default device.
     pub fn build(geometry: &Geometry) -> Result<Self, AccelError> {
         Self::build_with(Device::new()?, geometry)
