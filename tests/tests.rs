@@ -17,6 +17,7 @@ mod material_reference;
 mod materials;
 mod monte_carlo;
 mod motion;
+mod ply;
 mod render;
 mod scene_fuzz;
 mod spheres;

@@ -323,5 +323,11 @@ fn load_failures_say_their_reason_once() {
         dir.path(),
     )
     .unwrap_err();
-    assert!(matches!(err, scene::SceneError::Mesh { source: scene::obj::ObjError::Open(_), .. }), "{err:?}");
+    assert!(
+        matches!(
+            err,
+            scene::SceneError::Mesh { source: scene::obj::MeshError::Obj(scene::obj::ObjError::Open(_)), .. }
+        ),
+        "{err:?}"
+    );
 }

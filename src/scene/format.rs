@@ -675,6 +675,7 @@ pub enum GeometrySpec {
     Disk(DiskSpec),
     Tube(TubeSpec),
     Obj(ObjSpec),
+    Ply(ObjSpec),
 }
 
 #[derive(Debug, Deserialize)]
@@ -731,6 +732,7 @@ pub struct TubeSpec {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
+/// An `obj` or `ply` shape's file(s).
 pub struct ObjSpec {
     /// The mesh file (relative to the scene file) ...
     pub file: Option<String>,

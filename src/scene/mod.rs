@@ -7,7 +7,7 @@
 //! and the settings are assembled (`Builder::build`); each kind of thing the file describes becomes its domain
 //! type in its own module: [`format`] (the file as serde types), [`tagged`] (`type`-tagged
 //! tables, error positions), `camera`, `filter`, `materials`, `objects` (shape → mesh),
-//! [`obj`] (OBJ files and their time steps), `motion` (transform baking, rigid motion, vertex
+//! [`obj`] (OBJ files and their time steps), [`ply`] (PLY files), `motion` (transform baking, rigid motion, vertex
 //! velocities), `lights`.
 
 mod camera;
@@ -19,6 +19,7 @@ mod materials;
 mod motion;
 pub mod obj;
 mod objects;
+pub mod ply;
 pub mod tagged;
 
 use std::ops::Range;
@@ -51,7 +52,7 @@ pub enum SceneError {
     Invalid { path: PathBuf, key: String, message: String },
     /// A mesh file that cannot be loaded (the reason is the source).
     #[error("{path}: {key}: cannot load {file}")]
-    Mesh { path: PathBuf, key: String, file: PathBuf, source: obj::ObjError },
+    Mesh { path: PathBuf, key: String, file: PathBuf, source: obj::MeshError },
     /// An image (texture or environment map) that cannot be read.
     #[error("{path}: {key}: cannot load {file}: {reason}")]
     Image { path: PathBuf, key: String, file: PathBuf, reason: String },

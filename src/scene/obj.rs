@@ -1,4 +1,5 @@
-//! OBJ meshes (read through `tobj`), and a deforming mesh's time steps from one file each.
+//! OBJ meshes (read through `tobj`), and a deforming mesh's time steps from one file each (OBJ
+//! or PLY, [`super::ply`]).
 
 use std::path::Path;
 
@@ -66,19 +67,33 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh, ObjError> {
     Ok(mesh)
 }
 
+/// Why a mesh file (of any format) gives no mesh.
+#[derive(Debug, Error)]
+pub enum MeshError {
+    #[error(transparent)]
+    Obj(#[from] ObjError),
+    #[error(transparent)]
+    Ply(#[from] super::ply::PlyError),
+}
+
 impl Builder<'_> {
     /// One mesh from `files` (each `(key, name)`, relative to the scene): the first file's,
     /// with every further file a time step of its vertices (and normals, when all have them).
-    pub(super) fn obj_steps(&self, files: &[(String, &String)]) -> Result<TriangleMesh, SceneError> {
+    /// `load` reads one file (OBJ or PLY).
+    pub(super) fn mesh_steps<E: Into<MeshError>>(
+        &self,
+        files: &[(String, &String)],
+        load: fn(&Path) -> Result<TriangleMesh, E>,
+    ) -> Result<TriangleMesh, SceneError> {
         let mut steps = Vec::new();
         for (key, f) in files {
             let file = self.base.join(f);
             self.loaded.borrow_mut().push(file.clone());
-            let m = load_obj(&file).map_err(|source| SceneError::Mesh {
+            let m = load(&file).map_err(|source| SceneError::Mesh {
                 path: self.path.into(),
                 key: key.clone(),
                 file: file.clone(),
-                source,
+                source: source.into(),
             })?;
             steps.push(m);
         }

@@ -1,5 +1,5 @@
 //! `[[shapes]]` → objects: each shape's mesh from the kind its `type` selects (tessellated by
-//! [`crate::geometry::shapes`], or read by [`super::obj`]) or its analytic sphere, then its
+//! [`crate::geometry::shapes`], or read by [`super::obj`] / [`super::ply`]) or its analytic sphere, then its
 //! placement and time range ([`super::motion`]).
 
 use glam::{Affine3A, Vec3};
@@ -238,15 +238,23 @@ impl Builder<'_> {
                 }
                 shapes::tube(from.0, to.0, r, segments)
             }
-            GeometrySpec::Obj(s) => {
+            GeometrySpec::Obj(s) | GeometrySpec::Ply(s) => {
+                let kind = if matches!(g, GeometrySpec::Obj(_)) { "obj" } else { "ply" };
                 let files: Vec<(String, &String)> = match (&s.file, &s.files) {
                     (Some(f), None) => vec![(format!("{key}.file"), f)],
                     (None, Some(fs)) if !fs.is_empty() => {
                         fs.iter().enumerate().map(|(i, f)| (format!("{key}.files[{i}]"), f)).collect()
                     }
-                    _ => return Err(self.invalid(key, "an obj shape needs exactly one of `file` or `files`")),
+                    _ => {
+                        return Err(self
+                            .invalid(key, format!("a {kind} shape needs exactly one of `file` or `files`")))
+                    }
                 };
-                self.obj_steps(&files)?
+                if kind == "obj" {
+                    self.mesh_steps(&files, super::obj::load_obj)?
+                } else {
+                    self.mesh_steps(&files, super::ply::load_ply)?
+                }
             }
         })
     }
@@ -302,7 +310,7 @@ impl Builder<'_> {
             }
             GeometrySpec::Disk(_) => EmitterShape::Disk,
             GeometrySpec::Tube(_) => EmitterShape::Tube,
-            GeometrySpec::Box(_) | GeometrySpec::Obj(_) => EmitterShape::Mesh,
+            GeometrySpec::Box(_) | GeometrySpec::Obj(_) | GeometrySpec::Ply(_) => EmitterShape::Mesh,
         })
     }
 }
