@@ -9,6 +9,7 @@ mod accel_agreement;
 mod architecture;
 mod camera;
 mod emitters;
+mod gltf;
 mod image_io;
 mod light_reference;
 mod light_selection;

@@ -676,6 +676,7 @@ pub enum GeometrySpec {
     Tube(TubeSpec),
     Obj(ObjSpec),
     Ply(ObjSpec),
+    Gltf(GltfSpec),
 }
 
 #[derive(Debug, Deserialize)]
@@ -738,6 +739,13 @@ pub struct ObjSpec {
     pub file: Option<String>,
     /// ... or one file per time step (deformation).
     pub files: Option<Vec<String>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GltfSpec {
+    /// The `.gltf` or `.glb` file (relative to the scene file).
+    pub file: String,
 }
 
 #[derive(Debug, Deserialize)]

@@ -7,12 +7,13 @@
 //! and the settings are assembled (`Builder::build`); each kind of thing the file describes becomes its domain
 //! type in its own module: [`format`] (the file as serde types), [`tagged`] (`type`-tagged
 //! tables, error positions), `camera`, `filter`, `materials`, `objects` (shape → mesh),
-//! [`obj`] (OBJ files and their time steps), [`ply`] (PLY files), `motion` (transform baking, rigid motion, vertex
+//! [`obj`] (OBJ files and their time steps), [`ply`] (PLY files), [`gltf`] (glTF geometry), `motion` (transform baking, rigid motion, vertex
 //! velocities), `lights`.
 
 mod camera;
 mod filter;
 pub mod format;
+pub mod gltf;
 mod lights;
 mod loaded;
 mod materials;

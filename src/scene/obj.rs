@@ -74,6 +74,8 @@ pub enum MeshError {
     Obj(#[from] ObjError),
     #[error(transparent)]
     Ply(#[from] super::ply::PlyError),
+    #[error(transparent)]
+    Gltf(#[from] super::gltf::GltfError),
 }
 
 impl Builder<'_> {

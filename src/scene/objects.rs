@@ -1,5 +1,5 @@
 //! `[[shapes]]` → objects: each shape's mesh from the kind its `type` selects (tessellated by
-//! [`crate::geometry::shapes`], or read by [`super::obj`] / [`super::ply`]) or its analytic sphere, then its
+//! [`crate::geometry::shapes`], or read by [`super::obj`] / [`super::ply`] / [`super::gltf`]) or its analytic sphere, then its
 //! placement and time range ([`super::motion`]).
 
 use glam::{Affine3A, Vec3};
@@ -193,6 +193,18 @@ impl Builder<'_> {
                 m.positions = steps;
                 m
             }
+            GeometrySpec::Gltf(s) => {
+                let file = self.base.join(&s.file);
+                self.loaded.borrow_mut().push(file.clone());
+                let g = super::gltf::load_gltf(&file).map_err(|source| SceneError::Mesh {
+                    path: self.path.into(),
+                    key: format!("{key}.file"),
+                    file: file.clone(),
+                    source: source.into(),
+                })?;
+                self.loaded.borrow_mut().extend(g.files);
+                g.mesh
+            }
             GeometrySpec::Box(_) => shapes::unit_box(),
             GeometrySpec::Sphere(_) => unreachable!("analytic spheres are built by analytic_sphere"),
             GeometrySpec::Icosphere(s) => {
@@ -310,7 +322,9 @@ impl Builder<'_> {
             }
             GeometrySpec::Disk(_) => EmitterShape::Disk,
             GeometrySpec::Tube(_) => EmitterShape::Tube,
-            GeometrySpec::Box(_) | GeometrySpec::Obj(_) | GeometrySpec::Ply(_) => EmitterShape::Mesh,
+            GeometrySpec::Box(_) | GeometrySpec::Obj(_) | GeometrySpec::Ply(_) | GeometrySpec::Gltf(_) => {
+                EmitterShape::Mesh
+            }
         })
     }
 }

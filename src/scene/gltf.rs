@@ -1,0 +1,355 @@
+//! glTF 2.0 geometry (`.gltf` with `data:` or external buffers, and binary `.glb`; parsed and
+//! validated by the `gltf` crate): every mesh primitive of the file's scene, placed by the node
+//! hierarchy (matrix or TRS per node), merged into one world-space mesh for a
+//! `[[shapes]] type = "gltf"`. Buffer extents, accessor types and index ranges are checked
+//! here before anything is read, so a damaged file is an error naming the glTF element
+//! (`meshes[3].primitives[0].attributes.POSITION`), never a panic.
+
+use std::path::{Path, PathBuf};
+
+use base64::Engine as _;
+use glam::{Mat3, Mat4, Vec2, Vec3};
+use gltf::accessor::{DataType, Dimensions};
+use gltf::mesh::{Mode, Semantic};
+use thiserror::Error;
+
+use crate::geometry::TriangleMesh;
+
+/// Why a glTF file gives no mesh.
+#[derive(Debug, Error)]
+pub enum GltfError {
+    /// The file (or an external buffer, named) cannot be read.
+    #[error("{0}")]
+    Open(String),
+    /// The `gltf` crate rejects the file: bad JSON or GLB framing, or a failed validation
+    /// (its message names the JSON paths).
+    #[error("not a valid glTF file: {0}")]
+    Parse(String),
+    /// A well-formed file Strata cannot use, at the glTF element `at`.
+    #[error("{at}: {message}")]
+    At { at: String, message: String },
+}
+
+fn at(at: impl Into<String>, message: impl Into<String>) -> GltfError {
+    GltfError::At { at: at.into(), message: message.into() }
+}
+
+/// A loaded glTF file's geometry and the external files it read (buffers), for the list of
+/// files a render depends on.
+pub struct GltfMesh {
+    pub mesh: TriangleMesh,
+    pub files: Vec<PathBuf>,
+}
+
+/// The bytes of every buffer: the GLB's BIN chunk, a `data:` URI (base64) or a file relative
+/// to the glTF file; each at least its declared `byteLength`.
+fn buffers(doc: &gltf::Gltf, base: &Path, files: &mut Vec<PathBuf>) -> Result<Vec<Vec<u8>>, GltfError> {
+    let mut out = Vec::new();
+    for b in doc.buffers() {
+        let key = format!("buffers[{}]", b.index());
+        let data = match b.source() {
+            gltf::buffer::Source::Bin => doc
+                .blob
+                .clone()
+                .ok_or_else(|| at(&key, "no uri, and the file has no binary (GLB BIN) chunk"))?,
+            gltf::buffer::Source::Uri(uri) => {
+                if let Some(rest) = uri.strip_prefix("data:") {
+                    let (_, payload) = rest
+                        .split_once(";base64,")
+                        .ok_or_else(|| at(format!("{key}.uri"), "a data: URI must be base64 (`;base64,`)"))?;
+                    base64::engine::general_purpose::STANDARD
+                        .decode(payload)
+                        .map_err(|e| at(format!("{key}.uri"), format!("bad base64: {e}")))?
+                } else if uri.contains("://") {
+                    return Err(at(
+                        format!("{key}.uri"),
+                        format!("{uri}: only data: URIs and relative files are read"),
+                    ));
+                } else {
+                    let file = base.join(percent_decode(uri));
+                    let bytes =
+                        crate::fsutil::read_input(&file, crate::fsutil::MAX_MESH_BYTES).map_err(|e| {
+                            GltfError::Open(format!("{key}.uri: cannot read {}: {e}", file.display()))
+                        })?;
+                    files.push(file);
+                    bytes
+                }
+            }
+        };
+        if data.len() < b.length() {
+            return Err(at(
+                &key,
+                format!("byteLength is {} but the data has {} bytes", b.length(), data.len()),
+            ));
+        }
+        out.push(data);
+    }
+    Ok(out)
+}
+
+/// `%XX` escapes of a URI reference decoded (others kept as they are).
+fn percent_decode(uri: &str) -> String {
+    let b = uri.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let hex = |c: u8| (c as char).to_digit(16);
+        match (b[i], b.get(i + 1).and_then(|&c| hex(c)), b.get(i + 2).and_then(|&c| hex(c))) {
+            (b'%', Some(h), Some(l)) => {
+                out.push((h * 16 + l) as u8);
+                i += 3;
+            }
+            (c, _, _) => {
+                out.push(c);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// Checks that accessor `a` (named `key`) is dense, of `types`, and lies inside its buffer
+/// view and buffer, with checked arithmetic (the reader's own would wrap or return nothing).
+fn check_accessor(
+    a: &gltf::Accessor,
+    key: &str,
+    dims: Dimensions,
+    types: &[DataType],
+    buffers: &[Vec<u8>],
+) -> Result<(), GltfError> {
+    let name = format!("{key} (accessors[{}])", a.index());
+    if a.dimensions() != dims || !types.contains(&a.data_type()) {
+        return Err(at(
+            name,
+            format!("is {:?} of {:?}; expected {dims:?} of {types:?}", a.dimensions(), a.data_type()),
+        ));
+    }
+    if a.sparse().is_some() {
+        return Err(at(name, "sparse accessors are not supported"));
+    }
+    let view = a.view().ok_or_else(|| at(&name, "has no bufferView (all zeros is not supported)"))?;
+    if a.count() == 0 {
+        return Err(at(name, "count is 0"));
+    }
+    let stride = view.stride().unwrap_or(a.size());
+    if stride < a.size() {
+        return Err(at(name, format!("byteStride {stride} is less than the element size {}", a.size())));
+    }
+    let end = (a.count() - 1).checked_mul(stride).and_then(|n| n.checked_add(a.offset() + a.size()));
+    if end.is_none_or(|e| e > view.length()) {
+        return Err(at(name, format!("runs past the end of bufferViews[{}]", view.index())));
+    }
+    let view_end = view.offset().checked_add(view.length());
+    if view_end.is_none_or(|e| e > buffers[view.buffer().index()].len()) {
+        return Err(at(
+            format!("bufferViews[{}]", view.index()),
+            format!("runs past the end of buffers[{}]", view.buffer().index()),
+        ));
+    }
+    Ok(())
+}
+
+/// Loads the default scene (or the first) of the glTF file at `path`: every primitive of every
+/// mesh its nodes place, in world space (normals by the inverse transpose; triangles of a node
+/// with a mirroring transform reversed, so the front side stays the front), merged into one
+/// mesh. Primitives without normals are flat-shaded (their triangles get their own vertices and
+/// face normals); texture coordinates are `TEXCOORD_0` (zero on primitives without them).
+pub fn load_gltf(path: &Path) -> Result<GltfMesh, GltfError> {
+    let bytes = crate::fsutil::read_input(path, crate::fsutil::MAX_MESH_BYTES)
+        .map_err(|e| GltfError::Open(e.to_string()))?;
+    let doc = gltf::Gltf::from_slice(&bytes).map_err(|e| GltfError::Parse(e.to_string()))?;
+    let mut files = Vec::new();
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let buffers = buffers(&doc, &base, &mut files)?;
+    let scene = doc
+        .default_scene()
+        .or_else(|| doc.scenes().next())
+        .ok_or_else(|| at("scenes", "the file has no scene"))?;
+    let mut out = Parts::default();
+    let node_count = doc.nodes().len();
+    // (node, world transform, depth): depth-first from the scene's roots.
+    let mut stack: Vec<(gltf::Node, Mat4, usize)> = scene.nodes().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+    stack.reverse();
+    while let Some((node, parent, depth)) = stack.pop() {
+        if depth > node_count {
+            return Err(at(format!("nodes[{}]", node.index()), "the node hierarchy has a cycle"));
+        }
+        let local = Mat4::from_cols_array_2d(&node.transform().matrix());
+        let world = parent * local;
+        if !world.is_finite() {
+            return Err(at(format!("nodes[{}]", node.index()), "the transform is not finite"));
+        }
+        if let Some(mesh) = node.mesh() {
+            for p in mesh.primitives() {
+                let key = format!("meshes[{}].primitives[{}]", mesh.index(), p.index());
+                out.primitive(&p, &key, world, &buffers)?;
+            }
+        }
+        let children: Vec<_> = node.children().collect();
+        stack.extend(children.into_iter().rev().map(|c| (c, world, depth + 1)));
+    }
+    if out.indices.is_empty() {
+        return Err(at(format!("scenes[{}]", scene.index()), "the scene has no triangles"));
+    }
+    let mut mesh = TriangleMesh::new(out.positions, out.indices);
+    mesh.normals = out.any_normals.then_some(vec![out.normals]);
+    mesh.uvs = out.any_uvs.then_some(out.uvs);
+    Ok(GltfMesh { mesh, files })
+}
+
+/// The merged mesh being built.
+#[derive(Default)]
+struct Parts {
+    positions: Vec<Vec3>,
+    normals: Vec<Vec3>,
+    uvs: Vec<Vec2>,
+    indices: Vec<[u32; 3]>,
+    any_normals: bool,
+    any_uvs: bool,
+}
+
+impl Parts {
+    /// Appends primitive `p` (named `key`), placed by `world`.
+    fn primitive(
+        &mut self,
+        p: &gltf::Primitive,
+        key: &str,
+        world: Mat4,
+        buffers: &[Vec<u8>],
+    ) -> Result<(), GltfError> {
+        let data = |b: gltf::Buffer| buffers.get(b.index()).map(Vec::as_slice);
+        let reader = p.reader(data);
+        let pos_acc =
+            p.get(&Semantic::Positions).ok_or_else(|| at(format!("{key}.attributes"), "has no POSITION"))?;
+        let pkey = format!("{key}.attributes.POSITION");
+        check_accessor(&pos_acc, &pkey, Dimensions::Vec3, &[DataType::F32], buffers)?;
+        let local: Vec<Vec3> =
+            reader.read_positions().ok_or_else(|| at(&pkey, "cannot be read"))?.map(Vec3::from).collect();
+        if let Some(v) = local.iter().position(|p| !p.is_finite()) {
+            return Err(at(pkey, format!("vertex {v} is not finite")));
+        }
+        let n = local.len();
+        let normals: Option<Vec<Vec3>> = match p.get(&Semantic::Normals) {
+            None => None,
+            Some(a) => {
+                let nkey = format!("{key}.attributes.NORMAL");
+                check_accessor(&a, &nkey, Dimensions::Vec3, &[DataType::F32], buffers)?;
+                let v: Vec<Vec3> = reader
+                    .read_normals()
+                    .ok_or_else(|| at(&nkey, "cannot be read"))?
+                    .map(Vec3::from)
+                    .collect();
+                if v.len() != n {
+                    return Err(at(nkey, format!("{} normals for {n} positions", v.len())));
+                }
+                if let Some(i) = v.iter().position(|p| !p.is_finite()) {
+                    return Err(at(nkey, format!("normal {i} is not finite")));
+                }
+                Some(v)
+            }
+        };
+        let uvs: Option<Vec<Vec2>> = match p.get(&Semantic::TexCoords(0)) {
+            None => None,
+            Some(a) => {
+                let tkey = format!("{key}.attributes.TEXCOORD_0");
+                check_accessor(
+                    &a,
+                    &tkey,
+                    Dimensions::Vec2,
+                    &[DataType::F32, DataType::U8, DataType::U16],
+                    buffers,
+                )?;
+                let v: Vec<Vec2> = reader
+                    .read_tex_coords(0)
+                    .ok_or_else(|| at(&tkey, "cannot be read"))?
+                    .into_f32()
+                    .map(Vec2::from)
+                    .collect();
+                if v.len() != n {
+                    return Err(at(tkey, format!("{} texture coordinates for {n} positions", v.len())));
+                }
+                if let Some(i) = v.iter().position(|p| !p.is_finite()) {
+                    return Err(at(tkey, format!("texture coordinate {i} is not finite")));
+                }
+                Some(v)
+            }
+        };
+        // The vertex list of the primitive's mode, then its triangles.
+        let list: Vec<u32> = match p.indices() {
+            None => (0..n as u32).collect(),
+            Some(a) => {
+                let ikey = format!("{key}.indices");
+                check_accessor(
+                    &a,
+                    &ikey,
+                    Dimensions::Scalar,
+                    &[DataType::U8, DataType::U16, DataType::U32],
+                    buffers,
+                )?;
+                let v: Vec<u32> =
+                    reader.read_indices().ok_or_else(|| at(&ikey, "cannot be read"))?.into_u32().collect();
+                if let Some(&i) = v.iter().find(|&&i| i as usize >= n) {
+                    return Err(at(ikey, format!("index {i} is past the last vertex ({})", n - 1)));
+                }
+                v
+            }
+        };
+        let mut tris: Vec<[u32; 3]> = match p.mode() {
+            Mode::Triangles => {
+                if list.len() % 3 != 0 {
+                    return Err(at(
+                        format!("{key}.mode"),
+                        format!("TRIANGLES with {} vertices (not a multiple of 3)", list.len()),
+                    ));
+                }
+                list.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect()
+            }
+            // The spec's orders: strip triangle i is (v_i, v_{i+1+i%2}, v_{i+2-i%2}); fan
+            // triangle i is (v_{i+1}, v_{i+2}, v_0), the same triangle as (v_0, v_{i+1}, v_{i+2}).
+            Mode::TriangleStrip => (0..list.len().saturating_sub(2))
+                .map(|i| [list[i], list[i + 1 + i % 2], list[i + 2 - i % 2]])
+                .collect(),
+            Mode::TriangleFan => {
+                (1..list.len().saturating_sub(1)).map(|i| [list[0], list[i], list[i + 1]]).collect()
+            }
+            m => {
+                return Err(at(
+                    format!("{key}.mode"),
+                    format!("{m:?} is not a surface (only triangles are rendered)"),
+                ))
+            }
+        };
+        let linear = Mat3::from_mat4(world);
+        if linear.determinant() < 0.0 {
+            for t in &mut tris {
+                t.swap(1, 2);
+            }
+        }
+        let normal_matrix = linear.inverse().transpose();
+        let world_pos: Vec<Vec3> = local.iter().map(|&q| world.transform_point3(q)).collect();
+        let base = self.positions.len() as u32;
+        match &normals {
+            Some(nv) => {
+                self.positions.extend(&world_pos);
+                self.normals.extend(nv.iter().map(|&v| (normal_matrix * v).normalize_or_zero()));
+                self.uvs.extend((0..n).map(|i| uvs.as_ref().map_or(Vec2::ZERO, |u| u[i])));
+                self.indices.extend(tris.iter().map(|t| t.map(|i| base + i)));
+                self.any_normals = true;
+            }
+            None => {
+                // Flat: three vertices of its own per triangle, each with the face normal.
+                for (k, t) in tris.iter().enumerate() {
+                    let [a, b, c] = t.map(|i| world_pos[i as usize]);
+                    let face = (b - a).cross(c - a).normalize_or_zero();
+                    self.positions.extend([a, b, c]);
+                    self.normals.extend([face; 3]);
+                    self.uvs.extend(t.map(|i| uvs.as_ref().map_or(Vec2::ZERO, |u| u[i as usize])));
+                    let v = base + 3 * k as u32;
+                    self.indices.push([v, v + 1, v + 2]);
+                }
+            }
+        }
+        self.any_uvs |= uvs.is_some();
+        Ok(())
+    }
+}

@@ -1,0 +1,297 @@
+//! glTF geometry import (`type = "gltf"`), on files the tests write (JSON with a base64 `data:`
+//! buffer, an external `.bin`, or packed as `.glb`): nested TRS and matrix transforms give
+//! the world positions computed by hand; strips and fans become the spec's triangles; a mirroring
+//! node keeps the front side; the same quad as a TOML quad and as glTF (all three packings)
+//! renders the identical image on both backends; damaged files give one line naming the file
+//! and the glTF element.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use base64::Engine as _;
+use glam::Vec3;
+use strata::accel::Backend;
+use strata::scene::{self, LoadedScene};
+
+use crate::util;
+
+/// A glTF document being written: one buffer, one view per accessor.
+#[derive(Default)]
+struct Doc {
+    bin: Vec<u8>,
+    views: Vec<String>,
+    accessors: Vec<String>,
+}
+
+impl Doc {
+    /// Adds an accessor of `count` elements of `ty` (`"VEC3"`, ...) and `component` (5126
+    /// float, 5123 ushort, ...) over `bytes`; returns its index.
+    fn accessor(&mut self, bytes: &[u8], count: usize, ty: &str, component: u32) -> usize {
+        while self.bin.len() % 4 != 0 {
+            self.bin.push(0);
+        }
+        let i = self.views.len();
+        self.views.push(format!(
+            r#"{{"buffer":0,"byteOffset":{},"byteLength":{}}}"#,
+            self.bin.len(),
+            bytes.len()
+        ));
+        self.bin.extend(bytes);
+        self.accessors.push(format!(
+            r#"{{"bufferView":{i},"count":{count},"type":"{ty}","componentType":{component}}}"#
+        ));
+        i
+    }
+    fn vec3(&mut self, v: &[[f32; 3]]) -> usize {
+        let b: Vec<u8> = v.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
+        self.accessor(&b, v.len(), "VEC3", 5126)
+    }
+    fn vec2(&mut self, v: &[[f32; 2]]) -> usize {
+        let b: Vec<u8> = v.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
+        self.accessor(&b, v.len(), "VEC2", 5126)
+    }
+    fn u16s(&mut self, v: &[u16]) -> usize {
+        let b: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+        self.accessor(&b, v.len(), "SCALAR", 5123)
+    }
+    /// The JSON with `rest` (the `meshes`, `nodes`, `scenes` members) and the buffer as `uri`
+    /// (`None`: the GLB BIN chunk).
+    fn json(&self, rest: &str, uri: Option<&str>) -> String {
+        let uri = uri.map_or(String::new(), |u| format!(r#","uri":"{u}""#));
+        format!(
+            r#"{{"asset":{{"version":"2.0"}},"buffers":[{{"byteLength":{}{uri}}}],"bufferViews":[{}],"accessors":[{}],{rest}}}"#,
+            self.bin.len(),
+            self.views.join(","),
+            self.accessors.join(",")
+        )
+    }
+    fn data_uri(&self) -> String {
+        format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&self.bin)
+        )
+    }
+    /// The `.gltf` text with an embedded buffer.
+    fn gltf(&self, rest: &str) -> String {
+        self.json(rest, Some(&self.data_uri()))
+    }
+    /// The `.glb` bytes.
+    fn glb(&self, rest: &str) -> Vec<u8> {
+        let mut json = self.json(rest, None).into_bytes();
+        while json.len() % 4 != 0 {
+            json.push(b' ');
+        }
+        let mut bin = self.bin.clone();
+        while bin.len() % 4 != 0 {
+            bin.push(0);
+        }
+        let mut out = b"glTF".to_vec();
+        out.extend(2u32.to_le_bytes());
+        out.extend(((12 + 8 + json.len() + 8 + bin.len()) as u32).to_le_bytes());
+        out.extend((json.len() as u32).to_le_bytes());
+        out.extend(b"JSON");
+        out.extend(json);
+        out.extend((bin.len() as u32).to_le_bytes());
+        out.extend(b"BIN\0");
+        out.extend(bin);
+        out
+    }
+}
+
+const SCENE: &str = r#"
+[camera]
+from = [0, 3, 4]
+to = [0, 0, 0]
+fov = 40
+[film]
+resolution = [40, 30]
+spp = 4
+[render]
+max_depth = 3
+[materials.m]
+albedo = { checker = { a = [0.8, 0.2, 0.1], b = [0.1, 0.6, 0.8], scale = 5 } }
+[materials.light]
+albedo = 0
+emission = [4, 4, 4]
+[[shapes]]
+type = "quad"
+material = "light"
+vertices = [[-1, 4, -1], [1, 4, -1], [1, 4, 1], [-1, 4, 1]]
+"#;
+
+fn with_shape(dir: &Path, shape: &str) -> Result<LoadedScene, scene::SceneError> {
+    scene::parse(&format!("{SCENE}[[shapes]]\nmaterial = \"m\"\n{shape}"), &dir.join("scene.toml"), dir)
+}
+
+fn gltf_scene(dir: &Path, file: &str) -> Result<LoadedScene, scene::SceneError> {
+    with_shape(dir, &format!("type = \"gltf\"\nfile = \"{file}\"\n"))
+}
+
+/// The whole error chain on one line, as the command line prints it.
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut src = e.source();
+    while let Some(c) = src {
+        write!(s, ": {c}").unwrap();
+        src = c.source();
+    }
+    s
+}
+
+const QUAD: [[f32; 3]; 4] = [[-1.5, 0.0, 1.5], [1.5, 0.0, 1.5], [1.5, 0.0, -1.5], [-1.5, 0.0, -1.5]];
+
+fn quad_doc() -> (Doc, String) {
+    let mut d = Doc::default();
+    let p = d.vec3(&QUAD);
+    let t = d.vec2(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
+    let i = d.u16s(&[0, 1, 2, 0, 2, 3]);
+    let rest = format!(
+        r#""meshes":[{{"primitives":[{{"attributes":{{"POSITION":{p},"TEXCOORD_0":{t}}},"indices":{i}}}]}}],"nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}],"scene":0"#
+    );
+    (d, rest)
+}
+
+#[test]
+fn a_gltf_quad_renders_as_the_toml_quad_in_every_packing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (doc, rest) = quad_doc();
+    std::fs::write(d.join("embedded.gltf"), doc.gltf(&rest)).unwrap();
+    std::fs::write(d.join("quad.glb"), doc.glb(&rest)).unwrap();
+    std::fs::write(d.join("quad data.bin"), &doc.bin).unwrap();
+    std::fs::write(d.join("external.gltf"), doc.json(&rest, Some("quad%20data.bin"))).unwrap();
+    let v: Vec<String> = QUAD.iter().map(|p| format!("{p:?}")).collect();
+    let toml = with_shape(d, &format!("type = \"quad\"\nvertices = [{}]\n", v.join(", "))).unwrap();
+    for b in [Backend::Embree, Backend::Bvh] {
+        let want = util::render(&toml, b);
+        assert!(want.pixels.iter().any(|p| p.mean()[0] > 0.05), "the quad is lit and seen");
+        for file in ["embedded.gltf", "quad.glb", "external.gltf"] {
+            let s = gltf_scene(d, file).unwrap_or_else(|e| panic!("{file}: {}", chain(&e)));
+            assert_eq!(s.world.geometry.meshes[1].len(), 2, "{file}");
+            assert!(util::render(&s, b) == want, "{file} on {b:?}: not the TOML quad's image");
+        }
+    }
+    let s = gltf_scene(d, "external.gltf").unwrap();
+    assert!(s.world.files.iter().any(|f| f.ends_with("quad data.bin")), "{:?}", s.world.files);
+}
+
+#[test]
+fn node_transforms_nest_and_strips_fans_and_mirrors_give_the_specs_triangles() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut doc = Doc::default();
+    let tri = doc.vec3(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+    let four = doc.vec3(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]]);
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    // Root: translate (1, 2, 3) · rotate 90° about y · scale 2; its child: a matrix that
+    // translates by (0, 0, 1) (column-major), holding the triangle. A second root: a strip
+    // (mode 5), a fan (mode 6) and, mirrored by scale (-1, 1, 1), the triangle again.
+    let rest = format!(
+        r#""meshes":[{{"primitives":[{{"attributes":{{"POSITION":{tri}}}}}]}},
+            {{"primitives":[{{"attributes":{{"POSITION":{four}}},"mode":5}},{{"attributes":{{"POSITION":{four}}},"mode":6}}]}}],
+          "nodes":[{{"translation":[1,2,3],"rotation":[0,{h},0,{h}],"scale":[2,2,2],"children":[1]}},
+                   {{"matrix":[1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,1,1],"mesh":0}},
+                   {{"translation":[0,0,-10],"mesh":1,"children":[3]}},
+                   {{"scale":[-1,1,1],"mesh":0}}],
+          "scenes":[{{"nodes":[0,2]}}]"#
+    );
+    std::fs::write(d.join("h.gltf"), doc.gltf(&rest)).unwrap();
+    let s = gltf_scene(d, "h.gltf").unwrap_or_else(|e| panic!("{}", chain(&e)));
+    let m = &s.world.geometry.meshes[1];
+    let corners: Vec<[Vec3; 3]> = m.indices.iter().map(|t| t.map(|i| m.positions[0][i as usize])).collect();
+    // By hand: p ↦ T(1,2,3) R_y(90°) S(2) (p + (0,0,1)), with R_y(90°)(x, y, z) = (z, y, −x).
+    let nested = [Vec3::new(3.0, 2.0, 3.0), Vec3::new(3.0, 2.0, 1.0), Vec3::new(3.0, 4.0, 3.0)];
+    // Strip (v0,v1,v2), (v1,v3,v2); fan (v0,v1,v2), (v0,v2,v3); all at z = −10.
+    let q = |x: f32, y: f32| Vec3::new(x, y, -10.0);
+    let strip = [[q(0., 0.), q(1., 0.), q(0., 1.)], [q(1., 0.), q(1., 1.), q(0., 1.)]];
+    let fan = [[q(0., 0.), q(1., 0.), q(0., 1.)], [q(0., 0.), q(0., 1.), q(1., 1.)]];
+    // Mirrored: x negated, and the winding reversed to keep the front side (+z) the front.
+    let mirrored = [q(0., 0.), q(0., 1.), q(-1., 0.)];
+    let want: Vec<[Vec3; 3]> = [nested].into_iter().chain(strip).chain(fan).chain([mirrored]).collect();
+    assert_eq!(corners.len(), want.len());
+    for (k, (got, want)) in corners.iter().zip(&want).enumerate() {
+        for (g, w) in got.iter().zip(want) {
+            assert!((*g - *w).abs().max_element() < 1e-5, "triangle {k}: {got:?}, want {want:?}");
+        }
+    }
+    // The winding: the first triangle's front side is R_y(90°)·(+z) = +x, the mirrored one +z.
+    let normal = |t: &[Vec3; 3]| (t[1] - t[0]).cross(t[2] - t[0]).normalize();
+    assert!(normal(&corners[0]).dot(Vec3::X) > 0.999);
+    assert!(normal(&corners[5]).dot(Vec3::Z) > 0.999, "{:?}", normal(&corners[5]));
+    // No NORMAL: flat (the loader's shading normals are none, the geometric ones are used).
+    assert!(m.normals.is_none());
+}
+
+#[test]
+fn damaged_gltf_files_give_one_line_naming_the_file_and_the_element() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (doc, rest) = quad_doc();
+    let good = doc.gltf(&rest);
+    let glb = doc.glb(&rest);
+    let prim = "meshes[0].primitives[0]";
+    let cases: Vec<(&str, Vec<u8>, String)> = vec![
+        ("truncated.glb", glb[..glb.len() - 10].to_vec(), "not a valid glTF file".into()),
+        ("json.gltf", good[..good.len() / 2].as_bytes().to_vec(), "not a valid glTF file".into()),
+        (
+            "missing.gltf",
+            doc.json(&rest, Some("gone.bin")).into_bytes(),
+            format!("buffers[0].uri: cannot read {}", d.join("gone.bin").display()),
+        ),
+        (
+            "past.gltf",
+            good.replace(r#""count":4,"type":"VEC3""#, r#""count":5,"type":"VEC3""#).into_bytes(),
+            format!("{prim}.attributes.POSITION (accessors[0]): runs past the end of bufferViews[0]"),
+        ),
+        (
+            "short.gltf",
+            doc.json(&rest, Some("data:application/octet-stream;base64,AAAA")).into_bytes(),
+            "buffers[0]: byteLength is".into(),
+        ),
+        (
+            "index.gltf",
+            {
+                let mut d2 = Doc::default();
+                let p = d2.vec3(&QUAD);
+                let i = d2.u16s(&[0, 1, 2, 0, 2, 7]);
+                d2.gltf(&format!(
+                    r#""meshes":[{{"primitives":[{{"attributes":{{"POSITION":{p}}},"indices":{i}}}]}}],"nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}]"#
+                ))
+                .into_bytes()
+            },
+            format!("{prim}.indices: index 7 is past the last vertex (3)"),
+        ),
+        (
+            "points.gltf",
+            good.replace(r#""indices":2"#, r#""indices":2,"mode":0"#).into_bytes(),
+            format!("{prim}.mode: Points is not a surface"),
+        ),
+        (
+            "nan.gltf",
+            {
+                let mut d2 = Doc::default();
+                let p = d2.vec3(&[[0.0, 0.0, 0.0], [f32::NAN, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+                d2.gltf(&format!(
+                    r#""meshes":[{{"primitives":[{{"attributes":{{"POSITION":{p}}}}}]}}],"nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}]"#
+                ))
+                .into_bytes()
+            },
+            format!("{prim}.attributes.POSITION: vertex 1 is not finite"),
+        ),
+        (
+            "required.gltf",
+            good.replacen('{', r#"{"extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"],"#, 1)
+                .into_bytes(),
+            "extensionsRequired[0]: Unsupported extension".into(),
+        ),
+        ("bad-mesh.gltf", good.replace(r#""nodes":[{"mesh":0}]"#, r#""nodes":[{"mesh":3}]"#).into_bytes(), "nodes[0].mesh".into()),
+    ];
+    for (file, bytes, want) in cases {
+        std::fs::write(d.join(file), &bytes).unwrap();
+        let e = gltf_scene(d, file).map(drop).expect_err(file);
+        let line = chain(&e);
+        assert!(!line.contains('\n'), "{line}");
+        assert!(line.contains(&format!("shapes[1].file: cannot load {}", d.join(file).display())), "{line}");
+        assert!(line.contains(&want), "{file}: {line}\nwant {want}");
+    }
+}
