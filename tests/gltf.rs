@@ -44,7 +44,14 @@ impl Doc {
     }
     fn vec3(&mut self, v: &[[f32; 3]]) -> usize {
         let b: Vec<u8> = v.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
-        self.accessor(&b, v.len(), "VEC3", 5126)
+        let i = self.accessor(&b, v.len(), "VEC3", 5126);
+        // POSITION accessors must carry their bounds (the spec; the gltf crate checks it).
+        let (lo, hi) = v.iter().fold(([f32::MAX; 3], [f32::MIN; 3]), |(lo, hi), p| {
+            ([0, 1, 2].map(|k| lo[k].min(p[k])), [0, 1, 2].map(|k| hi[k].max(p[k])))
+        });
+        let a = self.accessors[i].trim_end_matches('}').to_string();
+        self.accessors[i] = format!(r#"{a},"min":{lo:?},"max":{hi:?}}}"#);
+        i
     }
     fn vec2(&mut self, v: &[[f32; 2]]) -> usize {
         let b: Vec<u8> = v.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
@@ -282,7 +289,7 @@ fn damaged_gltf_files_give_one_line_naming_the_file_and_the_element() {
             "required.gltf",
             good.replacen('{', r#"{"extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"],"#, 1)
                 .into_bytes(),
-            "extensionsRequired[0]: Unsupported extension".into(),
+            r#"extensionsRequired[0] = "KHR_draco_mesh_compression": Unsupported extension"#.into(),
         ),
         ("bad-mesh.gltf", good.replace(r#""nodes":[{"mesh":0}]"#, r#""nodes":[{"mesh":3}]"#).into_bytes(), "nodes[0].mesh".into()),
     ];
