@@ -1,4 +1,4 @@
-//! Every loader of user files — scene TOML, OBJ and PLY meshes, textures and environment maps (through
+//! Every loader of user files — scene TOML, OBJ, PLY and glTF meshes, textures and environment maps (through
 //! OpenImageIO), `strata merge` parts — on special files and on damaged copies of every shipped
 //! file (issue 15): each gives a one-line error or a valid load, never a panic, a hang or
 //! unbounded memory.
@@ -156,7 +156,7 @@ fn run_cases() -> Vec<String> {
             // The scene that loads this file: itself, or the first scene file that names it.
             let scene = match ext.as_str() {
                 "toml" => d.join("damaged.toml"),
-                "obj" | "ply" | "png" | "hdr" | "exr" => {
+                "obj" | "ply" | "gltf" | "glb" | "bin" | "png" | "hdr" | "exr" => {
                     match tomls.iter().find(|t| std::fs::read_to_string(t).unwrap().contains(&name)) {
                         Some(t) => d.join(t.file_name().unwrap()),
                         None => continue,
