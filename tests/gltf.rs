@@ -302,3 +302,66 @@ fn damaged_gltf_files_give_one_line_naming_the_file_and_the_element() {
         assert!(line.contains(&want), "{file}: {line}\nwant {want}");
     }
 }
+
+#[test]
+fn gltf_cameras_are_placed_by_their_nodes_and_frame_as_their_projection_says() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (doc, _) = quad_doc();
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    let yfov = 0.6f32;
+    // A parent turned 90° about y holds the perspective camera 5 units down its +z: the camera is
+    // at R_y(90°)(0, 0, 5) = (5, 0, 0), looking down R_y(90°)(−z) = −x. A second, orthographic
+    // camera (ymag 1.5) at the root, at (0, 0, 3), looking down −z.
+    let rest = format!(
+        r#""meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":2}}]}}],
+          "cameras":[{{"name":"persp","type":"perspective","perspective":{{"yfov":{yfov},"znear":0.1}}}},
+                     {{"name":"ortho","type":"orthographic","orthographic":{{"xmag":2,"ymag":1.5,"znear":0.1,"zfar":100}}}}],
+          "nodes":[{{"mesh":0}},{{"rotation":[0,{h},0,{h}],"children":[2]}},{{"translation":[0,0,5],"camera":0}},
+                   {{"translation":[0,0,3],"camera":1}}],
+          "scenes":[{{"nodes":[0,1,3]}}]"#
+    );
+    std::fs::write(d.join("cams.gltf"), doc.gltf(&rest)).unwrap();
+    let with_camera = |camera: &str| {
+        let text = SCENE.replacen("[camera]\nfrom = [0, 3, 4]\nto = [0, 0, 0]\nfov = 40\n", camera, 1);
+        scene::parse(&text, &d.join("scene.toml"), d).map_err(|e| chain(&e))
+    };
+    let (w, hgt) = (40.0f32, 30.0f32);
+    let ray = |s: &LoadedScene, x: f32, y: f32| {
+        s.world.camera.generate_ray(glam::Vec2::new(x, y), glam::Vec2::ZERO, 0.0)
+    };
+    for select in ["", "name = \"persp\"\n", "index = 0\n"] {
+        let s = with_camera(&format!("[camera]\ntype = \"gltf\"\nfile = \"cams.gltf\"\n{select}")).unwrap();
+        let centre = ray(&s, w / 2.0, hgt / 2.0);
+        assert!((centre.o - Vec3::new(5.0, 0.0, 0.0)).length() < 1e-5, "{select}: {:?}", centre.o);
+        assert!(centre.d.normalize().dot(Vec3::NEG_X) > 1.0 - 1e-6, "{select}: {:?}", centre.d);
+        // The top edge's centre is yfov/2 above the view direction, towards +y.
+        let top = ray(&s, w / 2.0, 0.0).d.normalize();
+        assert!((top.y.asin() - yfov / 2.0).abs() < 1e-5, "{select}: {top:?}");
+        // The same as a TOML pinhole camera from (5, 0, 0) to the origin with fov = yfov.
+        let toml = with_camera(&format!(
+            "[camera]\nfrom = [5, 0, 0]\nto = [0, 0, 0]\nfov = {}\n",
+            yfov.to_degrees()
+        ))
+        .unwrap();
+        for (x, y) in [(0.0, 0.0), (w, 0.0), (0.0, hgt), (w, hgt), (13.0, 7.0)] {
+            let (a, b) = (ray(&s, x, y), ray(&toml, x, y));
+            assert!((a.d.normalize() - b.d.normalize()).length() < 1e-5, "({x}, {y})");
+        }
+    }
+    let s = with_camera("[camera]\ntype = \"gltf\"\nfile = \"cams.gltf\"\nname = \"ortho\"\n").unwrap();
+    let (top, bottom) = (ray(&s, w / 2.0, 0.0), ray(&s, w / 2.0, hgt));
+    assert!((top.o - bottom.o - Vec3::new(0.0, 3.0, 0.0)).length() < 1e-5, "{top:?} {bottom:?}");
+    assert!(top.d.normalize().dot(Vec3::NEG_Z) > 1.0 - 1e-6);
+    assert!((ray(&s, w / 2.0, hgt / 2.0).o - Vec3::new(0.0, 0.0, 3.0)).length() < 1e-5);
+    // Bad selections: one line naming the element.
+    for (select, want) in [
+        ("name = \"nope\"\n", "cameras: no camera is named \"nope\""),
+        ("index = 5\n", "cameras[5]: the file has 2 cameras"),
+        ("from = [1, 2, 3]\n", "camera: a glTF camera is placed by its node"),
+    ] {
+        let e =
+            with_camera(&format!("[camera]\ntype = \"gltf\"\nfile = \"cams.gltf\"\n{select}")).unwrap_err();
+        assert!(e.contains(want) && !e.contains('\n'), "{e}");
+    }
+}

@@ -1,9 +1,11 @@
 //! `[camera]` → [`Camera`]: the frame (fixed, or keyed over time) and the projection its
-//! `type` selects (pinhole, thin lens, orthographic; `docs/camera.md`).
+//! `type` selects (pinhole, thin lens, orthographic; `docs/camera.md`), or a glTF file's
+//! camera ([`super::gltf`]).
 
 use glam::Vec3;
 
-use super::format::{CameraSpec, Finite, Projection};
+use super::format::{CameraSpec, Finite, GltfCameraSpec, Projection};
+use super::gltf::GltfProjection;
 use super::{Builder, SceneError};
 use crate::camera::{
     Aperture, ApertureShape, Camera, CameraKey, CameraMotion, Orthographic, Pinhole, ThinLens,
@@ -12,6 +14,9 @@ use crate::camera::{
 impl Builder<'_> {
     /// The `[camera]` section.
     pub(super) fn camera(&self, c: &CameraSpec, width: u32, height: u32) -> Result<Camera, SceneError> {
+        if let Projection::Gltf(g) = &c.projection {
+            return self.gltf_camera(c, g, width, height);
+        }
         // The frame: fixed (from/to/up) or keyed.
         let motion = match (&c.keys, c.from, c.to) {
             (None, Some(from), Some(to)) => {
@@ -59,6 +64,7 @@ impl Builder<'_> {
             Projection::Orthographic(o) => Orthographic::new(motion, o.height.0, width, height)
                 .map(Camera::Orthographic)
                 .ok_or_else(|| self.invalid("camera.height", "must be positive")),
+            Projection::Gltf(_) => unreachable!("handled by gltf_camera"),
             Projection::ThinLens(t) => {
                 let radius = match (t.aperture_radius, t.f_number, t.focal_length) {
                     (Some(r), None, None) => r.0,
@@ -105,6 +111,40 @@ impl Builder<'_> {
                     .map(Camera::ThinLens)
                     .ok_or_else(|| self.invalid("camera", "invalid thin lens"))
             }
+        }
+    }
+
+    /// `type = "gltf"`: the camera of a glTF file, placed by its node (fixed over the shutter).
+    fn gltf_camera(
+        &self,
+        c: &CameraSpec,
+        g: &GltfCameraSpec,
+        width: u32,
+        height: u32,
+    ) -> Result<Camera, SceneError> {
+        if c.from.is_some() || c.to.is_some() || c.keys.is_some() {
+            return Err(
+                self.invalid("camera", "a glTF camera is placed by its node: no `from`, `to` or `keys`")
+            );
+        }
+        let file = self.base.join(&g.file);
+        self.loaded.borrow_mut().push(file.clone());
+        let cam = super::gltf::load_gltf_camera(&file, g.name.as_deref(), g.index.map(|i| i as usize))
+            .map_err(|source| SceneError::Mesh {
+                path: self.path.into(),
+                key: "camera.file".into(),
+                file: file.clone(),
+                source: source.into(),
+            })?;
+        let motion =
+            CameraMotion::fixed(CameraKey { time: 0.0, rotation: cam.rotation, position: cam.position });
+        match cam.projection {
+            GltfProjection::Perspective { yfov_degrees } => Pinhole::new(motion, yfov_degrees, width, height)
+                .map(Camera::Pinhole)
+                .ok_or_else(|| self.invalid("camera.file", "the glTF camera's yfov is not usable")),
+            GltfProjection::Orthographic { height: h } => Orthographic::new(motion, h, width, height)
+                .map(Camera::Orthographic)
+                .ok_or_else(|| self.invalid("camera.file", "the glTF camera's ymag is not usable")),
         }
     }
 }

@@ -254,7 +254,7 @@ pub struct EnvironmentSpec {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraSpec {
-    /// pinhole (the default when `type` is absent), thin_lens or orthographic.
+    /// pinhole (the default when `type` is absent), thin_lens, orthographic, or gltf (a glTF file's camera).
     #[serde(rename = "type")]
     pub projection: Projection,
     /// The eye and the point looked at (required unless `keys` is given).
@@ -272,6 +272,18 @@ pub enum Projection {
     Pinhole(PinholeSpec),
     ThinLens(ThinLensSpec),
     Orthographic(OrthographicSpec),
+    Gltf(GltfCameraSpec),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GltfCameraSpec {
+    /// The `.gltf` / `.glb` file (relative to the scene file) ...
+    pub file: String,
+    /// ... and its camera: by `cameras[i].name`, or by index into `cameras`; default the first
+    /// camera a node of the scene places.
+    pub name: Option<String>,
+    pub index: Option<u32>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -353,3 +353,96 @@ impl Parts {
         Ok(())
     }
 }
+
+/// A camera of a glTF file: its node's world placement and its projection.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GltfCamera {
+    /// Camera-to-world rotation (glTF cameras look down −z with +y up, as Strata's do).
+    pub rotation: glam::Quat,
+    pub position: Vec3,
+    pub projection: GltfProjection,
+}
+
+/// A glTF camera's projection.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GltfProjection {
+    /// `yfov` in degrees (glTF gives radians); the aspect ratio is the film's.
+    Perspective { yfov_degrees: f32 },
+    /// The view's full height, `2 · ymag`.
+    Orthographic { height: f32 },
+}
+
+/// Which camera: `name` (a `cameras[i].name`), else `index` (into `cameras`), else the first
+/// camera a node of the scene places.
+pub fn load_gltf_camera(
+    path: &Path,
+    name: Option<&str>,
+    index: Option<usize>,
+) -> Result<GltfCamera, GltfError> {
+    let bytes = crate::fsutil::read_input(path, crate::fsutil::MAX_MESH_BYTES)
+        .map_err(|e| GltfError::Open(e.to_string()))?;
+    let doc = gltf::Gltf::from_slice(&bytes).map_err(|e| GltfError::Parse(e.to_string()))?;
+    let scene = doc
+        .default_scene()
+        .or_else(|| doc.scenes().next())
+        .ok_or_else(|| at("scenes", "the file has no scene"))?;
+    let wanted = match (name, index) {
+        (Some(n), _) => Some(
+            doc.cameras()
+                .find(|c| c.name() == Some(n))
+                .ok_or_else(|| at("cameras", format!("no camera is named {n:?}")))?
+                .index(),
+        ),
+        (None, Some(i)) if i >= doc.cameras().len() => {
+            return Err(at(format!("cameras[{i}]"), format!("the file has {} cameras", doc.cameras().len())))
+        }
+        (None, i) => i,
+    };
+    let node_count = doc.nodes().len();
+    let mut stack: Vec<(gltf::Node, Mat4, usize)> = scene.nodes().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+    stack.reverse();
+    while let Some((node, parent, depth)) = stack.pop() {
+        if depth > node_count {
+            return Err(at(format!("nodes[{}]", node.index()), "the node hierarchy has a cycle"));
+        }
+        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        if let Some(c) = node.camera().filter(|c| wanted.is_none_or(|w| w == c.index())) {
+            let key = format!("nodes[{}] (cameras[{}])", node.index(), c.index());
+            let (_, rotation, position) = world.to_scale_rotation_translation();
+            if !(rotation.is_finite() && position.is_finite()) || world.determinant().abs() < 1e-12 {
+                return Err(at(key, "the camera's node transform is singular or not finite"));
+            }
+            let projection = match c.projection() {
+                gltf::camera::Projection::Perspective(p) => {
+                    let yfov_degrees = p.yfov().to_degrees();
+                    if !(yfov_degrees > 0.0 && yfov_degrees < 180.0) {
+                        return Err(at(
+                            format!("cameras[{}].perspective.yfov", c.index()),
+                            "must be in (0, π)",
+                        ));
+                    }
+                    GltfProjection::Perspective { yfov_degrees }
+                }
+                gltf::camera::Projection::Orthographic(o) => {
+                    if !(o.ymag() > 0.0 && o.ymag().is_finite()) {
+                        return Err(at(
+                            format!("cameras[{}].orthographic.ymag", c.index()),
+                            "must be positive",
+                        ));
+                    }
+                    GltfProjection::Orthographic { height: 2.0 * o.ymag() }
+                }
+            };
+            return Ok(GltfCamera { rotation: rotation.normalize(), position, projection });
+        }
+        let children: Vec<_> = node.children().collect();
+        stack.extend(children.into_iter().rev().map(|c| (c, world, depth + 1)));
+    }
+    Err(at(
+        format!("scenes[{}]", scene.index()),
+        match wanted {
+            Some(i) => format!("no node of the scene places cameras[{i}]"),
+            None => "no node of the scene has a camera".into(),
+        },
+    ))
+}
