@@ -27,7 +27,7 @@ impl Doc {
     /// Adds an accessor of `count` elements of `ty` (`"VEC3"`, ...) and `component` (5126
     /// float, 5123 ushort, ...) over `bytes`; returns its index.
     fn accessor(&mut self, bytes: &[u8], count: usize, ty: &str, component: u32) -> usize {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let i = self.views.len();
@@ -85,11 +85,11 @@ impl Doc {
     /// The `.glb` bytes.
     fn glb(&self, rest: &str) -> Vec<u8> {
         let mut json = self.json(rest, None).into_bytes();
-        while json.len() % 4 != 0 {
+        while !json.len().is_multiple_of(4) {
             json.push(b' ');
         }
         let mut bin = self.bin.clone();
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         let mut out = b"glTF".to_vec();
@@ -239,7 +239,7 @@ fn damaged_gltf_files_give_one_line_naming_the_file_and_the_element() {
     let prim = "meshes[0].primitives[0]";
     let cases: Vec<(&str, Vec<u8>, String)> = vec![
         ("truncated.glb", glb[..glb.len() - 10].to_vec(), "not a valid glTF file".into()),
-        ("json.gltf", good[..good.len() / 2].as_bytes().to_vec(), "not a valid glTF file".into()),
+        ("json.gltf", good.as_bytes()[..good.len() / 2].to_vec(), "not a valid glTF file".into()),
         (
             "missing.gltf",
             doc.json(&rest, Some("gone.bin")).into_bytes(),

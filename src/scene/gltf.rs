@@ -296,7 +296,7 @@ impl Parts {
         };
         let mut tris: Vec<[u32; 3]> = match p.mode() {
             Mode::Triangles => {
-                if list.len() % 3 != 0 {
+                if !list.len().is_multiple_of(3) {
                     return Err(at(
                         format!("{key}.mode"),
                         format!("TRIANGLES with {} vertices (not a multiple of 3)", list.len()),
