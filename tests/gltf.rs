@@ -365,3 +365,94 @@ fn gltf_cameras_are_placed_by_their_nodes_and_frame_as_their_projection_says() {
         assert!(e.contains(want) && !e.contains('\n'), "{e}");
     }
 }
+
+/// The floor scene's radiance (red) leaving the white floor at `x`, lit by the `KHR_lights_punctual`
+/// lights of a glTF file with `lights` (the extension's JSON array) placed by `nodes`.
+fn floor_lit_by(d: &Path, name: &str, lights: &str, nodes: &str) -> Result<LoadedScene, String> {
+    let (doc, _) = quad_doc();
+    let nodes_list: Vec<String> =
+        (0..nodes.matches("KHR_lights_punctual").count()).map(|i| i.to_string()).collect();
+    let rest = format!(
+        r#""extensionsUsed":["KHR_lights_punctual"],"extensions":{{"KHR_lights_punctual":{{"lights":[{lights}]}}}},
+          "nodes":[{nodes}],"scenes":[{{"nodes":[{}]}}]"#,
+        nodes_list.join(",")
+    );
+    std::fs::write(d.join(name), doc.gltf(&rest)).unwrap();
+    let file = d.join(name);
+    let extra = format!("[[lights]]\ntype = \"gltf\"\nfile = \"{}\"\n", file.display());
+    util::try_parse(&util::FLOOR.replace("{extra}", &extra), "floor.toml").map_err(|e| chain(&e))
+}
+
+#[test]
+fn gltf_punctual_lights_light_the_floor_as_their_photometric_units_say() {
+    use std::f64::consts::PI;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    // Down: a node turned −90° about x sends its −z to −y.
+    let down = format!("\"rotation\":[-{h},0,0,{h}]");
+    let check = |scene: &LoadedScene, x: Vec3, truth: f64, what: &str| {
+        let r = util::renderer(scene, Backend::Embree);
+        let est = util::estimate_at(&r, x, 64, 11);
+        let tol = 1e-4 * truth.max(1e-3) + 4.0 * est.std_error();
+        assert!((est.mean() - truth).abs() <= tol, "{what} at {x}: {} vs {truth} (tol {tol})", est.mean());
+    };
+    // A point light of 683 cd (red channel: 1 W/sr) 2 above the floor: E = I/d², L = E/π.
+    let s = floor_lit_by(
+        d,
+        "point.gltf",
+        r#"{"type":"point","color":[1,0.5,0.25],"intensity":683}"#,
+        r#"{"translation":[0,2,0],"extensions":{"KHR_lights_punctual":{"light":0}}}"#,
+    )
+    .unwrap();
+    check(&s, Vec3::ZERO, 1.0 / 4.0 / PI, "point");
+    let x = Vec3::new(1.5, 0.0, 0.0);
+    let d2 = 4.0 + 2.25f64;
+    check(&s, x, 2.0 / d2.sqrt() / d2 / PI, "point");
+    // A directional light of 683·2 lux straight down: E = 2 W/m², L = 2/π.
+    let s = floor_lit_by(
+        d,
+        "sun.gltf",
+        r#"{"type":"directional","intensity":1366}"#,
+        &format!(r#"{{{down},"extensions":{{"KHR_lights_punctual":{{"light":0}}}}}}"#),
+    )
+    .unwrap();
+    check(&s, Vec3::new(0.3, 0.0, -0.2), 2.0 / PI, "directional");
+    // A spot (inner 0.2, outer 0.6 rad) 2 above, pointing down: at angle α from the axis the floor
+    // point is (2 tan α, 0, 0), d² = 4/cos²α, cos θ = cos α; the falloff is 1 inside the inner cone,
+    // 0 outside the outer, pbrt-v4's smoothstep in cos between.
+    let s = floor_lit_by(
+        d,
+        "spot.gltf",
+        r#"{"type":"spot","intensity":683,"spot":{"innerConeAngle":0.2,"outerConeAngle":0.6}}"#,
+        &format!(r#"{{"translation":[0,2,0],{down},"extensions":{{"KHR_lights_punctual":{{"light":0}}}}}}"#),
+    )
+    .unwrap();
+    for alpha in [0.1f64, 0.3, 0.4, 0.5, 0.7] {
+        let (ci, co, c) = (0.2f64.cos(), 0.6f64.cos(), alpha.cos());
+        let f = if c >= ci {
+            1.0
+        } else if c <= co {
+            0.0
+        } else {
+            let t = (c - co) / (ci - co);
+            t * t * (3.0 - 2.0 * t)
+        };
+        let truth = f * c * c * c / 4.0 / PI;
+        check(&s, Vec3::new((2.0 * alpha.tan()) as f32, 0.0, 0.0), truth, &format!("spot, α = {alpha}"));
+    }
+    // Bad cones: one line naming the light.
+    let e = floor_lit_by(
+        d,
+        "bad.gltf",
+        r#"{"type":"spot","intensity":1,"spot":{"innerConeAngle":0.7,"outerConeAngle":0.6}}"#,
+        r#"{"extensions":{"KHR_lights_punctual":{"light":0}}}"#,
+    )
+    .map(drop)
+    .unwrap_err();
+    assert!(
+        e.contains("lights[0].file: cannot load") && e.contains("KHR_lights_punctual.lights[0].spot"),
+        "{e}"
+    );
+    assert!(!e.contains('\n'), "{e}");
+}

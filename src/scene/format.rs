@@ -201,6 +201,14 @@ pub enum LightKind {
     Directional(DistantSpec),
     Sun(SunSpec),
     Environment(EnvironmentSpec),
+    Gltf(GltfLightSpec),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GltfLightSpec {
+    /// Every `KHR_lights_punctual` light of this `.gltf` / `.glb` file's scene.
+    pub file: String,
 }
 
 #[derive(Debug, Deserialize)]

@@ -446,3 +446,86 @@ pub fn load_gltf_camera(
         },
     ))
 }
+
+/// Watts per lumen at 555 nm: the photometric → radiometric factor for `KHR_lights_punctual`
+/// (candela → W/sr, lux → W/m²), with the light's linear `color` taken as per-channel weights.
+pub const LUMENS_PER_WATT: f32 = 683.0;
+
+/// A `KHR_lights_punctual` light in world space, in Strata's radiometric units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GltfLight {
+    /// Radiant intensity `color · intensity[cd] / 683` (W/sr).
+    Point { position: Vec3, intensity: Vec3 },
+    /// The same, within the cone around `axis` (the node's −z); half-angles in radians.
+    Spot { position: Vec3, axis: Vec3, intensity: Vec3, inner: f32, outer: f32 },
+    /// Irradiance `color · intensity[lux] / 683` (W/m²) at normal incidence, travelling along
+    /// `travel` (the node's −z).
+    Directional { travel: Vec3, irradiance: Vec3 },
+}
+
+/// Every `KHR_lights_punctual` light the nodes of the file's scene place (`range` is ignored:
+/// the falloff stays inverse-square, as the extension allows).
+pub fn load_gltf_lights(path: &Path) -> Result<Vec<GltfLight>, GltfError> {
+    let bytes = crate::fsutil::read_input(path, crate::fsutil::MAX_MESH_BYTES)
+        .map_err(|e| GltfError::Open(e.to_string()))?;
+    let doc = gltf::Gltf::from_slice(&bytes).map_err(|e| GltfError::Parse(e.to_string()))?;
+    let scene = doc
+        .default_scene()
+        .or_else(|| doc.scenes().next())
+        .ok_or_else(|| at("scenes", "the file has no scene"))?;
+    let node_count = doc.nodes().len();
+    let mut out = Vec::new();
+    let mut stack: Vec<(gltf::Node, Mat4, usize)> = scene.nodes().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+    stack.reverse();
+    while let Some((node, parent, depth)) = stack.pop() {
+        if depth > node_count {
+            return Err(at(format!("nodes[{}]", node.index()), "the node hierarchy has a cycle"));
+        }
+        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        if let Some(l) = node.light() {
+            let key = format!("extensions.KHR_lights_punctual.lights[{}]", l.index());
+            let power = Vec3::from(l.color()) * (l.intensity() / LUMENS_PER_WATT);
+            if !power.is_finite() || power.min_element() < 0.0 {
+                return Err(at(key, "color and intensity must be finite and not negative"));
+            }
+            let position = world.transform_point3(Vec3::ZERO);
+            let axis = world.transform_vector3(Vec3::NEG_Z).try_normalize();
+            let axis = || {
+                axis.ok_or_else(|| {
+                    at(format!("nodes[{}]", node.index()), "the light's node transform is singular")
+                })
+            };
+            if !position.is_finite() {
+                return Err(at(format!("nodes[{}]", node.index()), "the transform is not finite"));
+            }
+            out.push(match l.kind() {
+                gltf::khr_lights_punctual::Kind::Point => GltfLight::Point { position, intensity: power },
+                gltf::khr_lights_punctual::Kind::Directional => {
+                    GltfLight::Directional { travel: axis()?, irradiance: power }
+                }
+                gltf::khr_lights_punctual::Kind::Spot { inner_cone_angle, outer_cone_angle } => {
+                    let half_pi = std::f32::consts::FRAC_PI_2;
+                    if !(0.0 <= inner_cone_angle
+                        && inner_cone_angle < outer_cone_angle
+                        && outer_cone_angle <= half_pi)
+                    {
+                        return Err(at(
+                            format!("{key}.spot"),
+                            "need 0 ≤ innerConeAngle < outerConeAngle ≤ π/2",
+                        ));
+                    }
+                    GltfLight::Spot {
+                        position,
+                        axis: axis()?,
+                        intensity: power,
+                        inner: inner_cone_angle,
+                        outer: outer_cone_angle,
+                    }
+                }
+            });
+        }
+        let children: Vec<_> = node.children().collect();
+        stack.extend(children.into_iter().rev().map(|c| (c, world, depth + 1)));
+    }
+    Ok(out)
+}

@@ -1,10 +1,11 @@
 //! `[[lights]]` → [`Light`]s that are not shapes (point, spot, directional, sun,
-//! environment; `docs/light-transport.md`), and the scene radius the light set needs for
+//! environment; `docs/light-transport.md`; a glTF file's `KHR_lights_punctual` lights), and the scene radius the light set needs for
 //! distant lights.
 
 use glam::Vec3;
 
-use super::format::{LightKind, LightSpec};
+use super::format::{GltfLightSpec, LightKind, LightSpec};
+use super::gltf::GltfLight;
 use super::{Builder, SceneError};
 use crate::geometry::Geometry;
 use crate::light::{DistantLight, EnvironmentLight, Light, PointLight, SpotCone};
@@ -63,6 +64,7 @@ impl Builder<'_> {
                 }
                 Light::Distant(DistantLight::new(-travel, irradiance, 0.5 * a.to_radians()))
             }
+            LightKind::Gltf(_) => unreachable!("gltf light files are read by gltf_lights"),
             LightKind::Environment(e) => {
                 let scale = colour(e.radiance.map_or(Vec3::ONE, |v| v.0), "radiance")?;
                 match &e.file {
@@ -79,6 +81,37 @@ impl Builder<'_> {
                 }
             }
         })
+    }
+}
+
+impl Builder<'_> {
+    /// `type = "gltf"`: the `KHR_lights_punctual` lights of a glTF file (units converted in
+    /// [`super::gltf::load_gltf_lights`]).
+    pub(super) fn gltf_lights(&self, g: &GltfLightSpec, key: &str) -> Result<Vec<Light>, SceneError> {
+        let file = self.base.join(&g.file);
+        self.loaded.borrow_mut().push(file.clone());
+        let lights = super::gltf::load_gltf_lights(&file).map_err(|source| SceneError::Mesh {
+            path: self.path.into(),
+            key: format!("{key}.file"),
+            file: file.clone(),
+            source: source.into(),
+        })?;
+        Ok(lights
+            .into_iter()
+            .map(|l| match l {
+                GltfLight::Point { position, intensity } => {
+                    Light::Point(PointLight { position, intensity, cone: None })
+                }
+                GltfLight::Spot { position, axis, intensity, inner, outer } => Light::Point(PointLight {
+                    position,
+                    intensity,
+                    cone: Some(SpotCone { axis, cos_inner: inner.cos(), cos_outer: outer.cos() }),
+                }),
+                GltfLight::Directional { travel, irradiance } => {
+                    Light::Distant(DistantLight::new(-travel, irradiance, 0.0))
+                }
+            })
+            .collect())
     }
 }
 

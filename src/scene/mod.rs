@@ -250,7 +250,11 @@ impl Builder<'_> {
         }
 
         for (i, spec) in file.lights.iter().enumerate() {
-            lights.push(self.light(spec, &format!("lights[{i}]"))?);
+            let key = format!("lights[{i}]");
+            match &spec.kind {
+                format::LightKind::Gltf(g) => lights.extend(self.gltf_lights(g, &key)?),
+                _ => lights.push(self.light(spec, &key)?),
+            }
         }
 
         let radius = lights::scene_radius(&geometry);
