@@ -201,6 +201,14 @@ pub enum LightKind {
     Directional(DistantSpec),
     Sun(SunSpec),
     Environment(EnvironmentSpec),
+    Gltf(GltfLightSpec),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GltfLightSpec {
+    /// Every `KHR_lights_punctual` light of this `.gltf` / `.glb` file's scene.
+    pub file: String,
 }
 
 #[derive(Debug, Deserialize)]
@@ -254,7 +262,7 @@ pub struct EnvironmentSpec {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraSpec {
-    /// pinhole (the default when `type` is absent), thin_lens or orthographic.
+    /// pinhole (the default when `type` is absent), thin_lens, orthographic, or gltf (a glTF file's camera).
     #[serde(rename = "type")]
     pub projection: Projection,
     /// The eye and the point looked at (required unless `keys` is given).
@@ -272,6 +280,18 @@ pub enum Projection {
     Pinhole(PinholeSpec),
     ThinLens(ThinLensSpec),
     Orthographic(OrthographicSpec),
+    Gltf(GltfCameraSpec),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GltfCameraSpec {
+    /// The `.gltf` / `.glb` file (relative to the scene file) ...
+    pub file: String,
+    /// ... and its camera: by `cameras[i].name`, or by index into `cameras`; default the first
+    /// camera a node of the scene places.
+    pub name: Option<String>,
+    pub index: Option<u32>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -685,6 +705,8 @@ pub enum GeometrySpec {
     Tube(TubeSpec),
     Line(LineSpec),
     Obj(ObjSpec),
+    Ply(ObjSpec),
+    Gltf(GltfSpec),
 }
 
 #[derive(Debug, Deserialize)]
@@ -753,6 +775,7 @@ pub struct LineSpec {
     pub sampling: Option<String>,
 }
 
+/// An `obj` or `ply` shape's file(s).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjSpec {
@@ -760,6 +783,13 @@ pub struct ObjSpec {
     pub file: Option<String>,
     /// ... or one file per time step (deformation).
     pub files: Option<Vec<String>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GltfSpec {
+    /// The `.gltf` or `.glb` file (relative to the scene file).
+    pub file: String,
 }
 
 #[derive(Debug, Deserialize)]

@@ -7,18 +7,20 @@
 //! and the settings are assembled (`Builder::build`); each kind of thing the file describes becomes its domain
 //! type in its own module: [`format`] (the file as serde types), [`tagged`] (`type`-tagged
 //! tables, error positions), `camera`, `filter`, `materials`, `objects` (shape → mesh),
-//! [`obj`] (OBJ files and their time steps), `motion` (transform baking, rigid motion, vertex
+//! [`obj`] (OBJ files and their time steps), [`ply`] (PLY files), [`gltf`] (glTF geometry), `motion` (transform baking, rigid motion, vertex
 //! velocities), `lights`.
 
 mod camera;
 mod filter;
 pub mod format;
+pub mod gltf;
 mod lights;
 mod loaded;
 mod materials;
 mod motion;
 pub mod obj;
 mod objects;
+pub mod ply;
 mod split;
 pub mod tagged;
 
@@ -52,7 +54,7 @@ pub enum SceneError {
     Invalid { path: PathBuf, key: String, message: String },
     /// A mesh file that cannot be loaded (the reason is the source).
     #[error("{path}: {key}: cannot load {file}")]
-    Mesh { path: PathBuf, key: String, file: PathBuf, source: obj::ObjError },
+    Mesh { path: PathBuf, key: String, file: PathBuf, source: obj::MeshError },
     /// An image (texture or environment map) that cannot be read.
     #[error("{path}: {key}: cannot load {file}: {reason}")]
     Image { path: PathBuf, key: String, file: PathBuf, reason: String },
@@ -302,7 +304,11 @@ impl Builder<'_> {
         }
 
         for (i, spec) in file.lights.iter().enumerate() {
-            lights.push(self.light(spec, &format!("lights[{i}]"))?);
+            let key = format!("lights[{i}]");
+            match &spec.kind {
+                format::LightKind::Gltf(g) => lights.extend(self.gltf_lights(g, &key)?),
+                _ => lights.push(self.light(spec, &key)?),
+            }
         }
 
         // The per-object vectors grew by doubling: give back the unused half before the

@@ -1,5 +1,5 @@
 //! `[[shapes]]` → objects: each shape's mesh from the kind its `type` selects (tessellated by
-//! [`crate::geometry::shapes`], or read by [`super::obj`]) or its analytic sphere, then its
+//! [`crate::geometry::shapes`], or read by [`super::obj`] / [`super::ply`] / [`super::gltf`]) or its analytic sphere, then its
 //! placement and time range ([`super::motion`]).
 
 use glam::{Affine3A, Vec3};
@@ -256,6 +256,18 @@ impl Builder<'_> {
                 m.positions = steps;
                 m
             }
+            GeometrySpec::Gltf(s) => {
+                let file = self.base.join(&s.file);
+                self.loaded.borrow_mut().push(file.clone());
+                let g = super::gltf::load_gltf(&file).map_err(|source| SceneError::Mesh {
+                    path: self.path.into(),
+                    key: format!("{key}.file"),
+                    file: file.clone(),
+                    source: source.into(),
+                })?;
+                self.loaded.borrow_mut().extend(g.files);
+                g.mesh
+            }
             GeometrySpec::Box(_) => shapes::unit_box(),
             GeometrySpec::Sphere(_) => unreachable!("analytic spheres are built by analytic_sphere"),
             GeometrySpec::Line(_) => unreachable!("lines are built by line"),
@@ -302,15 +314,23 @@ impl Builder<'_> {
                 }
                 shapes::tube(from.0, to.0, r, segments)
             }
-            GeometrySpec::Obj(s) => {
+            GeometrySpec::Obj(s) | GeometrySpec::Ply(s) => {
+                let kind = if matches!(g, GeometrySpec::Obj(_)) { "obj" } else { "ply" };
                 let files: Vec<(String, &String)> = match (&s.file, &s.files) {
                     (Some(f), None) => vec![(format!("{key}.file"), f)],
                     (None, Some(fs)) if !fs.is_empty() => {
                         fs.iter().enumerate().map(|(i, f)| (format!("{key}.files[{i}]"), f)).collect()
                     }
-                    _ => return Err(self.invalid(key, "an obj shape needs exactly one of `file` or `files`")),
+                    _ => {
+                        return Err(self
+                            .invalid(key, format!("a {kind} shape needs exactly one of `file` or `files`")))
+                    }
                 };
-                self.obj_steps(&files)?
+                if kind == "obj" {
+                    self.mesh_steps(&files, super::obj::load_obj)?
+                } else {
+                    self.mesh_steps(&files, super::ply::load_ply)?
+                }
             }
         })
     }
@@ -371,7 +391,9 @@ impl Builder<'_> {
             }
             GeometrySpec::Disk(_) => EmitterShape::Disk,
             GeometrySpec::Tube(_) => EmitterShape::Tube,
-            GeometrySpec::Box(_) | GeometrySpec::Obj(_) => EmitterShape::Mesh,
+            GeometrySpec::Box(_) | GeometrySpec::Obj(_) | GeometrySpec::Ply(_) | GeometrySpec::Gltf(_) => {
+                EmitterShape::Mesh
+            }
         })
     }
 }

@@ -1,0 +1,458 @@
+//! glTF geometry import (`type = "gltf"`), on files the tests write (JSON with a base64 `data:`
+//! buffer, an external `.bin`, or packed as `.glb`): nested TRS and matrix transforms give
+//! the world positions computed by hand; strips and fans become the spec's triangles; a mirroring
+//! node keeps the front side; the same quad as a TOML quad and as glTF (all three packings)
+//! renders the identical image on both backends; damaged files give one line naming the file
+//! and the glTF element.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use base64::Engine as _;
+use glam::Vec3;
+use strata::accel::Backend;
+use strata::scene::{self, LoadedScene};
+
+use crate::util;
+
+/// A glTF document being written: one buffer, one view per accessor.
+#[derive(Default)]
+struct Doc {
+    bin: Vec<u8>,
+    views: Vec<String>,
+    accessors: Vec<String>,
+}
+
+impl Doc {
+    /// Adds an accessor of `count` elements of `ty` (`"VEC3"`, ...) and `component` (5126
+    /// float, 5123 ushort, ...) over `bytes`; returns its index.
+    fn accessor(&mut self, bytes: &[u8], count: usize, ty: &str, component: u32) -> usize {
+        while !self.bin.len().is_multiple_of(4) {
+            self.bin.push(0);
+        }
+        let i = self.views.len();
+        self.views.push(format!(
+            r#"{{"buffer":0,"byteOffset":{},"byteLength":{}}}"#,
+            self.bin.len(),
+            bytes.len()
+        ));
+        self.bin.extend(bytes);
+        self.accessors.push(format!(
+            r#"{{"bufferView":{i},"count":{count},"type":"{ty}","componentType":{component}}}"#
+        ));
+        i
+    }
+    fn vec3(&mut self, v: &[[f32; 3]]) -> usize {
+        let b: Vec<u8> = v.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
+        let i = self.accessor(&b, v.len(), "VEC3", 5126);
+        // POSITION accessors must carry their bounds (the spec; the gltf crate checks it).
+        let (lo, hi) = v.iter().fold(([f32::MAX; 3], [f32::MIN; 3]), |(lo, hi), p| {
+            ([0, 1, 2].map(|k| lo[k].min(p[k])), [0, 1, 2].map(|k| hi[k].max(p[k])))
+        });
+        let a = self.accessors[i].trim_end_matches('}').to_string();
+        self.accessors[i] = format!(r#"{a},"min":{lo:?},"max":{hi:?}}}"#);
+        i
+    }
+    fn vec2(&mut self, v: &[[f32; 2]]) -> usize {
+        let b: Vec<u8> = v.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
+        self.accessor(&b, v.len(), "VEC2", 5126)
+    }
+    fn u16s(&mut self, v: &[u16]) -> usize {
+        let b: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+        self.accessor(&b, v.len(), "SCALAR", 5123)
+    }
+    /// The JSON with `rest` (the `meshes`, `nodes`, `scenes` members) and the buffer as `uri`
+    /// (`None`: the GLB BIN chunk).
+    fn json(&self, rest: &str, uri: Option<&str>) -> String {
+        let uri = uri.map_or(String::new(), |u| format!(r#","uri":"{u}""#));
+        format!(
+            r#"{{"asset":{{"version":"2.0"}},"buffers":[{{"byteLength":{}{uri}}}],"bufferViews":[{}],"accessors":[{}],{rest}}}"#,
+            self.bin.len(),
+            self.views.join(","),
+            self.accessors.join(",")
+        )
+    }
+    fn data_uri(&self) -> String {
+        format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&self.bin)
+        )
+    }
+    /// The `.gltf` text with an embedded buffer.
+    fn gltf(&self, rest: &str) -> String {
+        self.json(rest, Some(&self.data_uri()))
+    }
+    /// The `.glb` bytes.
+    fn glb(&self, rest: &str) -> Vec<u8> {
+        let mut json = self.json(rest, None).into_bytes();
+        while !json.len().is_multiple_of(4) {
+            json.push(b' ');
+        }
+        let mut bin = self.bin.clone();
+        while !bin.len().is_multiple_of(4) {
+            bin.push(0);
+        }
+        let mut out = b"glTF".to_vec();
+        out.extend(2u32.to_le_bytes());
+        out.extend(((12 + 8 + json.len() + 8 + bin.len()) as u32).to_le_bytes());
+        out.extend((json.len() as u32).to_le_bytes());
+        out.extend(b"JSON");
+        out.extend(json);
+        out.extend((bin.len() as u32).to_le_bytes());
+        out.extend(b"BIN\0");
+        out.extend(bin);
+        out
+    }
+}
+
+const SCENE: &str = r#"
+[camera]
+from = [0, 3, 4]
+to = [0, 0, 0]
+fov = 40
+[film]
+resolution = [40, 30]
+spp = 4
+[render]
+max_depth = 3
+[materials.m]
+albedo = { checker = { a = [0.8, 0.2, 0.1], b = [0.1, 0.6, 0.8], scale = 5 } }
+[materials.light]
+albedo = 0
+emission = [4, 4, 4]
+[[shapes]]
+type = "quad"
+material = "light"
+vertices = [[-1, 4, -1], [1, 4, -1], [1, 4, 1], [-1, 4, 1]]
+"#;
+
+fn with_shape(dir: &Path, shape: &str) -> Result<LoadedScene, scene::SceneError> {
+    scene::parse(&format!("{SCENE}[[shapes]]\nmaterial = \"m\"\n{shape}"), &dir.join("scene.toml"), dir)
+}
+
+fn gltf_scene(dir: &Path, file: &str) -> Result<LoadedScene, scene::SceneError> {
+    with_shape(dir, &format!("type = \"gltf\"\nfile = \"{file}\"\n"))
+}
+
+/// The whole error chain on one line, as the command line prints it.
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut src = e.source();
+    while let Some(c) = src {
+        write!(s, ": {c}").unwrap();
+        src = c.source();
+    }
+    s
+}
+
+const QUAD: [[f32; 3]; 4] = [[-1.5, 0.0, 1.5], [1.5, 0.0, 1.5], [1.5, 0.0, -1.5], [-1.5, 0.0, -1.5]];
+
+fn quad_doc() -> (Doc, String) {
+    let mut d = Doc::default();
+    let p = d.vec3(&QUAD);
+    let t = d.vec2(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
+    let i = d.u16s(&[0, 1, 2, 0, 2, 3]);
+    let rest = format!(
+        r#""meshes":[{{"primitives":[{{"attributes":{{"POSITION":{p},"TEXCOORD_0":{t}}},"indices":{i}}}]}}],"nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}],"scene":0"#
+    );
+    (d, rest)
+}
+
+#[test]
+fn a_gltf_quad_renders_as_the_toml_quad_in_every_packing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (doc, rest) = quad_doc();
+    std::fs::write(d.join("embedded.gltf"), doc.gltf(&rest)).unwrap();
+    std::fs::write(d.join("quad.glb"), doc.glb(&rest)).unwrap();
+    std::fs::write(d.join("quad data.bin"), &doc.bin).unwrap();
+    std::fs::write(d.join("external.gltf"), doc.json(&rest, Some("quad%20data.bin"))).unwrap();
+    let v: Vec<String> = QUAD.iter().map(|p| format!("{p:?}")).collect();
+    let toml = with_shape(d, &format!("type = \"quad\"\nvertices = [{}]\n", v.join(", "))).unwrap();
+    for b in [Backend::Embree, Backend::Bvh] {
+        let want = util::render(&toml, b);
+        assert!(want.pixels.iter().any(|p| p.mean()[0] > 0.05), "the quad is lit and seen");
+        for file in ["embedded.gltf", "quad.glb", "external.gltf"] {
+            let s = gltf_scene(d, file).unwrap_or_else(|e| panic!("{file}: {}", chain(&e)));
+            assert_eq!(s.world.geometry.meshes[1].len(), 2, "{file}");
+            assert!(util::render(&s, b) == want, "{file} on {b:?}: not the TOML quad's image");
+        }
+    }
+    let s = gltf_scene(d, "external.gltf").unwrap();
+    assert!(s.world.files.iter().any(|f| f.ends_with("quad data.bin")), "{:?}", s.world.files);
+}
+
+#[test]
+fn node_transforms_nest_and_strips_fans_and_mirrors_give_the_specs_triangles() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut doc = Doc::default();
+    let tri = doc.vec3(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+    let four = doc.vec3(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]]);
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    // Root: translate (1, 2, 3) · rotate 90° about y · scale 2; its child: a matrix that
+    // translates by (0, 0, 1) (column-major), holding the triangle. A second root: a strip
+    // (mode 5), a fan (mode 6) and, mirrored by scale (-1, 1, 1), the triangle again.
+    let rest = format!(
+        r#""meshes":[{{"primitives":[{{"attributes":{{"POSITION":{tri}}}}}]}},
+            {{"primitives":[{{"attributes":{{"POSITION":{four}}},"mode":5}},{{"attributes":{{"POSITION":{four}}},"mode":6}}]}}],
+          "nodes":[{{"translation":[1,2,3],"rotation":[0,{h},0,{h}],"scale":[2,2,2],"children":[1]}},
+                   {{"matrix":[1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,1,1],"mesh":0}},
+                   {{"translation":[0,0,-10],"mesh":1,"children":[3]}},
+                   {{"scale":[-1,1,1],"mesh":0}}],
+          "scenes":[{{"nodes":[0,2]}}]"#
+    );
+    std::fs::write(d.join("h.gltf"), doc.gltf(&rest)).unwrap();
+    let s = gltf_scene(d, "h.gltf").unwrap_or_else(|e| panic!("{}", chain(&e)));
+    let m = &s.world.geometry.meshes[1];
+    let corners: Vec<[Vec3; 3]> = m.indices.iter().map(|t| t.map(|i| m.positions[0][i as usize])).collect();
+    // By hand: p ↦ T(1,2,3) R_y(90°) S(2) (p + (0,0,1)), with R_y(90°)(x, y, z) = (z, y, −x).
+    let nested = [Vec3::new(3.0, 2.0, 3.0), Vec3::new(3.0, 2.0, 1.0), Vec3::new(3.0, 4.0, 3.0)];
+    // Strip (v0,v1,v2), (v1,v3,v2); fan (v0,v1,v2), (v0,v2,v3); all at z = −10.
+    let q = |x: f32, y: f32| Vec3::new(x, y, -10.0);
+    let strip = [[q(0., 0.), q(1., 0.), q(0., 1.)], [q(1., 0.), q(1., 1.), q(0., 1.)]];
+    let fan = [[q(0., 0.), q(1., 0.), q(0., 1.)], [q(0., 0.), q(0., 1.), q(1., 1.)]];
+    // Mirrored: x negated, and the winding reversed to keep the front side (+z) the front.
+    let mirrored = [q(0., 0.), q(0., 1.), q(-1., 0.)];
+    let want: Vec<[Vec3; 3]> = [nested].into_iter().chain(strip).chain(fan).chain([mirrored]).collect();
+    assert_eq!(corners.len(), want.len());
+    for (k, (got, want)) in corners.iter().zip(&want).enumerate() {
+        for (g, w) in got.iter().zip(want) {
+            assert!((*g - *w).abs().max_element() < 1e-5, "triangle {k}: {got:?}, want {want:?}");
+        }
+    }
+    // The winding: the first triangle's front side is R_y(90°)·(+z) = +x, the mirrored one +z.
+    let normal = |t: &[Vec3; 3]| (t[1] - t[0]).cross(t[2] - t[0]).normalize();
+    assert!(normal(&corners[0]).dot(Vec3::X) > 0.999);
+    assert!(normal(&corners[5]).dot(Vec3::Z) > 0.999, "{:?}", normal(&corners[5]));
+    // No NORMAL: flat (the loader's shading normals are none, the geometric ones are used).
+    assert!(m.normals.is_none());
+}
+
+#[test]
+fn damaged_gltf_files_give_one_line_naming_the_file_and_the_element() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (doc, rest) = quad_doc();
+    let good = doc.gltf(&rest);
+    let glb = doc.glb(&rest);
+    let prim = "meshes[0].primitives[0]";
+    let cases: Vec<(&str, Vec<u8>, String)> = vec![
+        ("truncated.glb", glb[..glb.len() - 10].to_vec(), "not a valid glTF file".into()),
+        ("json.gltf", good.as_bytes()[..good.len() / 2].to_vec(), "not a valid glTF file".into()),
+        (
+            "missing.gltf",
+            doc.json(&rest, Some("gone.bin")).into_bytes(),
+            format!("buffers[0].uri: cannot read {}", d.join("gone.bin").display()),
+        ),
+        (
+            "past.gltf",
+            good.replace(r#""count":4,"type":"VEC3""#, r#""count":5,"type":"VEC3""#).into_bytes(),
+            format!("{prim}.attributes.POSITION (accessors[0]): runs past the end of bufferViews[0]"),
+        ),
+        (
+            "short.gltf",
+            doc.json(&rest, Some("data:application/octet-stream;base64,AAAA")).into_bytes(),
+            "buffers[0]: byteLength is".into(),
+        ),
+        (
+            "index.gltf",
+            {
+                let mut d2 = Doc::default();
+                let p = d2.vec3(&QUAD);
+                let i = d2.u16s(&[0, 1, 2, 0, 2, 7]);
+                d2.gltf(&format!(
+                    r#""meshes":[{{"primitives":[{{"attributes":{{"POSITION":{p}}},"indices":{i}}}]}}],"nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}]"#
+                ))
+                .into_bytes()
+            },
+            format!("{prim}.indices: index 7 is past the last vertex (3)"),
+        ),
+        (
+            "points.gltf",
+            good.replace(r#""indices":2"#, r#""indices":2,"mode":0"#).into_bytes(),
+            format!("{prim}.mode: Points is not a surface"),
+        ),
+        (
+            "nan.gltf",
+            {
+                let mut d2 = Doc::default();
+                let p = d2.vec3(&[[0.0, 0.0, 0.0], [f32::NAN, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+                d2.gltf(&format!(
+                    r#""meshes":[{{"primitives":[{{"attributes":{{"POSITION":{p}}}}}]}}],"nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}]"#
+                ))
+                .into_bytes()
+            },
+            format!("{prim}.attributes.POSITION: vertex 1 is not finite"),
+        ),
+        (
+            "required.gltf",
+            good.replacen('{', r#"{"extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"],"#, 1)
+                .into_bytes(),
+            r#"extensionsRequired[0] = "KHR_draco_mesh_compression": Unsupported extension"#.into(),
+        ),
+        ("bad-mesh.gltf", good.replace(r#""nodes":[{"mesh":0}]"#, r#""nodes":[{"mesh":3}]"#).into_bytes(), "nodes[0].mesh".into()),
+    ];
+    for (file, bytes, want) in cases {
+        std::fs::write(d.join(file), &bytes).unwrap();
+        let e = gltf_scene(d, file).map(drop).expect_err(file);
+        let line = chain(&e);
+        assert!(!line.contains('\n'), "{line}");
+        assert!(line.contains(&format!("shapes[1].file: cannot load {}", d.join(file).display())), "{line}");
+        assert!(line.contains(&want), "{file}: {line}\nwant {want}");
+    }
+}
+
+#[test]
+fn gltf_cameras_are_placed_by_their_nodes_and_frame_as_their_projection_says() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (doc, _) = quad_doc();
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    let yfov = 0.6f32;
+    // A parent turned 90° about y holds the perspective camera 5 units down its +z: the camera is
+    // at R_y(90°)(0, 0, 5) = (5, 0, 0), looking down R_y(90°)(−z) = −x. A second, orthographic
+    // camera (ymag 1.5) at the root, at (0, 0, 3), looking down −z.
+    let rest = format!(
+        r#""meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":2}}]}}],
+          "cameras":[{{"name":"persp","type":"perspective","perspective":{{"yfov":{yfov},"znear":0.1}}}},
+                     {{"name":"ortho","type":"orthographic","orthographic":{{"xmag":2,"ymag":1.5,"znear":0.1,"zfar":100}}}}],
+          "nodes":[{{"mesh":0}},{{"rotation":[0,{h},0,{h}],"children":[2]}},{{"translation":[0,0,5],"camera":0}},
+                   {{"translation":[0,0,3],"camera":1}}],
+          "scenes":[{{"nodes":[0,1,3]}}]"#
+    );
+    std::fs::write(d.join("cams.gltf"), doc.gltf(&rest)).unwrap();
+    let with_camera = |camera: &str| {
+        let text = SCENE.replacen("[camera]\nfrom = [0, 3, 4]\nto = [0, 0, 0]\nfov = 40\n", camera, 1);
+        scene::parse(&text, &d.join("scene.toml"), d).map_err(|e| chain(&e))
+    };
+    let (w, hgt) = (40.0f32, 30.0f32);
+    let ray = |s: &LoadedScene, x: f32, y: f32| {
+        s.world.camera.generate_ray(glam::Vec2::new(x, y), glam::Vec2::ZERO, 0.0)
+    };
+    for select in ["", "name = \"persp\"\n", "index = 0\n"] {
+        let s = with_camera(&format!("[camera]\ntype = \"gltf\"\nfile = \"cams.gltf\"\n{select}")).unwrap();
+        let centre = ray(&s, w / 2.0, hgt / 2.0);
+        assert!((centre.o - Vec3::new(5.0, 0.0, 0.0)).length() < 1e-5, "{select}: {:?}", centre.o);
+        assert!(centre.d.normalize().dot(Vec3::NEG_X) > 1.0 - 1e-6, "{select}: {:?}", centre.d);
+        // The top edge's centre is yfov/2 above the view direction, towards +y.
+        let top = ray(&s, w / 2.0, 0.0).d.normalize();
+        assert!((top.y.asin() - yfov / 2.0).abs() < 1e-5, "{select}: {top:?}");
+        // The same as a TOML pinhole camera from (5, 0, 0) to the origin with fov = yfov.
+        let toml = with_camera(&format!(
+            "[camera]\nfrom = [5, 0, 0]\nto = [0, 0, 0]\nfov = {}\n",
+            yfov.to_degrees()
+        ))
+        .unwrap();
+        for (x, y) in [(0.0, 0.0), (w, 0.0), (0.0, hgt), (w, hgt), (13.0, 7.0)] {
+            let (a, b) = (ray(&s, x, y), ray(&toml, x, y));
+            assert!((a.d.normalize() - b.d.normalize()).length() < 1e-5, "({x}, {y})");
+        }
+    }
+    let s = with_camera("[camera]\ntype = \"gltf\"\nfile = \"cams.gltf\"\nname = \"ortho\"\n").unwrap();
+    let (top, bottom) = (ray(&s, w / 2.0, 0.0), ray(&s, w / 2.0, hgt));
+    assert!((top.o - bottom.o - Vec3::new(0.0, 3.0, 0.0)).length() < 1e-5, "{top:?} {bottom:?}");
+    assert!(top.d.normalize().dot(Vec3::NEG_Z) > 1.0 - 1e-6);
+    assert!((ray(&s, w / 2.0, hgt / 2.0).o - Vec3::new(0.0, 0.0, 3.0)).length() < 1e-5);
+    // Bad selections: one line naming the element.
+    for (select, want) in [
+        ("name = \"nope\"\n", "cameras: no camera is named \"nope\""),
+        ("index = 5\n", "cameras[5]: the file has 2 cameras"),
+        ("from = [1, 2, 3]\n", "camera: a glTF camera is placed by its node"),
+    ] {
+        let e =
+            with_camera(&format!("[camera]\ntype = \"gltf\"\nfile = \"cams.gltf\"\n{select}")).unwrap_err();
+        assert!(e.contains(want) && !e.contains('\n'), "{e}");
+    }
+}
+
+/// The floor scene's radiance (red) leaving the white floor at `x`, lit by the `KHR_lights_punctual`
+/// lights of a glTF file with `lights` (the extension's JSON array) placed by `nodes`.
+fn floor_lit_by(d: &Path, name: &str, lights: &str, nodes: &str) -> Result<LoadedScene, String> {
+    let (doc, _) = quad_doc();
+    let nodes_list: Vec<String> =
+        (0..nodes.matches("KHR_lights_punctual").count()).map(|i| i.to_string()).collect();
+    let rest = format!(
+        r#""extensionsUsed":["KHR_lights_punctual"],"extensions":{{"KHR_lights_punctual":{{"lights":[{lights}]}}}},
+          "nodes":[{nodes}],"scenes":[{{"nodes":[{}]}}]"#,
+        nodes_list.join(",")
+    );
+    std::fs::write(d.join(name), doc.gltf(&rest)).unwrap();
+    let file = d.join(name);
+    let extra = format!("[[lights]]\ntype = \"gltf\"\nfile = \"{}\"\n", file.display());
+    util::try_parse(&util::FLOOR.replace("{extra}", &extra), "floor.toml").map_err(|e| chain(&e))
+}
+
+#[test]
+fn gltf_punctual_lights_light_the_floor_as_their_photometric_units_say() {
+    use std::f64::consts::PI;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    // Down: a node turned −90° about x sends its −z to −y.
+    let down = format!("\"rotation\":[-{h},0,0,{h}]");
+    let check = |scene: &LoadedScene, x: Vec3, truth: f64, what: &str| {
+        let r = util::renderer(scene, Backend::Embree);
+        let est = util::estimate_at(&r, x, 64, 11);
+        let tol = 1e-4 * truth.max(1e-3) + 4.0 * est.std_error();
+        assert!((est.mean() - truth).abs() <= tol, "{what} at {x}: {} vs {truth} (tol {tol})", est.mean());
+    };
+    // A point light of 683 cd (red channel: 1 W/sr) 2 above the floor: E = I/d², L = E/π.
+    let s = floor_lit_by(
+        d,
+        "point.gltf",
+        r#"{"type":"point","color":[1,0.5,0.25],"intensity":683}"#,
+        r#"{"translation":[0,2,0],"extensions":{"KHR_lights_punctual":{"light":0}}}"#,
+    )
+    .unwrap();
+    check(&s, Vec3::ZERO, 1.0 / 4.0 / PI, "point");
+    let x = Vec3::new(1.5, 0.0, 0.0);
+    let d2 = 4.0 + 2.25f64;
+    check(&s, x, 2.0 / d2.sqrt() / d2 / PI, "point");
+    // A directional light of 683·2 lux straight down: E = 2 W/m², L = 2/π.
+    let s = floor_lit_by(
+        d,
+        "sun.gltf",
+        r#"{"type":"directional","intensity":1366}"#,
+        &format!(r#"{{{down},"extensions":{{"KHR_lights_punctual":{{"light":0}}}}}}"#),
+    )
+    .unwrap();
+    check(&s, Vec3::new(0.3, 0.0, -0.2), 2.0 / PI, "directional");
+    // A spot (inner 0.2, outer 0.6 rad) 2 above, pointing down: at angle α from the axis the floor
+    // point is (2 tan α, 0, 0), d² = 4/cos²α, cos θ = cos α; the falloff is 1 inside the inner cone,
+    // 0 outside the outer, pbrt-v4's smoothstep in cos between.
+    let s = floor_lit_by(
+        d,
+        "spot.gltf",
+        r#"{"type":"spot","intensity":683,"spot":{"innerConeAngle":0.2,"outerConeAngle":0.6}}"#,
+        &format!(r#"{{"translation":[0,2,0],{down},"extensions":{{"KHR_lights_punctual":{{"light":0}}}}}}"#),
+    )
+    .unwrap();
+    for alpha in [0.1f64, 0.3, 0.4, 0.5, 0.7] {
+        let (ci, co, c) = (0.2f64.cos(), 0.6f64.cos(), alpha.cos());
+        let f = if c >= ci {
+            1.0
+        } else if c <= co {
+            0.0
+        } else {
+            let t = (c - co) / (ci - co);
+            t * t * (3.0 - 2.0 * t)
+        };
+        let truth = f * c * c * c / 4.0 / PI;
+        check(&s, Vec3::new((2.0 * alpha.tan()) as f32, 0.0, 0.0), truth, &format!("spot, α = {alpha}"));
+    }
+    // Bad cones: one line naming the light.
+    let e = floor_lit_by(
+        d,
+        "bad.gltf",
+        r#"{"type":"spot","intensity":1,"spot":{"innerConeAngle":0.7,"outerConeAngle":0.6}}"#,
+        r#"{"extensions":{"KHR_lights_punctual":{"light":0}}}"#,
+    )
+    .map(drop)
+    .unwrap_err();
+    assert!(
+        e.contains("lights[0].file: cannot load") && e.contains("KHR_lights_punctual.lights[0].spot"),
+        "{e}"
+    );
+    assert!(!e.contains('\n'), "{e}");
+}
