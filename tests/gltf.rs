@@ -292,6 +292,13 @@ fn damaged_gltf_files_give_one_line_naming_the_file_and_the_element() {
             r#"extensionsRequired[0] = "KHR_draco_mesh_compression": Unsupported extension"#.into(),
         ),
         ("bad-mesh.gltf", good.replace(r#""nodes":[{"mesh":0}]"#, r#""nodes":[{"mesh":3}]"#).into_bytes(), "nodes[0].mesh".into()),
+        // gltf-json's own validation panicked on this one (a POSITION accessor that does not
+        // exist), found by `make fuzz` flipping a bit of scenes/imports/stack.glb.
+        (
+            "no-accessor.gltf",
+            good.replace(r#""POSITION":0"#, r#""POSITION":9"#).into_bytes(),
+            format!("{prim}: accessor 9 does not exist"),
+        ),
     ];
     for (file, bytes, want) in cases {
         std::fs::write(d.join(file), &bytes).unwrap();

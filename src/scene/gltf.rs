@@ -149,6 +149,36 @@ fn check_accessor(
     Ok(())
 }
 
+/// Parses and validates a `.gltf` or `.glb` file's bytes with the `gltf` crate.
+///
+/// gltf-json 1.4.1's validation reads a primitive's `POSITION` accessor before it checks that
+/// the accessor exists, and panics on a file whose `POSITION` names a missing one (found by the
+/// loader fuzzer: one flipped bit in a `.glb`). So every primitive's attribute, index and
+/// morph-target accessors are checked here first, on the unvalidated document.
+fn parse(bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
+    let unchecked =
+        gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| GltfError::Parse(e.to_string()))?;
+    let root = unchecked.document.as_json();
+    let accessors = root.accessors.len();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let targets = prim.targets.iter().flatten();
+            let used = prim.attributes.values().chain(prim.indices.iter()).chain(
+                targets.flat_map(|t| t.positions.iter().chain(t.normals.iter()).chain(t.tangents.iter())),
+            );
+            for index in used {
+                if index.value() >= accessors {
+                    return Err(at(
+                        format!("meshes[{m}].primitives[{p}]"),
+                        format!("accessor {} does not exist (the file has {accessors})", index.value()),
+                    ));
+                }
+            }
+        }
+    }
+    gltf::Gltf::from_slice(bytes).map_err(|e| GltfError::Parse(e.to_string()))
+}
+
 /// Loads the default scene (or the first) of the glTF file at `path`: every primitive of every
 /// mesh its nodes place, in world space (normals by the inverse transpose; triangles of a node
 /// with a mirroring transform reversed, so the front side stays the front), merged into one
@@ -157,7 +187,7 @@ fn check_accessor(
 pub fn load_gltf(path: &Path) -> Result<GltfMesh, GltfError> {
     let bytes = crate::fsutil::read_input(path, crate::fsutil::MAX_MESH_BYTES)
         .map_err(|e| GltfError::Open(e.to_string()))?;
-    let doc = gltf::Gltf::from_slice(&bytes).map_err(|e| GltfError::Parse(e.to_string()))?;
+    let doc = parse(&bytes)?;
     let mut files = Vec::new();
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let buffers = buffers(&doc, &base, &mut files)?;
@@ -381,7 +411,7 @@ pub fn load_gltf_camera(
 ) -> Result<GltfCamera, GltfError> {
     let bytes = crate::fsutil::read_input(path, crate::fsutil::MAX_MESH_BYTES)
         .map_err(|e| GltfError::Open(e.to_string()))?;
-    let doc = gltf::Gltf::from_slice(&bytes).map_err(|e| GltfError::Parse(e.to_string()))?;
+    let doc = parse(&bytes)?;
     let scene = doc
         .default_scene()
         .or_else(|| doc.scenes().next())
@@ -468,7 +498,7 @@ pub enum GltfLight {
 pub fn load_gltf_lights(path: &Path) -> Result<Vec<GltfLight>, GltfError> {
     let bytes = crate::fsutil::read_input(path, crate::fsutil::MAX_MESH_BYTES)
         .map_err(|e| GltfError::Open(e.to_string()))?;
-    let doc = gltf::Gltf::from_slice(&bytes).map_err(|e| GltfError::Parse(e.to_string()))?;
+    let doc = parse(&bytes)?;
     let scene = doc
         .default_scene()
         .or_else(|| doc.scenes().next())
