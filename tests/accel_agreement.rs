@@ -12,43 +12,12 @@ use crate::util;
 
 #[test]
 fn backends_agree_on_random_rays_with_motion() {
-    let geometry = util::motion_zoo();
-    let embree = accel::build(Backend::Embree, &geometry).unwrap();
-    let bvh = accel::build(Backend::Bvh, &geometry).unwrap();
-    // Seed 7 since the test was written; the bounds below come from seeds 0..16 (see there).
-    let mut rng = Pcg64Mcg::seed_from_u64(7);
-    let n = 100_000;
-    let (mut agree, mut hits, mut same_prim, mut worst_dt) = (0, 0, 0, 0.0f32);
-    for _ in 0..n {
-        let ray = util::ab_ray(&mut rng);
-        let (a, b) = (embree.intersect(&ray), bvh.intersect(&ray));
-        assert_eq!(embree.occluded(&ray), a.is_some(), "embree occluded/intersect disagree");
-        assert_eq!(bvh.occluded(&ray), b.is_some(), "bvh occluded/intersect disagree");
-        match (a, b) {
-            (None, None) => agree += 1,
-            (Some(a), Some(b)) => {
-                agree += 1;
-                hits += 1;
-                if (a.geom_id, a.prim_id) == (b.geom_id, b.prim_id) {
-                    same_prim += 1;
-                    worst_dt = worst_dt.max((a.t - b.t).abs() / a.t);
-                }
-            }
-            _ => {}
-        }
-    }
-    let agree_share = agree as f64 / n as f64;
-    let prim_share = same_prim as f64 / hits as f64;
-    eprintln!("hit/miss agree {agree_share:.6}, prim agree {prim_share:.6} of {hits} hits, worst |dt|/t {worst_dt:e}");
-    assert!(hits > n / 5, "too few hits ({hits}) for a meaningful test");
-    // Measured over seeds 0..16 (1.6·10⁶ rays, 3.7·10⁵ hits): no hit/miss disagreement; a
-    // different primitive (an edge shared by two triangles) on 1 hit in 23 000 in 2 seeds;
-    // the worst |Δt|/t 7·10⁻⁷ … 3.2·10⁻⁵ (seed 7: 2.2·10⁻⁶). The bounds are Poisson
-    // upper limits from those rates, p ≈ 10⁻³ or less of failing for a correct pair: at most 2
-    // disagreements in 10⁵ rays, at most 5 different primitives, |Δt|/t < 10⁻⁴.
-    assert!(n - agree <= 2, "hit/miss disagree on {} of {n} rays", n - agree);
-    assert!(hits - same_prim <= 5, "different primitive on {} of {hits} hits", hits - same_prim);
-    assert!(worst_dt < 1e-4, "worst relative t difference {worst_dt}");
+    // Seed 7 since the test was written. Measured over seeds 0..16 (1.6·10⁶ rays, 3.7·10⁵
+    // hits): no hit/miss disagreement; a different primitive (an edge shared by two triangles)
+    // on 1 hit in 23 000 in 2 seeds; the worst |Δt|/t 7·10⁻⁷ … 3.2·10⁻⁵ (seed 7: 2.2·10⁻⁶). The
+    // bounds of `AbAgreement::assert_within_bounds` are Poisson upper limits from those rates,
+    // p ≈ 10⁻³ or less of failing for a correct pair.
+    util::ab_agreement(&util::motion_zoo(), 7, 100_000, false).assert_within_bounds("triangles");
 }
 
 backend_test!(closed_mesh_is_watertight, |backend| {

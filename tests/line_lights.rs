@@ -74,46 +74,8 @@ fn segment_zoo() -> Geometry {
 
 #[test]
 fn backends_agree_on_random_rays_at_segments() {
-    let geometry = segment_zoo();
-    let embree = accel::build(Backend::Embree, &geometry).unwrap();
-    let bvh = accel::build(Backend::Bvh, &geometry).unwrap();
-    // Seed 7, as for the triangle and sphere tests, fixed before the first run.
-    let mut rng = Pcg64Mcg::seed_from_u64(7);
-    let n = 100_000;
-    let (mut agree, mut hits, mut same_prim, mut worst_dt, mut worst_dp) = (0, 0, 0, 0.0f32, 0.0f32);
-    for _ in 0..n {
-        let ray = util::ab_ray(&mut rng);
-        let (a, b) = (embree.intersect(&ray), bvh.intersect(&ray));
-        assert_eq!(embree.occluded(&ray), a.is_some(), "embree occluded/intersect disagree");
-        assert_eq!(bvh.occluded(&ray), b.is_some(), "bvh occluded/intersect disagree");
-        match (a, b) {
-            (None, None) => agree += 1,
-            (Some(a), Some(b)) => {
-                agree += 1;
-                hits += 1;
-                if (a.geom_id, a.prim_id) == (b.geom_id, b.prim_id) {
-                    same_prim += 1;
-                    worst_dt = worst_dt.max((a.t - b.t).abs() / a.t);
-                    let (sa, sb) = (geometry.interaction(&ray, &a), geometry.interaction(&ray, &b));
-                    worst_dp = worst_dp.max((sa.p - sb.p).length() / sa.p.length().max(1.0));
-                    assert!(sa.ng.dot(sb.ng) > 0.999, "normals differ: {} vs {}", sa.ng, sb.ng);
-                }
-            }
-            _ => {}
-        }
-    }
-    let agree_share = agree as f64 / n as f64;
-    let prim_share = same_prim as f64 / hits as f64;
-    eprintln!(
-        "segments: hit/miss agree {agree_share:.6}, prim agree {prim_share:.6} of {hits} hits, \
-         worst |dt|/t {worst_dt:e}, worst |dp| {worst_dp:e}"
-    );
-    assert!(hits > n / 5, "too few hits ({hits}) for a meaningful test");
-    // The sphere test's bounds (tests/spheres.rs), set before this test first ran.
-    assert!(n - agree <= 2, "hit/miss disagree on {} of {n} rays", n - agree);
-    assert!(hits - same_prim <= 5, "different primitive on {} of {hits} hits", hits - same_prim);
-    assert!(worst_dt < 1e-4, "worst relative t difference {worst_dt}");
-    assert!(worst_dp < 1e-4, "worst relative point difference {worst_dp}");
+    // Seed 7, as for the triangle and sphere tests, fixed before the first run; their bounds.
+    util::ab_agreement(&segment_zoo(), 7, 100_000, true).assert_within_bounds("segments");
 }
 
 backend_test!(segment_hit_semantics, |backend| {

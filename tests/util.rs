@@ -243,3 +243,77 @@ pub fn ab_ray(rng: &mut rand_pcg::Pcg64Mcg) -> Ray {
     let d = if rng.random_bool(0.8) { (target - o).normalize() } else { direction(rng) };
     Ray::new(o, d, rng.random_range(0.0..1.0))
 }
+
+/// How Embree and obvhs agree on `n` random rays ([`ab_ray`], from `seed`) at `geometry`: per
+/// ray, each backend's `occluded` must match its own `intersect`; with `surfaces`, hits on the
+/// same primitive must also give the same surface from the shared code (normals within 0.999,
+/// points compared in [`AbAgreement::worst_dp`]).
+pub fn ab_agreement(geometry: &Geometry, seed: u64, n: usize, surfaces: bool) -> AbAgreement {
+    use rand::SeedableRng;
+    use strata::accel;
+    let embree = accel::build(Backend::Embree, geometry).unwrap();
+    let bvh = accel::build(Backend::Bvh, geometry).unwrap();
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+    let mut out = AbAgreement { n, disagree: 0, hits: 0, other_prim: 0, worst_dt: 0.0, worst_dp: 0.0 };
+    for _ in 0..n {
+        let ray = ab_ray(&mut rng);
+        let (a, b) = (embree.intersect(&ray), bvh.intersect(&ray));
+        assert_eq!(embree.occluded(&ray), a.is_some(), "embree occluded/intersect disagree");
+        assert_eq!(bvh.occluded(&ray), b.is_some(), "bvh occluded/intersect disagree");
+        match (a, b) {
+            (None, None) => {}
+            (Some(a), Some(b)) => {
+                out.hits += 1;
+                if (a.geom_id, a.prim_id) != (b.geom_id, b.prim_id) {
+                    out.other_prim += 1;
+                    continue;
+                }
+                out.worst_dt = out.worst_dt.max((a.t - b.t).abs() / a.t);
+                if surfaces {
+                    let (sa, sb) = (geometry.interaction(&ray, &a), geometry.interaction(&ray, &b));
+                    out.worst_dp = out.worst_dp.max((sa.p - sb.p).length() / sa.p.length().max(1.0));
+                    assert!(sa.ng.dot(sb.ng) > 0.999, "normals differ: {} vs {}", sa.ng, sb.ng);
+                }
+            }
+            _ => out.disagree += 1,
+        }
+    }
+    out
+}
+
+/// What [`ab_agreement`] counted.
+#[derive(Debug)]
+pub struct AbAgreement {
+    pub n: usize,
+    /// Rays one backend hit and the other missed.
+    pub disagree: usize,
+    pub hits: usize,
+    /// Hits on a different (object, primitive).
+    pub other_prim: usize,
+    /// The largest |Δt|/t, and (with surfaces) |Δp|/max(|p|, 1), over same-primitive hits.
+    pub worst_dt: f32,
+    pub worst_dp: f32,
+}
+
+impl AbAgreement {
+    /// The triangle test's bounds (tests/accel_agreement.rs, Poisson upper limits from seeds
+    /// 0..16, see there), which the sphere and segment tests took before they first ran: at most
+    /// 2 hit/miss disagreements in 10⁵ rays, at most 5 different primitives, |Δt|/t and |Δp| <
+    /// 10⁻⁴, and at least a fifth of the rays hitting something.
+    pub fn assert_within_bounds(&self, what: &str) {
+        eprintln!(
+            "{what}: hit/miss disagree on {} of {}, other primitive on {} of {} hits, worst |dt|/t {:e}, worst |dp| {:e}",
+            self.disagree, self.n, self.other_prim, self.hits, self.worst_dt, self.worst_dp
+        );
+        assert!(self.hits > self.n / 5, "{what}: too few hits ({}) for a meaningful test", self.hits);
+        assert!(self.disagree <= 2, "{what}: hit/miss disagree on {} of {} rays", self.disagree, self.n);
+        assert!(
+            self.other_prim <= 5,
+            "{what}: different primitive on {} of {} hits",
+            self.other_prim,
+            self.hits
+        );
+        assert!(self.worst_dt < 1e-4, "{what}: worst relative t difference {}", self.worst_dt);
+        assert!(self.worst_dp < 1e-4, "{what}: worst relative point difference {}", self.worst_dp);
+    }
+}
