@@ -123,7 +123,11 @@ fn generate_bindings(embree: &Embree) {
 
 /// The C++ half of the OpenImageIO bridge, compiled against pkg-config's OpenImageIO.
 fn build_oiio_bridge() {
-    let oiio = pkg_config::Config::new().probe("OpenImageIO").unwrap_or_else(|e| {
+    // The OpenImageIO libraries are linked after the bridge (below), not here: under
+    // `-Wl,--as-needed` GNU ld keeps a shared library only if something *before* it on the
+    // command line needs it, and the crate's own test binary takes `-lstrata_oiio` in the order
+    // this script emits it (seen on Debian 13's rustc-web, which links with ld.bfd).
+    let oiio = pkg_config::Config::new().cargo_metadata(false).probe("OpenImageIO").unwrap_or_else(|e| {
         fail(&format!(
             "OpenImageIO not found by pkg-config ({e}); install Debian package libopenimageio-dev \
              (scripts/install-deps does)"
@@ -136,6 +140,12 @@ fn build_oiio_bridge() {
     }
     build.include("cpp");
     build.compile("strata_oiio");
+    for dir in &oiio.link_paths {
+        println!("cargo::rustc-link-search=native={}", dir.display());
+    }
+    for lib in &oiio.libs {
+        println!("cargo::rustc-link-lib=dylib={lib}");
+    }
     println!("cargo::rustc-env=STRATA_OIIO_VERSION={}", oiio.version);
     println!("cargo::rerun-if-changed=src/image_io/oiio.rs");
     println!("cargo::rerun-if-changed=cpp/oiio_bridge.cpp");
