@@ -463,3 +463,55 @@ fn gltf_punctual_lights_light_the_floor_as_their_photometric_units_say() {
     );
     assert!(!e.contains('\n'), "{e}");
 }
+
+/// `strata render model.glb`: a glTF file loaded as a whole scene takes its own camera (and
+/// that camera's aspect ratio for the film) and its own lights; a file with neither is framed
+/// by a camera computed by hand here and lit by a sky and a sun; a damaged one is one line
+/// naming the file.
+#[test]
+fn a_gltf_file_is_a_whole_scene_with_its_own_camera_and_lights_or_a_framing_camera() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (doc, rest) = quad_doc();
+    std::fs::write(d.join("bare.glb"), doc.glb(&rest)).unwrap();
+    let s = scene::load(&d.join("bare.glb")).unwrap_or_else(|e| panic!("{}", chain(&e)));
+    assert_eq!((s.settings.film.width, s.settings.film.height), (512, 512), "the format's default film");
+    assert_eq!(s.world.geometry.meshes.iter().map(|m| m.len()).sum::<usize>(), 2, "the quad's two triangles");
+    // The quad spans (±1.5, 0, ±1.5): centre 0, bounding radius |(3, 0, 3)|/2. The camera looks at
+    // the centre from +z, 15° up, at 1.1·r / sin(20°) (the sphere fills the 40° fov with a 10% margin).
+    let r = (18.0f32).sqrt() / 2.0;
+    let dist = 1.1 * r / 20f32.to_radians().sin();
+    let eye = dist * Vec3::new(0.0, 15f32.to_radians().sin(), 15f32.to_radians().cos());
+    let centre = s.world.camera.generate_ray(glam::Vec2::new(256.0, 256.0), glam::Vec2::ZERO, 0.0);
+    assert!((centre.o - eye).length() < 1e-4 * dist, "{:?} vs {eye:?}", centre.o);
+    assert!(centre.d.normalize().dot(-eye.normalize()) > 1.0 - 1e-6, "{:?}", centre.d);
+    let lights = &s.world.lights.lights;
+    assert_eq!(lights.len(), 2, "a sky and a sun");
+    assert!(matches!(lights[0], strata::light::Light::Environment(_)), "the sky first");
+    assert!(matches!(lights[1], strata::light::Light::Distant(_)), "then the sun");
+    let image = util::render(&s, Backend::Embree);
+    assert!(image.pixels.iter().any(|p| p.mean()[0] > 0.1), "the quad is lit and seen");
+
+    // Its own camera (aspectRatio 2 → a 640×320 film) and its one KHR light, and no sky or sun.
+    let rest = r#""meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":2}]}],
+          "cameras":[{"type":"perspective","perspective":{"yfov":0.7,"aspectRatio":2.0,"znear":0.1}}],
+          "extensionsUsed":["KHR_lights_punctual"],
+          "extensions":{"KHR_lights_punctual":{"lights":[{"type":"point","intensity":683}]}},
+          "nodes":[{"mesh":0},{"translation":[0,1,6],"camera":0},
+                   {"translation":[0,2,0],"extensions":{"KHR_lights_punctual":{"light":0}}}],
+          "scenes":[{"nodes":[0,1,2]}]"#;
+    std::fs::write(d.join("own.gltf"), doc.gltf(rest)).unwrap();
+    let s = scene::load(&d.join("own.gltf")).unwrap_or_else(|e| panic!("{}", chain(&e)));
+    assert_eq!((s.settings.film.width, s.settings.film.height), (640, 320));
+    let centre = s.world.camera.generate_ray(glam::Vec2::new(320.0, 160.0), glam::Vec2::ZERO, 0.0);
+    assert!((centre.o - Vec3::new(0.0, 1.0, 6.0)).length() < 1e-5, "{:?}", centre.o);
+    assert!(centre.d.normalize().dot(Vec3::NEG_Z) > 1.0 - 1e-6, "{:?}", centre.d);
+    assert_eq!(s.world.lights.lights.len(), 1);
+    assert!(matches!(s.world.lights.lights[0], strata::light::Light::Point(_)));
+
+    // Damaged: cut in the middle of its binary chunk.
+    let glb = doc.glb(&quad_doc().1);
+    std::fs::write(d.join("cut.glb"), &glb[..glb.len() - 20]).unwrap();
+    let e = chain(&scene::load(&d.join("cut.glb")).expect_err("a cut file is an error"));
+    assert!(e.contains("cut.glb") && !e.contains('\n'), "{e}");
+}

@@ -23,7 +23,8 @@ use super::names::enum_parser;
 /// Flags every rendering command takes.
 #[derive(Debug, Clone, clap::Args)]
 pub struct SceneArgs {
-    /// The scene file (TOML), e.g. scenes/cornell-box/scene.toml, or its folder.
+    /// The scene file (TOML), e.g. scenes/cornell-box/scene.toml, or its folder, or a glTF file
+    /// (.gltf/.glb) to render with its own camera and lights.
     pub scene: PathBuf,
     /// Samples per pixel (overrides the scene's film.spp).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]

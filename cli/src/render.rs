@@ -24,7 +24,7 @@ pub struct RenderArgs {
     #[command(flatten)]
     pub scene: SceneArgs,
     /// Output image(s); the format follows the extension. Repeat for several
-    /// (e.g. -o out.exr -o out.png). Default: <scene folder name>.exr here.
+    /// (e.g. -o out.exr -o out.png). Default: <scene folder name>.exr here (<stem>.exr for a .gltf/.glb).
     #[arg(short, long = "output")]
     pub outputs: Vec<PathBuf>,
     /// Ray-tracing backend.
@@ -245,11 +245,14 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<ExitCode> {
         ),
     )?;
     let outputs = if args.outputs.is_empty() {
-        let name = scene
-            .world
-            .path
-            .parent()
-            .and_then(|p| p.file_name())
+        // A scene folder's name, or a glTF file's stem (`model.glb` -> `model.exr`).
+        let path = &scene.world.path;
+        let name = if strata::scene::gltf_scene::is_gltf(path) {
+            path.file_stem()
+        } else {
+            path.parent().and_then(|p| p.file_name())
+        };
+        let name = name
             .map(|n| n.to_string_lossy().into_owned())
             .filter(|n| !n.is_empty())
             .unwrap_or_else(|| "render".into());

@@ -319,3 +319,19 @@ fn bench_reports_both_backends_and_the_bare_embree_loop() {
         }
     }
 }
+
+/// `strata render model.glb`: the glTF file is the whole scene and names the default output;
+/// a damaged one is one line naming it, and writes nothing.
+#[test]
+fn a_gltf_file_renders_as_a_scene_to_its_stem_exr() {
+    let dir = tempfile::tempdir().unwrap();
+    let shipped = util::root().join("scenes/imports/stack.glb");
+    std::fs::copy(&shipped, dir.path().join("stack.glb")).unwrap();
+    ok(&strata(&["render", "stack.glb", "--spp", "1", "--resolution", "16x12", "-q"], dir.path()));
+    assert!(dir.path().join("stack.exr").is_file(), "stack.exr written");
+    let bytes = std::fs::read(&shipped).unwrap();
+    std::fs::write(dir.path().join("cut.glb"), &bytes[..bytes.len() / 2]).unwrap();
+    let out = strata(&["render", "cut.glb", "--spp", "1", "-q"], dir.path());
+    assert_fails(&out, &["cut.glb"]);
+    assert!(!dir.path().join("cut.exr").exists(), "no output for a damaged file");
+}

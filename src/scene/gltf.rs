@@ -384,6 +384,48 @@ impl Parts {
     }
 }
 
+/// What the nodes of a glTF file's scene place besides meshes, for reading the file as a
+/// whole scene ([`super::gltf_scene`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GltfContents {
+    /// A node places a camera (the one [`load_gltf_camera`] picks by default).
+    pub has_camera: bool,
+    /// That camera's `aspectRatio` (width / height), where it is a perspective one that has it.
+    pub aspect_ratio: Option<f32>,
+    /// How many `KHR_lights_punctual` lights the nodes place.
+    pub lights: usize,
+}
+
+/// The cameras and lights the nodes of the file's scene place ([`GltfContents`]).
+pub fn load_gltf_contents(path: &Path) -> Result<GltfContents, GltfError> {
+    let bytes = crate::fsutil::read_input(path, crate::fsutil::MAX_MESH_BYTES)
+        .map_err(|e| GltfError::Open(e.to_string()))?;
+    let doc = parse(&bytes)?;
+    let scene = doc
+        .default_scene()
+        .or_else(|| doc.scenes().next())
+        .ok_or_else(|| at("scenes", "the file has no scene"))?;
+    let node_count = doc.nodes().len();
+    let mut out = GltfContents::default();
+    let mut stack: Vec<(gltf::Node, usize)> = scene.nodes().map(|n| (n, 0)).collect();
+    stack.reverse();
+    while let Some((node, depth)) = stack.pop() {
+        if depth > node_count {
+            return Err(at(format!("nodes[{}]", node.index()), "the node hierarchy has a cycle"));
+        }
+        if let (Some(c), false) = (node.camera(), out.has_camera) {
+            out.has_camera = true;
+            if let gltf::camera::Projection::Perspective(p) = c.projection() {
+                out.aspect_ratio = p.aspect_ratio().filter(|a| a.is_finite() && *a > 0.0);
+            }
+        }
+        out.lights += usize::from(node.light().is_some());
+        let children: Vec<_> = node.children().collect();
+        stack.extend(children.into_iter().rev().map(|c| (c, depth + 1)));
+    }
+    Ok(out)
+}
+
 /// A camera of a glTF file: its node's world placement and its projection.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GltfCamera {

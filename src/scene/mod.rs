@@ -14,6 +14,7 @@ mod camera;
 mod filter;
 pub mod format;
 pub mod gltf;
+pub mod gltf_scene;
 mod lights;
 mod loaded;
 mod materials;
@@ -55,13 +56,20 @@ pub enum SceneError {
     /// A mesh file that cannot be loaded (the reason is the source).
     #[error("{path}: {key}: cannot load {file}")]
     Mesh { path: PathBuf, key: String, file: PathBuf, source: obj::MeshError },
+    /// A glTF file read as a whole scene ([`gltf_scene`]) that cannot be read.
+    #[error("{path}")]
+    Gltf { path: PathBuf, source: gltf::GltfError },
     /// An image (texture or environment map) that cannot be read.
     #[error("{path}: {key}: cannot load {file}: {reason}")]
     Image { path: PathBuf, key: String, file: PathBuf, reason: String },
 }
 
-/// Loads the scene file at `path`; relative mesh paths are relative to its folder.
+/// Loads the scene file at `path`; relative mesh paths are relative to its folder. A `.gltf`
+/// or `.glb` file is read as a whole scene ([`gltf_scene`]).
 pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
+    if gltf_scene::is_gltf(path) {
+        return gltf_scene::load(path);
+    }
     let text = crate::fsutil::read_input_to_string(path, crate::fsutil::MAX_SCENE_BYTES)
         .map_err(|source| SceneError::Io { path: path.into(), source })?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
