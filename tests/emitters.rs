@@ -135,7 +135,7 @@ fn the_lights_example_gets_the_technique_of_each_shape() {
 fn disks_tubes_and_meshes_are_sampled_by_their_triangles() {
     let shapes = r#"
         [[shapes]]
-        type = "disk"
+        type = "disk-mesh"
         material = "light"
         [[shapes]]
         type = "tube"

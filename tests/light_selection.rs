@@ -416,7 +416,7 @@ fn disk_scene(selection: &str) -> Scene {
         albedo = [0, 0, 0]
         emission = [150, 150, 150]
         [[shapes]]
-        type = "disk"
+        type = "disk-mesh"
         material = "disk"
         center = [-0.5, 1.5, 0]
         radius = 0.8

@@ -117,6 +117,7 @@ backend_test!(segment_hit_semantics, |backend| {
 backend_test!(rays_from_inside_a_capsule_never_escape, |backend| {
     let geometry = Geometry {
         segments: vec![Segments::one(Vec3::new(-1.0, 0.0, 0.0), Vec3::new(1.0, 0.5, 0.0), 0.3)],
+        disks: Vec::new(),
         objects: vec![Object::segments(0, Placement::World, TimeRange::FULL)],
         ..Default::default()
     };
@@ -148,6 +149,7 @@ fn bad_segments_are_refused() {
     ] {
         let g = Geometry {
             segments: vec![Segments { steps: vec![s] }],
+            disks: Vec::new(),
             objects: vec![Object::segments(0, Placement::World, TimeRange::FULL)],
             ..Default::default()
         };

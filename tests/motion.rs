@@ -65,6 +65,7 @@ backend_test!(translation_keys_move_the_object, |backend| {
     let geometry = Geometry {
         spheres: Vec::new(),
         segments: Vec::new(),
+        disks: Vec::new(),
         meshes: vec![shapes::unit_box()],
         objects: vec![Object {
             shape: Shape::Mesh(0),
@@ -92,6 +93,7 @@ fn spinning_bar_tip(backend: strata::accel::Backend, motion: InstanceMotion) -> 
     let geometry = Geometry {
         spheres: Vec::new(),
         segments: Vec::new(),
+        disks: Vec::new(),
         meshes: vec![wall()],
         objects: vec![Object {
             shape: Shape::Mesh(0),

@@ -8,6 +8,7 @@ mod util;
 mod accel_agreement;
 mod architecture;
 mod camera;
+mod disks;
 mod emitters;
 mod gltf;
 mod image_io;

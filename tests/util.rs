@@ -118,6 +118,7 @@ pub fn single(mesh: TriangleMesh, range: TimeRange) -> Geometry {
     Geometry {
         spheres: Vec::new(),
         segments: Vec::new(),
+        disks: Vec::new(),
         meshes: vec![mesh],
         objects: vec![Object::mesh(0, Placement::World, range)],
     }
@@ -197,7 +198,13 @@ pub fn motion_zoo() -> Geometry {
             time_range: TimeRange { start: 0.3, end: 0.7 },
         },
     ];
-    Geometry { spheres: Vec::new(), segments: Vec::new(), meshes: vec![sphere, cube, quad], objects }
+    Geometry {
+        spheres: Vec::new(),
+        segments: Vec::new(),
+        disks: Vec::new(),
+        meshes: vec![sphere, cube, quad],
+        objects,
+    }
 }
 
 /// The paired A/B render of `scene` (Embree vs obvhs from the same samples, as `strata ab`).

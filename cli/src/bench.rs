@@ -61,6 +61,7 @@ fn test_geometry(level: u32) -> Geometry {
     Geometry {
         spheres: Vec::new(),
         segments: Vec::new(),
+        disks: Vec::new(),
         meshes: vec![mesh],
         objects: vec![Object::mesh(0, Placement::World, TimeRange::FULL)],
     }

@@ -139,7 +139,7 @@ pub fn build_shared(backend: Backend, geometry: &Arc<Geometry>) -> Result<Box<dy
 pub const MIN_TIME_SEGMENT: f32 = 1.0e-6;
 
 /// Checks the invariants both backends rely on: every index in range, finite vertices, finite
-/// sphere centres with positive finite radii, time
+/// sphere and disk centres with positive finite radii, unit disk normals, time
 /// steps of one size, invertible instance keys, and time ranges inside the frame `[0, 1]` with
 /// `start < end` ([`crate::geometry::TimeRange::new`]) and time steps at least
 /// [`MIN_TIME_SEGMENT`] apart. Called by each backend's constructor,
@@ -199,15 +199,36 @@ pub(crate) fn validate(geometry: &Geometry) -> Result<(), AccelError> {
             }
         }
     }
+    for (i, disks) in geometry.disks.iter().enumerate() {
+        let Some(first) = disks.steps.first() else {
+            return Err(AccelError::InvalidGeometry(format!("disk set {i} has no time steps")));
+        };
+        if disks.steps.iter().any(|s| s.len() != first.len()) || disks.normals.len() != first.len() {
+            return Err(AccelError::InvalidGeometry(format!(
+                "disk set {i}: time steps or normals differ in disk count"
+            )));
+        }
+        if disks.steps.iter().flatten().any(|s| !(s.is_finite() && s.w > 0.0)) {
+            return Err(AccelError::InvalidGeometry(format!(
+                "disk set {i}: non-finite centre or radius, or a radius that is not positive"
+            )));
+        }
+        if disks.normals.iter().any(|n| !(n.is_finite() && (n.length() - 1.0).abs() <= 1e-4)) {
+            return Err(AccelError::InvalidGeometry(format!(
+                "disk set {i}: a normal that is not a unit vector"
+            )));
+        }
+    }
     for (i, o) in geometry.objects.iter().enumerate() {
         let missing = match o.shape {
             Shape::Mesh(m) => m as usize >= geometry.meshes.len(),
             Shape::Spheres(s) => s as usize >= geometry.spheres.len(),
             Shape::Segments(s) => s as usize >= geometry.segments.len(),
+            Shape::Disks(s) => s as usize >= geometry.disks.len(),
         };
         if missing {
             return Err(AccelError::InvalidGeometry(format!(
-                "object {i} refers to a missing mesh, sphere set or segment set"
+                "object {i} refers to a missing mesh, sphere, segment or disk set"
             )));
         }
         if let Err(e) = o.time_range.check() {

@@ -4,6 +4,7 @@
 
 use glam::{Vec2, Vec3};
 
+use super::disk::disk_surface;
 use super::ray::{Hit, Ray};
 use super::segment::capsule_surface;
 use super::sphere::sphere_uv;
@@ -38,6 +39,7 @@ impl Geometry {
             Shape::Mesh(m) => &self.meshes[m as usize],
             Shape::Spheres(s) => return self.sphere_interaction(ray, hit, s),
             Shape::Segments(s) => return self.segment_interaction(ray, hit, s),
+            Shape::Disks(s) => return self.disk_interaction(ray, hit, s),
         };
         let [v0, v1, v2] = self.world_triangle(hit.geom_id, hit.prim_id, ray.time);
         let (u, v) = (hit.u, hit.v);
@@ -108,6 +110,37 @@ impl Geometry {
             ng,
             ns: ng,
             uv: sphere_uv(n_obj),
+            object: hit.geom_id,
+            prim: hit.prim_id,
+            time: ray.time,
+            emits: true,
+        }
+    }
+
+    /// The surface of an analytic disk at `hit` (`geometry::disk`, "Hit semantics"): in its
+    /// object space at the ray's time, from `t` alone.
+    #[inline]
+    fn disk_interaction(&self, ray: &Ray, hit: &Hit, set: u32) -> SurfaceInteraction {
+        let object = &self.objects[hit.geom_id as usize];
+        let (c, n, r) = self.disks[set as usize].disk_at(hit.prim_id, &object.time_range, ray.time);
+        let p_world = ray.at(hit.t);
+        let (p, ng, uv) = match &object.placement {
+            Placement::World => {
+                let (p, uv) = disk_surface(p_world, c, n, r);
+                (p, n, uv)
+            }
+            Placement::Instance(m) => {
+                let x = m.at(&object.time_range, ray.time);
+                let (p, uv) = disk_surface(x.inverse().transform_point3(p_world), c, n, r);
+                let ng = (x.matrix3.inverse().transpose() * n).normalize_or_zero();
+                (x.transform_point3(p), ng, uv)
+            }
+        };
+        SurfaceInteraction {
+            p,
+            ng,
+            ns: ng,
+            uv,
             object: hit.geom_id,
             prim: hit.prim_id,
             time: ray.time,

@@ -1,9 +1,10 @@
-//! Backend-neutral scene geometry: meshes, analytic spheres, capsule segments, how objects are placed and move, and the surface
+//! Backend-neutral scene geometry: meshes, analytic spheres and disks, capsule segments, how objects are placed and move, and the surface
 //! details computed from a backend's preliminary hit (pbrt-v4 §6.1, "Shapes"; §3.9.8 for motion).
 //!
 //! Both ray-tracing backends are built from a [`Geometry`] and return the same
 //! [`Hit`] ([`ray`], shared with `crate::accel`); everything after the hit is computed here, once.
 
+pub mod disk;
 pub mod frame;
 pub mod interaction;
 pub mod mesh;
@@ -15,6 +16,7 @@ pub mod sphere;
 
 use glam::{Affine3A, Vec3};
 
+pub use disk::{Disks, DisksId};
 pub use frame::Frame;
 pub use interaction::{offset_origin, SurfaceInteraction};
 pub use mesh::TriangleMesh;
@@ -40,7 +42,7 @@ pub enum Placement {
     Instance(InstanceMotion),
 }
 
-/// What an object traces: one of the geometry's triangle meshes or sphere sets.
+/// What an object traces: one of the geometry's triangle meshes, sphere, segment or disk sets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Shape {
     /// `Geometry::meshes[id]`.
@@ -49,6 +51,8 @@ pub enum Shape {
     Spheres(SpheresId),
     /// `Geometry::segments[id]` (capsule segments, [`segment`]).
     Segments(SegmentsId),
+    /// `Geometry::disks[id]` (analytic disks, [`disk`]).
+    Disks(DisksId),
 }
 
 /// One traceable object: a mesh or a set of spheres, its placement, and when it exists.
@@ -71,6 +75,11 @@ impl Object {
         Object { shape: Shape::Spheres(spheres), placement, time_range }
     }
 
+    /// An object tracing disk set `disks`.
+    pub fn disks(disks: DisksId, placement: Placement, time_range: TimeRange) -> Object {
+        Object { shape: Shape::Disks(disks), placement, time_range }
+    }
+
     /// An object tracing segment set `segments`.
     pub fn segments(segments: SegmentsId, placement: Placement, time_range: TimeRange) -> Object {
         Object { shape: Shape::Segments(segments), placement, time_range }
@@ -81,7 +90,7 @@ impl Object {
     pub fn mesh_id(&self) -> Option<MeshId> {
         match self.shape {
             Shape::Mesh(m) => Some(m),
-            Shape::Spheres(_) | Shape::Segments(_) => None,
+            Shape::Spheres(_) | Shape::Segments(_) | Shape::Disks(_) => None,
         }
     }
 }
@@ -94,6 +103,8 @@ pub struct Geometry {
     pub spheres: Vec<Spheres>,
     /// Capsule segment sets (objects refer to them with [`Shape::Segments`]).
     pub segments: Vec<Segments>,
+    /// Analytic disk sets (objects refer to them with [`Shape::Disks`]).
+    pub disks: Vec<Disks>,
     pub objects: Vec<Object>,
 }
 
@@ -159,12 +170,31 @@ impl Geometry {
         })
     }
 
+    /// The world-space centre, unit normal and radius of disk `prim` of disk object `object`
+    /// at `time`, for placements that keep it a disk (as [`Geometry::world_sphere`]: the normal
+    /// by the inverse transpose). `None` for other objects.
+    #[inline]
+    pub fn world_disk(&self, object: u32, prim: u32, time: f32) -> Option<(Vec3, Vec3, f32)> {
+        let o = &self.objects[object as usize];
+        let Shape::Disks(set) = o.shape else { return None };
+        let (c, n, r) = self.disks[set as usize].disk_at(prim, &o.time_range, time);
+        Some(match &o.placement {
+            Placement::World => (c, n, r),
+            Placement::Instance(m) => {
+                let x = m.at(&o.time_range, time);
+                let n = (x.matrix3.inverse().transpose() * n).normalize_or_zero();
+                (x.transform_point3(c), n, r * x.matrix3.x_axis.length())
+            }
+        })
+    }
+
     /// Number of time steps of `shape`.
     pub fn shape_steps(&self, shape: Shape) -> usize {
         match shape {
             Shape::Mesh(m) => self.meshes[m as usize].steps(),
             Shape::Spheres(s) => self.spheres[s as usize].steps(),
             Shape::Segments(s) => self.segments[s as usize].steps(),
+            Shape::Disks(s) => self.disks[s as usize].steps(),
         }
     }
 
@@ -174,6 +204,7 @@ impl Geometry {
             Shape::Mesh(m) => self.meshes[m as usize].len(),
             Shape::Spheres(s) => self.spheres[s as usize].len(),
             Shape::Segments(s) => self.segments[s as usize].len(),
+            Shape::Disks(s) => self.disks[s as usize].len(),
         }
     }
 
@@ -183,6 +214,7 @@ impl Geometry {
             Shape::Mesh(m) => self.meshes[m as usize].bounds(),
             Shape::Spheres(s) => self.spheres[s as usize].bounds(),
             Shape::Segments(s) => self.segments[s as usize].bounds(),
+            Shape::Disks(s) => self.disks[s as usize].bounds(),
         }
     }
 
@@ -207,7 +239,7 @@ impl Geometry {
             .iter()
             .filter_map(|o| match o.shape {
                 Shape::Spheres(s) => Some(self.spheres[s as usize].len()),
-                Shape::Mesh(_) | Shape::Segments(_) => None,
+                Shape::Mesh(_) | Shape::Segments(_) | Shape::Disks(_) => None,
             })
             .sum()
     }
@@ -218,7 +250,18 @@ impl Geometry {
             .iter()
             .filter_map(|o| match o.shape {
                 Shape::Segments(s) => Some(self.segments[s as usize].len()),
-                Shape::Mesh(_) | Shape::Spheres(_) => None,
+                Shape::Mesh(_) | Shape::Spheres(_) | Shape::Disks(_) => None,
+            })
+            .sum()
+    }
+
+    /// Total analytic disk count over all objects.
+    pub fn disk_count(&self) -> usize {
+        self.objects
+            .iter()
+            .filter_map(|o| match o.shape {
+                Shape::Disks(s) => Some(self.disks[s as usize].len()),
+                Shape::Mesh(_) | Shape::Spheres(_) | Shape::Segments(_) => None,
             })
             .sum()
     }

@@ -20,6 +20,12 @@
 //! A set of several spheres picks one ∝ area first, like triangles. Spheres are taken at the
 //! shading point's time (moving and scaling spheres, similarity instances).
 //!
+//! An analytic `disk` emitter (`geometry::disk`) is sampled uniformly by area for every
+//! strategy: a disk ∝ area, then a uniform point of it (the concentric map), density `1/(π r²)`
+//! per area, `d² / (π r² |cos θ_light|)` per steradian; [`AreaLight::pdf`] gives the same for
+//! MIS. (A disk's exact solid-angle sampling has no closed-form warp; area sampling is exact,
+//! only noisier close to the disk.) Disks are taken at the shading point's time.
+//!
 //! A static tessellated `icosphere` emitter is sampled by solid angle with the cone of the
 //! sphere it is inscribed in, whose sample sees the light when the first surface along it is
 //! the emitter: the cone holds all of the tessellation, so the density `1/Ω_cone` is exact for
@@ -139,6 +145,8 @@ enum Sampled {
     Triangles,
     /// Analytic spheres, one ∝ area, then by its cone or its area ([`sphere_technique`]).
     Spheres,
+    /// Analytic disks, one ∝ area, then uniformly by area.
+    Disks,
 }
 
 /// How one analytic sphere is sampled from a point, decided by [`sphere_technique`] for both
@@ -252,17 +260,18 @@ impl AreaLight {
         if matches!(o.shape, Shape::Segments(_)) {
             return None; // a line light (`light::line`)
         }
-        let spheres = matches!(o.shape, Shape::Spheres(_));
-        if spheres && !keeps_spheres(&o.placement) {
+        let analytic = matches!(o.shape, Shape::Spheres(_) | Shape::Disks(_));
+        if analytic && !keeps_spheres(&o.placement) {
             return None;
         }
         let prims = geometry.shape_len(o.shape);
         let mut acc = 0.0f64;
         let mut cdf = Vec::with_capacity(prims);
         for prim in 0..prims as u32 {
-            acc += match geometry.world_sphere(object, prim, 0.0) {
-                Some((_, r)) => 4.0 * std::f64::consts::PI * (r as f64).powi(2),
-                None => triangle_area(geometry.world_triangle(object, prim, 0.0)) as f64,
+            acc += match (geometry.world_sphere(object, prim, 0.0), geometry.world_disk(object, prim, 0.0)) {
+                (Some((_, r)), _) => 4.0 * std::f64::consts::PI * (r as f64).powi(2),
+                (None, Some((_, _, r))) => std::f64::consts::PI * (r as f64).powi(2),
+                (None, None) => triangle_area(geometry.world_triangle(object, prim, 0.0)) as f64,
             };
             cdf.push(acc as f32);
         }
@@ -278,6 +287,7 @@ impl AreaLight {
         }
         let sampled = match (o.shape, shape) {
             (Shape::Spheres(_), _) => Sampled::Spheres,
+            (Shape::Disks(_), _) => Sampled::Disks,
             (Shape::Mesh(m), EmitterShape::Rectangle)
                 if geometry.meshes[m as usize].indices == [[0, 1, 2], [0, 2, 3]] =>
             {
@@ -355,12 +365,17 @@ impl AreaLight {
         };
         let fixed = match o.shape {
             Shape::Mesh(m) => o.placement == Placement::World && geometry.meshes[m as usize].steps() == 1,
+            Shape::Disks(d) => o.placement == Placement::World && geometry.disks[d as usize].steps() == 1,
             Shape::Spheres(_) | Shape::Segments(_) => false,
         };
         let normals = if fixed && !self.is_sphere() {
-            let normal = |prim: u32| {
-                let t = geometry.world_triangle(self.object, prim, 0.0);
-                (t[1] - t[0]).cross(t[2] - t[0])
+            // Normals scaled by area (a disk's normal is fixed, so it may move and scale).
+            let normal = |prim: u32| match geometry.world_disk(self.object, prim, 0.0) {
+                Some((_, n, r)) => n * (std::f32::consts::PI * r * r),
+                None => {
+                    let t = geometry.world_triangle(self.object, prim, 0.0);
+                    (t[1] - t[0]).cross(t[2] - t[0])
+                }
             };
             // The area-weighted mean normal as the axis, and the widest normal around it.
             let w = prims.clone().map(normal).sum::<Vec3>().normalize_or_zero();
@@ -421,6 +436,7 @@ impl AreaLight {
             }
             Sampled::Triangles => Technique::Triangles,
             Sampled::Spheres => unreachable!("analytic spheres are sampled by sphere_technique"),
+            Sampled::Disks => unreachable!("analytic disks are sampled by sample_disk"),
         }
     }
 
@@ -457,6 +473,9 @@ impl AreaLight {
     ) -> Option<LightSample> {
         if self.sampled == Sampled::Spheres {
             return self.sample_sphere(geometry, p, time, strategy, u_tri, u);
+        }
+        if self.sampled == Sampled::Disks {
+            return self.sample_disk(geometry, p, time, u_tri, u);
         }
         match self.technique(geometry, p, time, strategy) {
             Technique::Cone { axis, cos_max } => {
@@ -564,6 +583,41 @@ impl AreaLight {
         }
     }
 
+    /// [`AreaLight::sample`] for analytic disks: one ∝ area, then a uniform point of it.
+    #[inline]
+    fn sample_disk(
+        &self,
+        geometry: &Geometry,
+        p: Vec3,
+        time: f32,
+        u_prim: f32,
+        u: Vec2,
+    ) -> Option<LightSample> {
+        let (prim, p_prim) = self.pick_triangle(u_prim);
+        let (c, n, r) = geometry.world_disk(self.object, prim, time)?;
+        let area = std::f32::consts::PI * r * r;
+        if area.is_nan() || area <= 0.0 || p_prim <= 0.0 {
+            return None;
+        }
+        let d = crate::sampling::warp::square_to_uniform_disk_concentric(u) * r;
+        let frame = crate::geometry::Frame::from_normal(n);
+        let q = c + frame.s * d.x + frame.t * d.y;
+        self.finish(p, q, n, |(d2, cos)| p_prim / area * d2 / cos)
+    }
+
+    /// [`AreaLight::pdf`] for analytic disks: the density of [`AreaLight::sample_disk`] at `q`.
+    #[inline]
+    fn pdf_disk(&self, geometry: &Geometry, p: Vec3, time: f32, prim: u32, q: Vec3) -> f32 {
+        let Some((_, n, r)) = geometry.world_disk(self.object, prim, time) else { return 0.0 };
+        let to_light = q - p;
+        let dist2 = to_light.length_squared();
+        let cos = (n.dot(to_light) / dist2.sqrt()).abs();
+        if dist2 <= 0.0 || cos == 0.0 || !cos.is_finite() {
+            return 0.0;
+        }
+        self.triangle_probability(prim as usize) / (std::f32::consts::PI * r * r) * dist2 / cos
+    }
+
     /// A uniform point in `tri` (picked with probability `p_tri`), density in solid angle.
     #[inline]
     fn sample_triangle_area(&self, p: Vec3, tri: [Vec3; 3], p_tri: f32, u: Vec2) -> Option<LightSample> {
@@ -619,6 +673,9 @@ impl AreaLight {
     ) -> f32 {
         if self.sampled == Sampled::Spheres {
             return self.pdf_sphere(geometry, p, time, strategy, prim, q);
+        }
+        if self.sampled == Sampled::Disks {
+            return self.pdf_disk(geometry, p, time, prim, q);
         }
         let tri = geometry.world_triangle(self.object, prim, time);
         let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
@@ -679,6 +736,7 @@ mod tests {
         Geometry {
             spheres: Vec::new(),
             segments: Vec::new(),
+            disks: Vec::new(),
             meshes: vec![mesh],
             objects: vec![Object::mesh(0, Placement::World, TimeRange::FULL)],
         }
@@ -699,11 +757,15 @@ mod tests {
                 let Some(hit) = accel.intersect(&Ray::new(p, s.wi, 0.0)) else { continue };
                 // Per-triangle densities hold for the sampled point only: skip samples whose
                 // point is hidden behind another triangle of the emitter.
-                let per_triangle = light.sampled != Sampled::Spheres
-                    && matches!(
+                let per_triangle = match light.sampled {
+                    Sampled::Spheres => false,
+                    // A disk of a set may hide another.
+                    Sampled::Disks => true,
+                    _ => matches!(
                         light.technique(geometry, p, 0.0, strategy),
                         Technique::Triangles | Technique::Area
-                    );
+                    ),
+                };
                 if per_triangle && hit.prim_id != light.pick_triangle(u_tri).0 {
                     continue;
                 }
@@ -751,6 +813,60 @@ mod tests {
             let compared: u32 =
                 points.iter().map(|&p| assert_sample_pdf_agree(name, &light, &geometry, p)).sum();
             assert!(compared > 3000, "{name}: only {compared} samples compared");
+        }
+    }
+
+    /// Analytic disks: the density of every sample equals `pdf` at the point its ray hits
+    /// first, from near, far and beside, for every strategy, for a disk that moves and grows
+    /// over time steps and for a set of three disks (picked ∝ area); one-sided disks give no
+    /// samples from behind.
+    #[test]
+    fn analytic_disk_sample_and_pdf_agree() {
+        use crate::geometry::Disks;
+        use glam::Vec4;
+        let sets = [
+            Disks::one(Vec3::new(0.0, 2.0, 0.0), Vec3::NEG_Y, 0.5),
+            Disks {
+                steps: vec![vec![Vec4::new(0.0, 2.0, 0.0, 0.5)], vec![Vec4::new(0.5, 2.5, 0.0, 0.8)]],
+                normals: vec![Vec3::NEG_Y],
+            },
+            Disks::new(
+                vec![
+                    Vec4::new(0.0, 2.0, 0.0, 0.5),
+                    Vec4::new(1.5, 2.0, 0.0, 0.2),
+                    Vec4::new(-1.5, 2.5, 0.5, 0.3),
+                ],
+                vec![Vec3::NEG_Y, Vec3::new(-1.0, -1.0, 0.0).normalize(), Vec3::X],
+            ),
+        ];
+        for (k, set) in sets.into_iter().enumerate() {
+            let geometry = Geometry {
+                disks: vec![set],
+                objects: vec![Object::disks(0, Placement::World, TimeRange::FULL)],
+                ..Default::default()
+            };
+            let light = AreaLight::new(&geometry, 0, EmitterShape::Mesh, Vec3::ONE, true).unwrap();
+            assert!(!light.is_sphere() && !light.is_rectangle());
+            let points = [Vec3::new(0.2, 0.0, 0.1), Vec3::new(30.0, -60.0, 40.0), Vec3::new(3.0, 2.2, 0.0)];
+            let compared: u32 = points
+                .iter()
+                .map(|&p| assert_sample_pdf_agree(&format!("disks {k}"), &light, &geometry, p))
+                .sum();
+            assert!(compared > 3000, "disks {k}: only {compared} samples compared");
+        }
+        // One-sided, facing down: nothing from above.
+        let geometry = Geometry {
+            disks: vec![Disks::one(Vec3::new(0.0, 2.0, 0.0), Vec3::NEG_Y, 0.5)],
+            objects: vec![Object::disks(0, Placement::World, TimeRange::FULL)],
+            ..Default::default()
+        };
+        let light = AreaLight::new(&geometry, 0, EmitterShape::Mesh, Vec3::ONE, false).unwrap();
+        assert!((light.power() - std::f32::consts::PI * std::f32::consts::PI * 0.25).abs() < 1e-5);
+        for i in 0..100 {
+            let u = Vec2::new((i as f32 + 0.5) / 100.0, 0.37);
+            let above = Vec3::new(0.0, 3.0, 0.0);
+            assert!(light.sample(&geometry, above, 0.0, LightSampling::Area, 0.5, u).is_none());
+            assert!(light.sample(&geometry, Vec3::ZERO, 0.0, LightSampling::Area, 0.5, u).is_some());
         }
     }
 

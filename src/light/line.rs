@@ -333,6 +333,7 @@ mod tests {
         for (k, set) in sets.into_iter().enumerate() {
             let geometry = Geometry {
                 segments: vec![set],
+                disks: Vec::new(),
                 objects: vec![Object::segments(0, Placement::World, TimeRange::FULL)],
                 ..Default::default()
             };
@@ -382,6 +383,7 @@ mod tests {
     fn techniques_follow_the_strategy_and_the_angle() {
         let geometry = Geometry {
             segments: vec![Segments::one(Vec3::new(-1.0, 1.0, 0.0), Vec3::new(1.0, 1.0, 0.0), 0.01)],
+            disks: Vec::new(),
             objects: vec![Object::segments(0, Placement::World, TimeRange::FULL)],
             ..Default::default()
         };

@@ -702,6 +702,8 @@ pub enum GeometrySpec {
     Sphere(SphereSpec),
     Icosphere(IcosphereSpec),
     Disk(DiskSpec),
+    #[serde(rename = "disk-mesh")]
+    DiskMesh(DiskMeshSpec),
     Tube(TubeSpec),
     Line(LineSpec),
     Obj(ObjSpec),
@@ -742,6 +744,19 @@ pub struct IcosphereSpec {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DiskSpec {
+    /// Centre and radius (before `transform`) of the analytic disk ...
+    pub center: Option<V3>,
+    pub radius: Option<Finite>,
+    /// ... or centres and/or radii per time step (spread uniformly over `time_range`).
+    pub center_steps: Option<Vec<V3>>,
+    pub radius_steps: Option<Vec<Finite>>,
+    /// The side it faces (its front).
+    pub normal: Option<V3>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiskMeshSpec {
     pub center: Option<V3>,
     pub radius: Option<Finite>,
     /// The side it faces (its front).

@@ -255,13 +255,16 @@ impl Builder<'_> {
             let (built, placement, time_range) = self.shape(shape, &key)?;
             emitter_shapes.push(self.emitter_shape(shape, &built, &placement, &key)?);
             if materials[material].is_emissive()
-                && matches!(built, objects::Built::Spheres(_) | objects::Built::Segments(_))
+                && matches!(
+                    built,
+                    objects::Built::Spheres(_) | objects::Built::Segments(_) | objects::Built::Disks(_)
+                )
                 && !crate::light::keeps_spheres(&placement)
             {
                 return Err(self.invalid(
                     key,
-                    "an emissive sphere or line must keep its shape (uniform scale; quaternion motion keys with \
-                     uniform scale, or matrix keys that only translate); use type = \"icosphere\" otherwise",
+                    "an emissive sphere, disk or line must keep its shape (uniform scale; quaternion motion keys with \
+                     uniform scale, or matrix keys that only translate); use type = \"icosphere\" or \"disk-mesh\" otherwise",
                 ));
             }
             match built {
@@ -279,6 +282,11 @@ impl Builder<'_> {
                     geometry.segments.push(segments);
                     let id = geometry.segments.len() as u32 - 1;
                     geometry.objects.push(Object::segments(id, placement, time_range));
+                }
+                objects::Built::Disks(disks) => {
+                    geometry.disks.push(disks);
+                    let id = geometry.disks.len() as u32 - 1;
+                    geometry.objects.push(Object::disks(id, placement, time_range));
                 }
             }
             object_materials.push(material as u32);
@@ -315,6 +323,7 @@ impl Builder<'_> {
         // backends are built beside them.
         geometry.meshes.shrink_to_fit();
         geometry.spheres.shrink_to_fit();
+        geometry.disks.shrink_to_fit();
         geometry.objects.shrink_to_fit();
         object_materials.shrink_to_fit();
         object_names.shrink_to_fit();

@@ -1,20 +1,36 @@
 //! `[[shapes]]` → objects: each shape's mesh from the kind its `type` selects (tessellated by
-//! [`crate::geometry::shapes`], or read by [`super::obj`] / [`super::ply`] / [`super::gltf`]) or its analytic sphere, then its
+//! [`crate::geometry::shapes`], or read by [`super::obj`] / [`super::ply`] / [`super::gltf`]) or its analytic sphere, disk or line, then its
 //! placement and time range ([`super::motion`]).
 
 use glam::{Affine3A, Vec3};
 
-use super::format::{GeometrySpec, LineSpec, ShapeSpec, SphereSpec, VelocitySpec};
+use super::format::{DiskSpec, Finite, GeometrySpec, LineSpec, ShapeSpec, SphereSpec, VelocitySpec, V3};
 use super::{Builder, SceneError};
 use crate::geometry::shapes;
-use crate::geometry::{InstanceMotion, Placement, Segments, Spheres, TimeRange, TriangleMesh};
+use crate::geometry::{Disks, InstanceMotion, Placement, Segments, Spheres, TimeRange, TriangleMesh};
 use crate::light::{is_rectangle, EmitterShape};
 
-/// What a shape becomes: a triangle mesh or an analytic sphere.
+/// What a shape becomes: a triangle mesh, analytic spheres, capsule segments or analytic disks.
 pub(super) enum Built {
     Mesh(TriangleMesh),
     Spheres(Spheres),
     Segments(Segments),
+    Disks(Disks),
+}
+
+/// The centre and radius keys of an analytic sphere or disk.
+struct Steps<'a> {
+    center: Option<V3>,
+    radius: Option<Finite>,
+    center_steps: &'a Option<Vec<V3>>,
+    radius_steps: &'a Option<Vec<Finite>>,
+}
+
+/// An analytic shape's `(centre, radius)` per time step, placement and time range.
+struct StepsAndMotion {
+    steps: Vec<(Vec3, f32)>,
+    placement: Placement,
+    time_range: TimeRange,
 }
 
 impl Builder<'_> {
@@ -32,6 +48,10 @@ impl Builder<'_> {
         if let GeometrySpec::Line(line) = &s.geometry {
             let (segments, placement, range) = self.line(s, line, key)?;
             return Ok((Built::Segments(segments), placement, range));
+        }
+        if let GeometrySpec::Disk(disk) = &s.geometry {
+            let (disks, placement, range) = self.analytic_disk(s, disk, key)?;
+            return Ok((Built::Disks(disks), placement, range));
         }
         let (mesh, placement, range) = self.mesh_shape(s, key)?;
         Ok((Built::Mesh(mesh), placement, range))
@@ -57,61 +77,17 @@ impl Builder<'_> {
         sphere: &SphereSpec,
         key: &str,
     ) -> Result<(Spheres, Placement, TimeRange), SceneError> {
-        let centre = sphere.center.map_or(Vec3::ZERO, |c| c.0);
-        let radius = sphere.radius.map_or(1.0, |r| r.0);
-        // (centre, radius) per time step, in the shape's own space.
-        let mut steps: Vec<(Vec3, f32)> = match (&sphere.center_steps, &sphere.radius_steps) {
-            (None, None) => vec![(centre, radius)],
-            (c, r) => {
-                if sphere.center.is_some() && c.is_some() || sphere.radius.is_some() && r.is_some() {
-                    return Err(self.invalid(
-                        key,
-                        "give `center` or `center_steps`, and `radius` or `radius_steps`, not both",
-                    ));
-                }
-                let n = c.as_ref().map_or(0, Vec::len).max(r.as_ref().map_or(0, Vec::len));
-                if let (Some(c), Some(r)) = (c, r) {
-                    if c.len() != r.len() {
-                        return Err(self.invalid(
-                            format!("{key}.radius_steps"),
-                            format!("{} radii for {} centres: one per time step", r.len(), c.len()),
-                        ));
-                    }
-                }
-                if n == 0 {
-                    return Err(self.invalid(key, "`center_steps` and `radius_steps` need at least one step"));
-                }
-                (0..n)
-                    .map(|i| (c.as_ref().map_or(centre, |c| c[i].0), r.as_ref().map_or(radius, |r| r[i].0)))
-                    .collect()
-            }
-        };
-        if let Some(i) = steps.iter().position(|&(_, r)| r <= 0.0) {
-            let k = if sphere.radius_steps.is_some() {
-                format!("{key}.radius_steps[{i}]")
-            } else {
-                format!("{key}.radius")
-            };
-            return Err(self.invalid(k, "must be positive"));
-        }
-        let time_range = self.time_range(s, key)?;
-        let mut placement = match &s.motion {
-            None => Placement::World,
-            Some(m) => self.rigid_motion(m, &time_range, key)?,
-        };
-        if let Some(v) = &s.velocity {
-            let VelocitySpec::One(v) = v else {
-                return Err(self.invalid(format!("{key}.velocity"), "a sphere takes one velocity vector"));
-            };
-            if steps.len() != 1 {
-                return Err(self.invalid(format!("{key}.velocity"), "cannot be combined with time steps"));
-            }
-            let (c, r) = steps[0];
-            steps = crate::geometry::motion::velocity_steps(&[c], &[v.0], &time_range)
-                .iter()
-                .map(|p| (p[0], r))
-                .collect();
-        }
+        let StepsAndMotion { mut steps, mut placement, time_range } = self.centre_radius_steps(
+            s,
+            Steps {
+                center: sphere.center,
+                radius: sphere.radius,
+                center_steps: &sphere.center_steps,
+                radius_steps: &sphere.radius_steps,
+            },
+            "sphere",
+            key,
+        )?;
         if let Some(t) = &s.transform {
             let tkey = format!("{key}.transform");
             if t.time.is_some() {
@@ -143,6 +119,134 @@ impl Builder<'_> {
         }
         let spheres = Spheres { steps: steps.iter().map(|&(c, r)| vec![c.extend(r)]).collect() };
         Ok((spheres, placement, time_range))
+    }
+
+    /// An analytic `disk` (`geometry::disk`): centre, radius and normal, with time steps,
+    /// velocity and motion keys as for [`Builder::analytic_sphere`]. A static transform that
+    /// keeps it a disk (uniform scale) is baked into its centres, normal and radii; any other
+    /// makes a static disk an instance (an ellipse).
+    fn analytic_disk(
+        &self,
+        s: &ShapeSpec,
+        disk: &DiskSpec,
+        key: &str,
+    ) -> Result<(Disks, Placement, TimeRange), SceneError> {
+        let mut normal = disk
+            .normal
+            .map_or(Vec3::Y, |n| n.0)
+            .try_normalize()
+            .ok_or_else(|| self.invalid(format!("{key}.normal"), "must not be zero"))?;
+        let StepsAndMotion { mut steps, mut placement, time_range } = self.centre_radius_steps(
+            s,
+            Steps {
+                center: disk.center,
+                radius: disk.radius,
+                center_steps: &disk.center_steps,
+                radius_steps: &disk.radius_steps,
+            },
+            "disk",
+            key,
+        )?;
+        if let Some(t) = &s.transform {
+            let tkey = format!("{key}.transform");
+            if t.time.is_some() {
+                return Err(self.invalid(format!("{tkey}.time"), "only motion keys have times"));
+            }
+            let (_, _, scale) = self.trs(t, &tkey)?;
+            let x = self.transform(t, &tkey)?;
+            if x.matrix3.determinant().abs() < crate::geometry::MIN_INVERTIBLE_DETERMINANT {
+                return Err(self.invalid(tkey, "the transform is singular (a zero scale?)"));
+            }
+            if scale.x.abs() == scale.y.abs() && scale.y.abs() == scale.z.abs() {
+                for (c, r) in &mut steps {
+                    *c = x.transform_point3(*c);
+                    *r *= scale.x.abs();
+                }
+                // A similarity maps normals like vectors (up to scale).
+                normal = (x.matrix3 * normal).normalize();
+            } else if placement == Placement::World && steps.len() == 1 && s.velocity.is_none() {
+                // An ellipse: the disk, placed by the transform.
+                placement = Placement::Instance(InstanceMotion::Static(Box::new(x)));
+            } else {
+                return Err(self.invalid(
+                    tkey,
+                    "a moving disk takes a uniform scale only (use type = \"disk-mesh\" for a moving ellipse)",
+                ));
+            }
+        }
+        let disks =
+            Disks { steps: steps.iter().map(|&(c, r)| vec![c.extend(r)]).collect(), normals: vec![normal] };
+        Ok((disks, placement, time_range))
+    }
+
+    /// The `(centre, radius)` time steps of an analytic sphere or disk (`center` /
+    /// `center_steps`, `radius` / `radius_steps`, or one `velocity`), its time range and its
+    /// rigid motion keys, checked; `what` names the shape in messages.
+    fn centre_radius_steps(
+        &self,
+        s: &ShapeSpec,
+        spec: Steps<'_>,
+        what: &str,
+        key: &str,
+    ) -> Result<StepsAndMotion, SceneError> {
+        let centre = spec.center.map_or(Vec3::ZERO, |c| c.0);
+        let radius = spec.radius.map_or(1.0, |r| r.0);
+        // (centre, radius) per time step, in the shape's own space.
+        let mut steps: Vec<(Vec3, f32)> = match (spec.center_steps, spec.radius_steps) {
+            (None, None) => vec![(centre, radius)],
+            (c, r) => {
+                if spec.center.is_some() && c.is_some() || spec.radius.is_some() && r.is_some() {
+                    return Err(self.invalid(
+                        key,
+                        "give `center` or `center_steps`, and `radius` or `radius_steps`, not both",
+                    ));
+                }
+                let n = c.as_ref().map_or(0, Vec::len).max(r.as_ref().map_or(0, Vec::len));
+                if let (Some(c), Some(r)) = (c, r) {
+                    if c.len() != r.len() {
+                        return Err(self.invalid(
+                            format!("{key}.radius_steps"),
+                            format!("{} radii for {} centres: one per time step", r.len(), c.len()),
+                        ));
+                    }
+                }
+                if n == 0 {
+                    return Err(self.invalid(key, "`center_steps` and `radius_steps` need at least one step"));
+                }
+                (0..n)
+                    .map(|i| (c.as_ref().map_or(centre, |c| c[i].0), r.as_ref().map_or(radius, |r| r[i].0)))
+                    .collect()
+            }
+        };
+        if let Some(i) = steps.iter().position(|&(_, r)| r <= 0.0) {
+            let k = if spec.radius_steps.is_some() {
+                format!("{key}.radius_steps[{i}]")
+            } else {
+                format!("{key}.radius")
+            };
+            return Err(self.invalid(k, "must be positive"));
+        }
+        let time_range = self.time_range(s, key)?;
+        let placement = match &s.motion {
+            None => Placement::World,
+            Some(m) => self.rigid_motion(m, &time_range, key)?,
+        };
+        if let Some(v) = &s.velocity {
+            let VelocitySpec::One(v) = v else {
+                return Err(
+                    self.invalid(format!("{key}.velocity"), format!("a {what} takes one velocity vector"))
+                );
+            };
+            if steps.len() != 1 {
+                return Err(self.invalid(format!("{key}.velocity"), "cannot be combined with time steps"));
+            }
+            let (c, r) = steps[0];
+            steps = crate::geometry::motion::velocity_steps(&[c], &[v.0], &time_range)
+                .iter()
+                .map(|p| (p[0], r))
+                .collect();
+        }
+        Ok(StepsAndMotion { steps, placement, time_range })
     }
 
     /// A `line`: capsule segments (`geometry::segment`), static, placed by a `transform` of
@@ -282,7 +386,8 @@ impl Builder<'_> {
                 }
                 shapes::sphere(s.center.map(|c| c.0).unwrap_or(Vec3::ZERO), r, level)
             }
-            GeometrySpec::Disk(s) => {
+            GeometrySpec::Disk(_) => unreachable!("analytic disks are built by analytic_disk"),
+            GeometrySpec::DiskMesh(s) => {
                 let r = s.radius.map(|r| r.0).unwrap_or(1.0);
                 if r <= 0.0 {
                     return Err(self.invalid(format!("{key}.radius"), "must be positive"));
@@ -337,7 +442,7 @@ impl Builder<'_> {
 
     /// What shape `s` (already made into `built` and `placement`) is as an emitter, for light
     /// sampling: from its type and placement, so the light never has to guess it from vertices.
-    /// (Analytic spheres are sampled as spheres whatever this says.)
+    /// (Analytic spheres and disks are sampled as such whatever this says.)
     pub(super) fn emitter_shape(
         &self,
         s: &ShapeSpec,
@@ -347,7 +452,7 @@ impl Builder<'_> {
     ) -> Result<EmitterShape, SceneError> {
         let mesh = match built {
             Built::Mesh(m) => m,
-            Built::Spheres(_) => return Ok(EmitterShape::Mesh),
+            Built::Spheres(_) | Built::Disks(_) => return Ok(EmitterShape::Mesh),
             Built::Segments(_) => {
                 let GeometrySpec::Line(line) = &s.geometry else { unreachable!("segments come from lines") };
                 let sampling = line.sampling.as_deref().map(|m| m.parse().expect("checked by line()"));
@@ -371,7 +476,7 @@ impl Builder<'_> {
                     EmitterShape::Mesh
                 }
             }
-            GeometrySpec::Sphere(_) | GeometrySpec::Line(_) => EmitterShape::Mesh,
+            GeometrySpec::Sphere(_) | GeometrySpec::Line(_) | GeometrySpec::Disk(_) => EmitterShape::Mesh,
             GeometrySpec::Icosphere(sphere) => {
                 let mut centre = sphere.center.map_or(Vec3::ZERO, |c| c.0);
                 let mut radius = sphere.radius.map_or(1.0, |r| r.0);
@@ -389,7 +494,7 @@ impl Builder<'_> {
                     EmitterShape::Mesh
                 }
             }
-            GeometrySpec::Disk(_) => EmitterShape::Disk,
+            GeometrySpec::DiskMesh(_) => EmitterShape::Disk,
             GeometrySpec::Tube(_) => EmitterShape::Tube,
             GeometrySpec::Box(_) | GeometrySpec::Obj(_) | GeometrySpec::Ply(_) | GeometrySpec::Gltf(_) => {
                 EmitterShape::Mesh

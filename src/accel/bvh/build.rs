@@ -1,5 +1,5 @@
 //! The CWBVH builds of the obvhs backend: one BLAS per mesh over its triangles' boxes, one
-//! per sphere set over its spheres' boxes and one per segment set over its capsules' boxes (unions over all time steps), one TLAS over the
+//! per sphere set over its spheres' boxes, one per segment set over its capsules' boxes and one per disk set over its disks' boxes (unions over all time steps), one TLAS over the
 //! objects' boxes (over their whole motion).
 
 use std::sync::Arc;
@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use super::{BvhAccel, ToObject};
 use crate::accel::AccelError;
-use crate::geometry::{Geometry, InstanceMotion, Placement, Segments, Shape, Spheres, TriangleMesh};
+use crate::geometry::{Disks, Geometry, InstanceMotion, Placement, Segments, Shape, Spheres, TriangleMesh};
 
 /// The obvhs build preset for both levels: `very_fast_build` (PLOC search radius 1, 1 %
 /// reinsertion, up to 3 triangles per leaf). The higher-quality presets built slower and traced
@@ -38,11 +38,13 @@ impl BvhAccel {
         let mut used = vec![false; geometry.meshes.len()];
         let mut used_spheres = vec![false; geometry.spheres.len()];
         let mut used_segments = vec![false; geometry.segments.len()];
+        let mut used_disks = vec![false; geometry.disks.len()];
         for o in &geometry.objects {
             match o.shape {
                 Shape::Mesh(m) => used[m as usize] = true,
                 Shape::Spheres(s) => used_spheres[s as usize] = true,
                 Shape::Segments(s) => used_segments[s as usize] = true,
+                Shape::Disks(s) => used_disks[s as usize] = true,
             }
         }
         let blas: Vec<Option<CwBvh>> = geometry
@@ -63,6 +65,12 @@ impl BvhAccel {
             .zip(&used_segments)
             .map(|(s, &used)| (used && !s.is_empty()).then(|| build_segment_blas(s, params)))
             .collect();
+        let disk_blas: Vec<Option<CwBvh>> = geometry
+            .disks
+            .iter()
+            .zip(&used_disks)
+            .map(|(s, &used)| (used && !s.is_empty()).then(|| build_disk_blas(s, params)))
+            .collect();
 
         // TLAS over the objects that have primitives.
         let mut boxes = Vec::with_capacity(geometry.objects.len());
@@ -72,6 +80,7 @@ impl BvhAccel {
                 Shape::Mesh(m) => blas[m as usize].is_some(),
                 Shape::Spheres(s) => sphere_blas[s as usize].is_some(),
                 Shape::Segments(s) => segment_blas[s as usize].is_some(),
+                Shape::Disks(s) => disk_blas[s as usize].is_some(),
             };
             if !built {
                 continue;
@@ -109,6 +118,7 @@ impl BvhAccel {
             blas,
             sphere_blas,
             segment_blas,
+            disk_blas,
             tlas,
             tlas_objects,
             to_object,
@@ -150,6 +160,17 @@ fn build_segment_blas(segments: &Segments, params: BvhBuildParams) -> CwBvh {
     let boxes: Vec<Aabb> = (0..segments.len() as u32)
         .map(|i| {
             let (lo, hi) = segments.segment_bounds(i);
+            Aabb::new(lo.into(), hi.into())
+        })
+        .collect();
+    build_cwbvh(&boxes, params, &mut Duration::default())
+}
+
+/// Builds one disk set's BLAS over its disks' boxes, each the union over all time steps.
+fn build_disk_blas(disks: &Disks, params: BvhBuildParams) -> CwBvh {
+    let boxes: Vec<Aabb> = (0..disks.len() as u32)
+        .map(|i| {
+            let (lo, hi) = disks.disk_bounds(i);
             Aabb::new(lo.into(), hi.into())
         })
         .collect();

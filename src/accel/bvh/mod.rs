@@ -16,6 +16,8 @@
 //! * **Segments**: a capsule segment set (`geometry::segment`) likewise, over each capsule's
 //!   box (its end spheres' boxes over all time steps), tested with
 //!   `geometry::segment::intersect_capsule` at the ray time.
+//! * **Disks**: a disk set (analytic disks, `geometry::disk`) likewise, over each disk's exact
+//!   box over all time steps, tested with `geometry::disk::intersect_disk` at the ray time.
 //! * **TLAS**: one CWBVH over the objects. An object's box is its mesh box mapped through
 //!   [`InstanceMotion::world_bounds`] (conservative over the whole motion), or the mesh box itself
 //!   for [`Placement::World`]. Objects whose mesh has no triangles are left out.
@@ -79,6 +81,7 @@ use node::{intersect_node, NodeRay};
 use triangle::{intersect_triangle, ShearedRay};
 
 use super::{Accel, Backend, Hit, Ray};
+use crate::geometry::disk::intersect_disk;
 use crate::geometry::segment::intersect_capsule;
 use crate::geometry::sphere::intersect_sphere;
 use crate::geometry::{Geometry, Placement, Shape};
@@ -96,6 +99,8 @@ pub struct BvhAccel {
     sphere_blas: Vec<Option<CwBvh>>,
     /// One BLAS per segment set; `None` for empty or unused sets.
     segment_blas: Vec<Option<CwBvh>>,
+    /// One BLAS per disk set; `None` for empty or unused sets.
+    disk_blas: Vec<Option<CwBvh>>,
     /// BVH over the traceable objects.
     tlas: CwBvh,
     /// TLAS primitive slot (position in `tlas.primitive_indices` order) → object index.
@@ -181,6 +186,7 @@ impl BvhAccel {
             Shape::Mesh(m) => self.trace_mesh::<ANY_HIT>(object, m, ray, frame, t_max),
             Shape::Spheres(s) => self.trace_spheres::<ANY_HIT>(object, s, ray, frame, t_max),
             Shape::Segments(s) => self.trace_segments::<ANY_HIT>(object, s, ray, frame, t_max),
+            Shape::Disks(s) => self.trace_disks::<ANY_HIT>(object, s, ray, frame, t_max),
         }
     }
 
@@ -242,6 +248,28 @@ impl BvhAccel {
         trace_blas::<ANY_HIT>(blas, object, frame, t_max, |prim, t_max| {
             let (a, b, r) = segments.segment_at(prim, range, ray.time);
             intersect_capsule(frame.o, frame.d, a, b, r, ray.t_min, t_max).map(|t| (t, 0.0, 0.0))
+        })
+    }
+}
+
+impl BvhAccel {
+    /// Traces `frame` through disk set `s`'s BLAS, each disk at the ray time
+    /// ([`intersect_disk`]; `u = v = 0`, see `geometry::disk`).
+    #[inline]
+    fn trace_disks<const ANY_HIT: bool>(
+        &self,
+        object: u32,
+        s: u32,
+        ray: &Ray,
+        frame: &RayFrame,
+        t_max: f32,
+    ) -> Option<Hit> {
+        let range = &self.geometry.objects[object as usize].time_range;
+        let disks = &self.geometry.disks[s as usize];
+        let blas = self.disk_blas[s as usize].as_ref()?;
+        trace_blas::<ANY_HIT>(blas, object, frame, t_max, |prim, t_max| {
+            let (c, n, r) = disks.disk_at(prim, range, ray.time);
+            intersect_disk(frame.o, frame.d, c, n, r, ray.t_min, t_max).map(|t| (t, 0.0, 0.0))
         })
     }
 }

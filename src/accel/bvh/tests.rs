@@ -20,6 +20,7 @@ fn world(mesh: TriangleMesh) -> Geometry {
     Geometry {
         spheres: Vec::new(),
         segments: Vec::new(),
+        disks: Vec::new(),
         meshes: vec![mesh],
         objects: vec![object(0, Placement::World, TimeRange::FULL)],
     }
@@ -276,6 +277,7 @@ fn time_range_limits_existence_and_spreads_steps() {
     let g = Geometry {
         spheres: Vec::new(),
         segments: Vec::new(),
+        disks: Vec::new(),
         meshes: vec![quad],
         objects: vec![object(0, Placement::World, range)],
     };
@@ -299,6 +301,7 @@ fn time_range_limits_existence_and_spreads_steps() {
     let g = Geometry {
         spheres: Vec::new(),
         segments: Vec::new(),
+        disks: Vec::new(),
         meshes: vec![moving_quad(&[(0.0, 1.0), (2.0, 1.0)])],
         objects: vec![object(0, Placement::World, range)],
     };
@@ -324,6 +327,7 @@ fn instance_translation_keys() {
         let g = Geometry {
             spheres: Vec::new(),
             segments: Vec::new(),
+            disks: Vec::new(),
             meshes: vec![quad.clone()],
             objects: vec![object(0, Placement::Instance(motion), TimeRange::FULL)],
         };
@@ -354,6 +358,7 @@ fn instance_rotation_quaternion_vs_matrix_keys() {
     let g = Geometry {
         spheres: Vec::new(),
         segments: Vec::new(),
+        disks: Vec::new(),
         meshes: vec![bar],
         objects: vec![
             object(0, Placement::Instance(quat), TimeRange::FULL),
@@ -363,6 +368,7 @@ fn instance_rotation_quaternion_vs_matrix_keys() {
     let only = |i: usize| Geometry {
         spheres: Vec::new(),
         segments: Vec::new(),
+        disks: Vec::new(),
         meshes: g.meshes.clone(),
         objects: vec![g.objects[i].clone()],
     };
@@ -415,6 +421,7 @@ fn closest_hit_across_objects_and_shared_meshes() {
     let g = Geometry {
         spheres: Vec::new(),
         segments: Vec::new(),
+        disks: Vec::new(),
         meshes: vec![cube, TriangleMesh::new(vec![], vec![]), wall],
         objects: vec![
             object(0, at(10.0), TimeRange::FULL),
@@ -455,12 +462,14 @@ fn empty_geometry_misses_everything() {
     let empty_mesh = Geometry {
         spheres: Vec::new(),
         segments: Vec::new(),
+        disks: Vec::new(),
         meshes: vec![TriangleMesh::new(vec![], vec![])],
         objects: vec![object(0, Placement::World, TimeRange::FULL)],
     };
     let unused = Geometry {
         spheres: Vec::new(),
         segments: Vec::new(),
+        disks: Vec::new(),
         meshes: vec![box_mesh(Vec3::ZERO, Vec3::ONE)],
         objects: vec![],
     };
@@ -510,7 +519,7 @@ fn random_rays_match_brute_force() {
         let end = if i % 4 == 0 { start + 0.5 } else { 1.0 };
         objects.push(object(i % 2, Placement::Instance(motion), TimeRange { start, end }));
     }
-    let g = Geometry { spheres: Vec::new(), segments: Vec::new(), meshes, objects };
+    let g = Geometry { spheres: Vec::new(), segments: Vec::new(), disks: Vec::new(), meshes, objects };
     let a = build(&g);
 
     let brute = |r: &Ray| {

@@ -3,6 +3,7 @@
 //! [`Geometry`]. This folder holds all of the crate's Embree `unsafe`.
 //!
 //! World-space objects are triangle (or, for analytic spheres, `RTC_GEOMETRY_TYPE_SPHERE_POINT`;
+//! for analytic disks, `RTC_GEOMETRY_TYPE_ORIENTED_DISC_POINT`;
 //! for capsule segments, `RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE`) geometries of the top scene; instanced objects are instance
 //! geometries of the top scene pointing at one child scene per (shape, time range). Each
 //! geometry is attached with its object index as its id, so `Hit::geom_id` is the object index
@@ -77,6 +78,7 @@ impl EmbreeAccel {
             Shape::Mesh(m) => scene.attach_mesh(id, &geometry.meshes[m as usize], range),
             Shape::Spheres(s) => scene.attach_spheres(id, &geometry.spheres[s as usize], range),
             Shape::Segments(s) => scene.attach_segments(id, &geometry.segments[s as usize], range),
+            Shape::Disks(s) => scene.attach_disks(id, &geometry.disks[s as usize], range),
         };
         // Small static world-space meshes, merged (in object order) into one geometry.
         let mut merged_meshes = Vec::new();

@@ -1,4 +1,4 @@
-//! Embree scenes and their geometry: triangle meshes, sphere points and round linear curves with time steps, instances with per-step
+//! Embree scenes and their geometry: triangle meshes, sphere points, oriented disc points and round linear curves with time steps, instances with per-step
 //! matrices or quaternion decompositions, time ranges; a [`Scene`] must be committed into a
 //! [`CommittedScene`] before it can be traced (embree-rs's typestate; Embree API reference
 //! "rtcNewScene", "RTC_GEOMETRY_TYPE_TRIANGLE", "RTC_GEOMETRY_TYPE_INSTANCE").
@@ -9,7 +9,7 @@ use glam::{Affine3A, Vec3, Vec4};
 use super::device::Device;
 use super::sys;
 use crate::accel::AccelError;
-use crate::geometry::{QuatDecomposition, Segments, Spheres, TimeRange, TriangleMesh};
+use crate::geometry::{Disks, QuatDecomposition, Segments, Spheres, TimeRange, TriangleMesh};
 
 /// One owned reference to an Embree scene, released on drop (as rust-openssl owns each C object).
 struct SceneHandle(sys::RTCScene);
@@ -194,22 +194,24 @@ impl<'d> Scene<'d> {
     }
 
     /// Writes one `RTC_FORMAT_FLOAT4` vertex buffer per time step of `geom` (two identical
-    /// steps for a static shape with a partial time range, as for meshes).
+    /// steps for a static shape with a partial time range, as for meshes); returns the number
+    /// of time steps set.
     fn set_float4_steps(
         &self,
         geom: sys::RTCGeometry,
         steps: &[Vec<Vec4>],
         range: TimeRange,
         what: &str,
-    ) -> Result<(), AccelError> {
+    ) -> Result<usize, AccelError> {
         let dev = self.device;
         let steps: Vec<&Vec<Vec4>> = if steps.len() == 1 && range != TimeRange::FULL {
             vec![&steps[0]; 2]
         } else {
             steps.iter().collect()
         };
+        let count = steps.len();
         // SAFETY: `geom` is a live geometry of a type with vertex time steps.
-        unsafe { sys::rtcSetGeometryTimeStepCount(geom, steps.len() as u32) };
+        unsafe { sys::rtcSetGeometryTimeStepCount(geom, count as u32) };
         for (slot, points) in steps.into_iter().enumerate() {
             // SAFETY: Embree allocates (with its required padding) a buffer of `points.len()`
             // float4 items of 16 bytes that the geometry owns.
@@ -232,7 +234,7 @@ impl<'d> Scene<'d> {
                 unsafe { dst.add(i).write(p.to_array()) };
             }
         }
-        Ok(())
+        Ok(count)
     }
 
     /// Attaches analytic spheres (all their time steps) as a `RTC_GEOMETRY_TYPE_SPHERE_POINT`
@@ -245,6 +247,48 @@ impl<'d> Scene<'d> {
             GeometryHandle::new(dev, sys::RTC_GEOMETRY_TYPE_SPHERE_POINT, "rtcNewGeometry(sphere point)")?;
         let geom = handle.0;
         self.set_float4_steps(geom, &spheres.steps, range, "sphere buffer")?;
+        self.finish_geometry(&handle, id, range)
+    }
+
+    /// Attaches analytic disks (all their time steps) as a `RTC_GEOMETRY_TYPE_ORIENTED_DISC_POINT`
+    /// geometry `id`, existing over `range`: per time step one `RTC_FORMAT_FLOAT4` vertex buffer
+    /// `(x, y, z, r)` and one `RTC_FORMAT_FLOAT3` normal buffer (`RTC_BUFFER_TYPE_NORMAL`, the
+    /// same normals at every step), which Embree interpolates linearly (Embree API reference,
+    /// "RTC_GEOMETRY_TYPE_ORIENTED_DISC_POINT"; the same calls in Embree 3.10+ and 4).
+    pub fn attach_disks(&mut self, id: u32, disks: &Disks, range: TimeRange) -> Result<(), AccelError> {
+        let dev = self.device;
+        let handle = GeometryHandle::new(
+            dev,
+            sys::RTC_GEOMETRY_TYPE_ORIENTED_DISC_POINT,
+            "rtcNewGeometry(oriented disc point)",
+        )?;
+        let geom = handle.0;
+        let slots = self.set_float4_steps(geom, &disks.steps, range, "disc buffer")?;
+        let n = disks.len();
+        for slot in 0..slots {
+            // SAFETY: Embree allocates (with its required padding) a buffer of `n` float3
+            // items of 12 bytes that the geometry owns; `slot` is below the time step count
+            // `set_float4_steps` set.
+            let dst = unsafe {
+                sys::rtcSetNewGeometryBuffer(
+                    geom,
+                    sys::RTC_BUFFER_TYPE_NORMAL,
+                    slot as u32,
+                    sys::RTC_FORMAT_FLOAT3,
+                    12,
+                    n,
+                )
+            } as *mut [f32; 3];
+            dev.check("disc normal buffer")?;
+            if dst.is_null() && n > 0 {
+                return Err(AccelError::Embree("disc normal buffer allocation failed".into()));
+            }
+            for (i, normal) in disks.normals.iter().enumerate() {
+                // SAFETY: `dst` has room for `n` items; `i` is in range (validated: one normal
+                // per disk).
+                unsafe { dst.add(i).write(normal.to_array()) };
+            }
+        }
         self.finish_geometry(&handle, id, range)
     }
 
