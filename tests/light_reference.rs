@@ -257,37 +257,40 @@ fn nee_irradiance(
 /// A disk of radius R seen from a point at height h below it and horizontal offset d, the
 /// receiver parallel to the disk: `E = πL/2 · (1 − (h² + d² − R²)/√((h² + d² + R²)² − 4R²d²))`
 /// (the form factor from a differential area to a parallel coaxial-offset disk; Howell's
-/// catalogue, configuration B-13). The light is a 256-segment fan inscribed in the circle: the
-/// missing slivers (area `πR² − 128 R² sin(2π/256)`) can lower E by at most
-/// `L · ΔA · max(cos cos / r²) ≤ L · ΔA / h²`, added to the tolerance.
+/// catalogue, configuration B-13). The analytic `disk` has no tessellation error; the
+/// `disk-mesh` light is a 256-segment fan inscribed in the circle: the missing slivers (area
+/// `πR² − 128 R² sin(2π/256)`) can lower E by at most `L · ΔA · max(cos cos / r²) ≤ L · ΔA / h²`,
+/// added to its tolerance.
 #[test]
 fn disk_light_off_axis() {
     use strata::light::LightSampling;
     let (r, h) = (1.0f64, 2.0f64);
-    let (geometry, light) = emitter("type = \"disk\"\ncenter = [0, 2, 0]\nradius = 1\nnormal = [0, -1, 0]");
     let missing = PI * r * r - 128.0 * r * r * (2.0 * PI / 256.0).sin();
     // Seed 7, fixed before the test was first run.
     let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
-    for d in [0.0f64, 0.5, 1.0, 2.0, 4.0] {
-        let s2 = h * h + d * d + r * r;
-        let truth = PI / 2.0 * (1.0 - (h * h + d * d - r * r) / (s2 * s2 - 4.0 * r * r * d * d).sqrt());
-        let slack = missing / (h * h);
-        for strategy in [LightSampling::Area, LightSampling::SolidAngle] {
-            let (est, se) = nee_irradiance(
-                &geometry,
-                &light,
-                DVec3::new(d, 0.0, 0.0),
-                DVec3::Y,
-                strategy,
-                200_000,
-                &mut rng,
-            );
-            println!("disk at offset {d}, {}: {est:.6} ± {se:.6}, closed form {truth:.6}", strategy);
-            assert!(
-                est <= truth + 4.0 * se && est >= truth - 4.0 * se - slack,
-                "disk at offset {d}, {}: {est} ± {se}, closed form {truth} (tessellation slack {slack:.1e})",
-                strategy
-            );
+    for (kind, slack) in [("disk", 0.0), ("disk-mesh", missing / (h * h))] {
+        let (geometry, light) =
+            emitter(&format!("type = \"{kind}\"\ncenter = [0, 2, 0]\nradius = 1\nnormal = [0, -1, 0]"));
+        for d in [0.0f64, 0.5, 1.0, 2.0, 4.0] {
+            let s2 = h * h + d * d + r * r;
+            let truth = PI / 2.0 * (1.0 - (h * h + d * d - r * r) / (s2 * s2 - 4.0 * r * r * d * d).sqrt());
+            for strategy in [LightSampling::Area, LightSampling::SolidAngle] {
+                let (est, se) = nee_irradiance(
+                    &geometry,
+                    &light,
+                    DVec3::new(d, 0.0, 0.0),
+                    DVec3::Y,
+                    strategy,
+                    200_000,
+                    &mut rng,
+                );
+                println!("{kind} at offset {d}, {}: {est:.6} ± {se:.6}, closed form {truth:.6}", strategy);
+                assert!(
+                    est <= truth + 4.0 * se && est >= truth - 4.0 * se - slack,
+                    "{kind} at offset {d}, {}: {est} ± {se}, closed form {truth} (tessellation slack {slack:.1e})",
+                    strategy
+                );
+            }
         }
     }
 }

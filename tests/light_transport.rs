@@ -417,10 +417,15 @@ fn assert_all_strategies_within(scene: &LoadedScene, x: Vec3, truth: f64, tess: 
 
 #[test]
 fn disk_light_on_its_axis() {
-    // E = π L R² / (h² + R²) on the axis; the floor reflects E/π. A 256-gon has 1.0e-4 less
-    // area than its circle.
-    let scene = floor_under("type = \"disk\"\ncenter = [0, 1, 0]\nnormal = [0, -1, 0]\nradius = 0.7");
-    assert_all_strategies_within(&scene, Vec3::ZERO, 0.49 / (1.0 + 0.49), 2e-4, "disk light");
+    // E = π L R² / (h² + R²) on the axis; the floor reflects E/π. The analytic disk has no
+    // tessellation error (the 10⁻⁵ floor of the tessellation-free lights); the `disk-mesh`
+    // 256-gon has 1.0e-4 less area than its circle.
+    let disk = "center = [0, 1, 0]\nnormal = [0, -1, 0]\nradius = 0.7";
+    let truth = 0.49 / (1.0 + 0.49);
+    let scene = floor_under(&format!("type = \"disk\"\n{disk}"));
+    check_strategies(&scene, Vec3::ZERO, truth, 1e-5, 40_000, 37, "disk light");
+    let scene = floor_under(&format!("type = \"disk-mesh\"\n{disk}"));
+    assert_all_strategies_within(&scene, Vec3::ZERO, truth, 2e-4, "disk-mesh light");
 }
 
 #[test]
