@@ -380,5 +380,27 @@ backend_test!(disk_light_matches_the_closed_form, |backend| {
             );
             assert!((est.mean() - truth).abs() <= 4.0 * est.std_error(), "disk {k}, {strategy}: z = {z}");
         }
+        // Chosen by the light tree, whose bounds give the disk its normal cone: no bias where
+        // the disk shines (beside it too, at grazing angles).
+        let tree = util::parse_named(
+            &format!(
+                "[camera]\nfrom = [0, 5, 5]\nto = [0, 0, 0]\nfov = 40\n[render]\nintegrator = \"direct\"\n\
+                 light_selection = \"tree\"\n[materials.light]\nalbedo = [0, 0, 0]\nemission = [1, 1, 1]\n{}\n\
+                 [[shapes]]\nmaterial = \"light\"\ntype = \"disk\"\ncenter = [{a}, {h}, 0]\nradius = {r}\n\
+                 normal = [0, -1, 0]\n",
+                util::WHITE_FLOOR
+            ),
+            "tree.toml",
+        );
+        assert_eq!(tree.world.lights.selection(), strata::light::LightSelection::Tree);
+        let est = util::estimate_at(
+            &direct(&tree, LightSampling::Mis, backend),
+            Vec3::ZERO,
+            100_000,
+            41 + k as u64,
+        );
+        let z = (est.mean() - truth) / est.std_error();
+        eprintln!("disk {k} {backend}: tree, mis {:.6e} vs {truth:.6e} (z {z:+.2})", est.mean());
+        assert!((est.mean() - truth).abs() <= 4.0 * est.std_error(), "disk {k}, tree: z = {z}");
     }
 });
