@@ -113,7 +113,8 @@ pub enum EmitterShape {
     /// with this centre and radius (the tessellation is inscribed in it): sampled by the cone
     /// it subtends.
     Sphere { centre: Vec3, radius: f32 },
-    /// A `disk`'s triangle fan: sampled triangle by triangle.
+    /// A `disk-mesh`'s triangle fan: sampled triangle by triangle (an analytic `disk` is sampled as
+    /// a disk whatever this says).
     Disk,
     /// A `tube`'s facets: sampled triangle by triangle.
     Tube,
