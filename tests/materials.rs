@@ -9,19 +9,20 @@
 use glam::{DVec3, UVec2, Vec2, Vec3};
 use strata::material::fresnel::{fresnel_dielectric, ConductorFresnel};
 use strata::material::{
-    Bsdf, Conductor, Dielectric, Diffuse, ImageTexture, Plastic, RoughConductor, RoughDielectric, Texture,
+    Bsdf, Conductor, Dielectric, Diffuse, ImageTexture, MetallicRoughness, Plastic, RoughConductor,
+    RoughDielectric, Texture,
 };
 use strata::sampling::warp::{square_to_uniform_sphere, square_to_uniform_sphere_pdf};
 use strata::sampling::{IndependentSampler, Sampler};
 use strata::stats::{sidak_alpha, ChiSquareTest, Domain};
 
 /// χ² tests in this file (for the Šidák correction): see `chi2_cases`.
-const CHI2_TESTS: usize = 23;
+const CHI2_TESTS: usize = 30;
 const ALPHA: f64 = 0.01;
 const CHI2_SAMPLES: u32 = 200_000;
 
 /// A stream of (u_lobe, u) triples with a fixed seed.
-fn uniforms(n: u32, seed: u64) -> impl Iterator<Item = (f32, Vec2)> {
+pub(crate) fn uniforms(n: u32, seed: u64) -> impl Iterator<Item = (f32, Vec2)> {
     let mut s = IndependentSampler::new(1, seed);
     (0..n).map(move |i| {
         s.start_pixel_sample(UVec2::ZERO, i);
@@ -31,7 +32,7 @@ fn uniforms(n: u32, seed: u64) -> impl Iterator<Item = (f32, Vec2)> {
 }
 
 /// A local direction at polar angle `deg` (negative z for `deg > 90`), azimuth 0.3 rad.
-fn dir(deg: f32) -> Vec3 {
+pub(crate) fn dir(deg: f32) -> Vec3 {
     let (s, c) = deg.to_radians().sin_cos();
     Vec3::new(s * 0.3f32.cos(), s * 0.3f32.sin(), c)
 }
@@ -75,6 +76,21 @@ fn chi2_cases() -> Vec<(String, Bsdf, Vec3)> {
     let plastic = Bsdf::Plastic(Plastic::new(Vec3::new(0.8, 0.3, 0.1), 1.5));
     cases.push(("plastic, wo 20°".into(), plastic, dir(20.0)));
     cases.push(("plastic, wo 80°".into(), plastic, dir(80.0)));
+    // glTF's metallic-roughness BRDF: dielectric, mixed and metal, lobe choice from both sides.
+    let pbr = |c: Vec3, m: f32, r: f32| Bsdf::MetallicRoughness(MetallicRoughness::new(c, m, r));
+    let orange = Vec3::new(0.9, 0.5, 0.2);
+    for deg in [30.0f32, 75.0] {
+        cases.push((format!("pbr m 0 r 0.5, wo {deg}°"), pbr(Vec3::splat(0.8), 0.0, 0.5), dir(deg)));
+    }
+    cases.push(("pbr m 0.5 r 0.4, wo 45°".into(), pbr(orange, 0.5, 0.4), dir(45.0)));
+    // Roughness 0.4 as for the rough conductor above: at 0.3 (α 0.09) the rough conductor's own
+    // χ² already gives p < α for some seeds (seed 126: p = 10⁻⁵), a limit of the 31 × 61 grid's
+    // 16² cell quadrature on so narrow a lobe or of the shared visible-normal sampling, not of
+    // this BSDF (its metal is that conductor, and gives the same statistic).
+    cases.push(("pbr m 1 r 0.4, wo 30°".into(), pbr(orange, 1.0, 0.4), dir(30.0)));
+    cases.push(("pbr m 1 r 0.8, wo 70°".into(), pbr(orange, 1.0, 0.8), dir(70.0)));
+    cases.push(("pbr m 0 r 1 dark, wo 60°".into(), pbr(Vec3::splat(0.05), 0.0, 1.0), dir(60.0)));
+    cases.push(("pbr m 0.3 r 0.6, wo from below".into(), pbr(orange, 0.3, 0.6), dir(130.0)));
     assert_eq!(cases.len(), CHI2_TESTS);
     cases
 }

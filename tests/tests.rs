@@ -15,6 +15,7 @@ mod light_reference;
 mod light_selection;
 mod light_transport;
 mod line_lights;
+mod material_pbr;
 mod material_reference;
 mod materials;
 mod monte_carlo;

@@ -12,13 +12,15 @@
 //! and `pdf` return 0 for them and only `sample` produces them, with
 //! [`BsdfSample::is_specular`] set. [`Bsdf::is_specular`] says a BSDF is delta only (next-event
 //! estimation is pointless there). One BSDF per file: [`Diffuse`], [`Conductor`],
-//! [`RoughConductor`], [`Dielectric`], [`RoughDielectric`], [`Plastic`]; Fresnel terms in
+//! [`RoughConductor`], [`Dielectric`], [`RoughDielectric`], [`Plastic`], [`MetallicRoughness`]
+//! (glTF 2.0's BRDF, scene type `pbr`); Fresnel terms in
 //! [`fresnel`], textures in [`texture`]. Documented with measurements in `docs/materials.md`.
 
 pub mod conductor;
 pub mod dielectric;
 pub mod diffuse;
 pub mod fresnel;
+pub mod metallic_roughness;
 pub mod plastic;
 pub mod rough_conductor;
 pub mod rough_dielectric;
@@ -30,6 +32,7 @@ pub use conductor::Conductor;
 pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
 pub use fresnel::ConductorFresnel;
+pub use metallic_roughness::MetallicRoughness;
 pub use plastic::Plastic;
 pub use rough_conductor::{roughness_to_alpha, RoughConductor, MIN_ALPHA};
 pub use rough_dielectric::RoughDielectric;
@@ -58,6 +61,7 @@ pub enum Bsdf {
     Dielectric(Dielectric),
     RoughDielectric(RoughDielectric),
     Plastic(Plastic),
+    MetallicRoughness(MetallicRoughness),
 }
 
 impl Bsdf {
@@ -71,6 +75,7 @@ impl Bsdf {
             Bsdf::Dielectric(b) => b.eval(wo, wi),
             Bsdf::RoughDielectric(b) => b.eval(wo, wi),
             Bsdf::Plastic(b) => b.eval(wo, wi),
+            Bsdf::MetallicRoughness(b) => b.eval(wo, wi),
         }
     }
 
@@ -84,6 +89,7 @@ impl Bsdf {
             Bsdf::Dielectric(b) => b.pdf(wo, wi),
             Bsdf::RoughDielectric(b) => b.pdf(wo, wi),
             Bsdf::Plastic(b) => b.pdf(wo, wi),
+            Bsdf::MetallicRoughness(b) => b.pdf(wo, wi),
         }
     }
 
@@ -98,6 +104,7 @@ impl Bsdf {
             Bsdf::Dielectric(b) => b.sample(wo, u_lobe, u),
             Bsdf::RoughDielectric(b) => b.sample(wo, u_lobe, u),
             Bsdf::Plastic(b) => b.sample(wo, u_lobe, u),
+            Bsdf::MetallicRoughness(b) => b.sample(wo, u_lobe, u),
         }
     }
 
@@ -115,7 +122,7 @@ impl Bsdf {
     }
 
     /// The BSDF's reflectance colour, for the albedo AOV (normal-incidence reflectance for
-    /// conductors, white for dielectrics).
+    /// conductors, white for dielectrics, the base colour for `pbr`).
     pub fn albedo(&self) -> Vec3 {
         match self {
             Bsdf::Diffuse(b) => b.albedo,
@@ -123,6 +130,7 @@ impl Bsdf {
             Bsdf::RoughConductor(b) => b.fresnel.normal_reflectance(),
             Bsdf::Dielectric(_) | Bsdf::RoughDielectric(_) => Vec3::ONE,
             Bsdf::Plastic(b) => b.albedo,
+            Bsdf::MetallicRoughness(b) => b.base_color,
         }
     }
 
@@ -133,12 +141,13 @@ impl Bsdf {
     }
 
     /// The same BSDF with its colour parameter replaced by `c` (diffuse and plastic albedo,
-    /// a conductor's artist colour); BSDFs without a colour are returned unchanged.
+    /// a conductor's artist colour, the `pbr` base colour); BSDFs without a colour are returned unchanged.
     #[inline]
     pub fn with_colour(self, c: Vec3) -> Bsdf {
         match self {
             Bsdf::Diffuse(_) => Bsdf::Diffuse(Diffuse { albedo: c }),
             Bsdf::Plastic(p) => Bsdf::Plastic(Plastic { albedo: c, ..p }),
+            Bsdf::MetallicRoughness(m) => Bsdf::MetallicRoughness(MetallicRoughness { base_color: c, ..m }),
             Bsdf::Conductor(Conductor { fresnel: ConductorFresnel::Schlick { .. } }) => {
                 Bsdf::Conductor(Conductor { fresnel: ConductorFresnel::Schlick { r0: c } })
             }

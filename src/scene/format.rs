@@ -552,7 +552,7 @@ fn default_shutter() -> Array<Finite, 2> {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialSpec {
-    /// diffuse (the default when `type` is absent), conductor, dielectric or plastic.
+    /// diffuse (the default when `type` is absent), conductor, dielectric, plastic or pbr.
     #[serde(rename = "type")]
     pub bsdf: BsdfSpec,
     /// Emitted radiance; absent or zero for non-emitters.
@@ -568,6 +568,7 @@ pub enum BsdfSpec {
     Conductor(ConductorSpec),
     Dielectric(DielectricSpec),
     Plastic(PlasticSpec),
+    Pbr(PbrSpec),
 }
 
 #[derive(Debug, Deserialize)]
@@ -603,6 +604,17 @@ pub struct DielectricSpec {
 pub struct PlasticSpec {
     pub albedo: Option<ColourSpec>,
     pub ior: Option<Finite>,
+}
+
+/// glTF 2.0's metallic-roughness material; defaults are glTF's (`1`, `1`, `1`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PbrSpec {
+    pub base_color: Option<ColourSpec>,
+    /// In [0, 1]: 0 a dielectric (diffuse + 0.04 specular), 1 a metal of the base colour.
+    pub metallic: Option<Finite>,
+    /// Perceptual roughness in [0, 1] (alpha = roughness²).
+    pub roughness: Option<Finite>,
 }
 
 /// A colour: `[r, g, b]`, a grey number, `{ checker = { a, b, scale } }` or

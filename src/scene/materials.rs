@@ -8,7 +8,7 @@ use super::{Builder, SceneError};
 use crate::material::fresnel::{metal, METALS};
 use crate::material::{
     roughness_to_alpha, Bsdf, Conductor, ConductorFresnel, Dielectric, Diffuse, ImageTexture, Material,
-    Plastic, RoughConductor, RoughDielectric, Texture, MIN_ALPHA,
+    MetallicRoughness, Plastic, RoughConductor, RoughDielectric, Texture, MIN_ALPHA,
 };
 
 impl Builder<'_> {
@@ -47,6 +47,23 @@ impl Builder<'_> {
                 } else {
                     Bsdf::RoughConductor(RoughConductor { fresnel, alpha: Vec2::splat(alpha) })
                 }
+            }
+            BsdfSpec::Pbr(p) => {
+                let (base_color, tex) = match &p.base_color {
+                    None => (Vec3::ONE, None),
+                    Some(c) => self.colour(c, &format!("{key}.base_color"))?,
+                };
+                texture = tex;
+                let metallic = match p.metallic {
+                    None => 1.0,
+                    Some(m) if (0.0..=1.0).contains(&m.0) => m.0,
+                    Some(_) => return Err(self.invalid(format!("{key}.metallic"), "must be in [0, 1]")),
+                };
+                let roughness = match p.roughness {
+                    None => 1.0,
+                    r => roughness(r)?,
+                };
+                Bsdf::MetallicRoughness(MetallicRoughness::new(base_color, metallic, roughness))
             }
             BsdfSpec::Dielectric(d) => {
                 let alpha = roughness_to_alpha(roughness(d.roughness)?);
