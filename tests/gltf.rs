@@ -463,3 +463,143 @@ fn gltf_punctual_lights_light_the_floor_as_their_photometric_units_say() {
     );
     assert!(!e.contains('\n'), "{e}");
 }
+
+/// glTF materials through the importer (a `gltf` shape without `material`): each primitive's
+/// `pbrMetallicRoughness` is the TOML `pbr` material of the same numbers (same BSDF at every
+/// `uv`, and the same image for a quad); textures (one PNG embedded in the GLB's buffer, one an
+/// external file) land where glTF puts them — `TEXCOORD_0 (0, 0)` at the image's top-left — with
+/// the base colour decoded from sRGB and multiplied by its factor, metallic = B and roughness =
+/// G read linear, and the sampler's wrap modes.
+#[test]
+fn gltf_materials_are_the_toml_pbr_materials() {
+    use strata::image_io::{linear_to_srgb, write_image, Image};
+    use strata::material::{Bsdf, MetallicRoughness, MIN_ALPHA};
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // 2×2 images, rows from the top: base colour (linear values, stored as sRGB PNG) and
+    // metallic-roughness (G, B as written bytes, read back linear).
+    let base_texels = [[0.8f32, 0.1, 0.1], [0.1, 0.8, 0.1], [0.1, 0.1, 0.8], [0.5, 0.5, 0.5]];
+    let mr_texels = [[0.0f32, 0.3, 0.9], [0.0, 0.6, 0.2], [0.0, 0.9, 0.5], [0.0, 1.0, 1.0]];
+    for (name, texels) in [("base.png", &base_texels), ("mr.png", &mr_texels)] {
+        let mut image = Image::rgb(2, 2);
+        for (i, t) in texels.iter().enumerate() {
+            image.pixels[3 * i..3 * i + 3].copy_from_slice(t);
+        }
+        write_image(&d.join(name), &image).unwrap();
+    }
+    let base_png = std::fs::read(d.join("base.png")).unwrap();
+    // Three quads: material 0 (factors only), material 1 (textured), no material (glTF's
+    // default). Texture coordinates at the four texel centres.
+    let mut doc = Doc::default();
+    let shifted = |dy: f32| QUAD.map(|p| [p[0], p[1] + dy, p[2]]);
+    let (p0, p1, p2) = (doc.vec3(&QUAD), doc.vec3(&shifted(1.0)), doc.vec3(&shifted(2.0)));
+    let t = doc.vec2(&[[0.25, 0.25], [0.75, 0.25], [0.75, 0.75], [0.25, 0.75]]);
+    let i = doc.u16s(&[0, 1, 2, 0, 2, 3]);
+    let image_view = doc.accessor(&base_png, base_png.len(), "SCALAR", 5121);
+    let prim = |p: usize, m: &str| {
+        format!(r#"{{"attributes":{{"POSITION":{p},"TEXCOORD_0":{t}}},"indices":{i}{m}}}"#)
+    };
+    let rest = |metallic: &str| {
+        format!(
+            r#""meshes":[{{"primitives":[{},{},{}]}}],"nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}],"scene":0,
+            "materials":[{{"pbrMetallicRoughness":{{"baseColorFactor":[0.9,0.5,0.2,1],"metallicFactor":{metallic},"roughnessFactor":0.5}}}},
+              {{"pbrMetallicRoughness":{{"baseColorFactor":[1,0.8,0.6,1],"baseColorTexture":{{"index":0}},
+                "metallicRoughnessTexture":{{"index":1}},"metallicFactor":1,"roughnessFactor":0.8}}}}],
+            "textures":[{{"source":0,"sampler":0}},{{"source":1}}],
+            "images":[{{"bufferView":{image_view},"mimeType":"image/png"}},{{"uri":"mr.png"}}],
+            "samplers":[{{"wrapS":33071,"wrapT":33648}}]"#,
+            prim(p0, r#","material":0"#),
+            prim(p1, r#","material":1"#),
+            prim(p2, "")
+        )
+    };
+    std::fs::write(d.join("materials.glb"), doc.glb(&rest("0.25"))).unwrap();
+    let toml = r#"
+        [materials.plain]
+        type = "pbr"
+        base_color = [0.9, 0.5, 0.2]
+        metallic = 0.25
+        roughness = 0.5
+        [materials.textured]
+        type = "pbr"
+        base_color = { texture = "base.png" }
+        metallic = 1
+        roughness = 0.8
+        metallic_roughness = "mr.png"
+    "#;
+    let text = format!("{SCENE}{toml}[[shapes]]\ntype = \"gltf\"\nfile = \"materials.glb\"\n");
+    let s = scene::parse(&text, &d.join("scene.toml"), d).unwrap_or_else(|e| panic!("{}", chain(&e)));
+    let w = &s.world;
+    // The light's quad, then one object per glTF material.
+    assert_eq!(w.object_materials.len(), 4);
+    // Named materials in name order: light, m, plain, textured.
+    let toml_plain = &w.materials[2];
+    let toml_textured = &w.materials[3];
+    let (plain, textured, default) = (w.material(1), w.material(2), w.material(3));
+    let uvs = w.geometry.meshes[2].uvs.as_ref().unwrap().clone();
+    for (k, &uv) in uvs.iter().enumerate() {
+        assert_eq!(plain.bsdf_at(uv), toml_plain.bsdf_at(uv));
+        assert_eq!(default.bsdf_at(uv), Bsdf::MetallicRoughness(MetallicRoughness::new(Vec3::ONE, 1.0, 1.0)));
+        // glTF's texture coordinates run from the image's top-left corner: the vertex whose
+        // TEXCOORD_0 was (u, v) sees column ⌊2u⌋ of row ⌊2v⌋ from the top (texels stored row by
+        // row from the top). The mesh holds Strata's (u, 1 − v).
+        let (u_gltf, v_gltf) = (uv.x, 1.0 - uv.y);
+        assert!([0.25, 0.75].contains(&u_gltf) && [0.25, 0.75].contains(&v_gltf), "{uv}");
+        let texel = 2 * (v_gltf > 0.5) as usize + (u_gltf > 0.5) as usize;
+        let Bsdf::MetallicRoughness(g) = textured.bsdf_at(uv) else { panic!() };
+        let Bsdf::MetallicRoughness(t) = toml_textured.bsdf_at(uv) else { panic!() };
+        let want = Vec3::from(base_texels[texel]) * Vec3::new(1.0, 0.8, 0.6);
+        assert!((g.base_color - want).abs().max_element() < 0.01, "vertex {k}: {} vs {want}", g.base_color);
+        assert!((g.base_color - t.base_color * Vec3::new(1.0, 0.8, 0.6)).abs().max_element() < 1e-6);
+        let [_, rough, metal] = mr_texels[texel].map(|x| (linear_to_srgb(x) * 255.0).round() / 255.0);
+        assert!((g.metallic - metal).abs() < 1e-5, "vertex {k}: metallic {} vs {metal}", g.metallic);
+        let alpha = ((0.8 * rough) * (0.8 * rough)).max(MIN_ALPHA);
+        assert!((g.alpha.x - alpha).abs() < 1e-5, "vertex {k}: alpha {} vs {alpha}", g.alpha.x);
+        assert_eq!((g.metallic, g.alpha), (t.metallic, t.alpha));
+    }
+    // Wrap modes: u clamps (u = 0 is the left column alone, not blended with the right one),
+    // v mirrors (v = 1.5 in Strata's uv is glTF's v = −0.5, mirrored to 0.5).
+    let at = |m: &strata::material::Material, u: f32, v: f32| match m.bsdf_at(glam::Vec2::new(u, v)) {
+        Bsdf::MetallicRoughness(b) => b.base_color,
+        b => panic!("{b:?}"),
+    };
+    assert!((at(textured, 0.0, 0.75) - at(textured, 0.25, 0.75)).abs().max_element() < 1e-6, "clamp");
+    assert!(
+        (at(toml_textured, 0.0, 0.75) - at(toml_textured, 0.25, 0.75)).abs().max_element() > 0.1,
+        "repeat"
+    );
+    assert!((at(textured, 0.6, 1.25) - at(textured, 0.6, 0.75)).abs().max_element() < 1e-6, "mirror");
+    assert!(
+        (at(textured, 0.6, 1.25) - at(textured, 0.6, 0.25)).abs().max_element() > 0.1,
+        "mirror, not repeat"
+    );
+
+    // A quad of glTF material 0 renders as the TOML quad of the `pbr` material.
+    let (one, rest1) = quad_doc();
+    let rest1 = rest1.replace(r#""indices":"#, r#""material":0,"indices":"#)
+        + r#","materials":[{"pbrMetallicRoughness":{"baseColorFactor":[0.9,0.5,0.2,1],"metallicFactor":0.25,"roughnessFactor":0.5}}]"#;
+    std::fs::write(d.join("quad.glb"), one.glb(&rest1)).unwrap();
+    let v: Vec<String> = QUAD.iter().map(|p| format!("{p:?}")).collect();
+    let quad = format!("[[shapes]]\ntype = \"quad\"\nmaterial = \"plain\"\nvertices = [{}]\n", v.join(", "));
+    let toml_quad = scene::parse(&format!("{SCENE}{toml}{quad}"), &d.join("scene.toml"), d).unwrap();
+    let gltf_quad = scene::parse(
+        &format!("{SCENE}{toml}[[shapes]]\ntype = \"gltf\"\nfile = \"quad.glb\"\n"),
+        &d.join("scene.toml"),
+        d,
+    )
+    .unwrap();
+    for b in [Backend::Embree, Backend::Bvh] {
+        let want = util::render(&toml_quad, b);
+        assert!(want.pixels.iter().any(|p| p.mean()[0] > 0.02), "the quad is lit and seen");
+        assert!(util::render(&gltf_quad, b) == want, "{b:?}: the glTF material renders differently");
+    }
+
+    // Bad factors name the element; a shape other than gltf still needs a material.
+    std::fs::write(d.join("bad.glb"), doc.glb(&rest("1.5"))).unwrap();
+    let text = format!("{SCENE}[[shapes]]\ntype = \"gltf\"\nfile = \"bad.glb\"\n");
+    let e = chain(&scene::parse(&text, &d.join("scene.toml"), d).err().unwrap());
+    assert!(e.contains("materials[0].pbrMetallicRoughness.metallicFactor: must be in [0, 1]"), "{e}");
+    let text = format!("{SCENE}[[shapes]]\ntype = \"box\"\n");
+    let e = chain(&scene::parse(&text, &d.join("scene.toml"), d).err().unwrap());
+    assert!(e.contains("shapes[1].material: missing"), "{e}");
+}

@@ -177,6 +177,14 @@ pub fn read_image_with(path: &Path) -> Result<(Image, Vec<(String, String)>), Im
     ))
 }
 
+/// Decodes an image held in memory (e.g. embedded in a glTF file); `name`'s extension picks the
+/// format and names the image in messages.
+pub fn decode_image(name: &Path, bytes: &[u8]) -> Result<Image, ImageIoError> {
+    let data = oiio::ffi::oiio_decode(&format_name(name), bytes, MAX_IMAGE_VALUES)
+        .map_err(|e| ImageIoError::Oiio { path: name.to_path_buf(), message: clean(e.what()) })?;
+    Ok(Image { width: data.width, height: data.height, channels: data.channel_names, pixels: data.pixels })
+}
+
 /// OpenImageIO's version, e.g. "2.4.7".
 pub fn oiio_version() -> String {
     oiio::ffi::oiio_version()

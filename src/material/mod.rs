@@ -36,7 +36,7 @@ pub use metallic_roughness::MetallicRoughness;
 pub use plastic::Plastic;
 pub use rough_conductor::{roughness_to_alpha, RoughConductor, MIN_ALPHA};
 pub use rough_dielectric::RoughDielectric;
-pub use texture::{ImageTexture, Texture};
+pub use texture::{ImageTexture, Texture, Wrap};
 
 /// A sampled BSDF direction: `f` is the BSDF value, `pdf` its solid-angle density — or, when
 /// `is_specular`, the discrete probability of choosing that delta lobe, `f` then being the
@@ -159,6 +159,15 @@ impl Bsdf {
     }
 }
 
+/// glTF's `metallicRoughnessTexture` with its factors: at each hit `metallic = metallic · B`
+/// and `roughness = roughness · G` (the texture linear, channels in [0, 1]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MetallicRoughnessTexture {
+    pub texture: Texture,
+    pub metallic: f32,
+    pub roughness: f32,
+}
+
 /// A surface's material: how it scatters and what it emits.
 ///
 /// The BSDF is reachable only through [`Material::bsdf_at`]: a textured material's stored BSDF
@@ -170,6 +179,9 @@ pub struct Material {
     bsdf: Bsdf,
     /// A texture for the BSDF's colour parameter (see [`Bsdf::with_colour`]).
     texture: Option<Texture>,
+    /// For a [`MetallicRoughness`] BSDF: metallic and roughness from a texture (glTF's
+    /// `metallicRoughnessTexture`).
+    metallic_roughness: Option<MetallicRoughnessTexture>,
     /// Emitted radiance (linear RGB); zero for non-emitters.
     pub emission: Vec3,
     /// Whether the surface emits from its back side too (the front is the geometric normal's).
@@ -185,7 +197,18 @@ impl Material {
     /// A non-emissive material whose BSDF colour comes from `texture` at each hit (when set;
     /// `bsdf`'s own colour is then never used).
     pub fn with_texture(bsdf: Bsdf, texture: Option<Texture>) -> Self {
-        Material { bsdf, texture, emission: Vec3::ZERO, two_sided: false }
+        Material { bsdf, texture, metallic_roughness: None, emission: Vec3::ZERO, two_sided: false }
+    }
+
+    /// The same material with metallic and roughness from `t` (a [`MetallicRoughness`] BSDF's
+    /// own values are then never used).
+    pub fn with_metallic_roughness(self, t: MetallicRoughnessTexture) -> Self {
+        Material { metallic_roughness: Some(t), ..self }
+    }
+
+    /// The metallic-roughness texture, if any.
+    pub fn metallic_roughness(&self) -> Option<&MetallicRoughnessTexture> {
+        self.metallic_roughness.as_ref()
     }
 
     /// The same material emitting `emission` (from the front, or both sides if `two_sided`).
@@ -201,9 +224,20 @@ impl Material {
     /// The concrete BSDF at texture coordinates `uv` (the texture resolved).
     #[inline]
     pub fn bsdf_at(&self, uv: Vec2) -> Bsdf {
-        match &self.texture {
+        let bsdf = match &self.texture {
             None => self.bsdf,
             Some(t) => self.bsdf.with_colour(t.eval(uv)),
+        };
+        match (&self.metallic_roughness, bsdf) {
+            (Some(p), Bsdf::MetallicRoughness(m)) => {
+                let t = p.texture.eval(uv);
+                Bsdf::MetallicRoughness(MetallicRoughness::new(
+                    m.base_color,
+                    p.metallic * t.z,
+                    p.roughness * t.y,
+                ))
+            }
+            _ => bsdf,
         }
     }
 

@@ -4,7 +4,8 @@
 //! Image textures are read through OpenImageIO ([`crate::image_io::read_image`]) once, at
 //! scene load, and stored as linear RGB: 8-bit formats (PNG, JPEG) hold sRGB-encoded values and
 //! are decoded with the sRGB curve (IEC 61966-2-1) here, float formats (EXR, HDR, TIFF) are
-//! taken as linear. Lookups are bilinear between texel centres with repeat wrapping;
+//! taken as linear. Lookups are bilinear between texel centres with repeat wrapping (glTF's
+//! samplers may ask for clamp-to-edge or mirrored repeat per axis, [`Wrap`]);
 //! `uv = (0, 0)` is the image's bottom-left corner (`v` up, rows stored top-down).
 
 use std::path::Path;
@@ -74,43 +75,81 @@ pub fn srgb_to_linear(x: f32) -> f32 {
     }
 }
 
+/// How texel indices outside the image wrap (OpenGL's, as glTF's samplers name them).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Wrap {
+    /// `REPEAT`: the image tiles.
+    #[default]
+    Repeat,
+    /// `CLAMP_TO_EDGE`: the edge texels extend.
+    Clamp,
+    /// `MIRRORED_REPEAT`: the image tiles, every other copy mirrored.
+    Mirror,
+}
+
+impl Wrap {
+    /// Texel index `i` of an axis of `n` texels wrapped into `0..n`.
+    #[inline]
+    fn index(self, i: i64, n: i64) -> usize {
+        (match self {
+            Wrap::Repeat => i.rem_euclid(n),
+            Wrap::Clamp => i.clamp(0, n - 1),
+            Wrap::Mirror => {
+                let p = i.rem_euclid(2 * n);
+                if p < n {
+                    p
+                } else {
+                    2 * n - 1 - p
+                }
+            }
+        }) as usize
+    }
+}
+
 /// Linear RGB texels, row by row from the top.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ImageTexture {
     pub width: u32,
     pub height: u32,
     pub texels: Vec<Vec3>,
+    /// Wrapping along `u` (columns) and `v` (rows).
+    pub wrap: [Wrap; 2],
 }
 
 impl ImageTexture {
     /// Reads `path` (see the module doc for colour handling). Grey images (one channel) are
     /// replicated to RGB; alpha is ignored.
     pub fn load(path: &Path) -> Result<ImageTexture, ImageIoError> {
-        let image = read_image(path)?;
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+        let srgb = matches!(ext.as_str(), "png" | "jpg" | "jpeg");
+        ImageTexture::from_image(&read_image(path)?, srgb)
+    }
+
+    /// The texels of a decoded image, sRGB-decoded when `srgb` (grey replicated to RGB, alpha
+    /// ignored, as for [`Self::load`]); repeat wrapping.
+    pub fn from_image(image: &crate::image_io::Image, srgb: bool) -> Result<ImageTexture, ImageIoError> {
         let n = image.channels.len();
         let texels: Vec<Vec3> = match image.rgb_pixels() {
             Ok(rgb) => rgb.into_iter().map(Vec3::from_array).collect(),
             Err(e) if n != 1 => return Err(e),
             Err(_) => image.pixels.iter().map(|&g| Vec3::splat(g)).collect(),
         };
-        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-        let srgb = matches!(ext.as_str(), "png" | "jpg" | "jpeg");
         let texels = if srgb {
             texels.into_iter().map(|t| Vec3::from_array(t.to_array().map(srgb_to_linear))).collect()
         } else {
             texels
         };
-        Ok(ImageTexture { width: image.width, height: image.height, texels })
+        Ok(ImageTexture { width: image.width, height: image.height, texels, wrap: [Wrap::Repeat; 2] })
     }
 
     #[inline]
     fn texel(&self, x: i64, y: i64) -> Vec3 {
-        let x = x.rem_euclid(self.width as i64) as usize;
-        let y = y.rem_euclid(self.height as i64) as usize;
+        let x = self.wrap[0].index(x, self.width as i64);
+        let y = self.wrap[1].index(y, self.height as i64);
         self.texels[y * self.width as usize + x]
     }
 
-    /// Bilinear lookup with repeat wrapping; texel `(i, j)`'s centre is at
+    /// Bilinear lookup with the texture's wrapping; texel `(i, j)`'s centre is at
     /// `uv = ((i + ½)/w, 1 − (j + ½)/h)`.
     #[inline]
     pub fn lookup(&self, uv: Vec2) -> Vec3 {
@@ -145,12 +184,20 @@ mod tests {
     #[test]
     fn bilinear_repeat() {
         // 2×1: red on the left, blue on the right.
-        let t = ImageTexture { width: 2, height: 1, texels: vec![Vec3::X, Vec3::Z] };
+        let mut t =
+            ImageTexture { width: 2, height: 1, texels: vec![Vec3::X, Vec3::Z], wrap: [Wrap::Repeat; 2] };
         assert!((t.lookup(Vec2::new(0.25, 0.5)) - Vec3::X).length() < 1e-6, "texel centre");
         assert!((t.lookup(Vec2::new(0.5, 0.5)) - Vec3::new(0.5, 0.0, 0.5)).length() < 1e-6);
         // At u = 0 the left texel blends with the wrapped-around right one.
         assert!((t.lookup(Vec2::new(0.0, 0.5)) - Vec3::new(0.5, 0.0, 0.5)).length() < 1e-6);
         assert!((t.lookup(Vec2::new(1.25, 0.5)) - Vec3::X).length() < 1e-6, "repeat");
+        t.wrap[0] = Wrap::Clamp;
+        assert!((t.lookup(Vec2::new(0.0, 0.5)) - Vec3::X).length() < 1e-6, "clamp: the edge extends");
+        assert!((t.lookup(Vec2::new(1.9, 0.5)) - Vec3::Z).length() < 1e-6, "clamp");
+        t.wrap[0] = Wrap::Mirror;
+        // Texels …, 1, 0 | 0, 1 | 1, 0, …: u = 0 is between two copies of the left texel.
+        assert!((t.lookup(Vec2::new(0.0, 0.5)) - Vec3::X).length() < 1e-6, "mirror");
+        assert!((t.lookup(Vec2::new(1.25, 0.5)) - Vec3::Z).length() < 1e-6, "mirror: the copy is reversed");
     }
 
     #[test]

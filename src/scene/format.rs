@@ -615,6 +615,8 @@ pub struct PbrSpec {
     pub metallic: Option<Finite>,
     /// Perceptual roughness in [0, 1] (alpha = roughness²).
     pub roughness: Option<Finite>,
+    /// An image read as linear (glTF's `metallicRoughnessTexture`): metallic × B, roughness × G.
+    pub metallic_roughness: Option<String>,
 }
 
 /// A colour: `[r, g, b]`, a grey number, `{ checker = { a, b, scale } }` or
@@ -695,7 +697,8 @@ pub struct ShapeSpec {
     #[serde(rename = "type")]
     pub geometry: GeometrySpec,
     pub name: Option<String>,
-    pub material: String,
+    /// Required, except by a `gltf` shape: without one it takes the file's own materials.
+    pub material: Option<String>,
     /// Static placement, baked into the vertices.
     pub transform: Option<TransformSpec>,
     /// Rigid motion: keys spread uniformly over `time_range`.

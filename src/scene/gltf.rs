@@ -4,6 +4,15 @@
 //! `[[shapes]] type = "gltf"`. Buffer extents, accessor types and index ranges are checked
 //! here before anything is read, so a damaged file is an error naming the glTF element
 //! (`meshes[3].primitives[0].attributes.POSITION`), never a panic.
+//!
+//! Materials ([`load_gltf_with_materials`]): each primitive's `pbrMetallicRoughness` becomes a
+//! [`MetallicRoughness`] BSDF (glTF's BRDF, Appendix B of the spec) with its factors, its
+//! `baseColorTexture` (sRGB, times `baseColorFactor`) and `metallicRoughnessTexture` (linear;
+//! B metallic, G roughness, times their factors), read from `TEXCOORD_0` with the sampler's
+//! wrap modes (filters are ignored: lookups are bilinear). glTF's texture coordinates have
+//! `(0, 0)` at the image's top-left corner, Strata's at its bottom-left, so `v` is flipped on
+//! import (`v' = 1 − v`) and any texture, glTF's or a TOML material's, lands where the file's
+//! authoring tool showed it.
 
 use std::path::{Path, PathBuf};
 
@@ -14,6 +23,9 @@ use gltf::mesh::{Mode, Semantic};
 use thiserror::Error;
 
 use crate::geometry::TriangleMesh;
+use crate::material::{
+    Bsdf, ImageTexture, Material, MetallicRoughness, MetallicRoughnessTexture, Texture, Wrap,
+};
 
 /// Why a glTF file gives no mesh.
 #[derive(Debug, Error)]
@@ -34,11 +46,15 @@ fn at(at: impl Into<String>, message: impl Into<String>) -> GltfError {
     GltfError::At { at: at.into(), message: message.into() }
 }
 
-/// A loaded glTF file's geometry and the external files it read (buffers), for the list of
-/// files a render depends on.
+/// A loaded glTF file's geometry and the external files it read (buffers, images), for the
+/// list of files a render depends on; with materials, one per group of triangles.
 pub struct GltfMesh {
     pub mesh: TriangleMesh,
     pub files: Vec<PathBuf>,
+    /// The materials the file's primitives use (empty unless asked for).
+    pub materials: Vec<Material>,
+    /// Per triangle of `mesh`, its index into `materials` (empty unless asked for).
+    pub triangle_materials: Vec<u32>,
 }
 
 /// The bytes of every buffer: the GLB's BIN chunk, a `data:` URI (base64) or a file relative
@@ -183,8 +199,19 @@ fn parse(bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
 /// mesh its nodes place, in world space (normals by the inverse transpose; triangles of a node
 /// with a mirroring transform reversed, so the front side stays the front), merged into one
 /// mesh. Primitives without normals are flat-shaded (their triangles get their own vertices and
-/// face normals); texture coordinates are `TEXCOORD_0` (zero on primitives without them).
+/// face normals); texture coordinates are `TEXCOORD_0` with `v` flipped to Strata's
+/// convention (see the module doc; zero on primitives without them).
 pub fn load_gltf(path: &Path) -> Result<GltfMesh, GltfError> {
+    load(path, false)
+}
+
+/// [`load_gltf`], and each primitive's material (see the module doc; a primitive without one
+/// has glTF's default: white, metallic 1, roughness 1).
+pub fn load_gltf_with_materials(path: &Path) -> Result<GltfMesh, GltfError> {
+    load(path, true)
+}
+
+fn load(path: &Path, with_materials: bool) -> Result<GltfMesh, GltfError> {
     let bytes = crate::fsutil::read_input(path, crate::fsutil::MAX_MESH_BYTES)
         .map_err(|e| GltfError::Open(e.to_string()))?;
     let doc = parse(&bytes)?;
@@ -196,6 +223,10 @@ pub fn load_gltf(path: &Path) -> Result<GltfMesh, GltfError> {
         .or_else(|| doc.scenes().next())
         .ok_or_else(|| at("scenes", "the file has no scene"))?;
     let mut out = Parts::default();
+    // The glTF materials used, in order of first use (`None`: the default material), and
+    // each triangle's index into them.
+    let mut groups: Vec<Option<usize>> = Vec::new();
+    let mut triangle_materials: Vec<u32> = Vec::new();
     let node_count = doc.nodes().len();
     // (node, world transform, depth): depth-first from the scene's roots.
     let mut stack: Vec<(gltf::Node, Mat4, usize)> = scene.nodes().map(|n| (n, Mat4::IDENTITY, 0)).collect();
@@ -212,7 +243,18 @@ pub fn load_gltf(path: &Path) -> Result<GltfMesh, GltfError> {
         if let Some(mesh) = node.mesh() {
             for p in mesh.primitives() {
                 let key = format!("meshes[{}].primitives[{}]", mesh.index(), p.index());
+                let before = out.indices.len();
                 out.primitive(&p, &key, world, &buffers)?;
+                let gltf_material = p.material().index();
+                let group = match groups.iter().position(|&g| g == gltf_material) {
+                    Some(g) => g,
+                    None => {
+                        groups.push(gltf_material);
+                        groups.len() - 1
+                    }
+                };
+                triangle_materials.resize(before, 0);
+                triangle_materials.resize(out.indices.len(), group as u32);
             }
         }
         let children: Vec<_> = node.children().collect();
@@ -224,7 +266,179 @@ pub fn load_gltf(path: &Path) -> Result<GltfMesh, GltfError> {
     let mut mesh = TriangleMesh::new(out.positions, out.indices);
     mesh.normals = out.any_normals.then_some(vec![out.normals]);
     mesh.uvs = out.any_uvs.then_some(out.uvs);
-    Ok(GltfMesh { mesh, files })
+    if !with_materials {
+        return Ok(GltfMesh { mesh, files, materials: Vec::new(), triangle_materials: Vec::new() });
+    }
+    let mut materials = Vec::new();
+    for g in &groups {
+        materials.push(match g.and_then(|i| doc.materials().nth(i)) {
+            Some(m) => material(&m, &buffers, &base, &mut files)?,
+            None => Material::new(Bsdf::MetallicRoughness(MetallicRoughness::new(Vec3::ONE, 1.0, 1.0))),
+        });
+    }
+    Ok(GltfMesh { mesh, files, materials, triangle_materials })
+}
+
+/// glTF material `m` as a [`MetallicRoughness`] material (see the module doc).
+fn material(
+    m: &gltf::Material,
+    buffers: &[Vec<u8>],
+    base: &Path,
+    files: &mut Vec<PathBuf>,
+) -> Result<Material, GltfError> {
+    let key = format!("materials[{}].pbrMetallicRoughness", m.index().unwrap_or(0));
+    let pbr = m.pbr_metallic_roughness();
+    let unit = |x: f32| (0.0..=1.0).contains(&x);
+    let [r, g, b, _] = pbr.base_color_factor();
+    let base_color = Vec3::new(r, g, b);
+    if !(unit(r) && unit(g) && unit(b)) {
+        return Err(at(format!("{key}.baseColorFactor"), "each component must be in [0, 1]"));
+    }
+    let (metallic, roughness) = (pbr.metallic_factor(), pbr.roughness_factor());
+    if !unit(metallic) {
+        return Err(at(format!("{key}.metallicFactor"), "must be in [0, 1]"));
+    }
+    if !unit(roughness) {
+        return Err(at(format!("{key}.roughnessFactor"), "must be in [0, 1]"));
+    }
+    let bsdf = Bsdf::MetallicRoughness(MetallicRoughness::new(base_color, metallic, roughness));
+    let colour = match pbr.base_color_texture() {
+        None => None,
+        Some(info) => {
+            let tkey = format!("{key}.baseColorTexture");
+            let mut image = image_texture(&info, &tkey, buffers, base, files, true)?;
+            for t in &mut image.texels {
+                *t *= base_color;
+            }
+            Some(Texture::Image(std::sync::Arc::new(image)))
+        }
+    };
+    let mut material = Material::with_texture(bsdf, colour);
+    if let Some(info) = pbr.metallic_roughness_texture() {
+        let tkey = format!("{key}.metallicRoughnessTexture");
+        let image = image_texture(&info, &tkey, buffers, base, files, false)?;
+        let texture = Texture::Image(std::sync::Arc::new(image));
+        material =
+            material.with_metallic_roughness(MetallicRoughnessTexture { texture, metallic, roughness });
+    }
+    Ok(material)
+}
+
+/// The image a texture reference (`key`) names, decoded (sRGB → linear when `srgb`) with its
+/// sampler's wrap modes: from a buffer view, a `data:` URI or a file beside the glTF file.
+fn image_texture(
+    info: &gltf::texture::Info,
+    key: &str,
+    buffers: &[Vec<u8>],
+    base: &Path,
+    files: &mut Vec<PathBuf>,
+    srgb: bool,
+) -> Result<ImageTexture, GltfError> {
+    if info.tex_coord() != 0 {
+        return Err(at(format!("{key}.texCoord"), "only TEXCOORD_0 is read"));
+    }
+    let texture = info.texture();
+    let image = texture.source();
+    let ikey = format!("images[{}]", image.index());
+    let ext = |mime: &str| match mime {
+        "image/png" => Ok("png"),
+        "image/jpeg" => Ok("jpg"),
+        other => {
+            Err(at(format!("{ikey}.mimeType"), format!("{other}: only image/png and image/jpeg are read")))
+        }
+    };
+    let (name, bytes): (PathBuf, Vec<u8>) = match image.source() {
+        gltf::image::Source::View { view, mime_type } => {
+            let data = &buffers[view.buffer().index()];
+            let end =
+                view.offset().checked_add(view.length()).filter(|&e| e <= data.len()).ok_or_else(|| {
+                    at(
+                        format!("bufferViews[{}]", view.index()),
+                        format!("runs past the end of buffers[{}]", view.buffer().index()),
+                    )
+                })?;
+            (PathBuf::from(format!("{ikey}.{}", ext(mime_type)?)), data[view.offset()..end].to_vec())
+        }
+        gltf::image::Source::Uri { uri, mime_type } => {
+            if let Some(rest) = uri.strip_prefix("data:") {
+                let (mime, payload) = rest
+                    .split_once(";base64,")
+                    .ok_or_else(|| at(format!("{ikey}.uri"), "a data: URI must be base64 (`;base64,`)"))?;
+                let mime = mime_type.unwrap_or(mime);
+                let bytes = base64::engine::general_purpose::STANDARD
+                    .decode(payload)
+                    .map_err(|e| at(format!("{ikey}.uri"), format!("bad base64: {e}")))?;
+                (PathBuf::from(format!("{ikey}.{}", ext(mime)?)), bytes)
+            } else if uri.contains("://") {
+                return Err(at(
+                    format!("{ikey}.uri"),
+                    format!("{uri}: only data: URIs and relative files are read"),
+                ));
+            } else {
+                let file = base.join(percent_decode(uri));
+                let bytes =
+                    crate::fsutil::read_input(&file, crate::fsutil::MAX_IMAGE_BYTES).map_err(|e| {
+                        GltfError::Open(format!("{ikey}.uri: cannot read {}: {e}", file.display()))
+                    })?;
+                files.push(file.clone());
+                (file, bytes)
+            }
+        }
+    };
+    let decoded = crate::image_io::decode_image(&name, &bytes).map_err(|e| at(&ikey, e.to_string()))?;
+    let mut image = ImageTexture::from_image(&decoded, srgb).map_err(|e| at(&ikey, e.to_string()))?;
+    if image.texels.is_empty() {
+        return Err(at(ikey, "the image is empty"));
+    }
+    let wrap = |w: gltf::texture::WrappingMode| match w {
+        gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
+        gltf::texture::WrappingMode::ClampToEdge => Wrap::Clamp,
+        gltf::texture::WrappingMode::MirroredRepeat => Wrap::Mirror,
+    };
+    image.wrap = [wrap(texture.sampler().wrap_s()), wrap(texture.sampler().wrap_t())];
+    Ok(image)
+}
+
+/// `mesh` cut into one mesh per material: triangle `t` goes with `materials[groups[t]]`
+/// (vertices renumbered, every time step and attribute kept); groups with no triangle are left
+/// out.
+pub fn split_by_material(
+    mesh: &TriangleMesh,
+    groups: &[u32],
+    materials: Vec<Material>,
+) -> Vec<(TriangleMesh, Material)> {
+    let n = mesh.positions.first().map_or(0, Vec::len);
+    let mut out = Vec::new();
+    for (g, material) in materials.into_iter().enumerate() {
+        let mut remap = vec![u32::MAX; n];
+        let mut order: Vec<u32> = Vec::new();
+        let mut indices = Vec::new();
+        for (tri, &group) in mesh.indices.iter().zip(groups) {
+            if group as usize != g {
+                continue;
+            }
+            indices.push(tri.map(|i| {
+                let r = &mut remap[i as usize];
+                if *r == u32::MAX {
+                    *r = order.len() as u32;
+                    order.push(i);
+                }
+                *r
+            }));
+        }
+        if indices.is_empty() {
+            continue;
+        }
+        let pick = |v: &Vec<Vec3>| order.iter().map(|&i| v[i as usize]).collect::<Vec<_>>();
+        let part = TriangleMesh {
+            positions: mesh.positions.iter().map(pick).collect(),
+            normals: mesh.normals.as_ref().map(|steps| steps.iter().map(pick).collect()),
+            uvs: mesh.uvs.as_ref().map(|uv| order.iter().map(|&i| uv[i as usize]).collect()),
+            indices,
+        };
+        out.push((part, material));
+    }
+    out
 }
 
 /// The merged mesh being built.
@@ -293,7 +507,7 @@ impl Parts {
                     .read_tex_coords(0)
                     .ok_or_else(|| at(&tkey, "cannot be read"))?
                     .into_f32()
-                    .map(Vec2::from)
+                    .map(|[u, v]| Vec2::new(u, 1.0 - v))
                     .collect();
                 if v.len() != n {
                     return Err(at(tkey, format!("{} texture coordinates for {n} positions", v.len())));

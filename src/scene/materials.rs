@@ -8,7 +8,8 @@ use super::{Builder, SceneError};
 use crate::material::fresnel::{metal, METALS};
 use crate::material::{
     roughness_to_alpha, Bsdf, Conductor, ConductorFresnel, Dielectric, Diffuse, ImageTexture, Material,
-    MetallicRoughness, Plastic, RoughConductor, RoughDielectric, Texture, MIN_ALPHA,
+    MetallicRoughness, MetallicRoughnessTexture, Plastic, RoughConductor, RoughDielectric, Texture,
+    MIN_ALPHA,
 };
 
 impl Builder<'_> {
@@ -26,6 +27,7 @@ impl Builder<'_> {
         };
 
         let mut texture = None;
+        let mut metallic_roughness = None;
         let bsdf = match &m.bsdf {
             BsdfSpec::Diffuse(d) => {
                 let (albedo, tex) = self.albedo(d.albedo.as_ref(), key)?;
@@ -63,6 +65,19 @@ impl Builder<'_> {
                     None => 1.0,
                     r => roughness(r)?,
                 };
+                if let Some(file) = &p.metallic_roughness {
+                    let path = self.base.join(file);
+                    self.loaded.borrow_mut().push(path.clone());
+                    let tkey = format!("{key}.metallic_roughness");
+                    let image = crate::image_io::read_image(&path)
+                        .and_then(|i| ImageTexture::from_image(&i, false))
+                        .map_err(|e| self.image_error(tkey.clone(), &path, &e))?;
+                    if image.texels.is_empty() {
+                        return Err(self.invalid(tkey, "the image is empty"));
+                    }
+                    let texture = Texture::Image(std::sync::Arc::new(image));
+                    metallic_roughness = Some(MetallicRoughnessTexture { texture, metallic, roughness });
+                }
                 Bsdf::MetallicRoughness(MetallicRoughness::new(base_color, metallic, roughness))
             }
             BsdfSpec::Dielectric(d) => {
@@ -80,7 +95,11 @@ impl Builder<'_> {
         if emission.min_element() < 0.0 {
             return Err(self.invalid(format!("{key}.emission"), "must not be negative"));
         }
-        Ok(Material::with_texture(bsdf, texture).emitting(emission, m.two_sided))
+        let material = Material::with_texture(bsdf, texture).emitting(emission, m.two_sided);
+        Ok(match metallic_roughness {
+            Some(t) => material.with_metallic_roughness(t),
+            None => material,
+        })
     }
 
     /// A diffuse layer's albedo (0.5 grey by default).

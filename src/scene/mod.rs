@@ -246,10 +246,30 @@ impl Builder<'_> {
         for (i, shape) in shapes.enumerate() {
             let shape = &shape?;
             let key = format!("shapes[{i}]");
-            let material = names.iter().position(|n| *n == shape.material).ok_or_else(|| {
+            let Some(material_name) = &shape.material else {
+                if !matches!(shape.geometry, format::GeometrySpec::Gltf(_)) {
+                    return Err(self.invalid(
+                        format!("{key}.material"),
+                        "missing (only a gltf shape may leave it out, to take its file's materials)",
+                    ));
+                }
+                // A glTF file's own materials: one object per material.
+                let (parts, placement, time_range) = self.gltf_parts(shape, &key)?;
+                for (mesh, material) in parts {
+                    materials.push(material);
+                    geometry.meshes.push(mesh);
+                    let id = geometry.meshes.len() as u32 - 1;
+                    geometry.objects.push(Object::mesh(id, placement.clone(), time_range));
+                    emitter_shapes.push(EmitterShape::Mesh);
+                    object_materials.push(materials.len() as u32 - 1);
+                    object_names.push(shape.name.as_deref().map(Box::from));
+                }
+                continue;
+            };
+            let material = names.iter().position(|n| n == material_name).ok_or_else(|| {
                 self.invalid(
                     format!("{key}.material"),
-                    format!("unknown material '{}' (defined: {})", shape.material, names.join(", ")),
+                    format!("unknown material '{material_name}' (defined: {})", names.join(", ")),
                 )
             })?;
             let (built, placement, time_range) = self.shape(shape, &key)?;

@@ -4,11 +4,13 @@
 
 use glam::{Affine3A, Vec3};
 
-use super::format::{GeometrySpec, LineSpec, ShapeSpec, SphereSpec, VelocitySpec};
+use super::format::{GeometrySpec, GltfSpec, LineSpec, ShapeSpec, SphereSpec, VelocitySpec};
+use super::gltf::GltfMesh;
 use super::{Builder, SceneError};
 use crate::geometry::shapes;
 use crate::geometry::{InstanceMotion, Placement, Segments, Spheres, TimeRange, TriangleMesh};
 use crate::light::{is_rectangle, EmitterShape};
+use crate::material::Material;
 
 /// What a shape becomes: a triangle mesh or an analytic sphere.
 pub(super) enum Built {
@@ -209,7 +211,46 @@ impl Builder<'_> {
         s: &ShapeSpec,
         key: &str,
     ) -> Result<(TriangleMesh, Placement, TimeRange), SceneError> {
-        let mut mesh = self.geometry(&s.geometry, key)?;
+        let mesh = self.geometry(&s.geometry, key)?;
+        self.place_mesh(s, mesh, key)
+    }
+
+    /// A `gltf` shape without a `material`: one mesh per material of the file (placed as one
+    /// mesh shape would be), each with that material ([`super::gltf::load_gltf_with_materials`]).
+    pub(super) fn gltf_parts(
+        &self,
+        s: &ShapeSpec,
+        key: &str,
+    ) -> Result<(Vec<(TriangleMesh, Material)>, Placement, TimeRange), SceneError> {
+        let GeometrySpec::Gltf(g) = &s.geometry else { unreachable!("called for gltf shapes") };
+        let loaded = self.gltf_file(g, key, true)?;
+        let (mesh, placement, range) = self.place_mesh(s, loaded.mesh, key)?;
+        let parts = super::gltf::split_by_material(&mesh, &loaded.triangle_materials, loaded.materials);
+        Ok((parts, placement, range))
+    }
+
+    /// A glTF file's mesh (and, with `materials`, its materials), its files recorded.
+    fn gltf_file(&self, g: &GltfSpec, key: &str, materials: bool) -> Result<GltfMesh, SceneError> {
+        let file = self.base.join(&g.file);
+        self.loaded.borrow_mut().push(file.clone());
+        let load = if materials { super::gltf::load_gltf_with_materials } else { super::gltf::load_gltf };
+        let g = load(&file).map_err(|source| SceneError::Mesh {
+            path: self.path.into(),
+            key: format!("{key}.file"),
+            file: file.clone(),
+            source: source.into(),
+        })?;
+        self.loaded.borrow_mut().extend(g.files.iter().cloned());
+        Ok(g)
+    }
+
+    /// A shape's mesh with its static transform baked in, its placement and time range.
+    fn place_mesh(
+        &self,
+        s: &ShapeSpec,
+        mut mesh: TriangleMesh,
+        key: &str,
+    ) -> Result<(TriangleMesh, Placement, TimeRange), SceneError> {
         if let Some(t) = &s.transform {
             self.bake_transform(&mut mesh, t, key)?;
         }
@@ -256,18 +297,7 @@ impl Builder<'_> {
                 m.positions = steps;
                 m
             }
-            GeometrySpec::Gltf(s) => {
-                let file = self.base.join(&s.file);
-                self.loaded.borrow_mut().push(file.clone());
-                let g = super::gltf::load_gltf(&file).map_err(|source| SceneError::Mesh {
-                    path: self.path.into(),
-                    key: format!("{key}.file"),
-                    file: file.clone(),
-                    source: source.into(),
-                })?;
-                self.loaded.borrow_mut().extend(g.files);
-                g.mesh
-            }
+            GeometrySpec::Gltf(s) => self.gltf_file(s, key, false)?.mesh,
             GeometrySpec::Box(_) => shapes::unit_box(),
             GeometrySpec::Sphere(_) => unreachable!("analytic spheres are built by analytic_sphere"),
             GeometrySpec::Line(_) => unreachable!("lines are built by line"),
