@@ -496,6 +496,8 @@ fn gltf_materials_are_the_toml_pbr_materials() {
     let t = doc.vec2(&[[0.25, 0.25], [0.75, 0.25], [0.75, 0.75], [0.25, 0.75]]);
     let i = doc.u16s(&[0, 1, 2, 0, 2, 3]);
     let image_view = doc.accessor(&base_png, base_png.len(), "SCALAR", 5121);
+    let vertex_colours = [[1.0f32, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.5, 0.5, 0.5]];
+    let c = doc.vec3(&vertex_colours);
     let prim = |p: usize, m: &str| {
         format!(r#"{{"attributes":{{"POSITION":{p},"TEXCOORD_0":{t}}},"indices":{i}{m}}}"#)
     };
@@ -510,7 +512,7 @@ fn gltf_materials_are_the_toml_pbr_materials() {
             "samplers":[{{"wrapS":33071,"wrapT":33648}}]"#,
             prim(p0, r#","material":0"#),
             prim(p1, r#","material":1"#),
-            prim(p2, "")
+            format!(r#"{{"attributes":{{"POSITION":{p2},"TEXCOORD_0":{t},"COLOR_0":{c}}},"indices":{i}}}"#)
         )
     };
     std::fs::write(d.join("materials.glb"), doc.glb(&rest("0.25"))).unwrap();
@@ -557,6 +559,20 @@ fn gltf_materials_are_the_toml_pbr_materials() {
         assert!((g.alpha.x - alpha).abs() < 1e-5, "vertex {k}: alpha {} vs {alpha}", g.alpha.x);
         assert_eq!((g.metallic, g.alpha), (t.metallic, t.alpha));
     }
+    // COLOR_0 multiplies the base colour, interpolated: the second triangle (v0, v2, v3) at
+    // barycentrics (0.2, 0.3) (no normals, so flat-shaded with vertices of its own).
+    let hit = strata::geometry::ray::Hit { t: 1.0, geom_id: 3, prim_id: 1, u: 0.2, v: 0.3 };
+    let ray = strata::geometry::ray::Ray::new(Vec3::ZERO, Vec3::Y, 0.5);
+    let si = w.geometry.interaction(&ray, &hit);
+    let [c0, c2, c3] = [0, 2, 3].map(|k| Vec3::from(vertex_colours[k]));
+    let want = c0 * 0.5 + c2 * 0.2 + c3 * 0.3;
+    assert!((si.color - want).abs().max_element() < 1e-6, "{} vs {want}", si.color);
+    let Bsdf::MetallicRoughness(b) = default.bsdf_at_hit(si.uv, si.color) else { panic!() };
+    assert!((b.base_color - want).abs().max_element() < 1e-6);
+    // Without glTF materials (a TOML material given) the colours are not read.
+    let text = format!("{SCENE}[[shapes]]\nmaterial = \"m\"\ntype = \"gltf\"\nfile = \"materials.glb\"\n");
+    let s2 = scene::parse(&text, &d.join("scene.toml"), d).unwrap();
+    assert!(s2.world.geometry.meshes[1].colors.is_none());
     // Wrap modes: u clamps (u = 0 is the left column alone, not blended with the right one),
     // v mirrors (v = 1.5 in Strata's uv is glTF's v = −0.5, mirrored to 0.5).
     let at = |m: &strata::material::Material, u: f32, v: f32| match m.bsdf_at(glam::Vec2::new(u, v)) {

@@ -19,6 +19,8 @@ pub struct SurfaceInteraction {
     /// Shading normal, on the same side as `ng`.
     pub ns: Vec3,
     pub uv: Vec2,
+    /// The interpolated vertex colour (1 where the mesh has none).
+    pub color: Vec3,
     /// The object that was hit (index into `Geometry::objects`).
     pub object: u32,
     pub prim: u32,
@@ -70,11 +72,19 @@ impl Geometry {
             }
             None => Vec2::new(u, v),
         };
+        let color = match &mesh.colors {
+            Some(c) => {
+                let idx = mesh.indices[hit.prim_id as usize];
+                c[idx[0] as usize] * (1.0 - u - v) + c[idx[1] as usize] * u + c[idx[2] as usize] * v
+            }
+            None => Vec3::ONE,
+        };
         SurfaceInteraction {
             p,
             ng,
             ns,
             uv,
+            color,
             object: hit.geom_id,
             prim: hit.prim_id,
             time: ray.time,
@@ -108,6 +118,7 @@ impl Geometry {
             ng,
             ns: ng,
             uv: sphere_uv(n_obj),
+            color: Vec3::ONE,
             object: hit.geom_id,
             prim: hit.prim_id,
             time: ray.time,
@@ -136,6 +147,7 @@ impl Geometry {
             ng,
             ns: ng,
             uv,
+            color: Vec3::ONE,
             object: hit.geom_id,
             prim: hit.prim_id,
             time: ray.time,

@@ -14,6 +14,9 @@ pub struct TriangleMesh {
     pub normals: Option<Vec<Vec<Vec3>>>,
     /// Optional texture coordinates, one per vertex (they do not move).
     pub uvs: Option<Vec<Vec2>>,
+    /// Optional linear RGB vertex colours, one per vertex (glTF's `COLOR_0`), multiplying the
+    /// material's base colour.
+    pub colors: Option<Vec<Vec3>>,
     /// Vertex indices of each triangle.
     pub indices: Vec<[u32; 3]>,
 }
@@ -21,7 +24,7 @@ pub struct TriangleMesh {
 impl TriangleMesh {
     /// A static mesh (one time step).
     pub fn new(positions: Vec<Vec3>, indices: Vec<[u32; 3]>) -> Self {
-        TriangleMesh { positions: vec![positions], normals: None, uvs: None, indices }
+        TriangleMesh { positions: vec![positions], normals: None, uvs: None, colors: None, indices }
     }
 
     /// Number of time steps.

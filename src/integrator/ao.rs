@@ -27,7 +27,7 @@ impl AmbientOcclusion {
         let wo = -ray.d.normalize();
         let (ng, ns) = if si.ng.dot(wo) < 0.0 { (-si.ng, -si.ns) } else { (si.ng, si.ns) };
         // The albedo of the textured BSDF at the hit, as the path tracer reports it.
-        out.albedo = ctx.material(hit.geom_id).bsdf_at(si.uv).albedo();
+        out.albedo = ctx.material(hit.geom_id).bsdf_at_hit(si.uv, si.color).albedo();
         out.normal = ns;
         out.depth = hit.t * ray.d.length();
         // The same dimension layout as the path tracer's first vertex: skip the light's three.

@@ -149,7 +149,7 @@ impl PathTracer {
         };
         let si = ctx.interaction(&ray, &hit);
         let material = ctx.material(hit.geom_id);
-        let bsdf = material.bsdf_at(si.uv);
+        let bsdf = material.bsdf_at_hit(si.uv, si.color);
         let wo = -ray.d.normalize();
 
         // Emission: always on the camera ray and after a delta bounce; otherwise as the

@@ -241,6 +241,19 @@ impl Material {
         }
     }
 
+    /// The concrete BSDF at a hit with texture coordinates `uv` and vertex colour `color`
+    /// (1 where the mesh has none): the colour multiplies a [`MetallicRoughness`] base colour
+    /// (glTF's `COLOR_0`); other BSDFs ignore it.
+    #[inline]
+    pub fn bsdf_at_hit(&self, uv: Vec2, color: Vec3) -> Bsdf {
+        match self.bsdf_at(uv) {
+            Bsdf::MetallicRoughness(m) if color != Vec3::ONE => {
+                Bsdf::MetallicRoughness(MetallicRoughness { base_color: m.base_color * color, ..m })
+            }
+            b => b,
+        }
+    }
+
     /// Radiance emitted towards `w` (pointing away from the surface) by a surface with
     /// geometric normal `ng`.
     #[inline]

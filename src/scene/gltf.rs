@@ -12,7 +12,8 @@
 //! wrap modes (filters are ignored: lookups are bilinear). glTF's texture coordinates have
 //! `(0, 0)` at the image's top-left corner, Strata's at its bottom-left, so `v` is flipped on
 //! import (`v' = 1 − v`) and any texture, glTF's or a TOML material's, lands where the file's
-//! authoring tool showed it.
+//! authoring tool showed it. `COLOR_0` (linear RGB; alpha ignored) multiplies the base colour
+//! per vertex, interpolated over each triangle.
 
 use std::path::{Path, PathBuf};
 
@@ -222,7 +223,7 @@ fn load(path: &Path, with_materials: bool) -> Result<GltfMesh, GltfError> {
         .default_scene()
         .or_else(|| doc.scenes().next())
         .ok_or_else(|| at("scenes", "the file has no scene"))?;
-    let mut out = Parts::default();
+    let mut out = Parts { read_colors: with_materials, ..Parts::default() };
     // The glTF materials used, in order of first use (`None`: the default material), and
     // each triangle's index into them.
     let mut groups: Vec<Option<usize>> = Vec::new();
@@ -266,6 +267,7 @@ fn load(path: &Path, with_materials: bool) -> Result<GltfMesh, GltfError> {
     let mut mesh = TriangleMesh::new(out.positions, out.indices);
     mesh.normals = out.any_normals.then_some(vec![out.normals]);
     mesh.uvs = out.any_uvs.then_some(out.uvs);
+    mesh.colors = out.any_colors.then_some(out.colors);
     if !with_materials {
         return Ok(GltfMesh { mesh, files, materials: Vec::new(), triangle_materials: Vec::new() });
     }
@@ -434,6 +436,7 @@ pub fn split_by_material(
             positions: mesh.positions.iter().map(pick).collect(),
             normals: mesh.normals.as_ref().map(|steps| steps.iter().map(pick).collect()),
             uvs: mesh.uvs.as_ref().map(|uv| order.iter().map(|&i| uv[i as usize]).collect()),
+            colors: mesh.colors.as_ref().map(pick),
             indices,
         };
         out.push((part, material));
@@ -447,6 +450,10 @@ struct Parts {
     positions: Vec<Vec3>,
     normals: Vec<Vec3>,
     uvs: Vec<Vec2>,
+    colors: Vec<Vec3>,
+    /// Whether `COLOR_0` is read (with materials only).
+    read_colors: bool,
+    any_colors: bool,
     indices: Vec<[u32; 3]>,
     any_normals: bool,
     any_uvs: bool,
@@ -518,6 +525,28 @@ impl Parts {
                 Some(v)
             }
         };
+        let colors: Option<Vec<Vec3>> = match p.get(&Semantic::Colors(0)).filter(|_| self.read_colors) {
+            None => None,
+            Some(a) => {
+                let ckey = format!("{key}.attributes.COLOR_0");
+                let dims =
+                    if a.dimensions() == Dimensions::Vec4 { Dimensions::Vec4 } else { Dimensions::Vec3 };
+                check_accessor(&a, &ckey, dims, &[DataType::F32, DataType::U8, DataType::U16], buffers)?;
+                let v: Vec<Vec3> = reader
+                    .read_colors(0)
+                    .ok_or_else(|| at(&ckey, "cannot be read"))?
+                    .into_rgb_f32()
+                    .map(Vec3::from)
+                    .collect();
+                if v.len() != n {
+                    return Err(at(ckey, format!("{} colours for {n} positions", v.len())));
+                }
+                if let Some(i) = v.iter().position(|c| !(c.min_element() >= 0.0 && c.max_element() <= 1.0)) {
+                    return Err(at(ckey, format!("colour {i} is not in [0, 1]")));
+                }
+                Some(v)
+            }
+        };
         // The vertex list of the primitive's mode, then its triangles.
         let list: Vec<u32> = match p.indices() {
             None => (0..n as u32).collect(),
@@ -577,6 +606,7 @@ impl Parts {
                 self.positions.extend(&world_pos);
                 self.normals.extend(nv.iter().map(|&v| (normal_matrix * v).normalize_or_zero()));
                 self.uvs.extend((0..n).map(|i| uvs.as_ref().map_or(Vec2::ZERO, |u| u[i])));
+                self.colors.extend((0..n).map(|i| colors.as_ref().map_or(Vec3::ONE, |c| c[i])));
                 self.indices.extend(tris.iter().map(|t| t.map(|i| base + i)));
                 self.any_normals = true;
             }
@@ -588,12 +618,14 @@ impl Parts {
                     self.positions.extend([a, b, c]);
                     self.normals.extend([face; 3]);
                     self.uvs.extend(t.map(|i| uvs.as_ref().map_or(Vec2::ZERO, |u| u[i as usize])));
+                    self.colors.extend(t.map(|i| colors.as_ref().map_or(Vec3::ONE, |c| c[i as usize])));
                     let v = base + 3 * k as u32;
                     self.indices.push([v, v + 1, v + 2]);
                 }
             }
         }
         self.any_uvs |= uvs.is_some();
+        self.any_colors |= colors.is_some();
         Ok(())
     }
 }

@@ -280,8 +280,13 @@ mod tests {
     }
 
     fn scene(steps: Vec<Vec<Vec3>>, range: TimeRange) -> EmbreeAccel {
-        let mesh =
-            TriangleMesh { positions: steps, normals: None, uvs: None, indices: vec![[0, 1, 2], [0, 2, 3]] };
+        let mesh = TriangleMesh {
+            positions: steps,
+            normals: None,
+            uvs: None,
+            colors: None,
+            indices: vec![[0, 1, 2], [0, 2, 3]],
+        };
         let geometry = Geometry {
             meshes: vec![mesh],
             objects: vec![Object::mesh(0, Placement::World, range)],
@@ -306,8 +311,13 @@ mod tests {
     /// The public constructor validates: bad input returns an error instead of reaching Embree.
     #[test]
     fn build_validates_its_input() {
-        let mesh =
-            |indices| TriangleMesh { positions: vec![quad_at(-2.0)], normals: None, uvs: None, indices };
+        let mesh = |indices| TriangleMesh {
+            positions: vec![quad_at(-2.0)],
+            normals: None,
+            uvs: None,
+            colors: None,
+            indices,
+        };
         let geometry = |mesh, time_range| Geometry {
             meshes: vec![mesh],
             objects: vec![Object::mesh(0, Placement::World, time_range)],

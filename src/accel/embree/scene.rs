@@ -417,6 +417,7 @@ mod tests {
             positions: vec![vec![Vec3::ZERO, Vec3::X, Vec3::Y]],
             normals: None,
             uvs: None,
+            colors: None,
             indices: vec![[0, 1, 2]],
         };
         let mut scene = Scene::new(&device).unwrap();
