@@ -501,6 +501,8 @@ fn gltf_materials_are_the_toml_pbr_materials() {
     let prim = |p: usize, m: &str| {
         format!(r#"{{"attributes":{{"POSITION":{p},"TEXCOORD_0":{t}}},"indices":{i}{m}}}"#)
     };
+    let coloured =
+        format!(r#"{{"attributes":{{"POSITION":{p2},"TEXCOORD_0":{t},"COLOR_0":{c}}},"indices":{i}}}"#);
     let rest = |metallic: &str| {
         format!(
             r#""meshes":[{{"primitives":[{},{},{}]}}],"nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}],"scene":0,
@@ -512,7 +514,7 @@ fn gltf_materials_are_the_toml_pbr_materials() {
             "samplers":[{{"wrapS":33071,"wrapT":33648}}]"#,
             prim(p0, r#","material":0"#),
             prim(p1, r#","material":1"#),
-            format!(r#"{{"attributes":{{"POSITION":{p2},"TEXCOORD_0":{t},"COLOR_0":{c}}},"indices":{i}}}"#)
+            coloured
         )
     };
     std::fs::write(d.join("materials.glb"), doc.glb(&rest("0.25"))).unwrap();

@@ -76,6 +76,13 @@ impl Builder<'_> {
                         return Err(self.invalid(tkey, "the image is empty"));
                     }
                     let texture = Texture::Image(std::sync::Arc::new(image));
+                    let (lo, hi) = (texture.min_component(), texture.max_component());
+                    if !(lo >= 0.0 && hi <= 1.0) {
+                        return Err(self.invalid(
+                            tkey,
+                            format!("each texel must be in [0, 1] (this image spans {lo} to {hi})"),
+                        ));
+                    }
                     metallic_roughness = Some(MetallicRoughnessTexture { texture, metallic, roughness });
                 }
                 Bsdf::MetallicRoughness(MetallicRoughness::new(base_color, metallic, roughness))

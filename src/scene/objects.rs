@@ -12,6 +12,9 @@ use crate::geometry::{InstanceMotion, Placement, Segments, Spheres, TimeRange, T
 use crate::light::{is_rectangle, EmitterShape};
 use crate::material::Material;
 
+/// One material's share of a glTF file: its mesh and its material.
+pub(super) type GltfPart = (TriangleMesh, Material);
+
 /// What a shape becomes: a triangle mesh or an analytic sphere.
 pub(super) enum Built {
     Mesh(TriangleMesh),
@@ -221,7 +224,7 @@ impl Builder<'_> {
         &self,
         s: &ShapeSpec,
         key: &str,
-    ) -> Result<(Vec<(TriangleMesh, Material)>, Placement, TimeRange), SceneError> {
+    ) -> Result<(Vec<GltfPart>, Placement, TimeRange), SceneError> {
         let GeometrySpec::Gltf(g) = &s.geometry else { unreachable!("called for gltf shapes") };
         let loaded = self.gltf_file(g, key, true)?;
         let (mesh, placement, range) = self.place_mesh(s, loaded.mesh, key)?;
