@@ -12,13 +12,15 @@
 //! and `pdf` return 0 for them and only `sample` produces them, with
 //! [`BsdfSample::is_specular`] set. [`Bsdf::is_specular`] says a BSDF is delta only (next-event
 //! estimation is pointless there). One BSDF per file: [`Diffuse`], [`Conductor`],
-//! [`RoughConductor`], [`Dielectric`], [`RoughDielectric`], [`Plastic`]; Fresnel terms in
+//! [`RoughConductor`], [`Dielectric`], [`RoughDielectric`], [`Plastic`], [`MetallicRoughness`]
+//! (glTF 2.0's BRDF, scene type `pbr`); Fresnel terms in
 //! [`fresnel`], textures in [`texture`]. Documented with measurements in `docs/materials.md`.
 
 pub mod conductor;
 pub mod dielectric;
 pub mod diffuse;
 pub mod fresnel;
+pub mod metallic_roughness;
 pub mod plastic;
 pub mod rough_conductor;
 pub mod rough_dielectric;
@@ -30,10 +32,11 @@ pub use conductor::Conductor;
 pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
 pub use fresnel::ConductorFresnel;
+pub use metallic_roughness::MetallicRoughness;
 pub use plastic::Plastic;
 pub use rough_conductor::{roughness_to_alpha, RoughConductor, MIN_ALPHA};
 pub use rough_dielectric::RoughDielectric;
-pub use texture::{ImageTexture, Texture};
+pub use texture::{ImageTexture, Texture, Wrap};
 
 /// A sampled BSDF direction: `f` is the BSDF value, `pdf` its solid-angle density — or, when
 /// `is_specular`, the discrete probability of choosing that delta lobe, `f` then being the
@@ -58,6 +61,7 @@ pub enum Bsdf {
     Dielectric(Dielectric),
     RoughDielectric(RoughDielectric),
     Plastic(Plastic),
+    MetallicRoughness(MetallicRoughness),
 }
 
 impl Bsdf {
@@ -71,6 +75,7 @@ impl Bsdf {
             Bsdf::Dielectric(b) => b.eval(wo, wi),
             Bsdf::RoughDielectric(b) => b.eval(wo, wi),
             Bsdf::Plastic(b) => b.eval(wo, wi),
+            Bsdf::MetallicRoughness(b) => b.eval(wo, wi),
         }
     }
 
@@ -84,6 +89,7 @@ impl Bsdf {
             Bsdf::Dielectric(b) => b.pdf(wo, wi),
             Bsdf::RoughDielectric(b) => b.pdf(wo, wi),
             Bsdf::Plastic(b) => b.pdf(wo, wi),
+            Bsdf::MetallicRoughness(b) => b.pdf(wo, wi),
         }
     }
 
@@ -98,6 +104,7 @@ impl Bsdf {
             Bsdf::Dielectric(b) => b.sample(wo, u_lobe, u),
             Bsdf::RoughDielectric(b) => b.sample(wo, u_lobe, u),
             Bsdf::Plastic(b) => b.sample(wo, u_lobe, u),
+            Bsdf::MetallicRoughness(b) => b.sample(wo, u_lobe, u),
         }
     }
 
@@ -115,7 +122,7 @@ impl Bsdf {
     }
 
     /// The BSDF's reflectance colour, for the albedo AOV (normal-incidence reflectance for
-    /// conductors, white for dielectrics).
+    /// conductors, white for dielectrics, the base colour for `pbr`).
     pub fn albedo(&self) -> Vec3 {
         match self {
             Bsdf::Diffuse(b) => b.albedo,
@@ -123,6 +130,7 @@ impl Bsdf {
             Bsdf::RoughConductor(b) => b.fresnel.normal_reflectance(),
             Bsdf::Dielectric(_) | Bsdf::RoughDielectric(_) => Vec3::ONE,
             Bsdf::Plastic(b) => b.albedo,
+            Bsdf::MetallicRoughness(b) => b.base_color,
         }
     }
 
@@ -133,12 +141,13 @@ impl Bsdf {
     }
 
     /// The same BSDF with its colour parameter replaced by `c` (diffuse and plastic albedo,
-    /// a conductor's artist colour); BSDFs without a colour are returned unchanged.
+    /// a conductor's artist colour, the `pbr` base colour); BSDFs without a colour are returned unchanged.
     #[inline]
     pub fn with_colour(self, c: Vec3) -> Bsdf {
         match self {
             Bsdf::Diffuse(_) => Bsdf::Diffuse(Diffuse { albedo: c }),
             Bsdf::Plastic(p) => Bsdf::Plastic(Plastic { albedo: c, ..p }),
+            Bsdf::MetallicRoughness(m) => Bsdf::MetallicRoughness(MetallicRoughness { base_color: c, ..m }),
             Bsdf::Conductor(Conductor { fresnel: ConductorFresnel::Schlick { .. } }) => {
                 Bsdf::Conductor(Conductor { fresnel: ConductorFresnel::Schlick { r0: c } })
             }
@@ -148,6 +157,15 @@ impl Bsdf {
             other => other,
         }
     }
+}
+
+/// glTF's `metallicRoughnessTexture` with its factors: at each hit `metallic = metallic · B`
+/// and `roughness = roughness · G` (the texture linear, channels in [0, 1]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MetallicRoughnessTexture {
+    pub texture: Texture,
+    pub metallic: f32,
+    pub roughness: f32,
 }
 
 /// A surface's material: how it scatters and what it emits.
@@ -161,6 +179,9 @@ pub struct Material {
     bsdf: Bsdf,
     /// A texture for the BSDF's colour parameter (see [`Bsdf::with_colour`]).
     texture: Option<Texture>,
+    /// For a [`MetallicRoughness`] BSDF: metallic and roughness from a texture (glTF's
+    /// `metallicRoughnessTexture`).
+    metallic_roughness: Option<MetallicRoughnessTexture>,
     /// Emitted radiance (linear RGB); zero for non-emitters.
     pub emission: Vec3,
     /// Whether the surface emits from its back side too (the front is the geometric normal's).
@@ -176,7 +197,18 @@ impl Material {
     /// A non-emissive material whose BSDF colour comes from `texture` at each hit (when set;
     /// `bsdf`'s own colour is then never used).
     pub fn with_texture(bsdf: Bsdf, texture: Option<Texture>) -> Self {
-        Material { bsdf, texture, emission: Vec3::ZERO, two_sided: false }
+        Material { bsdf, texture, metallic_roughness: None, emission: Vec3::ZERO, two_sided: false }
+    }
+
+    /// The same material with metallic and roughness from `t` (a [`MetallicRoughness`] BSDF's
+    /// own values are then never used).
+    pub fn with_metallic_roughness(self, t: MetallicRoughnessTexture) -> Self {
+        Material { metallic_roughness: Some(t), ..self }
+    }
+
+    /// The metallic-roughness texture, if any.
+    pub fn metallic_roughness(&self) -> Option<&MetallicRoughnessTexture> {
+        self.metallic_roughness.as_ref()
     }
 
     /// The same material emitting `emission` (from the front, or both sides if `two_sided`).
@@ -192,9 +224,33 @@ impl Material {
     /// The concrete BSDF at texture coordinates `uv` (the texture resolved).
     #[inline]
     pub fn bsdf_at(&self, uv: Vec2) -> Bsdf {
-        match &self.texture {
+        let bsdf = match &self.texture {
             None => self.bsdf,
             Some(t) => self.bsdf.with_colour(t.eval(uv)),
+        };
+        match (&self.metallic_roughness, bsdf) {
+            (Some(p), Bsdf::MetallicRoughness(m)) => {
+                let t = p.texture.eval(uv);
+                Bsdf::MetallicRoughness(MetallicRoughness::new(
+                    m.base_color,
+                    p.metallic * t.z,
+                    p.roughness * t.y,
+                ))
+            }
+            _ => bsdf,
+        }
+    }
+
+    /// The concrete BSDF at a hit with texture coordinates `uv` and vertex colour `color`
+    /// (1 where the mesh has none): the colour multiplies a [`MetallicRoughness`] base colour
+    /// (glTF's `COLOR_0`); other BSDFs ignore it.
+    #[inline]
+    pub fn bsdf_at_hit(&self, uv: Vec2, color: Vec3) -> Bsdf {
+        match self.bsdf_at(uv) {
+            Bsdf::MetallicRoughness(m) if color != Vec3::ONE => {
+                Bsdf::MetallicRoughness(MetallicRoughness { base_color: m.base_color * color, ..m })
+            }
+            b => b,
         }
     }
 

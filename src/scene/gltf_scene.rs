@@ -2,7 +2,7 @@
 //!
 //! The file is read as the scene description a TOML scene would give for it
 //! (docs/gltf.md, "Rendering a glTF file directly"): its meshes as one `[[shapes]] type =
-//! "gltf"`, its camera (`[camera] type = "gltf"`) if a node of its scene places one, else a
+//! "gltf"` with the file's own materials, its camera (`[camera] type = "gltf"`) if a node of its scene places one, else a
 //! pinhole that frames the meshes' bounding box from +z (glTF's front) and a little above; its
 //! `KHR_lights_punctual` lights (`[[lights]] type = "gltf"`) if it has any, else a grey sky
 //! and a sun (a key light over the camera's shoulder and a fill), so that an unlit asset shows
@@ -33,9 +33,6 @@ const SUN_IRRADIANCE: [f32; 3] = [2.5, 2.5, 2.5];
 
 /// The film's long side, pixels, when the file's camera gives an aspect ratio.
 const LONG_SIDE: u32 = 640;
-
-/// The material every primitive gets (a light grey diffuse).
-const DEFAULT_ALBEDO: f32 = 0.8;
 
 /// Whether `path` names a glTF file (`.gltf` / `.glb`, any case).
 pub fn is_gltf(path: &Path) -> bool {
@@ -73,8 +70,8 @@ pub fn scene_text(path: &Path) -> Result<String, GltfError> {
             toml_vec(to)
         );
     }
-    let _ = writeln!(t, "[materials.gltf]\nalbedo = {DEFAULT_ALBEDO}\n");
-    let _ = writeln!(t, "[[shapes]]\ntype = \"gltf\"\nfile = {file}\nmaterial = \"gltf\"\n");
+    // No `material`: the shape takes the file's own materials.
+    let _ = writeln!(t, "[[shapes]]\ntype = \"gltf\"\nfile = {file}\n");
     if contents.lights > 0 {
         let _ = writeln!(t, "[[lights]]\ntype = \"gltf\"\nfile = {file}");
     } else {
