@@ -196,6 +196,43 @@ fn parse(bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
     gltf::Gltf::from_slice(bytes).map_err(|e| GltfError::Parse(e.to_string()))
 }
 
+/// Reads and parses the glTF file at `path` (at most [`crate::fsutil::MAX_MESH_BYTES`]).
+fn read(path: &Path) -> Result<gltf::Gltf, GltfError> {
+    let bytes = crate::fsutil::read_input(path, crate::fsutil::MAX_MESH_BYTES)
+        .map_err(|e| GltfError::Open(e.to_string()))?;
+    parse(&bytes)
+}
+
+/// The scene that is read: the file's `scene`, else `scenes[0]`.
+fn shown_scene(doc: &gltf::Gltf) -> Result<gltf::Scene<'_>, GltfError> {
+    doc.default_scene().or_else(|| doc.scenes().next()).ok_or_else(|| at("scenes", "the file has no scene"))
+}
+
+/// Visits the nodes of `scene` depth-first from its roots, in order, each with its world
+/// transform (parent · local), until `visit` returns `false`. A path from a root longer than
+/// the file's node count is a cycle: an error naming the node.
+fn walk_nodes<'a>(
+    doc: &'a gltf::Gltf,
+    scene: &gltf::Scene<'a>,
+    mut visit: impl FnMut(&gltf::Node<'a>, Mat4) -> Result<bool, GltfError>,
+) -> Result<(), GltfError> {
+    let node_count = doc.nodes().len();
+    let mut stack: Vec<(gltf::Node, Mat4, usize)> = scene.nodes().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+    stack.reverse();
+    while let Some((node, parent, depth)) = stack.pop() {
+        if depth > node_count {
+            return Err(at(format!("nodes[{}]", node.index()), "the node hierarchy has a cycle"));
+        }
+        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        if !visit(&node, world)? {
+            return Ok(());
+        }
+        let children: Vec<_> = node.children().collect();
+        stack.extend(children.into_iter().rev().map(|c| (c, world, depth + 1)));
+    }
+    Ok(())
+}
+
 /// Loads the default scene (or the first) of the glTF file at `path`: every primitive of every
 /// mesh its nodes place, in world space (normals by the inverse transpose; triangles of a node
 /// with a mirroring transform reversed, so the front side stays the front), merged into one
@@ -213,31 +250,17 @@ pub fn load_gltf_with_materials(path: &Path) -> Result<GltfMesh, GltfError> {
 }
 
 fn load(path: &Path, with_materials: bool) -> Result<GltfMesh, GltfError> {
-    let bytes = crate::fsutil::read_input(path, crate::fsutil::MAX_MESH_BYTES)
-        .map_err(|e| GltfError::Open(e.to_string()))?;
-    let doc = parse(&bytes)?;
+    let doc = read(path)?;
     let mut files = Vec::new();
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let buffers = buffers(&doc, &base, &mut files)?;
-    let scene = doc
-        .default_scene()
-        .or_else(|| doc.scenes().next())
-        .ok_or_else(|| at("scenes", "the file has no scene"))?;
+    let scene = shown_scene(&doc)?;
     let mut out = Parts { read_colors: with_materials, ..Parts::default() };
     // The glTF materials used, in order of first use (`None`: the default material), and
     // each triangle's index into them.
     let mut groups: Vec<Option<usize>> = Vec::new();
     let mut triangle_materials: Vec<u32> = Vec::new();
-    let node_count = doc.nodes().len();
-    // (node, world transform, depth): depth-first from the scene's roots.
-    let mut stack: Vec<(gltf::Node, Mat4, usize)> = scene.nodes().map(|n| (n, Mat4::IDENTITY, 0)).collect();
-    stack.reverse();
-    while let Some((node, parent, depth)) = stack.pop() {
-        if depth > node_count {
-            return Err(at(format!("nodes[{}]", node.index()), "the node hierarchy has a cycle"));
-        }
-        let local = Mat4::from_cols_array_2d(&node.transform().matrix());
-        let world = parent * local;
+    walk_nodes(&doc, &scene, |node, world| {
         if !world.is_finite() {
             return Err(at(format!("nodes[{}]", node.index()), "the transform is not finite"));
         }
@@ -258,9 +281,8 @@ fn load(path: &Path, with_materials: bool) -> Result<GltfMesh, GltfError> {
                 triangle_materials.resize(out.indices.len(), group as u32);
             }
         }
-        let children: Vec<_> = node.children().collect();
-        stack.extend(children.into_iter().rev().map(|c| (c, world, depth + 1)));
-    }
+        Ok(true)
+    })?;
     if out.indices.is_empty() {
         return Err(at(format!("scenes[{}]", scene.index()), "the scene has no triangles"));
     }
@@ -644,21 +666,10 @@ pub struct GltfContents {
 
 /// The cameras and lights the nodes of the file's scene place ([`GltfContents`]).
 pub fn load_gltf_contents(path: &Path) -> Result<GltfContents, GltfError> {
-    let bytes = crate::fsutil::read_input(path, crate::fsutil::MAX_MESH_BYTES)
-        .map_err(|e| GltfError::Open(e.to_string()))?;
-    let doc = parse(&bytes)?;
-    let scene = doc
-        .default_scene()
-        .or_else(|| doc.scenes().next())
-        .ok_or_else(|| at("scenes", "the file has no scene"))?;
-    let node_count = doc.nodes().len();
+    let doc = read(path)?;
+    let scene = shown_scene(&doc)?;
     let mut out = GltfContents::default();
-    let mut stack: Vec<(gltf::Node, usize)> = scene.nodes().map(|n| (n, 0)).collect();
-    stack.reverse();
-    while let Some((node, depth)) = stack.pop() {
-        if depth > node_count {
-            return Err(at(format!("nodes[{}]", node.index()), "the node hierarchy has a cycle"));
-        }
+    walk_nodes(&doc, &scene, |node, _| {
         if let (Some(c), false) = (node.camera(), out.has_camera) {
             out.has_camera = true;
             if let gltf::camera::Projection::Perspective(p) = c.projection() {
@@ -666,9 +677,8 @@ pub fn load_gltf_contents(path: &Path) -> Result<GltfContents, GltfError> {
             }
         }
         out.lights += usize::from(node.light().is_some());
-        let children: Vec<_> = node.children().collect();
-        stack.extend(children.into_iter().rev().map(|c| (c, depth + 1)));
-    }
+        Ok(true)
+    })?;
     Ok(out)
 }
 
@@ -697,13 +707,8 @@ pub fn load_gltf_camera(
     name: Option<&str>,
     index: Option<usize>,
 ) -> Result<GltfCamera, GltfError> {
-    let bytes = crate::fsutil::read_input(path, crate::fsutil::MAX_MESH_BYTES)
-        .map_err(|e| GltfError::Open(e.to_string()))?;
-    let doc = parse(&bytes)?;
-    let scene = doc
-        .default_scene()
-        .or_else(|| doc.scenes().next())
-        .ok_or_else(|| at("scenes", "the file has no scene"))?;
+    let doc = read(path)?;
+    let scene = shown_scene(&doc)?;
     let wanted = match (name, index) {
         (Some(n), _) => Some(
             doc.cameras()
@@ -716,14 +721,8 @@ pub fn load_gltf_camera(
         }
         (None, i) => i,
     };
-    let node_count = doc.nodes().len();
-    let mut stack: Vec<(gltf::Node, Mat4, usize)> = scene.nodes().map(|n| (n, Mat4::IDENTITY, 0)).collect();
-    stack.reverse();
-    while let Some((node, parent, depth)) = stack.pop() {
-        if depth > node_count {
-            return Err(at(format!("nodes[{}]", node.index()), "the node hierarchy has a cycle"));
-        }
-        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+    let mut found = None;
+    walk_nodes(&doc, &scene, |node, world| {
         if let Some(c) = node.camera().filter(|c| wanted.is_none_or(|w| w == c.index())) {
             let key = format!("nodes[{}] (cameras[{}])", node.index(), c.index());
             let (_, rotation, position) = world.to_scale_rotation_translation();
@@ -751,18 +750,20 @@ pub fn load_gltf_camera(
                     GltfProjection::Orthographic { height: 2.0 * o.ymag() }
                 }
             };
-            return Ok(GltfCamera { rotation: rotation.normalize(), position, projection });
+            found = Some(GltfCamera { rotation: rotation.normalize(), position, projection });
+            return Ok(false);
         }
-        let children: Vec<_> = node.children().collect();
-        stack.extend(children.into_iter().rev().map(|c| (c, world, depth + 1)));
-    }
-    Err(at(
-        format!("scenes[{}]", scene.index()),
-        match wanted {
-            Some(i) => format!("no node of the scene places cameras[{i}]"),
-            None => "no node of the scene has a camera".into(),
-        },
-    ))
+        Ok(true)
+    })?;
+    found.ok_or_else(|| {
+        at(
+            format!("scenes[{}]", scene.index()),
+            match wanted {
+                Some(i) => format!("no node of the scene places cameras[{i}]"),
+                None => "no node of the scene has a camera".into(),
+            },
+        )
+    })
 }
 
 /// Watts per lumen at 555 nm: the photometric → radiometric factor for `KHR_lights_punctual`
@@ -784,22 +785,10 @@ pub enum GltfLight {
 /// Every `KHR_lights_punctual` light the nodes of the file's scene place (`range` is ignored:
 /// the falloff stays inverse-square, as the extension allows).
 pub fn load_gltf_lights(path: &Path) -> Result<Vec<GltfLight>, GltfError> {
-    let bytes = crate::fsutil::read_input(path, crate::fsutil::MAX_MESH_BYTES)
-        .map_err(|e| GltfError::Open(e.to_string()))?;
-    let doc = parse(&bytes)?;
-    let scene = doc
-        .default_scene()
-        .or_else(|| doc.scenes().next())
-        .ok_or_else(|| at("scenes", "the file has no scene"))?;
-    let node_count = doc.nodes().len();
+    let doc = read(path)?;
+    let scene = shown_scene(&doc)?;
     let mut out = Vec::new();
-    let mut stack: Vec<(gltf::Node, Mat4, usize)> = scene.nodes().map(|n| (n, Mat4::IDENTITY, 0)).collect();
-    stack.reverse();
-    while let Some((node, parent, depth)) = stack.pop() {
-        if depth > node_count {
-            return Err(at(format!("nodes[{}]", node.index()), "the node hierarchy has a cycle"));
-        }
-        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+    walk_nodes(&doc, &scene, |node, world| {
         if let Some(l) = node.light() {
             let key = format!("extensions.KHR_lights_punctual.lights[{}]", l.index());
             let power = Vec3::from(l.color()) * (l.intensity() / LUMENS_PER_WATT);
@@ -842,8 +831,7 @@ pub fn load_gltf_lights(path: &Path) -> Result<Vec<GltfLight>, GltfError> {
                 }
             });
         }
-        let children: Vec<_> = node.children().collect();
-        stack.extend(children.into_iter().rev().map(|c| (c, world, depth + 1)));
-    }
+        Ok(true)
+    })?;
     Ok(out)
 }
