@@ -95,20 +95,12 @@ impl Builder<'_> {
             "sphere",
             key,
         )?;
-        if let Some(t) = &s.transform {
+        if let Some((x, uniform)) = self.static_transform(s, key)? {
             let tkey = format!("{key}.transform");
-            if t.time.is_some() {
-                return Err(self.invalid(format!("{tkey}.time"), "only motion keys have times"));
-            }
-            let (_, _, scale) = self.trs(t, &tkey)?;
-            let x = self.transform(t, &tkey)?;
-            if x.matrix3.determinant().abs() < crate::geometry::MIN_INVERTIBLE_DETERMINANT {
-                return Err(self.invalid(tkey, "the transform is singular (a zero scale?)"));
-            }
-            if scale.x.abs() == scale.y.abs() && scale.y.abs() == scale.z.abs() {
+            if let Some(k) = uniform {
                 for (c, r) in &mut steps {
                     *c = x.transform_point3(*c);
-                    *r *= scale.x.abs();
+                    *r *= k;
                 }
             } else if placement == Placement::World && steps.len() == 1 && s.velocity.is_none() {
                 // An ellipsoid: the unit sphere, placed by the transform.
@@ -154,20 +146,12 @@ impl Builder<'_> {
             "disk",
             key,
         )?;
-        if let Some(t) = &s.transform {
+        if let Some((x, uniform)) = self.static_transform(s, key)? {
             let tkey = format!("{key}.transform");
-            if t.time.is_some() {
-                return Err(self.invalid(format!("{tkey}.time"), "only motion keys have times"));
-            }
-            let (_, _, scale) = self.trs(t, &tkey)?;
-            let x = self.transform(t, &tkey)?;
-            if x.matrix3.determinant().abs() < crate::geometry::MIN_INVERTIBLE_DETERMINANT {
-                return Err(self.invalid(tkey, "the transform is singular (a zero scale?)"));
-            }
-            if scale.x.abs() == scale.y.abs() && scale.y.abs() == scale.z.abs() {
+            if let Some(k) = uniform {
                 for (c, r) in &mut steps {
                     *c = x.transform_point3(*c);
-                    *r *= scale.x.abs();
+                    *r *= k;
                 }
                 // A similarity maps normals like vectors (up to scale).
                 normal = (x.matrix3 * normal).normalize();
@@ -184,6 +168,29 @@ impl Builder<'_> {
         let disks =
             Disks { steps: steps.iter().map(|&(c, r)| vec![c.extend(r)]).collect(), normals: vec![normal] };
         Ok((disks, placement, time_range))
+    }
+
+    /// The checked static `transform` of an analytic sphere or disk, if it has one, with its
+    /// uniform scale factor where it is a similarity (translation, rotation, uniform scale),
+    /// which keeps a sphere a sphere and a disk a disk.
+    fn static_transform(
+        &self,
+        s: &ShapeSpec,
+        key: &str,
+    ) -> Result<Option<(Affine3A, Option<f32>)>, SceneError> {
+        let Some(t) = &s.transform else { return Ok(None) };
+        let tkey = format!("{key}.transform");
+        if t.time.is_some() {
+            return Err(self.invalid(format!("{tkey}.time"), "only motion keys have times"));
+        }
+        let (_, _, scale) = self.trs(t, &tkey)?;
+        let x = self.transform(t, &tkey)?;
+        if x.matrix3.determinant().abs() < crate::geometry::MIN_INVERTIBLE_DETERMINANT {
+            return Err(self.invalid(tkey, "the transform is singular (a zero scale?)"));
+        }
+        let uniform =
+            (scale.x.abs() == scale.y.abs() && scale.y.abs() == scale.z.abs()).then_some(scale.x.abs());
+        Ok(Some((x, uniform)))
     }
 
     /// The `(centre, radius)` time steps of an analytic sphere or disk (`center` /
