@@ -2,7 +2,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
-use strata::image_io::{read_image, write_image, Image, ImageIoError};
+use strata::image_io::{read_image, write_image, write_srgb8, Image, ImageIoError};
 
 fn random_image(channels: &[&str]) -> Image {
     let mut rng = Pcg64Mcg::seed_from_u64(3);
@@ -52,6 +52,25 @@ fn png_is_srgb_encoded() {
     for (i, (&b, e)) in back.pixels.iter().zip(expect).enumerate() {
         assert!((b - e).abs() < 1.0 / 255.0 + 1e-3, "value {i}: {b} vs {e}");
     }
+}
+
+#[test]
+fn srgb8_bytes_are_written_as_they_are() {
+    // Every byte value in every channel (a drawing's pixels are already encoded): the PNG holds
+    // exactly these bytes, which OpenImageIO reads back as byte / 255.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bytes.png");
+    let rgb: Vec<u8> = (0..256 * 3).map(|i| ((i / 3 + 85 * (i % 3)) % 256) as u8).collect();
+    write_srgb8(&path, 16, 16, &rgb).unwrap();
+    let back = read_image(&path).unwrap();
+    assert_eq!((back.width, back.height, back.channels.len()), (16, 16, 3));
+    let bytes: Vec<u8> = back.pixels.iter().map(|v| (v * 255.0).round() as u8).collect();
+    assert_eq!(bytes, rgb);
+    assert!(matches!(write_srgb8(&path, 16, 15, &rgb), Err(ImageIoError::BadBuffer { .. })));
+    assert!(matches!(
+        write_srgb8(&dir.path().join("bytes.exr"), 16, 16, &rgb),
+        Err(ImageIoError::UnsupportedExtension { .. })
+    ));
 }
 
 #[test]

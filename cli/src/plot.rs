@@ -1,6 +1,10 @@
 //! Log–log error plots (`plotters`) for `strata integrate` and `strata converge`: panels of
 //! lines with dots, each with a grey 1/√N reference line, written to PNG or SVG by extension
 //! through an atomic write (temporary file, `fsync`, rename: a failure leaves the old plot).
+//!
+//! plotters draws into memory (an RGB buffer, or an SVG string); the PNG is encoded by
+//! OpenImageIO like every other image Strata writes ([`strata::image_io::write_srgb8`]), so
+//! plotters' own image encoder (the `image` crate and its codecs) is not built.
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -8,7 +12,7 @@ use std::sync::OnceLock;
 use anyhow::{anyhow, bail, Context};
 use plotters::prelude::*;
 
-use strata::fsutil::AtomicFile;
+use strata::fsutil::write_atomic;
 
 /// One curve: its legend and its (x, y) points (non-positive or non-finite points are left
 /// out: they have no place on log axes).
@@ -66,14 +70,23 @@ pub fn write(path: &Path, panels: &[Panel], cols: usize, panel_size: (u32, u32))
     let cols = cols.clamp(1, drawn.len());
     let rows = drawn.len().div_ceil(cols);
     let size = (panel_size.0 * cols as u32, panel_size.1 * rows as u32);
-    let file = AtomicFile::create(path).with_context(|| format!("{}: cannot write", path.display()))?;
+    let failed = || format!("{}: plotting failed", path.display());
     match format {
-        Format::Png => draw(BitMapBackend::new(file.path(), size).into_drawing_area(), &drawn, rows, cols),
-        Format::Svg => draw(SVGBackend::new(file.path(), size).into_drawing_area(), &drawn, rows, cols),
+        Format::Png => {
+            let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+            draw(BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area(), &drawn, rows, cols)
+                .with_context(failed)?;
+            strata::image_io::write_srgb8(path, size.0, size.1, &rgb)?;
+        }
+        Format::Svg => {
+            let mut svg = String::new();
+            draw(SVGBackend::with_string(&mut svg, size).into_drawing_area(), &drawn, rows, cols)
+                .with_context(failed)?;
+            write_atomic(path, svg.as_bytes())
+                .with_context(|| format!("{}: cannot write", path.display()))?;
+        }
     }
-    .with_context(|| format!("{}: plotting failed", path.display()))?;
-    // The backend wrote by name, through its own handle, into the same file.
-    file.commit().with_context(|| format!("{}: cannot write", path.display()))
+    Ok(())
 }
 
 const COLORS: [RGBColor; 8] = [

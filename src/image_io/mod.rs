@@ -144,12 +144,28 @@ pub fn write_image_with(
             (rgb_names(), encoded, "uint8", "sRGB")
         }
     };
+    encode_and_write(path, image.width, image.height, names, &pixels, format, space, attributes)
+}
+
+/// Encodes `pixels` (interleaved `names` channels) as `path`'s format with OpenImageIO, stored
+/// as `format` in colour space `space`, and writes the bytes atomically.
+#[allow(clippy::too_many_arguments)]
+fn encode_and_write(
+    path: &Path,
+    width: u32,
+    height: u32,
+    names: Vec<String>,
+    pixels: &[f32],
+    format: &str,
+    space: &str,
+    attributes: &[(String, String)],
+) -> Result<(), ImageIoError> {
     let bytes = oiio::ffi::oiio_encode(
         &format_name(path),
-        image.width,
-        image.height,
+        width,
+        height,
         &names,
-        &pixels,
+        pixels,
         format,
         space,
         &attributes.iter().flat_map(|(k, v)| [k.clone(), v.clone()]).collect(),
@@ -157,6 +173,22 @@ pub fn write_image_with(
     .map_err(|e| ImageIoError::Oiio { path: path.to_path_buf(), message: clean(e.what()) })?;
     fsutil::write_atomic(path, bytes.as_slice())
         .map_err(|error| ImageIoError::Write { path: path.to_path_buf(), error })
+}
+
+/// Writes 8-bit pixels that are already sRGB-encoded (`rgb`: R, G, B bytes, row by row from
+/// the top; a drawing, not a rendering) to a `.png` or `.jpg` `path`, atomically as
+/// [`write_image`] does.
+pub fn write_srgb8(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(), ImageIoError> {
+    let expected = width as usize * height as usize * 3;
+    if rgb.len() != expected {
+        return Err(ImageIoError::BadBuffer { got: rgb.len(), expected });
+    }
+    if encoding_for(path) != Some(Encoding::Srgb8) {
+        return Err(ImageIoError::UnsupportedExtension { path: path.to_path_buf() });
+    }
+    // OpenImageIO quantises a float v to round(255·v), which gives back every byte b from b/255.
+    let pixels: Vec<f32> = rgb.iter().map(|&b| f32::from(b) / 255.0).collect();
+    encode_and_write(path, width, height, rgb_names(), &pixels, "uint8", "sRGB", &[])
 }
 
 /// Reads every channel of `path` as float.
