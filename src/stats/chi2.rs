@@ -2,8 +2,14 @@
 //! Mitsuba 3's `chi2.py` (`src/python/python/chi2.py`) and pbrt-v4's `bsdfs_test.cpp`.
 //!
 //! Samples are binned on a `res_x × res_y` grid over a [`Domain`]; the expected count of each
-//! cell is the pdf integrated over the cell (a 16 × 16 midpoint rule per cell, fine enough for
-//! pdfs with discontinuities such as a disk's rim) times the sample count. Cells with an
+//! cell is the pdf integrated over the cell times the sample count. The integral is a 16 × 16
+//! midpoint rule, checked against an 8 × 8 one: where the two differ by more than
+//! [`ADAPTIVE_TOLERANCE`] standard deviations of the cell's count (Richardson's estimate of the
+//! 16 × 16 rule's error, `(I₁₆ − I₈)/3`), the cell is split in four and each quarter is
+//! integrated the same way, down to [`MAX_REFINEMENT`] levels. A fixed 16² rule is several
+//! per cent wrong on a lobe only a few sub-cells wide (GGX at `α = 0.01`: `∫pdf` 1.026 instead
+//! of 0.9996, single cells 12 % off), which the test then reports as a sampling error. Cells
+//! that straddle the edge of the pdf's support (a disk's rim) use a 96 × 96 rule instead. Cells with an
 //! expected count below [`MIN_EXPECTED`] are all pooled into one cell (and, taking cells in
 //! increasing order of expected count, more join it until the pool expects at least that many),
 //! as Mitsuba's `math::chi2` does, so the χ² approximation holds. Samples in cells whose quadrature gives an
@@ -33,6 +39,12 @@ pub const ZERO_CELL_TOLERANCE: f64 = 1e-4;
 const CELL_QUADRATURE: usize = 16;
 /// Sub-samples per axis for cells that straddle the edge of the pdf's support.
 const EDGE_QUADRATURE: usize = 96;
+/// Largest accepted error estimate of a cell's expected count, in standard deviations
+/// `√max(expected, 1)` of that count: the bias it adds to χ² is at most this squared per cell.
+pub const ADAPTIVE_TOLERANCE: f64 = 0.01;
+/// Most times a cell is split in four to meet [`ADAPTIVE_TOLERANCE`] (a `16 · 2⁵`-point rule
+/// per axis at the deepest level).
+pub const MAX_REFINEMENT: u32 = 5;
 
 /// The domain a sampling routine maps to, and the measure its pdf refers to.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -127,6 +139,37 @@ fn cell_integral(pdf: &dyn Fn(DVec2) -> f64, origin: DVec2, cell: DVec2, k: usiz
     (sum * sub.x * sub.y, zeros > 0 && zeros < k * k)
 }
 
+/// Adaptive integral of a smooth `pdf` over one cell whose 16 × 16 midpoint rule gave `fine`:
+/// that value where its Richardson error estimate `|I₁₆ − I₈| / 3` is within `tolerance`, else
+/// the sum over the cell's four quarters, each integrated the same way to half the tolerance
+/// (four errors of half the size add up, in quadrature, to the whole), at most `depth` more
+/// levels.
+fn adaptive_integral(
+    pdf: &dyn Fn(DVec2) -> f64,
+    origin: DVec2,
+    cell: DVec2,
+    fine: f64,
+    tolerance: f64,
+    depth: u32,
+) -> f64 {
+    if depth == 0 {
+        return fine;
+    }
+    let coarse = cell_integral(pdf, origin, cell, CELL_QUADRATURE / 2).0;
+    if (fine - coarse).abs() / 3.0 <= tolerance {
+        return fine;
+    }
+    let half = cell / 2.0;
+    [DVec2::ZERO, DVec2::X, DVec2::Y, DVec2::ONE]
+        .iter()
+        .map(|&q| {
+            let o = origin + half * q;
+            let fine = cell_integral(pdf, o, half, CELL_QUADRATURE).0;
+            adaptive_integral(pdf, o, half, fine, tolerance / 2.0, depth - 1)
+        })
+        .sum()
+}
+
 /// A histogram of samples over a [`Domain`], ready to be tested against a pdf.
 #[derive(Clone, Debug)]
 pub struct ChiSquareTest {
@@ -208,6 +251,12 @@ impl ChiSquareTest {
                 if straddles || neighbour_differs {
                     // The midpoint rule is first-order across a discontinuity: refine there.
                     mass = cell_integral(pdf, origin(ix, iy), cell, EDGE_QUADRATURE).0;
+                } else if mass > 0.0 {
+                    // A smooth cell: refine until the count's error is a small fraction of its
+                    // standard deviation.
+                    let n = self.samples.max(1) as f64;
+                    let tolerance = ADAPTIVE_TOLERANCE * (mass * n).max(1.0).sqrt() / n;
+                    mass = adaptive_integral(pdf, origin(ix, iy), cell, mass, tolerance, MAX_REFINEMENT);
                 }
                 integral += mass;
                 expected[iy * rx + ix] = mass * self.samples as f64;
@@ -304,6 +353,24 @@ mod tests {
         assert!((good.pdf_integral - 1.0).abs() < 1e-6);
         let bad = t.run_planar(|p| 1.5 * p.x + 0.25, 0.01);
         assert!(!bad.passed(), "{bad}");
+    }
+
+    #[test]
+    fn narrow_peak_is_integrated_adaptively() {
+        // A Gaussian of σ = 0.004 on a 15 × 9 grid: a 16² rule per cell puts a point every
+        // 0.0042 in x, and misses the cell masses by far more than their standard deviations.
+        let (c, s) = (DVec2::new(0.5, 0.5), 0.004);
+        let pdf = |p: DVec2| (-(p - c).length_squared() / (2.0 * s * s)).exp() / (2.0 * PI * s * s);
+        let mut rng = Pcg64::seed_from_u64(3);
+        let mut t = ChiSquareTest::new(Domain::UNIT_SQUARE, 15, 9);
+        for _ in 0..200_000 {
+            let (u1, u2): (f64, f64) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
+            let r = s * (-2.0 * u1.ln()).sqrt();
+            t.add_point(c + r * DVec2::new((2.0 * PI * u2).cos(), (2.0 * PI * u2).sin()));
+        }
+        let r = t.run_planar(pdf, 0.01);
+        assert!((r.pdf_integral - 1.0).abs() < 1e-4, "{r}");
+        assert!(r.passed(), "{r}");
     }
 
     #[test]
