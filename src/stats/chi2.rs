@@ -357,9 +357,10 @@ mod tests {
 
     #[test]
     fn narrow_peak_is_integrated_adaptively() {
-        // A Gaussian of σ = 0.004 on a 15 × 9 grid: a 16² rule per cell puts a point every
-        // 0.0042 in x, and misses the cell masses by far more than their standard deviations.
-        let (c, s) = (DVec2::new(0.5, 0.5), 0.004);
+        // A Gaussian of σ = 0.008 on a 15 × 9 grid, spread over a few cells: a 16² rule per
+        // cell has a point every 0.0042 in x and 0.0069 in y, and misses the cell masses by
+        // more than their standard deviations (χ² = 30.3, 3 dof, with the refinement off).
+        let (c, s) = (DVec2::new(0.53, 0.47), 0.008);
         let pdf = |p: DVec2| (-(p - c).length_squared() / (2.0 * s * s)).exp() / (2.0 * PI * s * s);
         let mut rng = Pcg64::seed_from_u64(3);
         let mut t = ChiSquareTest::new(Domain::UNIT_SQUARE, 15, 9);
@@ -369,7 +370,7 @@ mod tests {
             t.add_point(c + r * DVec2::new((2.0 * PI * u2).cos(), (2.0 * PI * u2).sin()));
         }
         let r = t.run_planar(pdf, 0.01);
-        assert!((r.pdf_integral - 1.0).abs() < 1e-4, "{r}");
+        assert!((r.pdf_integral - 1.0).abs() < 1e-4 && r.dof >= 3, "{r}");
         assert!(r.passed(), "{r}");
     }
 
