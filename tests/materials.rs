@@ -17,7 +17,7 @@ use strata::sampling::{IndependentSampler, Sampler};
 use strata::stats::{sidak_alpha, ChiSquareTest, Domain};
 
 /// χ² tests in this file (for the Šidák correction): see `chi2_cases`.
-const CHI2_TESTS: usize = 30;
+const CHI2_TESTS: usize = 39;
 const ALPHA: f64 = 0.01;
 const CHI2_SAMPLES: u32 = 200_000;
 
@@ -83,14 +83,25 @@ fn chi2_cases() -> Vec<(String, Bsdf, Vec3)> {
         cases.push((format!("pbr m 0 r 0.5, wo {deg}°"), pbr(Vec3::splat(0.8), 0.0, 0.5), dir(deg)));
     }
     cases.push(("pbr m 0.5 r 0.4, wo 45°".into(), pbr(orange, 0.5, 0.4), dir(45.0)));
-    // Roughness 0.4 as for the rough conductor above: at 0.3 (α 0.09) the rough conductor's own
-    // χ² already gives p < α for some seeds (seed 126: p = 10⁻⁵), a limit of the 31 × 61 grid's
-    // 16² cell quadrature on so narrow a lobe or of the shared visible-normal sampling, not of
-    // this BSDF (its metal is that conductor, and gives the same statistic).
     cases.push(("pbr m 1 r 0.4, wo 30°".into(), pbr(orange, 1.0, 0.4), dir(30.0)));
     cases.push(("pbr m 1 r 0.8, wo 70°".into(), pbr(orange, 1.0, 0.8), dir(70.0)));
     cases.push(("pbr m 0 r 1 dark, wo 60°".into(), pbr(Vec3::splat(0.05), 0.0, 1.0), dir(60.0)));
     cases.push(("pbr m 0.3 r 0.6, wo from below".into(), pbr(orange, 0.3, 0.6), dir(130.0)));
+    // Narrow GGX lobes (α 0.09, 0.04, 0.01), appended so that the cases above keep their seeds.
+    // These once failed for a correct sampler: the χ² harness integrated the pdf over each cell
+    // with a fixed 16² midpoint rule, 12 % off per cell at α 0.01 (∫pdf 1.026 instead of 0.9996;
+    // every one of 150 seeds failed at r 0.1, 75°). It now refines cells adaptively. At r 0.3
+    // the old rule was already accurate (χ² 822.1 against 823.3 with a 128² rule for the same
+    // samples) and the p = 10⁻⁵ once seen there (seed 126, 30°) was chance: over 300 seeds
+    // with this sampler and 300 with PCG64 the p-values are uniform (smallest 0.0029, 0.0003).
+    for r in [0.3f32, 0.2, 0.1] {
+        for deg in [30.0f32, 75.0] {
+            cases.push((format!("rough conductor r {r}, wo {deg}°"), rough_conductor(r, gold()), dir(deg)));
+        }
+    }
+    for (r, deg) in [(0.3f32, 30.0f32), (0.2, 60.0), (0.1, 75.0)] {
+        cases.push((format!("pbr m 1 r {r}, wo {deg}°"), pbr(orange, 1.0, r), dir(deg)));
+    }
     assert_eq!(cases.len(), CHI2_TESTS);
     cases
 }
