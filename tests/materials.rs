@@ -141,19 +141,24 @@ fn chi2_every_non_delta_bsdf() {
 }
 
 /// A chi-square test that must fail: rough conductor samples against a pdf with the wrong
-/// roughness (shows the test has power).
+/// roughness (shows the test has power), at a wide lobe and at the narrowest one tested, where
+/// the lobe covers few cells (10 % too rough there: χ² ≈ 2700 on 98 dof; 5 % gives ≈ 750 on 89).
 #[test]
 fn chi2_rejects_a_wrong_pdf() {
-    let (good, bad) = (rough_conductor(0.6, gold()), rough_conductor(0.5, gold()));
-    let wo = dir(40.0);
-    let mut t = ChiSquareTest::new(Domain::Sphere, 31, 61);
-    for (u_lobe, u) in uniforms(CHI2_SAMPLES, 5) {
-        if let Some(s) = good.sample(wo, u_lobe, u) {
-            t.add_direction(s.wi.as_dvec3());
+    for (right, wrong, deg) in [(0.6f32, 0.5f32, 40.0f32), (0.1, 0.11, 30.0)] {
+        let (good, bad) = (rough_conductor(right, gold()), rough_conductor(wrong, gold()));
+        let wo = dir(deg);
+        let mut t = ChiSquareTest::new(Domain::Sphere, 31, 61);
+        for (u_lobe, u) in uniforms(CHI2_SAMPLES, 5) {
+            if let Some(s) = good.sample(wo, u_lobe, u) {
+                t.add_direction(s.wi.as_dvec3());
+            }
         }
+        let pdf = |d: DVec3| bad.pdf(wo, d.as_vec3()) as f64;
+        let integral = t.run_spherical(pdf, 1.0).pdf_integral;
+        let outcome = t.run_spherical(|d| pdf(d) / integral, sidak_alpha(ALPHA, CHI2_TESTS));
+        assert!(!outcome.passed(), "r {right} against r {wrong}: {outcome}");
     }
-    let outcome = t.run_spherical(|d| bad.pdf(wo, d.as_vec3()) as f64, sidak_alpha(ALPHA, CHI2_TESTS));
-    assert!(!outcome.passed(), "{outcome}");
 }
 
 /// Every BSDF, including the delta ones, at several `wo`.
