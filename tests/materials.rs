@@ -92,8 +92,9 @@ fn chi2_cases() -> Vec<(String, Bsdf, Vec3)> {
     // with a fixed 16² midpoint rule, 12 % off per cell at α 0.01 (∫pdf 1.026 instead of 0.9996;
     // every one of 150 seeds failed at r 0.1, 75°). It now refines cells adaptively. At r 0.3
     // the old rule was already accurate (χ² 822.1 against 823.3 with a 128² rule for the same
-    // samples) and the p = 10⁻⁵ once seen there (seed 126, 30°) was chance: over 300 seeds
-    // with this sampler and 300 with PCG64 the p-values are uniform (smallest 0.0029, 0.0003).
+    // samples) and the p = 2·10⁻⁵ once seen there (seed 126, 30°) shows no systematic cause:
+    // over 300 seeds with this sampler and 300 with PCG64 the p-values are uniform (smallest
+    // 0.0029, 0.0003), so it is chance (or a quirk of that one stream), not a biased sampler.
     for r in [0.3f32, 0.2, 0.1] {
         for deg in [30.0f32, 75.0] {
             cases.push((format!("rough conductor r {r}, wo {deg}°"), rough_conductor(r, gold()), dir(deg)));
