@@ -17,7 +17,7 @@ use strata::sampling::{IndependentSampler, Sampler};
 use strata::stats::{sidak_alpha, ChiSquareTest, Domain};
 
 /// χ² tests in this file (for the Šidák correction): see `chi2_cases`.
-const CHI2_TESTS: usize = 30;
+const CHI2_TESTS: usize = 39;
 const ALPHA: f64 = 0.01;
 const CHI2_SAMPLES: u32 = 200_000;
 
@@ -83,14 +83,26 @@ fn chi2_cases() -> Vec<(String, Bsdf, Vec3)> {
         cases.push((format!("pbr m 0 r 0.5, wo {deg}°"), pbr(Vec3::splat(0.8), 0.0, 0.5), dir(deg)));
     }
     cases.push(("pbr m 0.5 r 0.4, wo 45°".into(), pbr(orange, 0.5, 0.4), dir(45.0)));
-    // Roughness 0.4 as for the rough conductor above: at 0.3 (α 0.09) the rough conductor's own
-    // χ² already gives p < α for some seeds (seed 126: p = 10⁻⁵), a limit of the 31 × 61 grid's
-    // 16² cell quadrature on so narrow a lobe or of the shared visible-normal sampling, not of
-    // this BSDF (its metal is that conductor, and gives the same statistic).
     cases.push(("pbr m 1 r 0.4, wo 30°".into(), pbr(orange, 1.0, 0.4), dir(30.0)));
     cases.push(("pbr m 1 r 0.8, wo 70°".into(), pbr(orange, 1.0, 0.8), dir(70.0)));
     cases.push(("pbr m 0 r 1 dark, wo 60°".into(), pbr(Vec3::splat(0.05), 0.0, 1.0), dir(60.0)));
     cases.push(("pbr m 0.3 r 0.6, wo from below".into(), pbr(orange, 0.3, 0.6), dir(130.0)));
+    // Narrow GGX lobes (α 0.09, 0.04, 0.01), appended so that the cases above keep their seeds.
+    // These once failed for a correct sampler: the χ² harness integrated the pdf over each cell
+    // with a fixed 16² midpoint rule, 12 % off per cell at α 0.01 (∫pdf 1.026 instead of 0.9996;
+    // every one of 150 seeds failed at r 0.1, 75°). It now refines cells adaptively. At r 0.3
+    // the old rule was already accurate (χ² 822.1 against 823.3 with a 128² rule for the same
+    // samples) and the p = 2·10⁻⁵ once seen there (seed 126, 30°) shows no systematic cause:
+    // over 300 seeds with this sampler and 300 with PCG64 the p-values are uniform (smallest
+    // 0.0029, 0.0003), so it is chance (or a quirk of that one stream), not a biased sampler.
+    for r in [0.3f32, 0.2, 0.1] {
+        for deg in [30.0f32, 75.0] {
+            cases.push((format!("rough conductor r {r}, wo {deg}°"), rough_conductor(r, gold()), dir(deg)));
+        }
+    }
+    for (r, deg) in [(0.3f32, 30.0f32), (0.2, 60.0), (0.1, 75.0)] {
+        cases.push((format!("pbr m 1 r {r}, wo {deg}°"), pbr(orange, 1.0, r), dir(deg)));
+    }
     assert_eq!(cases.len(), CHI2_TESTS);
     cases
 }
@@ -130,19 +142,24 @@ fn chi2_every_non_delta_bsdf() {
 }
 
 /// A chi-square test that must fail: rough conductor samples against a pdf with the wrong
-/// roughness (shows the test has power).
+/// roughness (shows the test has power), at a wide lobe and at the narrowest one tested, where
+/// the lobe covers few cells (10 % too rough there: χ² ≈ 2700 on 98 dof; 5 % gives ≈ 750 on 89).
 #[test]
 fn chi2_rejects_a_wrong_pdf() {
-    let (good, bad) = (rough_conductor(0.6, gold()), rough_conductor(0.5, gold()));
-    let wo = dir(40.0);
-    let mut t = ChiSquareTest::new(Domain::Sphere, 31, 61);
-    for (u_lobe, u) in uniforms(CHI2_SAMPLES, 5) {
-        if let Some(s) = good.sample(wo, u_lobe, u) {
-            t.add_direction(s.wi.as_dvec3());
+    for (right, wrong, deg) in [(0.6f32, 0.5f32, 40.0f32), (0.1, 0.11, 30.0)] {
+        let (good, bad) = (rough_conductor(right, gold()), rough_conductor(wrong, gold()));
+        let wo = dir(deg);
+        let mut t = ChiSquareTest::new(Domain::Sphere, 31, 61);
+        for (u_lobe, u) in uniforms(CHI2_SAMPLES, 5) {
+            if let Some(s) = good.sample(wo, u_lobe, u) {
+                t.add_direction(s.wi.as_dvec3());
+            }
         }
+        let pdf = |d: DVec3| bad.pdf(wo, d.as_vec3()) as f64;
+        let integral = t.run_spherical(pdf, 1.0).pdf_integral;
+        let outcome = t.run_spherical(|d| pdf(d) / integral, sidak_alpha(ALPHA, CHI2_TESTS));
+        assert!(!outcome.passed(), "r {right} against r {wrong}: {outcome}");
     }
-    let outcome = t.run_spherical(|d| bad.pdf(wo, d.as_vec3()) as f64, sidak_alpha(ALPHA, CHI2_TESTS));
-    assert!(!outcome.passed(), "{outcome}");
 }
 
 /// Every BSDF, including the delta ones, at several `wo`.
