@@ -100,6 +100,9 @@ pub fn scene_file(path: &Path) -> PathBuf {
 /// Loads the scene and applies the command-line overrides to its settings.
 pub fn load_scene(args: &SceneArgs) -> anyhow::Result<LoadedScene> {
     let mut scene = scene::load(&scene_file(&args.scene))?;
+    for w in &scene.warnings {
+        eprintln!("strata: warning: {w}");
+    }
     let s = &mut scene.settings;
     if let Some(spp) = args.spp {
         s.film.spp = spp;

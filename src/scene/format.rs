@@ -820,6 +820,16 @@ pub struct ObjSpec {
 pub struct GltfSpec {
     /// The `.gltf` or `.glb` file (relative to the scene file).
     pub file: String,
+    /// When the shutter opens, in seconds of the file's animations (default 0) ...
+    pub time: Option<Finite>,
+    /// ... or as a frame number at `fps` (time = frame / fps).
+    pub frame: Option<Finite>,
+    /// Frames per second for `frame` and `shutter_frames` (default 24).
+    pub fps: Option<Finite>,
+    /// How long the shutter is open, in frames (default 0.5) ...
+    pub shutter_frames: Option<Finite>,
+    /// ... or in seconds.
+    pub shutter_seconds: Option<Finite>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -18,12 +18,13 @@
 use std::path::{Path, PathBuf};
 
 use base64::Engine as _;
-use glam::{Mat3, Mat4, Vec2, Vec3};
+use glam::{Mat3, Mat4, Quat, Vec2, Vec3, Vec4};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::{Mode, Semantic};
 use thiserror::Error;
 
-use crate::geometry::TriangleMesh;
+use super::gltf_animation::{self, Curve, CurveError, NodeCurves, Property, Window};
+use crate::geometry::{QuatDecomposition, TimeRange, TriangleMesh};
 use crate::material::{
     Bsdf, ImageTexture, Material, MetallicRoughness, MetallicRoughnessTexture, Texture, Wrap,
 };
@@ -56,6 +57,24 @@ pub struct GltfMesh {
     pub materials: Vec<Material>,
     /// Per triangle of `mesh`, its index into `materials` (empty unless asked for).
     pub triangle_materials: Vec<u32>,
+    /// The nodes whose world transform changes over the frame window, each with its own
+    /// mesh (in the node's space) and motion keys; `mesh` holds the others (and may then be
+    /// empty).
+    pub animated: Vec<AnimatedNode>,
+    /// One line per thing in the file that is read past (morph-target weights, skins).
+    pub warnings: Vec<String>,
+}
+
+/// A mesh node animated over the frame window ([`super::gltf_animation`]).
+pub struct AnimatedNode {
+    /// Its index in the file's `nodes`.
+    pub node: usize,
+    /// Its primitives in the node's own space.
+    pub mesh: TriangleMesh,
+    /// Per triangle of `mesh`, its index into [`GltfMesh::materials`] (empty unless asked for).
+    pub triangle_materials: Vec<u32>,
+    /// Node-to-world keys at uniform steps over the time range it was loaded for.
+    pub keys: Vec<QuatDecomposition>,
 }
 
 /// The bytes of every buffer: the GLB's BIN chunk, a `data:` URI (base64) or a file relative
@@ -216,21 +235,134 @@ fn walk_nodes<'a>(
     scene: &gltf::Scene<'a>,
     mut visit: impl FnMut(&gltf::Node<'a>, Mat4) -> Result<bool, GltfError>,
 ) -> Result<(), GltfError> {
+    walk_node_paths(doc, scene, |node, world, _| visit(node, world))
+}
+
+/// [`walk_nodes`], with each node's path from its root (node indices, root first, the node
+/// last).
+fn walk_node_paths<'a>(
+    doc: &'a gltf::Gltf,
+    scene: &gltf::Scene<'a>,
+    mut visit: impl FnMut(&gltf::Node<'a>, Mat4, &[usize]) -> Result<bool, GltfError>,
+) -> Result<(), GltfError> {
     let node_count = doc.nodes().len();
-    let mut stack: Vec<(gltf::Node, Mat4, usize)> = scene.nodes().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+    // Every visit as (node, the visit of its parent), so each path can be read back.
+    let mut visits: Vec<(usize, Option<usize>)> = Vec::new();
+    let mut stack: Vec<(gltf::Node, Mat4, usize, Option<usize>)> =
+        scene.nodes().map(|n| (n, Mat4::IDENTITY, 0, None)).collect();
     stack.reverse();
-    while let Some((node, parent, depth)) = stack.pop() {
+    let mut path = Vec::new();
+    while let Some((node, parent, depth, parent_visit)) = stack.pop() {
         if depth > node_count {
             return Err(at(format!("nodes[{}]", node.index()), "the node hierarchy has a cycle"));
         }
         let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
-        if !visit(&node, world)? {
+        visits.push((node.index(), parent_visit));
+        let this = visits.len() - 1;
+        path.clear();
+        let mut v = Some(this);
+        while let Some(i) = v {
+            path.push(visits[i].0);
+            v = visits[i].1;
+        }
+        path.reverse();
+        if !visit(&node, world, &path)? {
             return Ok(());
         }
         let children: Vec<_> = node.children().collect();
-        stack.extend(children.into_iter().rev().map(|c| (c, world, depth + 1)));
+        stack.extend(children.into_iter().rev().map(|c| (c, world, depth + 1, Some(this))));
     }
     Ok(())
+}
+
+/// Each node's animation curves (indexed by node; empty for a node nothing animates), from
+/// every animation of the file (all play at once, over the same time), and one warning line
+/// for morph-target weight channels, which are read past.
+fn node_curves(
+    doc: &gltf::Gltf,
+    buffers: &[Vec<u8>],
+    warnings: &mut Vec<String>,
+) -> Result<Vec<NodeCurves>, GltfError> {
+    let mut out = vec![NodeCurves::default(); doc.nodes().len()];
+    // Which channel set each node's property, for the message of a second one.
+    let mut set_by: Vec<[Option<String>; 3]> = vec![Default::default(); doc.nodes().len()];
+    let mut weights = 0;
+    for anim in doc.animations() {
+        for channel in anim.channels() {
+            let ckey = format!("animations[{}].channels[{}]", anim.index(), channel.index());
+            let node = channel.target().node();
+            let property = match channel.target().property() {
+                gltf::animation::Property::Translation => Property::Translation,
+                gltf::animation::Property::Rotation => Property::Rotation,
+                gltf::animation::Property::Scale => Property::Scale,
+                gltf::animation::Property::MorphTargetWeights => {
+                    weights += 1;
+                    continue;
+                }
+            };
+            if let gltf::scene::Transform::Matrix { .. } = node.transform() {
+                return Err(at(
+                    format!("{ckey}.target"),
+                    format!(
+                        "nodes[{}] has a matrix; an animated node must have translation/rotation/scale",
+                        node.index()
+                    ),
+                ));
+            }
+            let sampler = channel.sampler();
+            let skey = format!("animations[{}].samplers[{}]", anim.index(), sampler.index());
+            let (ikey, okey) = (format!("{skey}.input"), format!("{skey}.output"));
+            check_accessor(&sampler.input(), &ikey, Dimensions::Scalar, &[DataType::F32], buffers)?;
+            let (dims, types): (Dimensions, &[DataType]) = match property {
+                Property::Rotation => (
+                    Dimensions::Vec4,
+                    &[DataType::F32, DataType::I8, DataType::U8, DataType::I16, DataType::U16],
+                ),
+                _ => (Dimensions::Vec3, &[DataType::F32]),
+            };
+            check_accessor(&sampler.output(), &okey, dims, types, buffers)?;
+            let reader = channel.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+            let times: Vec<f32> = reader.read_inputs().ok_or_else(|| at(&ikey, "cannot be read"))?.collect();
+            use gltf::animation::util::ReadOutputs;
+            let values: Vec<Vec4> = match reader.read_outputs().ok_or_else(|| at(&okey, "cannot be read"))? {
+                ReadOutputs::Translations(v) | ReadOutputs::Scales(v) => {
+                    v.map(|[x, y, z]| Vec4::new(x, y, z, 0.0)).collect()
+                }
+                ReadOutputs::Rotations(r) => r.into_f32().map(Vec4::from).collect(),
+                ReadOutputs::MorphTargetWeights(_) => unreachable!("weights channels are skipped"),
+            };
+            let interpolation = match sampler.interpolation() {
+                gltf::animation::Interpolation::Linear => gltf_animation::Interpolation::Linear,
+                gltf::animation::Interpolation::Step => gltf_animation::Interpolation::Step,
+                gltf::animation::Interpolation::CubicSpline => gltf_animation::Interpolation::CubicSpline,
+            };
+            let curve = Curve::new(property, interpolation, times, values).map_err(|e| match e {
+                CurveError::Input(m) => at(&ikey, m),
+                CurveError::Output(m) => at(&okey, m),
+            })?;
+            let slot = &mut set_by[node.index()][property as usize];
+            if let Some(first) = slot {
+                return Err(at(
+                    format!("{ckey}.target"),
+                    format!("{first} animates the same {property:?} of nodes[{}] already", node.index()),
+                ));
+            }
+            *slot = Some(ckey);
+            *out[node.index()].slot(property) = Some(curve);
+        }
+    }
+    if weights > 0 {
+        warnings.push(format!(
+            "{weights} morph-target weight channel(s) are not imported (the meshes keep their base shape)"
+        ));
+    }
+    let skinned = doc.nodes().filter(|n| n.skin().is_some()).count();
+    if skinned > 0 {
+        warnings.push(format!(
+            "{skinned} skinned node(s): skins are not imported (the meshes keep their bind pose)"
+        ));
+    }
+    Ok(out)
 }
 
 /// Loads the default scene (or the first) of the glTF file at `path`: every primitive of every
@@ -240,58 +372,135 @@ fn walk_nodes<'a>(
 /// face normals); texture coordinates are `TEXCOORD_0` with `v` flipped to Strata's
 /// convention (see the module doc; zero on primitives without them).
 pub fn load_gltf(path: &Path) -> Result<GltfMesh, GltfError> {
-    load(path, false)
+    load_gltf_at(path, false, &Window::DEFAULT, &TimeRange::FULL)
 }
 
 /// [`load_gltf`], and each primitive's material (see the module doc; a primitive without one
 /// has glTF's default: white, metallic 1, roughness 1).
 pub fn load_gltf_with_materials(path: &Path) -> Result<GltfMesh, GltfError> {
-    load(path, true)
+    load_gltf_at(path, true, &Window::DEFAULT, &TimeRange::FULL)
 }
 
-fn load(path: &Path, with_materials: bool) -> Result<GltfMesh, GltfError> {
+/// [`load_gltf`] (and, with `with_materials`, [`load_gltf_with_materials`]) posed by the
+/// file's animations over the frame window `window`: a mesh node whose world transform
+/// changes over Strata's time range `range` (mapped to seconds by `window`) is an
+/// [`AnimatedNode`] with motion keys by [`gltf_animation::motion_keys`]'s rule; every other
+/// node is baked into `mesh` at its pose at the start of `range`. A file without animations
+/// gives exactly what it gave before animations were read.
+pub fn load_gltf_at(
+    path: &Path,
+    with_materials: bool,
+    window: &Window,
+    range: &TimeRange,
+) -> Result<GltfMesh, GltfError> {
     let doc = read(path)?;
     let mut files = Vec::new();
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let buffers = buffers(&doc, &base, &mut files)?;
     let scene = shown_scene(&doc)?;
+    let mut warnings = Vec::new();
+    let curves = node_curves(&doc, &buffers, &mut warnings)?;
+    let rest: Vec<(Vec3, Quat, Vec3)> = doc
+        .nodes()
+        .map(|n| {
+            let (t, r, s) = n.transform().decomposed();
+            (Vec3::from(t), Quat::from_array(r), Vec3::from(s))
+        })
+        .collect();
+    let fixed: Vec<Mat4> = doc.nodes().map(|n| Mat4::from_cols_array_2d(&n.transform().matrix())).collect();
+    let is_animated = |n: usize| curves[n] != NodeCurves::default();
     let mut out = Parts { read_colors: with_materials, ..Parts::default() };
     // The glTF materials used, in order of first use (`None`: the default material), and
     // each triangle's index into them.
     let mut groups: Vec<Option<usize>> = Vec::new();
+    let mut group_of = |gltf_material: Option<usize>| match groups.iter().position(|&g| g == gltf_material) {
+        Some(g) => g as u32,
+        None => {
+            groups.push(gltf_material);
+            groups.len() as u32 - 1
+        }
+    };
     let mut triangle_materials: Vec<u32> = Vec::new();
-    walk_nodes(&doc, &scene, |node, world| {
+    let mut animated = Vec::new();
+    walk_node_paths(&doc, &scene, |node, world, path| {
         if !world.is_finite() {
             return Err(at(format!("nodes[{}]", node.index()), "the transform is not finite"));
         }
-        if let Some(mesh) = node.mesh() {
+        let Some(mesh) = node.mesh() else { return Ok(true) };
+        let mut world = world;
+        if path.iter().any(|&n| is_animated(n)) {
+            // The node's world transform at Strata time x: the product along its path of
+            // each node's local transform, animated or fixed, at the file's time for x.
+            let world_at = |x: f32| {
+                let t = window.seconds(x);
+                path.iter().fold(Mat4::IDENTITY, |w, &n| {
+                    w * if is_animated(n) { curves[n].local(rest[n], t) } else { fixed[n] }
+                })
+            };
+            let nkey = format!("nodes[{}]", node.index());
+            // The node's primitives in its own space, for its bounds and, if it moves, its mesh.
+            let mut own = Parts { read_colors: with_materials, ..Parts::default() };
+            let mut own_materials = Vec::new();
             for p in mesh.primitives() {
                 let key = format!("meshes[{}].primitives[{}]", mesh.index(), p.index());
-                let before = out.indices.len();
-                out.primitive(&p, &key, world, &buffers)?;
-                let gltf_material = p.material().index();
-                let group = match groups.iter().position(|&g| g == gltf_material) {
-                    Some(g) => g,
-                    None => {
-                        groups.push(gltf_material);
-                        groups.len() - 1
-                    }
-                };
-                triangle_materials.resize(before, 0);
-                triangle_materials.resize(out.indices.len(), group as u32);
+                own.primitive(&p, &key, Mat4::IDENTITY, &buffers)?;
+                own_materials.resize(own.indices.len(), group_of(p.material().index()));
             }
+            if own.indices.is_empty() {
+                return Ok(true);
+            }
+            let own_mesh = own.into_mesh();
+            for x in crate::geometry::motion::step_times(range, 129) {
+                let w = world_at(x);
+                if !w.is_finite()
+                    || Mat3::from_mat4(w).determinant().abs() < crate::geometry::MIN_INVERTIBLE_DETERMINANT
+                {
+                    return Err(at(
+                        nkey,
+                        format!(
+                            "the animated transform is singular or not finite at {} s (a zero scale?)",
+                            window.seconds(x)
+                        ),
+                    ));
+                }
+            }
+            match gltf_animation::motion_keys(world_at, range, own_mesh.bounds()) {
+                Some(keys) => {
+                    animated.push(AnimatedNode {
+                        node: node.index(),
+                        mesh: own_mesh,
+                        triangle_materials: if with_materials { own_materials } else { Vec::new() },
+                        keys,
+                    });
+                    return Ok(true);
+                }
+                // Still over the window: baked at its pose there.
+                None => world = world_at(range.start),
+            }
+        }
+        for p in mesh.primitives() {
+            let key = format!("meshes[{}].primitives[{}]", mesh.index(), p.index());
+            let before = out.indices.len();
+            out.primitive(&p, &key, world, &buffers)?;
+            let group = group_of(p.material().index());
+            triangle_materials.resize(before, 0);
+            triangle_materials.resize(out.indices.len(), group);
         }
         Ok(true)
     })?;
-    if out.indices.is_empty() {
+    if out.indices.is_empty() && animated.is_empty() {
         return Err(at(format!("scenes[{}]", scene.index()), "the scene has no triangles"));
     }
-    let mut mesh = TriangleMesh::new(out.positions, out.indices);
-    mesh.normals = out.any_normals.then_some(vec![out.normals]);
-    mesh.uvs = out.any_uvs.then_some(out.uvs);
-    mesh.colors = out.any_colors.then_some(out.colors);
+    let mesh = out.into_mesh();
     if !with_materials {
-        return Ok(GltfMesh { mesh, files, materials: Vec::new(), triangle_materials: Vec::new() });
+        return Ok(GltfMesh {
+            mesh,
+            files,
+            materials: Vec::new(),
+            triangle_materials: Vec::new(),
+            animated,
+            warnings,
+        });
     }
     let mut materials = Vec::new();
     for g in &groups {
@@ -300,7 +509,7 @@ fn load(path: &Path, with_materials: bool) -> Result<GltfMesh, GltfError> {
             None => Material::new(Bsdf::MetallicRoughness(MetallicRoughness::new(Vec3::ONE, 1.0, 1.0))),
         });
     }
-    Ok(GltfMesh { mesh, files, materials, triangle_materials })
+    Ok(GltfMesh { mesh, files, materials, triangle_materials, animated, warnings })
 }
 
 /// glTF material `m` as a [`MetallicRoughness`] material (see the module doc).
@@ -482,6 +691,15 @@ struct Parts {
 }
 
 impl Parts {
+    /// The mesh of everything appended.
+    fn into_mesh(self) -> TriangleMesh {
+        let mut mesh = TriangleMesh::new(self.positions, self.indices);
+        mesh.normals = self.any_normals.then_some(vec![self.normals]);
+        mesh.uvs = self.any_uvs.then_some(self.uvs);
+        mesh.colors = self.any_colors.then_some(self.colors);
+        mesh
+    }
+
     /// Appends primitive `p` (named `key`), placed by `world`.
     fn primitive(
         &mut self,

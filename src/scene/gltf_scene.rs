@@ -62,7 +62,7 @@ pub fn scene_text(path: &Path) -> Result<String, GltfError> {
             let _ = writeln!(t, "[film]\nresolution = [{w}, {h}]\n");
         }
     } else {
-        let (from, to) = framing(gltf::load_gltf(path)?.mesh.bounds());
+        let (from, to) = framing(bounds(&gltf::load_gltf(path)?));
         let _ = writeln!(
             t,
             "[camera]\nfrom = {}\nto = {}\nfov = {FRAMING_FOV_DEGREES}\n",
@@ -83,6 +83,25 @@ pub fn scene_text(path: &Path) -> Result<String, GltfError> {
         );
     }
     Ok(t)
+}
+
+/// The world box of a loaded file's meshes: its still mesh and each animated node at its
+/// first key.
+fn bounds(g: &gltf::GltfMesh) -> (Vec3, Vec3) {
+    let mut b = if g.mesh.indices.is_empty() {
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY))
+    } else {
+        g.mesh.bounds()
+    };
+    for node in &g.animated {
+        let (lo, hi) = node.mesh.bounds();
+        let x = node.keys[0].to_affine();
+        for p in crate::geometry::motion::box_corners(lo, hi) {
+            let q = x.transform_point3(p);
+            b = (b.0.min(q), b.1.max(q));
+        }
+    }
+    b
 }
 
 /// A camera position and target that show the box `(lo, hi)` whole: looking at its centre

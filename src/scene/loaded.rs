@@ -10,6 +10,9 @@ use crate::world::World;
 pub struct LoadedScene {
     pub world: World,
     pub settings: RenderSettings,
+    /// One line per thing of the scene's files that was read past (e.g. a glTF file's skins),
+    /// for the user to see.
+    pub warnings: Vec<String>,
 }
 
 impl LoadedScene {

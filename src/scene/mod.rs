@@ -7,13 +7,14 @@
 //! and the settings are assembled (`Builder::build`); each kind of thing the file describes becomes its domain
 //! type in its own module: [`format`] (the file as serde types), [`tagged`] (`type`-tagged
 //! tables, error positions), `camera`, `filter`, `materials`, `objects` (shape → mesh),
-//! [`obj`] (OBJ files and their time steps), [`ply`] (PLY files), [`gltf`] (glTF geometry), `motion` (transform baking, rigid motion, vertex
+//! [`obj`] (OBJ files and their time steps), [`ply`] (PLY files), [`gltf`] (glTF geometry), [`gltf_animation`] (glTF animation curves → motion keys), `motion` (transform baking, rigid motion, vertex
 //! velocities), `lights`.
 
 mod camera;
 mod filter;
 pub mod format;
 pub mod gltf;
+pub mod gltf_animation;
 pub mod gltf_scene;
 mod lights;
 mod loaded;
@@ -251,35 +252,50 @@ impl Builder<'_> {
         let mut object_materials = Vec::new();
         let mut object_names = Vec::new();
         let mut emitter_shapes = Vec::new();
+        let mut warnings = Vec::new();
         for (i, shape) in shapes.enumerate() {
             let shape = &shape?;
             let key = format!("shapes[{i}]");
-            let Some(material_name) = &shape.material else {
-                if !matches!(shape.geometry, format::GeometrySpec::Gltf(_)) {
+            let material = match &shape.material {
+                None if !matches!(shape.geometry, format::GeometrySpec::Gltf(_)) => {
                     return Err(self.invalid(
                         format!("{key}.material"),
                         "missing (only a gltf shape may leave it out, to take its file's materials)",
                     ));
                 }
-                // A glTF file's own materials: one object per material.
-                let (parts, placement, time_range) = self.gltf_parts(shape, &key)?;
-                for (mesh, material) in parts {
-                    materials.push(material);
-                    geometry.meshes.push(mesh);
+                None => None,
+                Some(material_name) => {
+                    Some(names.iter().position(|n| n == material_name).ok_or_else(|| {
+                        self.invalid(
+                            format!("{key}.material"),
+                            format!("unknown material '{material_name}' (defined: {})", names.join(", ")),
+                        )
+                    })?)
+                }
+            };
+            if matches!(shape.geometry, format::GeometrySpec::Gltf(_)) {
+                // A glTF file: its still nodes as one mesh (per file material without a
+                // `material`), each animated node its own object(s).
+                let (objects, file_warnings) = self.gltf_objects(shape, &key, material.is_none())?;
+                warnings.extend(file_warnings.into_iter().map(|w| format!("{key}.file: {w}")));
+                for o in objects {
+                    let m = match o.material {
+                        Some(own) => {
+                            materials.push(own);
+                            materials.len() - 1
+                        }
+                        None => material.expect("a shape material when the file's are not used"),
+                    };
+                    geometry.meshes.push(o.mesh);
                     let id = geometry.meshes.len() as u32 - 1;
-                    geometry.objects.push(Object::mesh(id, placement.clone(), time_range));
+                    geometry.objects.push(Object::mesh(id, o.placement, o.time_range));
                     emitter_shapes.push(EmitterShape::Mesh);
-                    object_materials.push(materials.len() as u32 - 1);
+                    object_materials.push(m as u32);
                     object_names.push(shape.name.as_deref().map(Box::from));
                 }
                 continue;
-            };
-            let material = names.iter().position(|n| n == material_name).ok_or_else(|| {
-                self.invalid(
-                    format!("{key}.material"),
-                    format!("unknown material '{material_name}' (defined: {})", names.join(", ")),
-                )
-            })?;
+            }
+            let material = material.expect("only gltf shapes may leave out their material");
             let (built, placement, time_range) = self.shape(shape, &key)?;
             emitter_shapes.push(self.emitter_shape(shape, &built, &placement, &key)?);
             if materials[material].is_emissive()
@@ -388,6 +404,6 @@ impl Builder<'_> {
             clamp,
             render_path,
         };
-        Ok(LoadedScene { world, settings })
+        Ok(LoadedScene { world, settings, warnings })
     }
 }

@@ -8,14 +8,21 @@ use super::format::{
     DiskSpec, Finite, GeometrySpec, GltfSpec, LineSpec, ShapeSpec, SphereSpec, VelocitySpec, V3,
 };
 use super::gltf::GltfMesh;
+use super::gltf_animation::Window;
 use super::{Builder, SceneError};
 use crate::geometry::shapes;
 use crate::geometry::{Disks, InstanceMotion, Placement, Segments, Spheres, TimeRange, TriangleMesh};
 use crate::light::{is_rectangle, EmitterShape};
 use crate::material::Material;
 
-/// One material's share of a glTF file: its mesh and its material.
-pub(super) type GltfPart = (TriangleMesh, Material);
+/// One object of a `gltf` shape ([`Builder::gltf_objects`]).
+pub(super) struct GltfObject {
+    pub mesh: TriangleMesh,
+    /// The file's material, or `None`: the shape's `material`.
+    pub material: Option<Material>,
+    pub placement: Placement,
+    pub time_range: TimeRange,
+}
 
 /// What a shape becomes: a triangle mesh, analytic spheres, capsule segments or analytic disks.
 pub(super) enum Built {
@@ -324,30 +331,160 @@ impl Builder<'_> {
         self.place_mesh(s, mesh, key)
     }
 
-    /// A `gltf` shape without a `material`: one mesh per material of the file (placed as one
-    /// mesh shape would be), each with that material ([`super::gltf::load_gltf_with_materials`]).
-    pub(super) fn gltf_parts(
+    /// The objects of a `gltf` shape: with `own_materials` (no `material` key) one per material
+    /// of the file ([`super::gltf::load_gltf_with_materials`]), else one for all of it, with
+    /// `None` for its material (the shape's). The nodes that are still over the frame window
+    /// are one mesh placed as a mesh shape would be (`transform`, `motion`, `velocity`); each
+    /// animated node is its own object(s), an instance whose motion keys are the node's world
+    /// transform over the window ([`super::gltf_animation`]) after the shape's `transform`.
+    /// Also the file's warnings.
+    pub(super) fn gltf_objects(
         &self,
         s: &ShapeSpec,
         key: &str,
-    ) -> Result<(Vec<GltfPart>, Placement, TimeRange), SceneError> {
+        own_materials: bool,
+    ) -> Result<(Vec<GltfObject>, Vec<String>), SceneError> {
         let GeometrySpec::Gltf(g) = &s.geometry else { unreachable!("called for gltf shapes") };
-        let loaded = self.gltf_file(g, key, true)?;
-        let (mesh, placement, range) = self.place_mesh(s, loaded.mesh, key)?;
-        let parts = super::gltf::split_by_material(&mesh, &loaded.triangle_materials, loaded.materials);
-        Ok((parts, placement, range))
+        let window = self.gltf_window(g, key)?;
+        let range = self.time_range(s, key)?;
+        let loaded = self.gltf_file(g, key, own_materials, &window, &range)?;
+        let mut out = Vec::new();
+        if let Some(first) = loaded.animated.first() {
+            let why = |k: &str| {
+                self.invalid(
+                    format!("{key}.{k}"),
+                    format!("cannot be combined with the file's animation (nodes[{}] moves)", first.node),
+                )
+            };
+            if s.motion.is_some() {
+                return Err(why("motion"));
+            }
+            if s.velocity.is_some() {
+                return Err(why("velocity"));
+            }
+        }
+        let shape_transform = match &s.transform {
+            Some(t) => self.transform(t, &format!("{key}.transform"))?,
+            None => Affine3A::IDENTITY,
+        };
+        let mut moving = Vec::new();
+        for node in &loaded.animated {
+            let keys = node
+                .keys
+                .iter()
+                .map(|k| {
+                    super::gltf_animation::decompose(
+                        &(glam::Mat4::from(shape_transform) * glam::Mat4::from(k.to_affine())),
+                    )
+                })
+                .collect();
+            let placement = Placement::Instance(InstanceMotion::Quaternions(keys));
+            if own_materials {
+                let used: Vec<Material> = (0..loaded.materials.len() as u32)
+                    .map(|g| {
+                        if node.triangle_materials.contains(&g) {
+                            loaded.materials[g as usize].clone()
+                        } else {
+                            Material::new(crate::material::Bsdf::MetallicRoughness(
+                                crate::material::MetallicRoughness::new(Vec3::ONE, 1.0, 1.0),
+                            ))
+                        }
+                    })
+                    .collect();
+                for (mesh, m) in super::gltf::split_by_material(&node.mesh, &node.triangle_materials, used) {
+                    moving.push(GltfObject {
+                        mesh,
+                        material: Some(m),
+                        placement: placement.clone(),
+                        time_range: range,
+                    });
+                }
+            } else {
+                moving.push(GltfObject {
+                    mesh: node.mesh.clone(),
+                    material: None,
+                    placement,
+                    time_range: range,
+                });
+            }
+        }
+        if !loaded.mesh.indices.is_empty() {
+            let (mesh, placement, time_range) = self.place_mesh(s, loaded.mesh, key)?;
+            if own_materials {
+                for (mesh, m) in
+                    super::gltf::split_by_material(&mesh, &loaded.triangle_materials, loaded.materials)
+                {
+                    out.push(GltfObject {
+                        mesh,
+                        material: Some(m),
+                        placement: placement.clone(),
+                        time_range,
+                    });
+                }
+            } else {
+                out.push(GltfObject { mesh, material: None, placement, time_range });
+            }
+        }
+        out.extend(moving);
+        Ok((out, loaded.warnings))
     }
 
-    /// A glTF file's mesh (and, with `materials`, its materials), its files recorded.
-    fn gltf_file(&self, g: &GltfSpec, key: &str, materials: bool) -> Result<GltfMesh, SceneError> {
+    /// The frame window of a `gltf` shape's keys `time` / `frame` + `fps`, `shutter_frames` /
+    /// `shutter_seconds` (docs/gltf.md, "Animation").
+    fn gltf_window(&self, g: &GltfSpec, key: &str) -> Result<Window, SceneError> {
+        let fps = g.fps.map_or(24.0, |f| f.0 as f64);
+        if fps <= 0.0 {
+            return Err(self.invalid(format!("{key}.fps"), "must be positive"));
+        }
+        let start = match (g.time, g.frame) {
+            (Some(_), Some(_)) => {
+                return Err(self.invalid(format!("{key}.frame"), "give `time` or `frame`, not both"))
+            }
+            (Some(t), None) => t.0 as f64,
+            (None, Some(f)) => {
+                if g.fps.is_none() {
+                    return Err(self.invalid(format!("{key}.fps"), "`frame` needs `fps`"));
+                }
+                f.0 as f64 / fps
+            }
+            (None, None) => 0.0,
+        };
+        let length = match (g.shutter_frames, g.shutter_seconds) {
+            (Some(_), Some(_)) => {
+                return Err(self.invalid(
+                    format!("{key}.shutter_seconds"),
+                    "give `shutter_frames` or `shutter_seconds`, not both",
+                ))
+            }
+            (Some(f), None) => (f.0 as f64 / fps, "shutter_frames"),
+            (None, Some(s)) => (s.0 as f64, "shutter_seconds"),
+            (None, None) => (0.5 / fps, "shutter_frames"),
+        };
+        if length.0 < 0.0 {
+            return Err(self.invalid(format!("{key}.{}", length.1), "must not be negative"));
+        }
+        Ok(Window { start, length: length.0 })
+    }
+
+    /// A glTF file's mesh (and, with `materials`, its materials) over `window` and `range`,
+    /// its files recorded.
+    fn gltf_file(
+        &self,
+        g: &GltfSpec,
+        key: &str,
+        materials: bool,
+        window: &Window,
+        range: &TimeRange,
+    ) -> Result<GltfMesh, SceneError> {
         let file = self.base.join(&g.file);
         self.loaded.borrow_mut().push(file.clone());
-        let load = if materials { super::gltf::load_gltf_with_materials } else { super::gltf::load_gltf };
-        let g = load(&file).map_err(|source| SceneError::Mesh {
-            path: self.path.into(),
-            key: format!("{key}.file"),
-            file: file.clone(),
-            source: source.into(),
+        let g = super::gltf::load_gltf_at(&file, materials, window, range).map_err(|source| {
+            SceneError::Mesh {
+                path: self.path.into(),
+                key: format!("{key}.file"),
+                file: file.clone(),
+                source: source.into(),
+            }
         })?;
         self.loaded.borrow_mut().extend(g.files.iter().cloned());
         Ok(g)
@@ -406,7 +543,7 @@ impl Builder<'_> {
                 m.positions = steps;
                 m
             }
-            GeometrySpec::Gltf(s) => self.gltf_file(s, key, false)?.mesh,
+            GeometrySpec::Gltf(_) => unreachable!("gltf shapes are built by gltf_objects"),
             GeometrySpec::Box(_) => shapes::unit_box(),
             GeometrySpec::Sphere(_) => unreachable!("analytic spheres are built by analytic_sphere"),
             GeometrySpec::Line(_) => unreachable!("lines are built by line"),
