@@ -17,7 +17,7 @@ use crate::util;
 
 /// A glTF document being written: one buffer, one view per accessor.
 #[derive(Default)]
-struct Doc {
+pub(crate) struct Doc {
     bin: Vec<u8>,
     views: Vec<String>,
     accessors: Vec<String>,
@@ -26,7 +26,7 @@ struct Doc {
 impl Doc {
     /// Adds an accessor of `count` elements of `ty` (`"VEC3"`, ...) and `component` (5126
     /// float, 5123 ushort, ...) over `bytes`; returns its index.
-    fn accessor(&mut self, bytes: &[u8], count: usize, ty: &str, component: u32) -> usize {
+    pub(crate) fn accessor(&mut self, bytes: &[u8], count: usize, ty: &str, component: u32) -> usize {
         while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
@@ -42,7 +42,7 @@ impl Doc {
         ));
         i
     }
-    fn vec3(&mut self, v: &[[f32; 3]]) -> usize {
+    pub(crate) fn vec3(&mut self, v: &[[f32; 3]]) -> usize {
         let b: Vec<u8> = v.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
         let i = self.accessor(&b, v.len(), "VEC3", 5126);
         // POSITION accessors must carry their bounds (the spec; the gltf crate checks it).
@@ -53,11 +53,11 @@ impl Doc {
         self.accessors[i] = format!(r#"{a},"min":{lo:?},"max":{hi:?}}}"#);
         i
     }
-    fn vec2(&mut self, v: &[[f32; 2]]) -> usize {
+    pub(crate) fn vec2(&mut self, v: &[[f32; 2]]) -> usize {
         let b: Vec<u8> = v.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
         self.accessor(&b, v.len(), "VEC2", 5126)
     }
-    fn u16s(&mut self, v: &[u16]) -> usize {
+    pub(crate) fn u16s(&mut self, v: &[u16]) -> usize {
         let b: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
         self.accessor(&b, v.len(), "SCALAR", 5123)
     }
@@ -79,11 +79,11 @@ impl Doc {
         )
     }
     /// The `.gltf` text with an embedded buffer.
-    fn gltf(&self, rest: &str) -> String {
+    pub(crate) fn gltf(&self, rest: &str) -> String {
         self.json(rest, Some(&self.data_uri()))
     }
     /// The `.glb` bytes.
-    fn glb(&self, rest: &str) -> Vec<u8> {
+    pub(crate) fn glb(&self, rest: &str) -> Vec<u8> {
         let mut json = self.json(rest, None).into_bytes();
         while !json.len().is_multiple_of(4) {
             json.push(b' ');
@@ -135,7 +135,7 @@ fn gltf_scene(dir: &Path, file: &str) -> Result<LoadedScene, scene::SceneError> 
 }
 
 /// The whole error chain on one line, as the command line prints it.
-fn chain(e: &dyn std::error::Error) -> String {
+pub(crate) fn chain(e: &dyn std::error::Error) -> String {
     let mut s = e.to_string();
     let mut src = e.source();
     while let Some(c) = src {

@@ -11,6 +11,7 @@ mod camera;
 mod disks;
 mod emitters;
 mod gltf;
+mod gltf_animation;
 mod image_io;
 mod light_reference;
 mod light_selection;

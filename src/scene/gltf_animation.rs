@@ -221,7 +221,7 @@ const SEGMENT_COUNTS: [usize; 8] = [1, 2, 4, 8, 16, 32, 64, 128];
 
 /// Largest distance between the resampled and the true position of a corner of the node's
 /// box, relative to the box's world diagonal, that a segment count may leave.
-pub const MOTION_TOLERANCE: f32 = 1e-4;
+pub const MOTION_TOLERANCE: f32 = 1e-3;
 
 /// The motion keys of a node whose world transform at Strata time `x` is `world(x)`, over the
 /// time range `range`, for the object-space box `(lo, hi)`: `None` if the transform is the
@@ -263,10 +263,22 @@ pub fn motion_keys(
             })
         });
         if fits || n == max {
-            return Some(keys);
+            return Some(continuous(keys));
         }
     }
     unreachable!("the last segment count is always taken")
+}
+
+/// `keys` with each rotation's sign chosen nearest its predecessor's (`q` and `−q` are the same
+/// rotation, but a backend that interpolates the components without flipping would turn the
+/// long way round between them).
+pub fn continuous(mut keys: Vec<QuatDecomposition>) -> Vec<QuatDecomposition> {
+    for k in 1..keys.len() {
+        if keys[k].rotation.dot(keys[k - 1].rotation) < 0.0 {
+            keys[k].rotation = -keys[k].rotation;
+        }
+    }
+    keys
 }
 
 /// `m` as Embree's quaternion decomposition `T · R · S` exactly, for any affine `m` with an

@@ -41,9 +41,43 @@ pub fn is_gltf(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
 }
 
+/// The frame window of a glTF file rendered as a whole scene: the `gltf` shape's keys of the
+/// same names (docs/gltf.md, "Animation → motion blur"); `None` takes the key's default.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameWindow {
+    pub time: Option<f64>,
+    pub frame: Option<f64>,
+    pub fps: Option<f64>,
+    pub shutter_frames: Option<f64>,
+    pub shutter_seconds: Option<f64>,
+}
+
 /// Loads the glTF file at `path` as a scene (see the module documentation).
 pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
-    let text = scene_text(path).map_err(|source| SceneError::Gltf { path: path.into(), source })?;
+    load_at(path, &FrameWindow::default())
+}
+
+/// [`load`] over the frame window `window` (the command line's `--time`, `--frame`, `--fps`,
+/// `--shutter-frames`, `--shutter-seconds`).
+pub fn load_at(path: &Path, window: &FrameWindow) -> Result<LoadedScene, SceneError> {
+    let mut text = scene_text(path).map_err(|source| SceneError::Gltf { path: path.into(), source })?;
+    let keys = [
+        ("time", window.time),
+        ("frame", window.frame),
+        ("fps", window.fps),
+        ("shutter_frames", window.shutter_frames),
+        ("shutter_seconds", window.shutter_seconds),
+    ];
+    let mut shape = String::new();
+    for (k, v) in keys {
+        if let Some(v) = v {
+            // Writing to a String cannot fail.
+            let _ = writeln!(shape, "{k} = {}", toml::Value::Float(v));
+        }
+    }
+    // The shape's table is the one `scene_text` opens with `[[shapes]]`.
+    text =
+        text.replacen("[[shapes]]\ntype = \"gltf\"\n", &format!("[[shapes]]\ntype = \"gltf\"\n{shape}"), 1);
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     super::parse(&text, path, &base)
 }

@@ -378,7 +378,8 @@ impl Builder<'_> {
                     )
                 })
                 .collect();
-            let placement = Placement::Instance(InstanceMotion::Quaternions(keys));
+            let placement =
+                Placement::Instance(InstanceMotion::Quaternions(super::gltf_animation::continuous(keys)));
             if own_materials {
                 let used: Vec<Material> = (0..loaded.materials.len() as u32)
                     .map(|g| {
