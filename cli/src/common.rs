@@ -63,6 +63,21 @@ pub struct SceneArgs {
     /// Image size as WIDTHxHEIGHT (overrides film.resolution).
     #[arg(long, value_parser = parse_resolution)]
     pub resolution: Option<(u32, u32)>,
+    /// glTF file only: when the shutter opens, in seconds of the file's animations (default 0).
+    #[arg(long, value_parser = parse_finite, conflicts_with = "frame", help_heading = "glTF animation")]
+    pub time: Option<f64>,
+    /// glTF file only: when the shutter opens, as a frame number at --fps.
+    #[arg(long, value_parser = parse_finite, requires = "fps", help_heading = "glTF animation")]
+    pub frame: Option<f64>,
+    /// glTF file only: frames per second for --frame and --shutter-frames (default 24).
+    #[arg(long, value_parser = parse_positive, help_heading = "glTF animation")]
+    pub fps: Option<f64>,
+    /// glTF file only: how long the shutter is open, in frames (default 0.5).
+    #[arg(long, value_parser = parse_finite, conflicts_with = "shutter_seconds", help_heading = "glTF animation")]
+    pub shutter_frames: Option<f64>,
+    /// glTF file only: how long the shutter is open, in seconds.
+    #[arg(long, value_parser = parse_finite, help_heading = "glTF animation")]
+    pub shutter_seconds: Option<f64>,
     /// No progress output at all (bar on a terminal, periodic lines otherwise).
     #[arg(long, short)]
     pub quiet: bool,
@@ -75,6 +90,13 @@ fn parse_positive(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
         _ => Err(format!("expected a positive number, got '{s}'")),
+    }
+}
+
+fn parse_finite(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("expected a finite number, got '{s}'")),
     }
 }
 
@@ -99,7 +121,24 @@ pub fn scene_file(path: &Path) -> PathBuf {
 
 /// Loads the scene and applies the command-line overrides to its settings.
 pub fn load_scene(args: &SceneArgs) -> anyhow::Result<LoadedScene> {
-    let mut scene = scene::load(&scene_file(&args.scene))?;
+    let file = scene_file(&args.scene);
+    let window = scene::gltf_scene::FrameWindow {
+        time: args.time,
+        frame: args.frame,
+        fps: args.fps,
+        shutter_frames: args.shutter_frames,
+        shutter_seconds: args.shutter_seconds,
+    };
+    let mut scene = if window == scene::gltf_scene::FrameWindow::default() {
+        scene::load(&file)?
+    } else if scene::gltf_scene::is_gltf(&file) {
+        scene::gltf_scene::load_at(&file, &window)?
+    } else {
+        bail!(
+            "{}: --time, --frame, --fps, --shutter-frames and --shutter-seconds are for a glTF file (in a TOML scene, give them as keys of its gltf shape)",
+            file.display()
+        );
+    };
     for w in &scene.warnings {
         eprintln!("strata: warning: {w}");
     }
