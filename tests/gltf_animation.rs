@@ -338,11 +338,14 @@ fn embree_and_obvhs_agree_on_an_animated_gltf_scene() {
     util::ab_agreement(g, 11, 100_000, true).assert_within_bounds("animated glTF");
 }
 
+/// A bad channel: name, interpolation, times, values, the glTF path the message must name.
+type BadCase<'a> = (&'a str, &'a str, &'a [f32], &'a [[f32; 4]], &'a str);
+
 #[test]
 fn bad_animation_channels_are_one_line_naming_the_gltf_path() {
     let dir = tempfile::tempdir().unwrap();
     let t = |x: f32| [x, 0.0, 0.0, 0.0];
-    let cases: [(&str, &str, &[f32], &[[f32; 4]], &str); 4] = [
+    let cases: [BadCase; 4] = [
         ("counts", "LINEAR", &[0.0, 1.0], &[t(0.0), t(1.0), t(2.0)], "animations[0].samplers[0].output"),
         ("order", "LINEAR", &[0.0, 1.0, 1.0], &[t(0.0), t(1.0), t(2.0)], "animations[0].samplers[0].input"),
         ("cubic", "CUBICSPLINE", &[0.0, 1.0], &[t(0.0), t(1.0)], "animations[0].samplers[0].output"),
@@ -362,7 +365,7 @@ fn bad_animation_channels_are_one_line_naming_the_gltf_path() {
         let text = format!(
             "[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\nfov = 30\n[materials.m]\nalbedo = 0.5\n[[shapes]]\ntype = \"gltf\"\nmaterial = \"m\"\nfile = \"{file}\"\n"
         );
-        let err = scene::parse(&text, &dir.path().join("scene.toml"), dir.path()).err().expect(name);
+        let err = scene::parse(&text, &dir.path().join("scene.toml"), dir.path()).expect_err(name);
         let line = crate::gltf::chain(&err);
         eprintln!("{name}: {line}");
         assert!(line.contains(want) && line.contains(&file) && !line.contains('\n'), "{name}: {line}");

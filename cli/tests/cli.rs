@@ -335,3 +335,18 @@ fn a_gltf_file_renders_as_a_scene_to_its_stem_exr() {
     assert_fails(&out, &["cut.glb"]);
     assert!(!dir.path().join("cut.exr").exists(), "no output for a damaged file");
 }
+
+/// The frame-window flags of a glTF file: accepted for one (a still file renders as before),
+/// checked by the loader (a negative shutter names its key), refused for a TOML scene.
+#[test]
+fn gltf_frame_window_flags() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(util::root().join("scenes/imports/stack.glb"), dir.path().join("stack.glb")).unwrap();
+    let small = ["--spp", "1", "--resolution", "16x12", "-q"];
+    let run = |extra: &[&str]| strata(&[&["render", "stack.glb"], extra, &small].concat(), dir.path());
+    ok(&run(&["--frame", "3", "--fps", "30", "--shutter-frames", "0.5"]));
+    assert_fails(&run(&["--time", "1", "--shutter-seconds", "-1"]), &["stack.glb", "shutter_seconds"]);
+    let out =
+        strata(&["render", "scene.toml", "--time", "1", "-q"], &util::root().join("scenes/cornell-box"));
+    assert_fails(&out, &["--time", "glTF"]);
+}
