@@ -64,19 +64,19 @@ pub struct SceneArgs {
     #[arg(long, value_parser = parse_resolution)]
     pub resolution: Option<(u32, u32)>,
     /// glTF file only: when the shutter opens, in seconds of the file's animations (default 0).
-    #[arg(long, value_parser = parse_finite, conflicts_with = "frame", help_heading = "glTF animation")]
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_finite, conflicts_with = "frame", help_heading = "glTF animation")]
     pub time: Option<f64>,
     /// glTF file only: when the shutter opens, as a frame number at --fps.
-    #[arg(long, value_parser = parse_finite, requires = "fps", help_heading = "glTF animation")]
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_finite, requires = "fps", help_heading = "glTF animation")]
     pub frame: Option<f64>,
     /// glTF file only: frames per second for --frame and --shutter-frames (default 24).
     #[arg(long, value_parser = parse_positive, help_heading = "glTF animation")]
     pub fps: Option<f64>,
     /// glTF file only: how long the shutter is open, in frames (default 0.5).
-    #[arg(long, value_parser = parse_finite, conflicts_with = "shutter_seconds", help_heading = "glTF animation")]
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_finite, conflicts_with = "shutter_seconds", help_heading = "glTF animation")]
     pub shutter_frames: Option<f64>,
     /// glTF file only: how long the shutter is open, in seconds.
-    #[arg(long, value_parser = parse_finite, help_heading = "glTF animation")]
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_finite, help_heading = "glTF animation")]
     pub shutter_seconds: Option<f64>,
     /// No progress output at all (bar on a terminal, periodic lines otherwise).
     #[arg(long, short)]
