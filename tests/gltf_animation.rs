@@ -402,3 +402,46 @@ fn morph_weights_and_skins_are_warned_about_and_still_files_are_unchanged() {
     assert_eq!(scene.world.geometry.objects.len(), 1);
     assert_eq!(scene.world.geometry.objects[0].placement, Placement::World);
 }
+
+#[test]
+fn a_mirroring_animated_node_keeps_its_front_side_as_a_still_one_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = |x: f32| [x, 0.0, 0.0, 0.0];
+    // The same mirrored quad (scale −1 in x) twice: node 0 still, node 1 sliding.
+    write_file(
+        dir.path(),
+        "mirror.gltf",
+        (0.1, 0.1),
+        r#"[{"mesh":0,"scale":[-1,1,1]},{"mesh":0,"scale":[-1,1,1]}]"#,
+        "[0,1]",
+        &[Channel {
+            node: 1,
+            path: "translation",
+            interpolation: "LINEAR",
+            times: &[0.0, 1.0],
+            values: &[t(0.0), t(1.0)],
+        }],
+        "",
+    );
+    let scene = emitter_scene(
+        dir.path(),
+        "from = [0, 0, 5]\nto = [0, 0, 0]\nheight = 2",
+        [8, 8],
+        [0.0, 1.0],
+        "file = \"mirror.gltf\"\ntime = 0\nshutter_seconds = 1",
+    );
+    let g = &scene.world.geometry;
+    let normal = |o: &strata::geometry::Object| {
+        let strata::geometry::Shape::Mesh(m) = o.shape else { panic!("not a mesh") };
+        let mesh = &g.meshes[m as usize];
+        let x = match &o.placement {
+            Placement::World => glam::Affine3A::IDENTITY,
+            Placement::Instance(motion) => motion.at(&o.time_range, 0.0),
+        };
+        let [a, b, c] = mesh.indices[0].map(|i| x.transform_point3(mesh.positions[0][i as usize]));
+        (b - a).cross(c - a).normalize()
+    };
+    assert_eq!(g.objects.len(), 2);
+    let (still, moving) = (normal(&g.objects[0]), normal(&g.objects[1]));
+    assert!(still.dot(moving) > 0.999, "still {still}, moving {moving}");
+}

@@ -466,6 +466,14 @@ pub fn load_gltf_at(
             }
             match gltf_animation::motion_keys(world_at, range, own_mesh.bounds()) {
                 Some(keys) => {
+                    let mut own_mesh = own_mesh;
+                    // A mirroring node keeps its front side, as a still one does (`primitive`):
+                    // its determinant cannot change sign over the window without passing zero.
+                    if Mat3::from_mat4(world_at(range.start)).determinant() < 0.0 {
+                        for t in &mut own_mesh.indices {
+                            t.swap(1, 2);
+                        }
+                    }
                     animated.push(AnimatedNode {
                         node: node.index(),
                         mesh: own_mesh,
