@@ -210,6 +210,42 @@ impl Window {
     /// The default: time 0, a half-frame shutter at 24 frames per second (a 180° shutter).
     pub const DEFAULT: Window = Window { start: 0.0, length: 0.5 / 24.0 };
 
+    /// The window of a `gltf` shape's keys (`None`: absent): `time` or `frame / fps` opens the
+    /// shutter (default 0), `shutter_frames / fps` or `shutter_seconds` is how long it stays
+    /// open (default half a frame), `fps` defaults to 24. A bad combination or value is
+    /// `Err((key, message))`.
+    pub fn from_keys(
+        time: Option<f64>,
+        frame: Option<f64>,
+        fps: Option<f64>,
+        shutter_frames: Option<f64>,
+        shutter_seconds: Option<f64>,
+    ) -> Result<Window, (&'static str, &'static str)> {
+        let rate = fps.unwrap_or(24.0);
+        if rate <= 0.0 {
+            return Err(("fps", "must be positive"));
+        }
+        let start = match (time, frame) {
+            (Some(_), Some(_)) => return Err(("frame", "give `time` or `frame`, not both")),
+            (Some(t), None) => t,
+            (None, Some(_)) if fps.is_none() => return Err(("fps", "`frame` needs `fps`")),
+            (None, Some(f)) => f / rate,
+            (None, None) => 0.0,
+        };
+        let (length, key) = match (shutter_frames, shutter_seconds) {
+            (Some(_), Some(_)) => {
+                return Err(("shutter_seconds", "give `shutter_frames` or `shutter_seconds`, not both"))
+            }
+            (Some(f), None) => (f / rate, "shutter_frames"),
+            (None, Some(s)) => (s, "shutter_seconds"),
+            (None, None) => (0.5 / rate, "shutter_frames"),
+        };
+        if length < 0.0 {
+            return Err((key, "must not be negative"));
+        }
+        Ok(Window { start, length })
+    }
+
     /// The file's time in seconds at Strata frame time `x`.
     pub fn seconds(&self, x: f32) -> f32 {
         (self.start + x as f64 * self.length) as f32

@@ -60,7 +60,18 @@ pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
 /// [`load`] over the frame window `window` (the command line's `--time`, `--frame`, `--fps`,
 /// `--shutter-frames`, `--shutter-seconds`).
 pub fn load_at(path: &Path, window: &FrameWindow) -> Result<LoadedScene, SceneError> {
-    let mut text = scene_text(path).map_err(|source| SceneError::Gltf { path: path.into(), source })?;
+    // The framing camera frames the pose at the window's start; a bad window frames the
+    // default's and is then reported by the loader, naming its key.
+    let w = super::gltf_animation::Window::from_keys(
+        window.time,
+        window.frame,
+        window.fps,
+        window.shutter_frames,
+        window.shutter_seconds,
+    )
+    .unwrap_or(super::gltf_animation::Window::DEFAULT);
+    let mut text =
+        scene_text_at(path, &w).map_err(|source| SceneError::Gltf { path: path.into(), source })?;
     let keys = [
         ("time", window.time),
         ("frame", window.frame),
@@ -84,6 +95,11 @@ pub fn load_at(path: &Path, window: &FrameWindow) -> Result<LoadedScene, SceneEr
 
 /// The TOML scene that stands for the glTF file at `path`.
 pub fn scene_text(path: &Path) -> Result<String, GltfError> {
+    scene_text_at(path, &super::gltf_animation::Window::DEFAULT)
+}
+
+/// [`scene_text`], a framing camera framing the pose at the start of `window`.
+fn scene_text_at(path: &Path, window: &super::gltf_animation::Window) -> Result<String, GltfError> {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let file = toml::Value::String(name).to_string();
     let contents = gltf::load_gltf_contents(path)?;
@@ -96,7 +112,9 @@ pub fn scene_text(path: &Path) -> Result<String, GltfError> {
             let _ = writeln!(t, "[film]\nresolution = [{w}, {h}]\n");
         }
     } else {
-        let (from, to) = framing(bounds(&gltf::load_gltf(path)?));
+        let still = super::gltf_animation::Window { length: 0.0, ..*window };
+        let (from, to) =
+            framing(bounds(&gltf::load_gltf_at(path, false, &still, &crate::geometry::TimeRange::FULL)?));
         let _ = writeln!(
             t,
             "[camera]\nfrom = {}\nto = {}\nfov = {FRAMING_FOV_DEGREES}\n",

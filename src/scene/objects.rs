@@ -433,38 +433,9 @@ impl Builder<'_> {
     /// The frame window of a `gltf` shape's keys `time` / `frame` + `fps`, `shutter_frames` /
     /// `shutter_seconds` (docs/gltf.md, "Animation").
     fn gltf_window(&self, g: &GltfSpec, key: &str) -> Result<Window, SceneError> {
-        let fps = g.fps.map_or(24.0, |f| f.0 as f64);
-        if fps <= 0.0 {
-            return Err(self.invalid(format!("{key}.fps"), "must be positive"));
-        }
-        let start = match (g.time, g.frame) {
-            (Some(_), Some(_)) => {
-                return Err(self.invalid(format!("{key}.frame"), "give `time` or `frame`, not both"))
-            }
-            (Some(t), None) => t.0 as f64,
-            (None, Some(f)) => {
-                if g.fps.is_none() {
-                    return Err(self.invalid(format!("{key}.fps"), "`frame` needs `fps`"));
-                }
-                f.0 as f64 / fps
-            }
-            (None, None) => 0.0,
-        };
-        let length = match (g.shutter_frames, g.shutter_seconds) {
-            (Some(_), Some(_)) => {
-                return Err(self.invalid(
-                    format!("{key}.shutter_seconds"),
-                    "give `shutter_frames` or `shutter_seconds`, not both",
-                ))
-            }
-            (Some(f), None) => (f.0 as f64 / fps, "shutter_frames"),
-            (None, Some(s)) => (s.0 as f64, "shutter_seconds"),
-            (None, None) => (0.5 / fps, "shutter_frames"),
-        };
-        if length.0 < 0.0 {
-            return Err(self.invalid(format!("{key}.{}", length.1), "must not be negative"));
-        }
-        Ok(Window { start, length: length.0 })
+        let v = |x: Option<super::format::Finite>| x.map(|x| x.0 as f64);
+        Window::from_keys(v(g.time), v(g.frame), v(g.fps), v(g.shutter_frames), v(g.shutter_seconds))
+            .map_err(|(k, message)| self.invalid(format!("{key}.{k}"), message))
     }
 
     /// A glTF file's mesh (and, with `materials`, its materials) over `window` and `range`,
