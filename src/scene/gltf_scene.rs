@@ -41,15 +41,65 @@ pub fn is_gltf(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
 }
 
+/// The frame window of a glTF file rendered as a whole scene: the `gltf` shape's keys of the
+/// same names (docs/gltf.md, "Animation → motion blur"); `None` takes the key's default.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameWindow {
+    pub time: Option<f64>,
+    pub frame: Option<f64>,
+    pub fps: Option<f64>,
+    pub shutter_frames: Option<f64>,
+    pub shutter_seconds: Option<f64>,
+}
+
 /// Loads the glTF file at `path` as a scene (see the module documentation).
 pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
-    let text = scene_text(path).map_err(|source| SceneError::Gltf { path: path.into(), source })?;
+    load_at(path, &FrameWindow::default())
+}
+
+/// [`load`] over the frame window `window` (the command line's `--time`, `--frame`, `--fps`,
+/// `--shutter-frames`, `--shutter-seconds`).
+pub fn load_at(path: &Path, window: &FrameWindow) -> Result<LoadedScene, SceneError> {
+    // The framing camera frames the pose at the window's start; a bad window frames the
+    // default's and is then reported by the loader, naming its key.
+    let w = super::gltf_animation::Window::from_keys(
+        window.time,
+        window.frame,
+        window.fps,
+        window.shutter_frames,
+        window.shutter_seconds,
+    )
+    .unwrap_or(super::gltf_animation::Window::DEFAULT);
+    let mut text =
+        scene_text_at(path, &w).map_err(|source| SceneError::Gltf { path: path.into(), source })?;
+    let keys = [
+        ("time", window.time),
+        ("frame", window.frame),
+        ("fps", window.fps),
+        ("shutter_frames", window.shutter_frames),
+        ("shutter_seconds", window.shutter_seconds),
+    ];
+    let mut shape = String::new();
+    for (k, v) in keys {
+        if let Some(v) = v {
+            // Writing to a String cannot fail.
+            let _ = writeln!(shape, "{k} = {}", toml::Value::Float(v));
+        }
+    }
+    // The shape's table is the one `scene_text` opens with `[[shapes]]`.
+    text =
+        text.replacen("[[shapes]]\ntype = \"gltf\"\n", &format!("[[shapes]]\ntype = \"gltf\"\n{shape}"), 1);
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     super::parse(&text, path, &base)
 }
 
 /// The TOML scene that stands for the glTF file at `path`.
 pub fn scene_text(path: &Path) -> Result<String, GltfError> {
+    scene_text_at(path, &super::gltf_animation::Window::DEFAULT)
+}
+
+/// [`scene_text`], a framing camera framing the pose at the start of `window`.
+fn scene_text_at(path: &Path, window: &super::gltf_animation::Window) -> Result<String, GltfError> {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let file = toml::Value::String(name).to_string();
     let contents = gltf::load_gltf_contents(path)?;
@@ -62,7 +112,9 @@ pub fn scene_text(path: &Path) -> Result<String, GltfError> {
             let _ = writeln!(t, "[film]\nresolution = [{w}, {h}]\n");
         }
     } else {
-        let (from, to) = framing(gltf::load_gltf(path)?.mesh.bounds());
+        let still = super::gltf_animation::Window { length: 0.0, ..*window };
+        let (from, to) =
+            framing(bounds(&gltf::load_gltf_at(path, false, &still, &crate::geometry::TimeRange::FULL)?));
         let _ = writeln!(
             t,
             "[camera]\nfrom = {}\nto = {}\nfov = {FRAMING_FOV_DEGREES}\n",
@@ -83,6 +135,25 @@ pub fn scene_text(path: &Path) -> Result<String, GltfError> {
         );
     }
     Ok(t)
+}
+
+/// The world box of a loaded file's meshes: its still mesh and each animated node at its
+/// first key.
+fn bounds(g: &gltf::GltfMesh) -> (Vec3, Vec3) {
+    let mut b = if g.mesh.indices.is_empty() {
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY))
+    } else {
+        g.mesh.bounds()
+    };
+    for node in &g.animated {
+        let (lo, hi) = node.mesh.bounds();
+        let x = node.keys[0].to_affine();
+        for p in crate::geometry::motion::box_corners(lo, hi) {
+            let q = x.transform_point3(p);
+            b = (b.0.min(q), b.1.max(q));
+        }
+    }
+    b
 }
 
 /// A camera position and target that show the box `(lo, hi)` whole: looking at its centre
