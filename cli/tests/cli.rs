@@ -336,6 +336,56 @@ fn a_gltf_file_renders_as_a_scene_to_its_stem_exr() {
     assert!(!dir.path().join("cut.exr").exists(), "no output for a damaged file");
 }
 
+/// One triangle, and two extensions used: one Strata reads, one it does not.
+const EXT_GLTF: &str = r#"{"asset":{"version":"2.0"},"extensionsUsed":["KHR_materials_emissive_strength","KHR_lights_punctual"],"buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}],"bufferViews":[{"buffer":0,"byteLength":36}],"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}],"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}],"scene":0}"#;
+
+/// `strata info FILE.glb` lists what the importer reads, against what scenes/gltf-motion's
+/// make-spinner.py wrote: four cubes (12 triangles and 24 normal-carrying vertices each) placed
+/// by four mesh nodes, four named materials, one animation over 0–1 s with two channels, no
+/// camera, light or extension; `--json` gives the same numbers; a file that is not glTF, or a
+/// missing one, is one line.
+#[test]
+fn info_describes_a_gltf_file() {
+    let dir = util::root().join("scenes/gltf-motion");
+    let out = strata(&["info", "spinner.glb"], &dir);
+    ok(&out);
+    let text = String::from_utf8_lossy(&out.stdout);
+    for line in [
+        "meshes       4 (48 triangles, 96 vertices as imported)",
+        "materials    4: \"white\", \"orange\", \"blue\", \"steel\"",
+        "cameras      none",
+        "lights       none",
+        "animations   1: \"spin and slide\" 0–1 s, 2 channels",
+        "ignored      none",
+    ] {
+        assert!(text.lines().any(|l| l == line), "no line {line:?} in:\n{text}");
+    }
+    let out = strata(&["info", "spinner.glb", "--json"], &dir);
+    ok(&out);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!((v["triangles"].as_u64(), v["vertices"].as_u64()), (Some(48), Some(96)));
+    assert_eq!(
+        (v["animations"][0]["start"].as_f64(), v["animations"][0]["end"].as_f64()),
+        (Some(0.0), Some(1.0))
+    );
+    // scenes/imports/stack.glb (make-meshes.py): one cube without normals placed three times,
+    // flat-shaded, so three vertices of its own per triangle.
+    let stack = strata(&["info", "stack.glb"], &util::root().join("scenes/imports"));
+    ok(&stack);
+    assert!(String::from_utf8_lossy(&stack.stdout)
+        .contains("meshes       1 (36 triangles, 108 vertices as imported)"));
+    // An extension Strata reads past is listed; KHR_lights_punctual, which it reads, is not.
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("ext.gltf"), EXT_GLTF).unwrap();
+    let ext = strata(&["info", "ext.gltf"], tmp.path());
+    ok(&ext);
+    assert!(String::from_utf8_lossy(&ext.stdout)
+        .lines()
+        .any(|l| l == "ignored      1: KHR_materials_emissive_strength"));
+    assert_fails(&strata(&["info", "scene.toml"], &dir), &["scene.toml", ".glb"]);
+    assert_fails(&strata(&["info", "missing.glb"], &dir), &["missing.glb"]);
+}
+
 /// The frame-window flags of a glTF file: accepted for one (a still file renders as before),
 /// checked by the loader (a negative shutter names its key), refused for a TOML scene.
 #[test]

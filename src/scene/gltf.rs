@@ -908,6 +908,109 @@ pub fn load_gltf_contents(path: &Path) -> Result<GltfContents, GltfError> {
     Ok(out)
 }
 
+/// What a glTF file holds, as `strata info FILE.glb` lists it: the counts of what the shown
+/// scene imports (at time 0 of its animations), the file's materials, cameras, lights and
+/// animations by name, and the extensions it uses that Strata reads past.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct GltfSummary {
+    /// Meshes in the file.
+    pub meshes: usize,
+    /// Triangles and vertices the shown scene's nodes place, as imported (a flat-shaded
+    /// primitive has three vertices of its own per triangle).
+    pub triangles: usize,
+    pub vertices: usize,
+    /// Each material's name, or `materials[i]` for one without.
+    pub materials: Vec<String>,
+    /// Each camera: its name (or `cameras[i]`) and projection.
+    pub cameras: Vec<String>,
+    /// Each `KHR_lights_punctual` light: its name (or `lights[i]`) and type.
+    pub lights: Vec<String>,
+    pub animations: Vec<GltfAnimationSummary>,
+    /// `extensionsUsed` that Strata does not read (it reads `KHR_lights_punctual`).
+    pub ignored_extensions: Vec<String>,
+    /// What the importer reads past (morph targets, skins), one line each.
+    pub warnings: Vec<String>,
+}
+
+/// One animation of a glTF file.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct GltfAnimationSummary {
+    /// Its name, or `animations[i]`.
+    pub name: String,
+    pub channels: usize,
+    /// The first and last key time over its channels, in seconds.
+    pub start: f32,
+    pub end: f32,
+}
+
+/// Reads the glTF file at `path` as the importer does and summarises it ([`GltfSummary`]).
+pub fn summarize_gltf(path: &Path) -> Result<GltfSummary, GltfError> {
+    let loaded = load_gltf_with_materials(path)?;
+    let doc = read(path)?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let buffers = buffers(&doc, &base, &mut Vec::new())?;
+    let named = |name: Option<&str>, key: String| name.map_or(key, |n| format!("\"{n}\""));
+    let meshes = std::iter::once(&loaded.mesh).chain(loaded.animated.iter().map(|a| &a.mesh));
+    let (triangles, vertices) =
+        meshes.fold((0, 0), |(t, v), m| (t + m.indices.len(), v + m.positions.first().map_or(0, Vec::len)));
+    let mut animations = Vec::new();
+    for anim in doc.animations() {
+        let (mut start, mut end) = (f32::INFINITY, f32::NEG_INFINITY);
+        for channel in anim.channels() {
+            let reader = channel.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+            for t in reader.read_inputs().into_iter().flatten() {
+                (start, end) = (start.min(t), end.max(t));
+            }
+        }
+        if start > end {
+            (start, end) = (0.0, 0.0);
+        }
+        let name = named(anim.name(), format!("animations[{}]", anim.index()));
+        animations.push(GltfAnimationSummary { name, channels: anim.channels().count(), start, end });
+    }
+    Ok(GltfSummary {
+        meshes: doc.meshes().len(),
+        triangles,
+        vertices,
+        materials: doc
+            .materials()
+            .map(|m| named(m.name(), format!("materials[{}]", m.index().unwrap_or(0))))
+            .collect(),
+        cameras: doc
+            .cameras()
+            .map(|c| {
+                let kind = match c.projection() {
+                    gltf::camera::Projection::Perspective(p) => {
+                        format!("perspective, yfov {:.1}°", p.yfov().to_degrees())
+                    }
+                    gltf::camera::Projection::Orthographic(_) => "orthographic".to_string(),
+                };
+                format!("{} ({kind})", named(c.name(), format!("cameras[{}]", c.index())))
+            })
+            .collect(),
+        lights: doc
+            .lights()
+            .into_iter()
+            .flatten()
+            .map(|l| {
+                let kind = match l.kind() {
+                    gltf::khr_lights_punctual::Kind::Directional => "directional",
+                    gltf::khr_lights_punctual::Kind::Point => "point",
+                    gltf::khr_lights_punctual::Kind::Spot { .. } => "spot",
+                };
+                format!("{} ({kind})", named(l.name(), format!("lights[{}]", l.index())))
+            })
+            .collect(),
+        animations,
+        ignored_extensions: doc
+            .extensions_used()
+            .filter(|e| *e != "KHR_lights_punctual")
+            .map(str::to_string)
+            .collect(),
+        warnings: loaded.warnings,
+    })
+}
+
 /// A camera of a glTF file: its node's world placement and its projection.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GltfCamera {
