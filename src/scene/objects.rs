@@ -388,18 +388,12 @@ impl Builder<'_> {
             let placement =
                 Placement::Instance(InstanceMotion::Quaternions(super::gltf_animation::continuous(keys)));
             if own_materials {
-                let used: Vec<Material> = (0..loaded.materials.len() as u32)
-                    .map(|g| {
-                        if node.triangle_materials.contains(&g) {
-                            loaded.materials[g as usize].clone()
-                        } else {
-                            Material::new(crate::material::Bsdf::MetallicRoughness(
-                                crate::material::MetallicRoughness::new(Vec3::ONE, 1.0, 1.0),
-                            ))
-                        }
-                    })
-                    .collect();
-                for (mesh, m) in super::gltf::split_by_material(&node.mesh, &node.triangle_materials, used) {
+                // split_by_material leaves out the materials this node's triangles do not use.
+                for (mesh, m) in super::gltf::split_by_material(
+                    &node.mesh,
+                    &node.triangle_materials,
+                    loaded.materials.clone(),
+                ) {
                     moving.push(GltfObject {
                         mesh,
                         material: Some(m),
