@@ -157,23 +157,70 @@ pub struct SphericalRectangle {
     k: f32,
 }
 
-/// Solid angle of the axis-aligned rectangle `[x0,x1]×[y0,y1]` at height `z0 < 0`.
-fn rectangle_solid_angle(x0: f32, x1: f32, y0: f32, y1: f32, z0: f32) -> (f32, [Vec3; 4], [f32; 4]) {
-    let v00 = Vec3::new(x0, y0, z0);
-    let v01 = Vec3::new(x0, y1, z0);
-    let v10 = Vec3::new(x1, y0, z0);
-    let v11 = Vec3::new(x1, y1, z0);
-    let n0 = v00.cross(v10).normalize_or_zero();
-    let n1 = v10.cross(v11).normalize_or_zero();
-    let n2 = v11.cross(v01).normalize_or_zero();
-    let n3 = v01.cross(v00).normalize_or_zero();
-    let g = [angle_between(-n0, n1), angle_between(-n1, n2), angle_between(-n2, n3), angle_between(-n3, n0)];
-    (g[0] + g[1] + g[2] + g[3] - 2.0 * PI, [n0, n1, n2, n3], g)
+/// `atan(y / x)` for `y ≥ 0` (any `x`), in `[0, π]`: Cephes' `atanf` (S. L. Moshier; range
+/// reduction to |t| ≤ tan(π/8), then a degree-9 odd polynomial, relative error ≈ 2·10⁻⁷, as
+/// exact as f32 allows) written inline, so the spherical rectangle's four corner angles cost
+/// no library calls.
+#[inline]
+fn atan2_upper(y: f32, x: f32) -> f32 {
+    const TAN_3PI_8: f32 = 2.414_213_6;
+    const TAN_PI_8: f32 = 0.414_213_57;
+    debug_assert!(y >= 0.0);
+    // atan(y/|x|) in [0, π/2], then mirrored for x < 0.
+    let ax = x.abs();
+    let (base, t) = if y > TAN_3PI_8 * ax {
+        (PI / 2.0, -ax / y)
+    } else if y > TAN_PI_8 * ax {
+        (PI / 4.0, (y - ax) / (y + ax))
+    } else if ax > 0.0 {
+        (0.0, y / ax)
+    } else {
+        (0.0, 0.0) // y = x = 0: no angle; callers never ask
+    };
+    let z = t * t;
+    let a = base
+        + ((((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_294_9e-1) * z * t + t);
+    if x < 0.0 {
+        PI - a
+    } else {
+        a
+    }
+}
+
+/// The four interior angles γ0..γ3 of the spherical rectangle of `[x0,x1]×[y0,y1]` at height
+/// `z0 < 0`, at the corners (x0,y0), (x1,y0), (x1,y1), (x0,y1) (Ureña et al.'s order: the
+/// angle between the planes through the origin and the two edges at that corner).
+///
+/// With `vij` the corner vectors, the edge planes' normals `v00 × v10`, … are in closed form
+/// `n0 ∝ (0, z0, −y0)`, `n1 ∝ (−z0, 0, x1)`, `n2 ∝ (0, −z0, y1)`, `n3 ∝ (z0, 0, −x0)`. So
+/// γ0 = ∠(−n0, n1) has `cos ∝ y0·x1` and `sin ∝ |z0|·|v10|`, with the same positive factor
+/// `1/(|n0| |n1|)`: γ0 = atan2(|z0|·|v10|, y0·x1), and likewise around. atan2 is well
+/// conditioned at every angle, unlike the acos of the dot product.
+#[inline]
+fn rectangle_angles(x0: f32, x1: f32, y0: f32, y1: f32, z0: f32) -> [f32; 4] {
+    let z = z0.abs();
+    let z2 = z0 * z0;
+    let len = |x: f32, y: f32| (x * x + y * y + z2).sqrt();
+    [
+        atan2_upper(z * len(x1, y0), y0 * x1),
+        atan2_upper(z * len(x1, y1), -x1 * y1),
+        atan2_upper(z * len(x0, y1), x0 * y1),
+        atan2_upper(z * len(x0, y0), -x0 * y0),
+    ]
+}
+
+/// Solid angle of the axis-aligned rectangle `[x0,x1]×[y0,y1]` at height `z0 < 0`: the
+/// spherical excess γ0 + γ1 + γ2 + γ3 − 2π.
+#[inline]
+fn rectangle_solid_angle(x0: f32, x1: f32, y0: f32, y1: f32, z0: f32) -> f32 {
+    let g = rectangle_angles(x0, x1, y0, y1, z0);
+    g[0] + g[1] + g[2] + g[3] - 2.0 * PI
 }
 
 impl SphericalRectangle {
     /// The rectangle `corner + [0,1]·ex + [0,1]·ey` (`ex ⟂ ey`) seen from `p`; `None` if it
     /// subtends (almost) no solid angle.
+    #[inline]
     pub fn new(p: Vec3, corner: Vec3, ex: Vec3, ey: Vec3) -> Option<Self> {
         let (exl, eyl) = (ex.length(), ey.length());
         let x_axis = (ex / exl).try_normalize()?;
@@ -190,8 +237,10 @@ impl SphericalRectangle {
         }
         let (x0, y0) = (d.dot(x_axis), d.dot(y_axis));
         let (x1, y1) = (x0 + exl, y0 + eyl);
-        let (area, n, g) = rectangle_solid_angle(x0, x1, y0, y1, z0);
-        (area > 1e-7).then_some(SphericalRectangle {
+        let g = rectangle_angles(x0, x1, y0, y1, z0);
+        let area = g[0] + g[1] + g[2] + g[3] - 2.0 * PI;
+        // b0 = n0.z and b1 = n2.z of the unit edge-plane normals (rectangle_angles).
+        (area > 1e-7).then(|| SphericalRectangle {
             x_axis,
             y_axis,
             z_axis,
@@ -201,8 +250,8 @@ impl SphericalRectangle {
             y1,
             z0,
             area,
-            b0: n[0].z,
-            b1: n[2].z,
+            b0: -y0 / (y0 * y0 + z0 * z0).sqrt(),
+            b1: y1 / (y1 * y1 + z0 * z0).sqrt(),
             k: g[2] + g[3],
         })
     }
@@ -280,7 +329,7 @@ pub fn invert_spherical_rectangle_sample(p: Vec3, corner: Vec3, ex: Vec3, ey: Ve
     let hit = l * (r.z0 / l.z);
     let xu = hit.x.clamp(r.x0, r.x1);
     let yv = hit.y.clamp(r.y0, r.y1);
-    let u0 = if xu <= r.x0 { 0.0 } else { rectangle_solid_angle(r.x0, xu, r.y0, r.y1, r.z0).0 / r.area };
+    let u0 = if xu <= r.x0 { 0.0 } else { rectangle_solid_angle(r.x0, xu, r.y0, r.y1, r.z0) / r.area };
     let dd = (xu * xu + r.z0 * r.z0).sqrt();
     let h0 = r.y0 / (dd * dd + r.y0 * r.y0).sqrt();
     let h1 = r.y1 / (dd * dd + r.y1 * r.y1).sqrt();
@@ -334,6 +383,63 @@ mod tests {
                 assert!((back - u).abs().max_element() < 2e-3, "{u} -> {back}");
             }
         }
+    }
+
+    /// The inline arctangent against f64's over every quadrant the corner angles use (y ≥ 0).
+    #[test]
+    fn inline_atan2_is_as_exact_as_f32() {
+        let mut worst = 0.0f64;
+        for i in 0..=400 {
+            for j in -400..=400 {
+                let (y, x) = ((i as f32 / 40.0).powi(3), (j as f32 / 40.0).powi(3));
+                if x == 0.0 && y == 0.0 {
+                    continue;
+                }
+                let err = (atan2_upper(y, x) as f64 - (y as f64).atan2(x as f64)).abs();
+                worst = worst.max(err);
+            }
+        }
+        assert!(worst < 4e-7, "worst error {worst}");
+    }
+
+    /// Solid angle of the triangle `a b c` seen from the origin in f64 (Van Oosterom & Strackee
+    /// 1983): tan(Ω/2) = |a·(b×c)| / (abc + (a·b)c + (a·c)b + (b·c)a), a formula independent of
+    /// the corner angles the code sums.
+    fn triangle_solid_angle_f64(a: glam::DVec3, b: glam::DVec3, c: glam::DVec3) -> f64 {
+        let (la, lb, lc) = (a.length(), b.length(), c.length());
+        let num = a.dot(b.cross(c)).abs();
+        let den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+        2.0 * num.atan2(den)
+    }
+
+    /// Rectangles of every shape and place seen from points all around: the solid angle (the
+    /// sum of the inline corner angles) against two f64 Van Oosterom–Strackee triangles,
+    /// within f32's rounding of four angles near π (2·10⁻⁶ sr) plus 10⁻⁵ relative.
+    #[test]
+    fn rectangle_solid_angle_matches_an_independent_f64_formula() {
+        let mut x = 0x9e37_79b9_u32;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            x as f32 / u32::MAX as f32
+        };
+        let mut compared = 0;
+        for _ in 0..20_000 {
+            let corner = Vec3::new(next() * 4.0 - 2.0, next() * 4.0 - 2.0, next() * 4.0 - 2.0);
+            let ex = Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize() * (0.05 + 2.0 * next());
+            let ey = ex.normalize().any_orthonormal_vector() * (0.05 + 2.0 * next());
+            let ey = glam::Quat::from_axis_angle(ex.normalize(), next() * 6.283) * ey;
+            let p = Vec3::new(next() * 3.0 - 1.5, next() * 3.0 - 1.5, next() * 3.0 - 1.5);
+            let Some(r) = SphericalRectangle::new(p, corner, ex, ey) else { continue };
+            let v = |s: f32, t: f32| (corner + s * ex + t * ey - p).as_dvec3();
+            let truth = triangle_solid_angle_f64(v(0.0, 0.0), v(1.0, 0.0), v(1.0, 1.0))
+                + triangle_solid_angle_f64(v(0.0, 0.0), v(1.0, 1.0), v(0.0, 1.0));
+            let err = (r.solid_angle() as f64 - truth).abs();
+            assert!(err <= 2e-6 + 1e-5 * truth, "Ω {} vs {truth} (p {p}, corner {corner})", r.solid_angle());
+            compared += 1;
+        }
+        assert!(compared > 15_000, "only {compared}");
     }
 
     #[test]
