@@ -179,7 +179,7 @@ fn atan2_upper(y: f32, x: f32) -> f32 {
     };
     let z = t * t;
     let a = base
-        + ((((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_294_9e-1) * z * t + t);
+        + ((((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * t + t);
     if x < 0.0 {
         PI - a
     } else {
@@ -429,7 +429,7 @@ mod tests {
             let corner = Vec3::new(next() * 4.0 - 2.0, next() * 4.0 - 2.0, next() * 4.0 - 2.0);
             let ex = Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize() * (0.05 + 2.0 * next());
             let ey = ex.normalize().any_orthonormal_vector() * (0.05 + 2.0 * next());
-            let ey = glam::Quat::from_axis_angle(ex.normalize(), next() * 6.283) * ey;
+            let ey = glam::Quat::from_axis_angle(ex.normalize(), next() * std::f32::consts::TAU) * ey;
             let p = Vec3::new(next() * 3.0 - 1.5, next() * 3.0 - 1.5, next() * 3.0 - 1.5);
             let Some(r) = SphericalRectangle::new(p, corner, ex, ey) else { continue };
             let v = |s: f32, t: f32| (corner + s * ex + t * ey - p).as_dvec3();
