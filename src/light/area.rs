@@ -47,7 +47,7 @@ use super::tree::{Cone, LightBounds};
 use super::LightSample;
 use crate::geometry::sphere::intersect_sphere;
 use crate::geometry::{Geometry, InstanceMotion, Placement, Shape};
-use crate::sampling::spherical::{SphericalRectangle, SphericalTriangle};
+use crate::sampling::spherical::{RectangleFrame, SphericalRectangle, SphericalTriangle};
 use crate::sampling::warp::{square_to_uniform_cone, square_to_uniform_cone_pdf};
 
 /// Below this solid angle (steradians) the spherical warps fall back to area sampling.
@@ -138,8 +138,10 @@ pub fn is_rectangle(v: [Vec3; 4]) -> bool {
 /// How the emitter's samples are drawn, fixed at construction from its [`EmitterShape`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Sampled {
-    /// One spherical rectangle (triangle 0 gives the corner and the edges).
-    Rectangle,
+    /// One spherical rectangle (triangle 0 gives the corner and the edges); `fixed` holds its
+    /// frame and normal when the light does not move (world space, one time step), so the
+    /// shading point's rectangle starts from it instead of the triangle.
+    Rectangle { fixed: Option<(RectangleFrame, Vec3)> },
     /// The cone around the sphere with this centre and radius.
     Sphere { centre: Vec3, radius: f32 },
     /// Triangle by triangle.
@@ -218,6 +220,14 @@ enum Technique {
     Area,
 }
 
+/// The frame and unit normal of the rectangle whose triangle 0 is `[v0, v1, v2]` (corner
+/// `v0`, edges `v1 − v0` and `v2 − v1`); `None` if an edge is degenerate.
+#[inline]
+fn rectangle_of([v0, v1, v2]: [Vec3; 3]) -> Option<(RectangleFrame, Vec3)> {
+    let (ex, ey) = (v1 - v0, v2 - v1);
+    Some((RectangleFrame::new(v0, ex, ey)?, ex.cross(ey).normalize()))
+}
+
 /// The spherical triangle of `tri` seen from `p` when it is large enough for the spherical warp.
 #[inline]
 fn spherical_triangle(tri: [Vec3; 3], p: Vec3) -> Option<SphericalTriangle> {
@@ -292,7 +302,9 @@ impl AreaLight {
             (Shape::Mesh(m), EmitterShape::Rectangle)
                 if geometry.meshes[m as usize].indices == [[0, 1, 2], [0, 2, 3]] =>
             {
-                Sampled::Rectangle
+                let still = o.placement == Placement::World && geometry.meshes[m as usize].steps() == 1;
+                let fixed = still.then(|| rectangle_of(geometry.world_triangle(object, 0, 0.0))).flatten();
+                Sampled::Rectangle { fixed }
             }
             (Shape::Mesh(m), EmitterShape::Sphere { centre, radius })
                 if o.placement == Placement::World
@@ -398,7 +410,7 @@ impl AreaLight {
 
     /// Whether the emitter is sampled as one spherical rectangle.
     pub fn is_rectangle(&self) -> bool {
-        self.sampled == Sampled::Rectangle
+        matches!(self.sampled, Sampled::Rectangle { .. })
     }
 
     /// Whether the emitter is sampled by the cone of its sphere (from points outside it): an
@@ -424,13 +436,16 @@ impl AreaLight {
                 let sin = radius / d;
                 Technique::Cone { axis: (centre - p) / d, cos_max: (1.0 - sin * sin).max(0.0).sqrt() }
             }
-            Sampled::Rectangle => {
-                let [v0, v1, v2] = geometry.world_triangle(self.object, 0, time);
-                let (ex, ey) = (v1 - v0, v2 - v1);
+            Sampled::Rectangle { fixed } => {
+                let Some((frame, normal)) =
+                    fixed.or_else(|| rectangle_of(geometry.world_triangle(self.object, 0, time)))
+                else {
+                    return Technique::Area;
+                };
                 // Its warp loses precision below the minimum solid angle: area sampling then.
-                match SphericalRectangle::new(p, v0, ex, ey) {
+                match SphericalRectangle::from_frame(p, &frame) {
                     Some(rect) if rect.solid_angle() >= MIN_SPHERICAL_SOLID_ANGLE => {
-                        Technique::Rectangle { rect, corner: v0, normal: ex.cross(ey).normalize() }
+                        Technique::Rectangle { rect, corner: frame.corner(), normal }
                     }
                     _ => Technique::Area,
                 }

@@ -217,14 +217,47 @@ fn rectangle_solid_angle(x0: f32, x1: f32, y0: f32, y1: f32, z0: f32) -> f32 {
     g[0] + g[1] + g[2] + g[3] - 2.0 * PI
 }
 
+/// The part of a [`SphericalRectangle`] that does not depend on the point it is seen from:
+/// the rectangle `corner + [0,1]·ex + [0,1]·ey` as its corner, unit edge directions and edge
+/// lengths. A light that does not move keeps one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RectangleFrame {
+    corner: Vec3,
+    x_axis: Vec3,
+    y_axis: Vec3,
+    exl: f32,
+    eyl: f32,
+}
+
+impl RectangleFrame {
+    /// The corner `[0, 0]`.
+    #[inline]
+    pub fn corner(&self) -> Vec3 {
+        self.corner
+    }
+
+    /// The frame of `corner + [0,1]·ex + [0,1]·ey` (`ex ⟂ ey`); `None` if an edge is degenerate.
+    #[inline]
+    pub fn new(corner: Vec3, ex: Vec3, ey: Vec3) -> Option<Self> {
+        let (exl, eyl) = (ex.length(), ey.length());
+        let x_axis = (ex / exl).try_normalize()?;
+        let y_axis = (ey / eyl).try_normalize()?;
+        Some(RectangleFrame { corner, x_axis, y_axis, exl, eyl })
+    }
+}
+
 impl SphericalRectangle {
     /// The rectangle `corner + [0,1]·ex + [0,1]·ey` (`ex ⟂ ey`) seen from `p`; `None` if it
     /// subtends (almost) no solid angle.
     #[inline]
     pub fn new(p: Vec3, corner: Vec3, ex: Vec3, ey: Vec3) -> Option<Self> {
-        let (exl, eyl) = (ex.length(), ey.length());
-        let x_axis = (ex / exl).try_normalize()?;
-        let y_axis = (ey / eyl).try_normalize()?;
+        Self::from_frame(p, &RectangleFrame::new(corner, ex, ey)?)
+    }
+
+    /// [`SphericalRectangle::new`] from a precomputed [`RectangleFrame`].
+    #[inline]
+    pub fn from_frame(p: Vec3, frame: &RectangleFrame) -> Option<Self> {
+        let RectangleFrame { corner, x_axis, y_axis, exl, eyl } = *frame;
         let mut z_axis = x_axis.cross(y_axis);
         let d = corner - p;
         let mut z0 = d.dot(z_axis);
