@@ -300,13 +300,18 @@ impl SphericalRectangle {
         let r = self;
         // Sample the x coordinate so the sub-rectangle [x0, xu] has solid angle u0·Ω.
         let au = u.x * r.area - r.k;
-        let fu = (au.cos() * r.b0 - r.b1) / au.sin();
-        let cu = (1.0 / (fu * fu + r.b0 * r.b0).sqrt()).copysign(fu).clamp(-0.999_999_9, 0.999_999_9);
-        let xu = (-(cu * r.z0) / (1.0 - cu * cu).max(0.0).sqrt()).clamp(r.x0, r.x1);
+        let (sin_au, cos_au) = au.sin_cos();
+        // The paper's fu = n / sin(au) with n = cos(au)·b0 − b1, cu = sign(fu) / √(fu² + b0²)
+        // and xu = −cu·z0 / √(1 − cu²), folded into one square root and one division:
+        // xu = −z0 · sign(n) · sin(au) / √(n² − (1 − b0²) sin²(au)).
+        let n = cos_au * r.b0 - r.b1;
+        let den2 = n * n - (1.0 - r.b0 * r.b0) * sin_au * sin_au;
+        let xu = (-r.z0 * sin_au.copysign(sin_au * n) / den2.max(f32::MIN_POSITIVE).sqrt()).clamp(r.x0, r.x1);
         // Sample y uniformly in the projected height along that column.
-        let dd = (xu * xu + r.z0 * r.z0).sqrt();
-        let h0 = r.y0 / (dd * dd + r.y0 * r.y0).sqrt();
-        let h1 = r.y1 / (dd * dd + r.y1 * r.y1).sqrt();
+        let dd2 = xu * xu + r.z0 * r.z0;
+        let dd = dd2.sqrt();
+        let h0 = r.y0 / (dd2 + r.y0 * r.y0).sqrt();
+        let h1 = r.y1 / (dd2 + r.y1 * r.y1).sqrt();
         let hv = h0 + u.y * (h1 - h0);
         let hv2 = hv * hv;
         let yv = if hv2 < 1.0 - 1e-6 { (hv * dd) / (1.0 - hv2).sqrt() } else { r.y1 };
