@@ -38,7 +38,25 @@ pub const SUM_MAX: i128 = (1i128 << 95) - 1;
 /// holds 24 significant bits), saturating for |x| ≥ 2^79.
 #[inline]
 pub fn to_fixed(x: f32) -> i128 {
-    (x as f64 * (FIXED_BITS as f64).exp2()).round() as i128
+    let r = (x as f64 * (FIXED_BITS as f64).exp2()).round();
+    // An integer-valued f64 inside i64 converts exactly either way; the i64 conversion is one
+    // instruction, the i128 one a library call (every sample pays three).
+    const TWO_63: f64 = (1u64 << 63) as f64;
+    if r.abs() < TWO_63 {
+        r as i64 as i128
+    } else {
+        r as i128
+    }
+}
+
+/// `s as f64`, through i64 when it fits (the same rounding to nearest, without the i128
+/// library call).
+#[inline]
+fn i128_to_f64(s: i128) -> f64 {
+    match i64::try_from(s) {
+        Ok(s) => s as f64,
+        Err(_) => s as f64,
+    }
 }
 
 /// Streaming statistics of one pixel's samples, in 64 bytes: the count, the exact sum of the
@@ -84,7 +102,7 @@ impl PixelStats {
         if self.n == 0 {
             0.0
         } else {
-            self.sum_of(c) as f64 * UNIT / self.n as f64
+            i128_to_f64(self.sum_of(c)) * UNIT / self.n as f64
         }
     }
 
