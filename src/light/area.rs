@@ -338,7 +338,7 @@ impl AreaLight {
     /// mesh sampled triangle by triangle, or has one triangle. Triangle `k` becomes the light
     /// at index `k` of the result, so a hit's primitive finds its light directly.
     pub fn split(&self, geometry: &Geometry) -> Option<Vec<AreaLight>> {
-        if self.sampled != Sampled::Triangles || self.cdf.len() < 2 || self.single_triangle {
+        if !matches!(self.sampled, Sampled::Triangles) || self.cdf.len() < 2 || self.single_triangle {
             return None;
         }
         Some(
@@ -487,10 +487,10 @@ impl AreaLight {
         u_tri: f32,
         u: Vec2,
     ) -> Option<LightSample> {
-        if self.sampled == Sampled::Spheres {
+        if matches!(self.sampled, Sampled::Spheres) {
             return self.sample_sphere(geometry, p, time, strategy, u_tri, u);
         }
-        if self.sampled == Sampled::Disks {
+        if matches!(self.sampled, Sampled::Disks) {
             return self.sample_disk(geometry, p, time, u_tri, u);
         }
         match self.technique(geometry, p, time, strategy) {
@@ -687,10 +687,10 @@ impl AreaLight {
         prim: u32,
         q: Vec3,
     ) -> f32 {
-        if self.sampled == Sampled::Spheres {
+        if matches!(self.sampled, Sampled::Spheres) {
             return self.pdf_sphere(geometry, p, time, strategy, prim, q);
         }
-        if self.sampled == Sampled::Disks {
+        if matches!(self.sampled, Sampled::Disks) {
             return self.pdf_disk(geometry, p, time, prim, q);
         }
         let tri = geometry.world_triangle(self.object, prim, time);
