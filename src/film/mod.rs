@@ -49,16 +49,6 @@ pub fn to_fixed(x: f32) -> i128 {
     }
 }
 
-/// `s as f64`, through i64 when it fits (the same rounding to nearest, without the i128
-/// library call).
-#[inline]
-fn i128_to_f64(s: i128) -> f64 {
-    match i64::try_from(s) {
-        Ok(s) => s as f64,
-        Err(_) => s as f64,
-    }
-}
-
 /// Streaming statistics of one pixel's samples, in 64 bytes: the count, the exact sum of the
 /// samples per channel (a 96-bit fixed-point integer, split into a low `u64` and a high `i32`
 /// so the struct packs without the 16-byte alignment of `i128`), and the sum of squared
@@ -102,7 +92,7 @@ impl PixelStats {
         if self.n == 0 {
             0.0
         } else {
-            i128_to_f64(self.sum_of(c)) * UNIT / self.n as f64
+            self.sum_of(c) as f64 * UNIT / self.n as f64
         }
     }
 
