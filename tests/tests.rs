@@ -12,6 +12,7 @@ mod disks;
 mod emitters;
 mod gltf;
 mod gltf_animation;
+mod gltf_emission;
 mod image_io;
 mod light_reference;
 mod light_selection;

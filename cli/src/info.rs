@@ -70,6 +70,7 @@ fn describe(path: &Path, json: bool) -> anyhow::Result<ExitCode> {
     println!("materials    {}", list(&s.materials));
     println!("cameras      {}", list(&s.cameras));
     println!("lights       {}", list(&s.lights));
+    println!("emissive     {}", list(&s.emissive));
     let animations: Vec<String> = s
         .animations
         .iter()

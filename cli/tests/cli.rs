@@ -337,7 +337,7 @@ fn a_gltf_file_renders_as_a_scene_to_its_stem_exr() {
 }
 
 /// One triangle, and two extensions used: one Strata reads, one it does not.
-const EXT_GLTF: &str = r#"{"asset":{"version":"2.0"},"extensionsUsed":["KHR_materials_emissive_strength","KHR_lights_punctual"],"buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}],"bufferViews":[{"buffer":0,"byteLength":36}],"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}],"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}],"scene":0}"#;
+const EXT_GLTF: &str = r#"{"asset":{"version":"2.0"},"extensionsUsed":["KHR_materials_clearcoat","KHR_materials_emissive_strength","KHR_lights_punctual"],"buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}],"bufferViews":[{"buffer":0,"byteLength":36}],"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}],"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}],"scene":0}"#;
 
 /// `strata info FILE.glb` lists what the importer reads, against what scenes/gltf-motion's
 /// make-spinner.py wrote: four cubes (12 triangles and 24 normal-carrying vertices each) placed
@@ -355,6 +355,7 @@ fn info_describes_a_gltf_file() {
         "materials    4: \"white\", \"orange\", \"blue\", \"steel\"",
         "cameras      none",
         "lights       none",
+        "emissive     none",
         "animations   1: \"spin and slide\" 0–1 s, 2 channels",
         "ignored      none",
     ] {
@@ -374,14 +375,25 @@ fn info_describes_a_gltf_file() {
     ok(&stack);
     assert!(String::from_utf8_lossy(&stack.stdout)
         .contains("meshes       1 (36 triangles, 108 vertices as imported)"));
-    // An extension Strata reads past is listed; KHR_lights_punctual, which it reads, is not.
+    // An extension Strata reads past is listed; KHR_lights_punctual and
+    // KHR_materials_emissive_strength, which it reads, are not.
     let tmp = tempfile::tempdir().unwrap();
     std::fs::write(tmp.path().join("ext.gltf"), EXT_GLTF).unwrap();
     let ext = strata(&["info", "ext.gltf"], tmp.path());
     ok(&ext);
-    assert!(String::from_utf8_lossy(&ext.stdout)
-        .lines()
-        .any(|l| l == "ignored      1: KHR_materials_emissive_strength"));
+    let ext_text = String::from_utf8_lossy(&ext.stdout);
+    assert!(ext_text.lines().any(|l| l == "ignored      1: KHR_materials_clearcoat"), "{ext_text}");
+    assert!(ext_text.lines().any(|l| l == "emissive     none"), "{ext_text}");
+    // An emissive material (factor times strength) is listed as one.
+    let lamp = EXT_GLTF.replace(
+        r#""scene":0}"#,
+        r#""scene":0,"materials":[{"name":"lamp","emissiveFactor":[1,0.5,0],"extensions":{"KHR_materials_emissive_strength":{"emissiveStrength":3}}},{"name":"dark"}]}"#,
+    );
+    std::fs::write(tmp.path().join("lamp.gltf"), lamp).unwrap();
+    let out = strata(&["info", "lamp.gltf"], tmp.path());
+    ok(&out);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.lines().any(|l| l == "emissive     1: \"lamp\" (radiance up to 3)"), "{text}");
     assert_fails(&strata(&["info", "scene.toml"], &dir), &["scene.toml", ".glb"]);
     assert_fails(&strata(&["info", "missing.glb"], &dir), &["missing.glb"]);
 }

@@ -67,13 +67,7 @@ impl Geometry {
             }
             None => ng,
         };
-        let uv = match &mesh.uvs {
-            Some(t) => {
-                let idx = mesh.indices[hit.prim_id as usize];
-                t[idx[0] as usize] * (1.0 - u - v) + t[idx[1] as usize] * u + t[idx[2] as usize] * v
-            }
-            None => Vec2::new(u, v),
-        };
+        let uv = mesh.uv_at(hit.prim_id, u, v);
         let color = match &mesh.colors {
             Some(c) => {
                 let idx = mesh.indices[hit.prim_id as usize];

@@ -55,6 +55,20 @@ impl TriangleMesh {
         idx.map(|i| a[i as usize].lerp(b[i as usize], f))
     }
 
+    /// The texture coordinates at barycentrics `(u, v)` of triangle `prim` (the point
+    /// `v0·(1 − u − v) + v1·u + v2·v`): interpolated from the mesh's, or `(u, v)` itself for a
+    /// mesh without any.
+    #[inline]
+    pub fn uv_at(&self, prim: u32, u: f32, v: f32) -> Vec2 {
+        match &self.uvs {
+            Some(t) => {
+                let idx = self.indices[prim as usize];
+                t[idx[0] as usize] * (1.0 - u - v) + t[idx[1] as usize] * u + t[idx[2] as usize] * v
+            }
+            None => Vec2::new(u, v),
+        }
+    }
+
     /// The interpolated shading normal of `prim` at barycentrics `(u, v)` and `time`, if the
     /// mesh has normals (object space, not normalised).
     #[inline]

@@ -132,7 +132,7 @@ pub fn prepare_direct(
             return DirectSample::ZERO;
         }
         let at = ctx.interaction(&probe, &hit);
-        radiance = ctx.material(object).emitted(at.ng, -wi);
+        radiance = ctx.material(object).emitted(at.ng, -wi, at.uv);
         if radiance == Vec3::ZERO {
             return DirectSample::ZERO;
         }

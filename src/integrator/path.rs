@@ -154,7 +154,7 @@ impl PathTracer {
 
         // Emission: always on the camera ray and after a delta bounce; otherwise as the
         // strategy says. (Not on the dark end caps of a line light.)
-        let le = if si.emits { material.emitted(si.ng, wo) } else { Vec3::ZERO };
+        let le = if si.emits { material.emitted(si.ng, wo, si.uv) } else { Vec3::ZERO };
         if le != Vec3::ZERO {
             let w = if segment == 1 || st.prev.2 {
                 1.0

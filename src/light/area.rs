@@ -47,6 +47,7 @@ use super::tree::{Cone, LightBounds};
 use super::LightSample;
 use crate::geometry::sphere::intersect_sphere;
 use crate::geometry::{Geometry, InstanceMotion, Placement, Shape};
+use crate::material::Texture;
 use crate::sampling::spherical::{SphericalRectangle, SphericalTriangle};
 use crate::sampling::warp::{square_to_uniform_cone, square_to_uniform_cone_pdf};
 
@@ -242,6 +243,9 @@ pub struct AreaLight {
     first_prim: u32,
     /// Whether this is one triangle of an emissive mesh split into a light per triangle.
     pub single_triangle: bool,
+    /// An emission texture: the radiance at a point is `radiance · texture(uv)`
+    /// ([`AreaLight::with_texture`]), with its mean colour for the light's power.
+    texture: Option<(Texture, Vec3)>,
 }
 
 impl AreaLight {
@@ -312,13 +316,31 @@ impl AreaLight {
             sampled,
             first_prim: 0,
             single_triangle: false,
+            texture: None,
         })
     }
 
-    /// Emitted power for light selection: `π · A · L` (per side), luminance-weighted.
+    /// The same light with radiance `radiance · texture(uv)` at the point of texture
+    /// coordinates `uv` (a glTF `emissiveTexture`), as [`crate::material::Material::emitted`]
+    /// gives a ray that hits it, so MIS weighs the same value both ways. The light is then
+    /// sampled triangle by triangle (the point's triangle gives its `uv`), and its power for
+    /// light selection uses the texture's mean colour ([`Texture::mean`]). For mesh emitters
+    /// (the loader gives emission textures to glTF meshes only).
+    pub fn with_texture(self, texture: Texture) -> AreaLight {
+        debug_assert!(!matches!(self.sampled, Sampled::Spheres | Sampled::Disks));
+        let mean = texture.mean();
+        AreaLight { texture: Some((texture, mean)), sampled: Sampled::Triangles, ..self }
+    }
+
+    /// Emitted power for light selection: `π · A · L` (per side), luminance-weighted; `L` with
+    /// an emission texture's mean colour.
     pub fn power(&self) -> f32 {
         let sides = if self.two_sided { 2.0 } else { 1.0 };
-        std::f32::consts::PI * self.area * sides * luminance(self.radiance)
+        let radiance = match &self.texture {
+            None => self.radiance,
+            Some((_, mean)) => self.radiance * *mean,
+        };
+        std::f32::consts::PI * self.area * sides * luminance(radiance)
     }
 
     /// The light split into one light per triangle, for the light tree (an emissive mesh of
@@ -340,6 +362,7 @@ impl AreaLight {
                     sampled: Sampled::Triangles,
                     first_prim: prim,
                     single_triangle: true,
+                    texture: self.texture.clone(),
                 })
                 .collect(),
         )
@@ -506,15 +529,16 @@ impl AreaLight {
                         let s = t.sample(u)?;
                         let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
                         let q = intersect_plane(p, s.w, tri[0], n)?;
-                        self.finish(p, q, n, |_| p_tri * s.pdf)
+                        let ls = self.finish(p, q, n, |_| p_tri * s.pdf)?;
+                        Some(self.textured(ls, geometry, prim, barycentrics(tri, q)))
                     }
-                    None => self.sample_triangle_area(p, tri, p_tri, u),
+                    None => self.sample_triangle_area(geometry, prim, p, tri, p_tri, u),
                 }
             }
             Technique::Area => {
                 let (prim, p_tri) = self.pick_triangle(u_tri);
                 let tri = geometry.world_triangle(self.object, prim, time);
-                self.sample_triangle_area(p, tri, p_tri, u)
+                self.sample_triangle_area(geometry, prim, p, tri, p_tri, u)
             }
         }
     }
@@ -619,9 +643,18 @@ impl AreaLight {
         self.triangle_probability(prim as usize) / (std::f32::consts::PI * r * r) * dist2 / cos
     }
 
-    /// A uniform point in `tri` (picked with probability `p_tri`), density in solid angle.
+    /// A uniform point in `tri`, the object's triangle `prim` (picked with probability
+    /// `p_tri`), density in solid angle.
     #[inline]
-    fn sample_triangle_area(&self, p: Vec3, tri: [Vec3; 3], p_tri: f32, u: Vec2) -> Option<LightSample> {
+    fn sample_triangle_area(
+        &self,
+        geometry: &Geometry,
+        prim: u32,
+        p: Vec3,
+        tri: [Vec3; 3],
+        p_tri: f32,
+        u: Vec2,
+    ) -> Option<LightSample> {
         let area = triangle_area(tri);
         if area <= 0.0 || p_tri <= 0.0 {
             return None;
@@ -629,7 +662,27 @@ impl AreaLight {
         let b = crate::sampling::warp::square_to_uniform_triangle(u);
         let q = tri[0] * b.x + tri[1] * b.y + tri[2] * (1.0 - b.x - b.y);
         let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
-        self.finish(p, q, n, |(d2, cos)| p_tri / area * d2 / cos)
+        let ls = self.finish(p, q, n, |(d2, cos)| p_tri / area * d2 / cos)?;
+        // `q = v0·b.x + v1·b.y + v2·(1 − b.x − b.y)`: barycentrics (u, v) = (b.y, 1 − b.x − b.y).
+        Some(self.textured(ls, geometry, prim, (b.y, 1.0 - b.x - b.y)))
+    }
+
+    /// `ls`, a sample of the point at barycentrics `(u, v)` of the object's triangle `prim`,
+    /// with the emission texture's value there (unchanged without a texture).
+    #[inline]
+    fn textured(
+        &self,
+        mut ls: LightSample,
+        geometry: &Geometry,
+        prim: u32,
+        (u, v): (f32, f32),
+    ) -> LightSample {
+        if let Some((texture, _)) = &self.texture {
+            if let Shape::Mesh(m) = geometry.objects[self.object as usize].shape {
+                ls.radiance = self.radiance * texture.eval(geometry.meshes[m as usize].uv_at(prim, u, v));
+            }
+        }
+        ls
     }
 
     /// The sample towards `q` (normal `n`), with its solid-angle density from `pdf((d², |cos|))`.
@@ -709,6 +762,27 @@ fn intersect_plane(p: Vec3, w: Vec3, o: Vec3, n: Vec3) -> Option<Vec3> {
     }
     let t = n.dot(o - p) / denom;
     (t > 0.0).then(|| p + w * t)
+}
+
+/// The barycentrics `(u, v)` of `q` in `tri` (`q ≈ v0·(1 − u − v) + v1·u + v2·v`, projected
+/// onto the triangle's plane), clamped into the triangle.
+#[inline]
+fn barycentrics(tri: [Vec3; 3], q: Vec3) -> (f32, f32) {
+    let (e1, e2, d) = (tri[1] - tri[0], tri[2] - tri[0], q - tri[0]);
+    let (d11, d12, d22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let (d1, d2) = (d.dot(e1), d.dot(e2));
+    let den = d11 * d22 - d12 * d12;
+    if den.is_nan() || den <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let u = ((d22 * d1 - d12 * d2) / den).max(0.0);
+    let v = ((d11 * d2 - d12 * d1) / den).max(0.0);
+    let s = u + v;
+    if s > 1.0 {
+        (u / s, v / s)
+    } else {
+        (u, v)
+    }
 }
 
 /// Area of a triangle.
@@ -989,6 +1063,20 @@ mod tests {
         let g = one_object(shapes::disk(Vec3::ZERO, Vec3::Y, 1.0, 8));
         let light = AreaLight::new(&g, 0, EmitterShape::Rectangle, Vec3::ONE, false).unwrap();
         assert!(!light.is_rectangle());
+    }
+
+    /// `barycentrics` inverts `v0·(1 − u − v) + v1·u + v2·v`, and clamps points off the
+    /// triangle onto it.
+    #[test]
+    fn barycentrics_invert_the_interpolation() {
+        let tri = [Vec3::new(0.3, 1.0, -0.2), Vec3::new(2.0, 1.5, 0.1), Vec3::new(-0.4, 0.2, 1.7)];
+        for (u, v) in [(0.2f32, 0.3f32), (0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (0.45, 0.55), (0.01, 0.9)] {
+            let q = tri[0] * (1.0 - u - v) + tri[1] * u + tri[2] * v;
+            let (bu, bv) = barycentrics(tri, q);
+            assert!((bu - u).abs() < 1e-5 && (bv - v).abs() < 1e-5, "({u}, {v}) gave ({bu}, {bv})");
+        }
+        let (bu, bv) = barycentrics(tri, tri[0] * -1.0 + tri[1] * 1.5 + tri[2] * 0.5);
+        assert!(bu >= 0.0 && bv >= 0.0 && (bu + bv - 1.0).abs() < 1e-5, "({bu}, {bv})");
     }
 
     #[test]

@@ -182,8 +182,12 @@ pub struct Material {
     /// For a [`MetallicRoughness`] BSDF: metallic and roughness from a texture (glTF's
     /// `metallicRoughnessTexture`).
     metallic_roughness: Option<MetallicRoughnessTexture>,
-    /// Emitted radiance (linear RGB); zero for non-emitters.
+    /// Emitted radiance (linear RGB); zero for non-emitters. With `emission_texture`, the
+    /// scale of the texture's value.
     pub emission: Vec3,
+    /// Emitted radiance varying over the surface: `emission · texture(uv)` (glTF's
+    /// `emissiveTexture`).
+    emission_texture: Option<Texture>,
     /// Whether the surface emits from its back side too (the front is the geometric normal's).
     pub two_sided: bool,
 }
@@ -197,7 +201,14 @@ impl Material {
     /// A non-emissive material whose BSDF colour comes from `texture` at each hit (when set;
     /// `bsdf`'s own colour is then never used).
     pub fn with_texture(bsdf: Bsdf, texture: Option<Texture>) -> Self {
-        Material { bsdf, texture, metallic_roughness: None, emission: Vec3::ZERO, two_sided: false }
+        Material {
+            bsdf,
+            texture,
+            metallic_roughness: None,
+            emission: Vec3::ZERO,
+            emission_texture: None,
+            two_sided: false,
+        }
     }
 
     /// The same material with metallic and roughness from `t` (a [`MetallicRoughness`] BSDF's
@@ -214,6 +225,17 @@ impl Material {
     /// The same material emitting `emission` (from the front, or both sides if `two_sided`).
     pub fn emitting(self, emission: Vec3, two_sided: bool) -> Self {
         Material { emission, two_sided, ..self }
+    }
+
+    /// The same material with its emission `emission · texture(uv)` at each point (`emission`
+    /// as [`Material::emitting`] set it).
+    pub fn with_emission_texture(self, texture: Texture) -> Self {
+        Material { emission_texture: Some(texture), ..self }
+    }
+
+    /// The emission texture, if any (its value times [`Material::emission`] is the radiance).
+    pub fn emission_texture(&self) -> Option<&Texture> {
+        self.emission_texture.as_ref()
     }
 
     /// The colour texture, if any.
@@ -255,13 +277,16 @@ impl Material {
     }
 
     /// Radiance emitted towards `w` (pointing away from the surface) by a surface with
-    /// geometric normal `ng`.
+    /// geometric normal `ng` at texture coordinates `uv`.
     #[inline]
-    pub fn emitted(&self, ng: Vec3, w: Vec3) -> Vec3 {
+    pub fn emitted(&self, ng: Vec3, w: Vec3, uv: Vec2) -> Vec3 {
         if self.emission == Vec3::ZERO || (!self.two_sided && ng.dot(w) <= 0.0) {
             Vec3::ZERO
         } else {
-            self.emission
+            match &self.emission_texture {
+                None => self.emission,
+                Some(t) => self.emission * t.eval(uv),
+            }
         }
     }
 

@@ -46,6 +46,22 @@ impl Texture {
         }
     }
 
+    /// The mean colour: over one period of a checkerboard, over the texels of an image (what
+    /// an emission texture's light is selected by).
+    pub fn mean(&self) -> Vec3 {
+        match self {
+            Texture::Constant(c) => *c,
+            Texture::Checkerboard { a, b, .. } => 0.5 * (*a + *b),
+            Texture::Image(image) => {
+                if image.texels.is_empty() {
+                    return Vec3::ZERO;
+                }
+                let sum = image.texels.iter().fold(glam::DVec3::ZERO, |s, t| s + t.as_dvec3());
+                (sum / image.texels.len() as f64).as_vec3()
+            }
+        }
+    }
+
     /// The largest component the texture can return (for validation).
     pub fn max_component(&self) -> f32 {
         match self {

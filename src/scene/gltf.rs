@@ -13,7 +13,9 @@
 //! `(0, 0)` at the image's top-left corner, Strata's at its bottom-left, so `v` is flipped on
 //! import (`v' = 1 − v`) and any texture, glTF's or a TOML material's, lands where the file's
 //! authoring tool showed it. `COLOR_0` (linear RGB; alpha ignored) multiplies the base colour
-//! per vertex, interpolated over each triangle.
+//! per vertex, interpolated over each triangle. A material's `emissiveFactor` (times
+//! `KHR_materials_emissive_strength`, times its sRGB `emissiveTexture`) is its emission: the
+//! scene loader makes every emitting object an area light, as for a TOML `emission`.
 
 use std::path::{Path, PathBuf};
 
@@ -527,7 +529,8 @@ fn material(
     base: &Path,
     files: &mut Vec<PathBuf>,
 ) -> Result<Material, GltfError> {
-    let key = format!("materials[{}].pbrMetallicRoughness", m.index().unwrap_or(0));
+    let mkey = format!("materials[{}]", m.index().unwrap_or(0));
+    let key = format!("{mkey}.pbrMetallicRoughness");
     let pbr = m.pbr_metallic_roughness();
     let unit = |x: f32| (0.0..=1.0).contains(&x);
     let [r, g, b, _] = pbr.base_color_factor();
@@ -562,7 +565,53 @@ fn material(
         material =
             material.with_metallic_roughness(MetallicRoughnessTexture { texture, metallic, roughness });
     }
-    Ok(material)
+    emission(material, m, &mkey, buffers, base, files)
+}
+
+/// `material` with glTF material `m`'s (named `mkey`) emission, if it emits: radiance
+/// `emissiveFactor · KHR_materials_emissive_strength · emissiveTexture` (the texture
+/// sRGB-decoded like `baseColorTexture`), from the front side. A factor or strength of zero,
+/// or an all-black texture, emits nothing (and the texture is then not read).
+fn emission(
+    material: Material,
+    m: &gltf::Material,
+    mkey: &str,
+    buffers: &[Vec<u8>],
+    base: &Path,
+    files: &mut Vec<PathBuf>,
+) -> Result<Material, GltfError> {
+    let factor = Vec3::from(m.emissive_factor());
+    if !factor.to_array().iter().all(|x| (0.0..=1.0).contains(x)) {
+        return Err(at(format!("{mkey}.emissiveFactor"), "each component must be in [0, 1]"));
+    }
+    let strength = m.emissive_strength().unwrap_or(1.0);
+    if !(strength.is_finite() && strength >= 0.0) {
+        return Err(at(
+            format!("{mkey}.extensions.KHR_materials_emissive_strength.emissiveStrength"),
+            "must be finite and not negative",
+        ));
+    }
+    let radiance = factor * strength;
+    if !radiance.is_finite() {
+        return Err(at(
+            format!("{mkey}.extensions.KHR_materials_emissive_strength.emissiveStrength"),
+            "emissiveFactor times emissiveStrength is not finite",
+        ));
+    }
+    if radiance == Vec3::ZERO {
+        return Ok(material);
+    }
+    match m.emissive_texture() {
+        None => Ok(material.emitting(radiance, false)),
+        Some(info) => {
+            let image = image_texture(&info, &format!("{mkey}.emissiveTexture"), buffers, base, files, true)?;
+            let texture = Texture::Image(std::sync::Arc::new(image));
+            if texture.max_component() <= 0.0 {
+                return Ok(material);
+            }
+            Ok(material.emitting(radiance, false).with_emission_texture(texture))
+        }
+    }
 }
 
 /// The image a texture reference (`key`) names, decoded (sRGB → linear when `srgb`) with its
@@ -908,6 +957,10 @@ pub fn load_gltf_contents(path: &Path) -> Result<GltfContents, GltfError> {
     Ok(out)
 }
 
+/// The glTF extensions Strata reads (any other in `extensionsUsed` is read past, and one in
+/// `extensionsRequired` is an error).
+pub const READ_EXTENSIONS: [&str; 2] = ["KHR_lights_punctual", "KHR_materials_emissive_strength"];
+
 /// What a glTF file holds, as `strata info FILE.glb` lists it: the counts of what the shown
 /// scene imports (at time 0 of its animations), the file's materials, cameras, lights and
 /// animations by name, and the extensions it uses that Strata reads past.
@@ -925,8 +978,12 @@ pub struct GltfSummary {
     pub cameras: Vec<String>,
     /// Each `KHR_lights_punctual` light: its name (or `lights[i]`) and type.
     pub lights: Vec<String>,
+    /// Each emitting material (`emissiveFactor · KHR_materials_emissive_strength` not black):
+    /// its name (or `materials[i]`) and its largest radiance component, which an
+    /// `emissiveTexture` multiplies. Such materials are area lights.
+    pub emissive: Vec<String>,
     pub animations: Vec<GltfAnimationSummary>,
-    /// `extensionsUsed` that Strata does not read (it reads `KHR_lights_punctual`).
+    /// `extensionsUsed` that Strata does not read ([`READ_EXTENSIONS`]).
     pub ignored_extensions: Vec<String>,
     /// What the importer reads past (morph targets, skins), one line each.
     pub warnings: Vec<String>,
@@ -1001,10 +1058,20 @@ pub fn summarize_gltf(path: &Path) -> Result<GltfSummary, GltfError> {
                 format!("{} ({kind})", named(l.name(), format!("lights[{}]", l.index())))
             })
             .collect(),
+        emissive: doc
+            .materials()
+            .filter_map(|m| {
+                let radiance = Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0);
+                (radiance.max_element() > 0.0).then(|| {
+                    let name = named(m.name(), format!("materials[{}]", m.index().unwrap_or(0)));
+                    format!("{name} (radiance up to {})", radiance.max_element())
+                })
+            })
+            .collect(),
         animations,
         ignored_extensions: doc
             .extensions_used()
-            .filter(|e| *e != "KHR_lights_punctual")
+            .filter(|e| !READ_EXTENSIONS.contains(e))
             .map(str::to_string)
             .collect(),
         warnings: loaded.warnings,

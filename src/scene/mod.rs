@@ -350,7 +350,10 @@ impl Builder<'_> {
                 } else if let Some(l) =
                     AreaLight::new(&geometry, o as u32, shape, mat.emission, mat.two_sided)
                 {
-                    lights.push(Light::Area(l));
+                    lights.push(Light::Area(match mat.emission_texture() {
+                        Some(t) => l.with_texture(t.clone()),
+                        None => l,
+                    }));
                 }
             }
         }
