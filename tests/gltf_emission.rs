@@ -5,14 +5,16 @@
 //! quadrature of the irradiance integral over the texture's bilinear radiance says, by light
 //! sampling, BSDF sampling and MIS alike (so the light sample and the BSDF hit see the same
 //! texel), the light's selection power uses the texture's mean, and bad values are one line
-//! naming the glTF path.
+//! naming the glTF path. `doubleSided`: a single-sided emitter lights only its front side, a
+//! double-sided one both; the back of a surface (double-sided or not: Strata does not cull) is
+//! shaded as its front with the normal flipped.
 
 use std::path::Path;
 
 use glam::Vec3;
 use strata::accel::Backend;
 use strata::light::Light;
-use strata::scene::LoadedScene;
+use strata::scene::{self, LoadedScene};
 
 use crate::gltf::{chain, Doc};
 use crate::util;
@@ -23,7 +25,7 @@ const H: f64 = 1.0;
 
 /// The floor of [`util::FLOOR`] (direct lighting, `strategy`), lit only by a glTF file `name`
 /// written into `d`: one square `2A` wide at height `H` facing down (its front, by the
-/// winding), `TEXCOORD_0` `u` from 0 at `x = −A` to 1 at `x = A`, with material `material`
+/// winding; up with `"up"` in `strategy`, as `"mis up"`), `TEXCOORD_0` `u` from 0 at `x = −A` to 1 at `x = A`, with material `material`
 /// (JSON) and `extra` top-level members; `png` is put in the buffer as `images[0]`.
 fn lamp(
     d: &Path,
@@ -37,7 +39,11 @@ fn lamp(
     let mut doc = Doc::default();
     let p = doc.vec3(&[[-a, h, -a], [a, h, -a], [a, h, a], [-a, h, a]]);
     let t = doc.vec2(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
-    let i = doc.u16s(&[0, 1, 2, 0, 2, 3]);
+    let (strategy, up) = match strategy.strip_suffix(" up") {
+        Some(s) => (s, true),
+        None => (strategy, false),
+    };
+    let i = doc.u16s(if up { &[0, 2, 1, 0, 3, 2] } else { &[0, 1, 2, 0, 2, 3] });
     let images = match png {
         Some(bytes) => {
             let view = doc.accessor(bytes, bytes.len(), "SCALAR", 5121);
@@ -212,5 +218,93 @@ fn bad_gltf_emission_values_are_one_line_naming_the_path() {
         let e = lamp(d, &format!("bad{k}.gltf"), "mis", material, extra, None).map(drop).unwrap_err();
         assert!(e.contains("shapes[1].file: cannot load") && e.contains(want), "case {k}: {e}");
         assert!(!e.contains('\n'), "{e}");
+    }
+}
+
+/// `doubleSided`: the square turned to face up (the floor sees its back) lights nothing when
+/// single-sided and the closed form when double-sided, whose power counts both sides.
+#[test]
+fn a_double_sided_gltf_emitter_lights_both_sides_a_single_sided_one_its_front() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let material = |double: bool| {
+        format!(
+            r#"{{"pbrMetallicRoughness":{{"baseColorFactor":[0,0,0,1]}},"emissiveFactor":[0.8,0.4,0.2],"doubleSided":{double}}}"#
+        )
+    };
+    let one = lamp(d, "one.gltf", "mis up", &material(false), "", None).unwrap();
+    let two = lamp(d, "two.gltf", "mis up", &material(true), "", None).unwrap();
+    for (x, z) in [(0.0, 0.0), (0.3, 0.2)] {
+        let at = Vec3::new(x as f32, 0.0, z as f32);
+        let est = util::estimate_at(&util::renderer(&one, Backend::Embree), at, 2000, 29);
+        assert_eq!(est.mean(), 0.0, "a single-sided emitter's back is dark");
+        check(&two, at, 20000, closed_form(0.8, x, z), "double-sided, seen from the back");
+    }
+    let lum = 0.8 * 0.2126 + 0.4 * 0.7152 + 0.2 * 0.0722;
+    let want = std::f32::consts::PI * 2.0 * lum;
+    assert!((power(&two) - want).abs() < 1e-4 * want, "two sides: power {} vs {want}", power(&two));
+    assert!((power(&one) - want / 2.0).abs() < 1e-4 * want, "one side: power {}", power(&one));
+}
+
+/// The back of a glTF surface, double-sided or not, is shaded as the front of the same
+/// material with its normal flipped: a pbr quad whose front faces down, lit from above by a
+/// point light and seen from above, reflects what a TOML quad of the same `pbr` material facing
+/// up does (direct light from a point light is deterministic: equal to 10⁻⁵).
+#[test]
+fn the_back_of_a_gltf_surface_is_shaded_as_its_front_with_the_normal_flipped() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let scene = |shape: &str| {
+        let text = format!(
+            r#"
+            [camera]
+            from = [0, 5, 5]
+            to = [0, 0, 0]
+            fov = 40
+            [render]
+            integrator = "direct"
+            [materials.pbr]
+            type = "pbr"
+            base_color = [0.8, 0.6, 0.4]
+            metallic = 0.3
+            roughness = 0.5
+            [[lights]]
+            type = "point"
+            position = [0.5, 2, 0.3]
+            intensity = [1, 1, 1]
+            [[shapes]]
+            {shape}
+            "#
+        );
+        scene::parse(&text, &d.join("scene.toml"), d).unwrap_or_else(|e| panic!("{}", chain(&e)))
+    };
+    let front = scene(
+        "type = \"quad\"\nmaterial = \"pbr\"\nvertices = [[-2, 0, 2], [2, 0, 2], [2, 0, -2], [-2, 0, -2]]",
+    );
+    let mut backs = Vec::new();
+    for double in [true, false] {
+        let mut doc = Doc::default();
+        // Wound to face down (−y): the camera above sees its back.
+        let p = doc.vec3(&[[-2.0, 0.0, -2.0], [2.0, 0.0, -2.0], [2.0, 0.0, 2.0], [-2.0, 0.0, 2.0]]);
+        let i = doc.u16s(&[0, 1, 2, 0, 2, 3]);
+        let rest = format!(
+            r#""meshes":[{{"primitives":[{{"attributes":{{"POSITION":{p}}},"indices":{i},"material":0}}]}}],
+              "nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}],"scene":0,
+              "materials":[{{"pbrMetallicRoughness":{{"baseColorFactor":[0.8,0.6,0.4,1],"metallicFactor":0.3,"roughnessFactor":0.5}},"doubleSided":{double}}}]"#
+        );
+        let name = format!("back-{double}.gltf");
+        std::fs::write(d.join(&name), doc.gltf(&rest)).unwrap();
+        let s = scene(&format!("type = \"gltf\"\nfile = \"{name}\""));
+        let g = &s.world.geometry;
+        assert!(g.world_triangle(0, 0, 0.0)[0].y == 0.0, "the glTF quad is the only shape");
+        backs.push(s);
+    }
+    for x in [Vec3::ZERO, Vec3::new(0.7, 0.0, -0.5), Vec3::new(-1.2, 0.0, 0.9)] {
+        let want = util::estimate_at(&util::renderer(&front, Backend::Embree), x, 16, 31).mean();
+        assert!(want > 0.0);
+        for (k, back) in backs.iter().enumerate() {
+            let got = util::estimate_at(&util::renderer(back, Backend::Embree), x, 16, 31).mean();
+            assert!((got - want).abs() <= 1e-5 * want, "back {k} at {x}: {got} vs the front's {want}");
+        }
     }
 }

@@ -15,7 +15,11 @@
 //! authoring tool showed it. `COLOR_0` (linear RGB; alpha ignored) multiplies the base colour
 //! per vertex, interpolated over each triangle. A material's `emissiveFactor` (times
 //! `KHR_materials_emissive_strength`, times its sRGB `emissiveTexture`) is its emission: the
-//! scene loader makes every emitting object an area light, as for a TOML `emission`.
+//! scene loader makes every emitting object an area light, as for a TOML `emission`, one-sided
+//! (the front) unless the material is `doubleSided`. Back faces are not culled: every surface
+//! is shaded on the side a ray meets it, its normal flipped towards the ray (what the spec asks
+//! of a double-sided material; a single-sided one's back faces, which a rasteriser culls, are
+//! shaded the same way).
 
 use std::path::{Path, PathBuf};
 
@@ -570,7 +574,8 @@ fn material(
 
 /// `material` with glTF material `m`'s (named `mkey`) emission, if it emits: radiance
 /// `emissiveFactor · KHR_materials_emissive_strength · emissiveTexture` (the texture
-/// sRGB-decoded like `baseColorTexture`), from the front side. A factor or strength of zero,
+/// sRGB-decoded like `baseColorTexture`), from the front side only unless the material is
+/// `doubleSided` (then from both: the spec flips the back face's normal). A factor or strength of zero,
 /// or an all-black texture, emits nothing (and the texture is then not read).
 fn emission(
     material: Material,
@@ -602,14 +607,14 @@ fn emission(
         return Ok(material);
     }
     match m.emissive_texture() {
-        None => Ok(material.emitting(radiance, false)),
+        None => Ok(material.emitting(radiance, m.double_sided())),
         Some(info) => {
             let image = image_texture(&info, &format!("{mkey}.emissiveTexture"), buffers, base, files, true)?;
             let texture = Texture::Image(std::sync::Arc::new(image));
             if texture.max_component() <= 0.0 {
                 return Ok(material);
             }
-            Ok(material.emitting(radiance, false).with_emission_texture(texture))
+            Ok(material.emitting(radiance, m.double_sided()).with_emission_texture(texture))
         }
     }
 }
