@@ -8,8 +8,9 @@
 //! Materials ([`load_gltf_with_materials`]): each primitive's `pbrMetallicRoughness` becomes a
 //! [`MetallicRoughness`] BSDF (glTF's BRDF, Appendix B of the spec) with its factors, its
 //! `baseColorTexture` (sRGB, times `baseColorFactor`) and `metallicRoughnessTexture` (linear;
-//! B metallic, G roughness, times their factors), read from `TEXCOORD_0` with the sampler's
-//! wrap modes (filters are ignored: lookups are bilinear). glTF's texture coordinates have
+//! B metallic, G roughness, times their factors), read from `TEXCOORD_0` or `TEXCOORD_1`
+//! (`texCoord`) through its `KHR_texture_transform`, baked into the vertices (`UvMap`), with
+//! the sampler's wrap modes (filters are ignored: lookups are bilinear). glTF's texture coordinates have
 //! `(0, 0)` at the image's top-left corner, Strata's at its bottom-left, so `v` is flipped on
 //! import (`v' = 1 − v`) and any texture, glTF's or a TOML material's, lands where the file's
 //! authoring tool showed it. `COLOR_0` (linear RGB; alpha ignored) multiplies the base colour
@@ -416,6 +417,15 @@ pub fn load_gltf_at(
     let fixed: Vec<Mat4> = doc.nodes().map(|n| Mat4::from_cols_array_2d(&n.transform().matrix())).collect();
     let is_animated = |n: usize| curves[n] != NodeCurves::default();
     let mut out = Parts { read_colors: with_materials, ..Parts::default() };
+    // Each material's texture coordinates (with the file's materials only).
+    let uv_maps: Vec<UvMap> = if with_materials {
+        doc.materials().map(|m| UvMap::of_material(&m)).collect::<Result<_, _>>()?
+    } else {
+        Vec::new()
+    };
+    let uv_map = |p: &gltf::Primitive| {
+        p.material().index().and_then(|i| uv_maps.get(i).copied()).unwrap_or(UvMap::PLAIN)
+    };
     // The glTF materials used, in order of first use (`None`: the default material), and
     // each triangle's index into them.
     let mut groups: Vec<Option<usize>> = Vec::new();
@@ -449,7 +459,7 @@ pub fn load_gltf_at(
             let mut own_materials = Vec::new();
             for p in mesh.primitives() {
                 let key = format!("meshes[{}].primitives[{}]", mesh.index(), p.index());
-                own.primitive(&p, &key, Mat4::IDENTITY, &buffers)?;
+                own.primitive(&p, &key, Mat4::IDENTITY, &buffers, uv_map(&p))?;
                 own_materials.resize(own.indices.len(), group_of(p.material().index()));
             }
             if own.indices.is_empty() {
@@ -495,7 +505,7 @@ pub fn load_gltf_at(
         for p in mesh.primitives() {
             let key = format!("meshes[{}].primitives[{}]", mesh.index(), p.index());
             let before = out.indices.len();
-            out.primitive(&p, &key, world, &buffers)?;
+            out.primitive(&p, &key, world, &buffers, uv_map(&p))?;
             let group = group_of(p.material().index());
             triangle_materials.resize(before, 0);
             triangle_materials.resize(out.indices.len(), group);
@@ -553,8 +563,7 @@ fn material(
     let colour = match pbr.base_color_texture() {
         None => None,
         Some(info) => {
-            let tkey = format!("{key}.baseColorTexture");
-            let mut image = image_texture(&info, &tkey, buffers, base, files, true)?;
+            let mut image = image_texture(&info, buffers, base, files, true)?;
             for t in &mut image.texels {
                 *t *= base_color;
             }
@@ -563,8 +572,7 @@ fn material(
     };
     let mut material = Material::with_texture(bsdf, colour);
     if let Some(info) = pbr.metallic_roughness_texture() {
-        let tkey = format!("{key}.metallicRoughnessTexture");
-        let image = image_texture(&info, &tkey, buffers, base, files, false)?;
+        let image = image_texture(&info, buffers, base, files, false)?;
         let texture = Texture::Image(std::sync::Arc::new(image));
         material =
             material.with_metallic_roughness(MetallicRoughnessTexture { texture, metallic, roughness });
@@ -609,7 +617,7 @@ fn emission(
     match m.emissive_texture() {
         None => Ok(material.emitting(radiance, m.double_sided())),
         Some(info) => {
-            let image = image_texture(&info, &format!("{mkey}.emissiveTexture"), buffers, base, files, true)?;
+            let image = image_texture(&info, buffers, base, files, true)?;
             let texture = Texture::Image(std::sync::Arc::new(image));
             if texture.max_component() <= 0.0 {
                 return Ok(material);
@@ -619,19 +627,16 @@ fn emission(
     }
 }
 
-/// The image a texture reference (`key`) names, decoded (sRGB → linear when `srgb`) with its
+/// The image a texture reference names, decoded (sRGB → linear when `srgb`) with its
 /// sampler's wrap modes: from a buffer view, a `data:` URI or a file beside the glTF file.
 fn image_texture(
     info: &gltf::texture::Info,
-    key: &str,
     buffers: &[Vec<u8>],
     base: &Path,
     files: &mut Vec<PathBuf>,
     srgb: bool,
 ) -> Result<ImageTexture, GltfError> {
-    if info.tex_coord() != 0 {
-        return Err(at(format!("{key}.texCoord"), "only TEXCOORD_0 is read"));
-    }
+    // The texture coordinates it reads were checked and baked into the vertices (`UvMap`).
     let texture = info.texture();
     let image = texture.source();
     let ikey = format!("images[{}]", image.index());
@@ -692,6 +697,97 @@ fn image_texture(
     };
     image.wrap = [wrap(texture.sampler().wrap_s()), wrap(texture.sampler().wrap_t())];
     Ok(image)
+}
+
+/// Which texture coordinates a material's textures read: the set `TEXCOORD_<set>` and the
+/// `KHR_texture_transform` in glTF's uv space, `u' = a·u + b·v + c`, `v' = d·u + e·v + f`
+/// (`[a, b, c, d, e, f]`), before the `v` flip. The importer bakes it into the vertices of the
+/// material's primitives, so it must be the same for every texture of the material.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct UvMap {
+    set: u32,
+    transform: [f32; 6],
+}
+
+impl UvMap {
+    /// `TEXCOORD_0` as it is.
+    const PLAIN: UvMap = UvMap { set: 0, transform: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0] };
+
+    /// The map of texture reference `info` (named `key`): its `texCoord`, or its transform's
+    /// override, and the transform `T · R · S` of the extension (offset, rotation
+    /// counter-clockwise in uv, scale): `u' = sx·u·cos r + sy·v·sin r + ox`,
+    /// `v' = sy·v·cos r − sx·u·sin r + oy`, as the extension's example (its "lower left
+    /// quadrant, rotated clockwise 90°") and its implementations (Cesium, three.js) read it.
+    fn of(info: &gltf::texture::Info, key: &str) -> Result<UvMap, GltfError> {
+        let mut map = UvMap { set: info.tex_coord(), ..UvMap::PLAIN };
+        if let Some(t) = info.texture_transform() {
+            let tkey = format!("{key}.extensions.KHR_texture_transform");
+            let ([ox, oy], r, [sx, sy]) = (t.offset(), t.rotation(), t.scale());
+            if ![ox, oy, r, sx, sy].iter().all(|x| x.is_finite()) {
+                return Err(at(tkey, "offset, rotation and scale must be finite"));
+            }
+            let (sin, cos) = r.sin_cos();
+            map.transform = [sx * cos, sy * sin, ox, -sx * sin, sy * cos, oy];
+            if let Some(set) = t.tex_coord() {
+                if set > 1 {
+                    return Err(at(format!("{tkey}.texCoord"), "only TEXCOORD_0 and TEXCOORD_1 are read"));
+                }
+                map.set = set;
+            }
+        }
+        if map.set > 1 {
+            return Err(at(format!("{key}.texCoord"), "only TEXCOORD_0 and TEXCOORD_1 are read"));
+        }
+        Ok(map)
+    }
+
+    /// The map shared by every texture material `m` has that Strata reads (its base colour,
+    /// metallic-roughness and, when it emits, emissive textures); [`UvMap::PLAIN`] without
+    /// textures. Textures of one material that read different coordinates are an error naming
+    /// the second.
+    fn of_material(m: &gltf::Material) -> Result<UvMap, GltfError> {
+        let mkey = format!("materials[{}]", m.index().unwrap_or(0));
+        let pbr = m.pbr_metallic_roughness();
+        let emits = Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0) != Vec3::ZERO;
+        let textures = [
+            (pbr.base_color_texture(), format!("{mkey}.pbrMetallicRoughness.baseColorTexture")),
+            (
+                pbr.metallic_roughness_texture(),
+                format!("{mkey}.pbrMetallicRoughness.metallicRoughnessTexture"),
+            ),
+            (m.emissive_texture().filter(|_| emits), format!("{mkey}.emissiveTexture")),
+        ];
+        let mut first: Option<(UvMap, String)> = None;
+        for (info, key) in textures {
+            let Some(info) = info else { continue };
+            let map = UvMap::of(&info, &key)?;
+            match &first {
+                None => first = Some((map, key)),
+                Some((m0, k0)) if *m0 != map => {
+                    return Err(at(
+                        key,
+                        format!(
+                            "reads TEXCOORD_{} with transform {:?} but {k0} reads TEXCOORD_{} with {:?}; \
+                             Strata needs every texture of a material to read the same coordinates",
+                            map.set, map.transform, m0.set, m0.transform
+                        ),
+                    ));
+                }
+                Some(_) => {}
+            }
+        }
+        Ok(first.map_or(UvMap::PLAIN, |(m, _)| m))
+    }
+
+    /// Strata's texture coordinates of glTF's `[u, v]`: transformed, then `v` flipped.
+    #[inline]
+    fn apply(&self, [u, v]: [f32; 2]) -> Vec2 {
+        if *self == UvMap::PLAIN {
+            return Vec2::new(u, 1.0 - v);
+        }
+        let [a, b, c, d, e, f] = self.transform;
+        Vec2::new(a * u + b * v + c, 1.0 - (d * u + e * v + f))
+    }
 }
 
 /// `mesh` cut into one mesh per material: triangle `t` goes with `materials[groups[t]]`
@@ -762,13 +858,15 @@ impl Parts {
         mesh
     }
 
-    /// Appends primitive `p` (named `key`), placed by `world`.
+    /// Appends primitive `p` (named `key`), placed by `world`, its texture coordinates those
+    /// `uv_map` says (its material's).
     fn primitive(
         &mut self,
         p: &gltf::Primitive,
         key: &str,
         world: Mat4,
         buffers: &[Vec<u8>],
+        uv_map: UvMap,
     ) -> Result<(), GltfError> {
         let data = |b: gltf::Buffer| buffers.get(b.index()).map(Vec::as_slice);
         let reader = p.reader(data);
@@ -801,10 +899,17 @@ impl Parts {
                 Some(v)
             }
         };
-        let uvs: Option<Vec<Vec2>> = match p.get(&Semantic::TexCoords(0)) {
+        let set = uv_map.set;
+        let uvs: Option<Vec<Vec2>> = match p.get(&Semantic::TexCoords(set)) {
+            None if set > 0 => {
+                return Err(at(
+                    format!("{key}.attributes"),
+                    format!("has no TEXCOORD_{set}, which its material's textures read"),
+                ))
+            }
             None => None,
             Some(a) => {
-                let tkey = format!("{key}.attributes.TEXCOORD_0");
+                let tkey = format!("{key}.attributes.TEXCOORD_{set}");
                 check_accessor(
                     &a,
                     &tkey,
@@ -813,10 +918,10 @@ impl Parts {
                     buffers,
                 )?;
                 let v: Vec<Vec2> = reader
-                    .read_tex_coords(0)
+                    .read_tex_coords(set)
                     .ok_or_else(|| at(&tkey, "cannot be read"))?
                     .into_f32()
-                    .map(|[u, v]| Vec2::new(u, 1.0 - v))
+                    .map(|uv| uv_map.apply(uv))
                     .collect();
                 if v.len() != n {
                     return Err(at(tkey, format!("{} texture coordinates for {n} positions", v.len())));
@@ -964,7 +1069,8 @@ pub fn load_gltf_contents(path: &Path) -> Result<GltfContents, GltfError> {
 
 /// The glTF extensions Strata reads (any other in `extensionsUsed` is read past, and one in
 /// `extensionsRequired` is an error).
-pub const READ_EXTENSIONS: [&str; 2] = ["KHR_lights_punctual", "KHR_materials_emissive_strength"];
+pub const READ_EXTENSIONS: [&str; 3] =
+    ["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_texture_transform"];
 
 /// What a glTF file holds, as `strata info FILE.glb` lists it: the counts of what the shown
 /// scene imports (at time 0 of its animations), the file's materials, cameras, lights and
