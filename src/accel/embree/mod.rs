@@ -81,8 +81,23 @@ impl EmbreeAccel {
             Shape::Disks(s) => scene.attach_disks(id, &geometry.disks[s as usize], range),
         };
         // Small static world-space meshes, merged (in object order) into one geometry.
-        let mut merged_meshes = Vec::new();
-        let mut merged_prims = Vec::new();
+        let mergeable = |object: &crate::geometry::Object| match (object.shape, &object.placement) {
+            (Shape::Mesh(m), Placement::World) => {
+                let mesh = &geometry.meshes[m as usize];
+                object.time_range == TimeRange::FULL && mesh.steps() == 1 && mesh.len() <= MERGE_MAX_TRIANGLES
+            }
+            _ => false,
+        };
+        // Sized exactly (not grown by doubling): they are alive while Embree builds.
+        let to_merge = geometry.objects.iter().filter(|o| mergeable(o) && geometry.shape_len(o.shape) > 0);
+        let (merged_objects, merged_triangles) =
+            to_merge.fold((0, 0), |(n, t), o| (n + 1, t + geometry.shape_len(o.shape)));
+        let mut merged_meshes = Vec::with_capacity(merged_objects);
+        let mut merged_prims = Vec::with_capacity(merged_triangles);
+        // The merged geometry takes the id of its first object, which has no geometry of its own:
+        // Embree sizes its per-geometry tables by the largest id attached, so an id past every
+        // object (as before) cost ~65 bytes per object in a scene of only small meshes.
+        let mut merged_id = None;
         for (id, object) in geometry.objects.iter().enumerate() {
             let id = id as u32;
             if geometry.shape_len(object.shape) == 0 {
@@ -91,12 +106,9 @@ impl EmbreeAccel {
             let range = object.time_range;
             match &object.placement {
                 Placement::World => match object.shape {
-                    Shape::Mesh(m)
-                        if range == TimeRange::FULL
-                            && geometry.meshes[m as usize].steps() == 1
-                            && geometry.meshes[m as usize].len() <= MERGE_MAX_TRIANGLES =>
-                    {
+                    Shape::Mesh(m) if mergeable(object) => {
                         let mesh = &geometry.meshes[m as usize];
+                        merged_id.get_or_insert(id);
                         merged_meshes.push(mesh);
                         merged_prims.extend((0..mesh.len() as u32).map(|p| (id, p)));
                     }
@@ -129,14 +141,14 @@ impl EmbreeAccel {
                 }
             }
         }
-        let merged = if merged_meshes.is_empty() {
-            None
-        } else {
-            // An id no object has.
-            let id = geometry.objects.len() as u32;
-            top.attach_meshes(id, &merged_meshes, TimeRange::FULL)?;
-            Some((id, merged_prims))
+        let merged = match merged_id {
+            None => None,
+            Some(id) => {
+                top.attach_meshes(id, &merged_meshes, TimeRange::FULL)?;
+                Some((id, merged_prims))
+            }
         };
+        drop(merged_meshes);
         let top = top.commit()?;
         let width = packet_width(&device);
         Ok(EmbreeAccel { top, merged, _children: children, _device: device, width })
