@@ -30,6 +30,12 @@ use crate::geometry::{Geometry, InstanceMotion, Placement, Shape, TimeRange};
 /// such a mesh's triangles.
 const MERGE_MAX_TRIANGLES: usize = 64;
 
+/// A top scene whose merged small meshes have at least this many triangles is built in Embree's
+/// compact layout ([`Scene::set_compact`]): it saves ~35 B per triangle of the whole top scene
+/// (~70 B per quad object), and pays where there are many small objects; an ordinary scene (the
+/// Cornell box: 36 merged triangles) keeps the faster layout.
+const COMPACT_MIN_MERGED_TRIANGLES: usize = 1 << 15;
+
 /// A committed two-level Embree scene.
 pub struct EmbreeAccel {
     // Field order is drop order: scenes before the device.
@@ -145,6 +151,9 @@ impl EmbreeAccel {
             None => None,
             Some(id) => {
                 top.attach_meshes(id, &merged_meshes, TimeRange::FULL)?;
+                if merged_triangles >= COMPACT_MIN_MERGED_TRIANGLES {
+                    top.set_compact()?;
+                }
                 Some((id, merged_prims))
             }
         };

@@ -78,6 +78,18 @@ impl<'d> Scene<'d> {
         Ok(Scene { handle, device })
     }
 
+    /// Switches the scene to Embree's compact layout (`RTC_SCENE_FLAG_COMPACT`, robust as
+    /// before): triangle leaves hold vertex indices into the geometry's vertex buffer
+    /// (Triangle4i, ~20 B per triangle) instead of copies of the vertices (Triangle4v, ~44 B),
+    /// at the cost of a gather per leaf. Must be called before [`Scene::commit`].
+    pub fn set_compact(&mut self) -> Result<(), AccelError> {
+        // SAFETY: `self.handle` is a live, uncommitted scene.
+        unsafe {
+            sys::rtcSetSceneFlags(self.handle.0, sys::RTC_SCENE_FLAG_ROBUST | sys::RTC_SCENE_FLAG_COMPACT)
+        };
+        self.device.check("rtcSetSceneFlags(compact)")
+    }
+
     /// Attaches a triangle mesh (all its time steps) as geometry `id`, existing over `range`.
     pub fn attach_mesh(&mut self, id: u32, mesh: &TriangleMesh, range: TimeRange) -> Result<(), AccelError> {
         self.attach_meshes(id, &[mesh], range)
