@@ -21,10 +21,10 @@ pub struct World {
     pub materials: Vec<Material>,
     /// Material of each object (index into `materials`).
     pub object_materials: Vec<u32>,
-    /// The `name` each object's shape was given, if any (an unnamed object is `shapes[i]`:
-    /// [`World::object_name`]); kept only where given, since most objects of a large scene
-    /// have none.
-    pub object_names: Vec<Option<Box<str>>>,
+    /// The `name` of each object whose shape was given one, as `(object, name)` in object order
+    /// (an unnamed object is `shapes[i]`: [`World::object_name`]); only the named ones, since
+    /// most objects of a large scene have none.
+    pub object_names: Vec<(u32, Box<str>)>,
     pub lights: LightSet,
     pub camera: Camera,
     /// Shutter open and close times.
@@ -43,9 +43,9 @@ impl World {
 
     /// The name of `object`: its shape's `name`, or `shapes[i]` (object `i` is shape `i`).
     pub fn object_name(&self, object: u32) -> std::borrow::Cow<'_, str> {
-        match self.object_names.get(object as usize) {
-            Some(Some(name)) => std::borrow::Cow::Borrowed(name),
-            _ => std::borrow::Cow::Owned(format!("shapes[{object}]")),
+        match self.object_names.binary_search_by_key(&object, |(o, _)| *o) {
+            Ok(i) => std::borrow::Cow::Borrowed(&self.object_names[i].1),
+            Err(_) => std::borrow::Cow::Owned(format!("shapes[{object}]")),
         }
     }
 

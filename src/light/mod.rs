@@ -200,6 +200,9 @@ impl LightSelection {
     }
 }
 
+/// `LightSet::of_object`'s mark of an object without a light.
+const NO_LIGHT: u32 = u32::MAX;
+
 /// All lights of a scene and how to choose among them.
 #[derive(Clone, Debug, Default)]
 pub struct LightSet {
@@ -213,8 +216,9 @@ pub struct LightSet {
     scene_radius: f32,
     /// The light tree, when lights are chosen by it.
     tree: Option<LightTree>,
-    /// The light index of each emissive object (by object index).
-    of_object: Vec<Option<u32>>,
+    /// The first light index of each object up to the last emissive one (by object index;
+    /// [`NO_LIGHT`] for the others): 4 bytes per object at most, none after the last emitter.
+    of_object: Vec<u32>,
     /// Indices of the lights at infinity.
     pub infinite: Vec<usize>,
 }
@@ -278,7 +282,7 @@ impl LightSet {
     ) -> LightSet {
         // The tree's lights keep power-proportional probabilities for reporting.
         let by_power = selection != LightSelection::Uniform;
-        let mut of_object = vec![None; objects];
+        let mut of_object = vec![NO_LIGHT; objects];
         for (i, l) in lights.iter().enumerate() {
             let object = match l {
                 Light::Area(a) => a.object,
@@ -286,10 +290,13 @@ impl LightSet {
                 _ => continue,
             };
             // The first light of the object (a mesh split per triangle has one per triangle).
-            if let Some(slot @ None) = of_object.get_mut(object as usize) {
-                *slot = Some(i as u32);
+            if let Some(slot @ &mut NO_LIGHT) = of_object.get_mut(object as usize) {
+                *slot = i as u32;
             }
         }
+        let emitting = of_object.iter().rposition(|&l| l != NO_LIGHT).map_or(0, |last| last + 1);
+        of_object.truncate(emitting);
+        of_object.shrink_to_fit();
         let infinite = lights.iter().enumerate().filter(|(_, l)| l.is_infinite()).map(|(i, _)| i).collect();
         let powers: Vec<f32> =
             lights.iter().map(|l| if by_power { l.power(scene_radius).max(0.0) } else { 1.0 }).collect();
@@ -316,7 +323,7 @@ impl LightSet {
     /// The light that primitive `prim` of `object` belongs to, if it emits.
     #[inline]
     pub fn light_of(&self, object: u32, prim: u32) -> Option<usize> {
-        let first = self.of_object.get(object as usize).copied().flatten()? as usize;
+        let first = self.of_object.get(object as usize).copied().filter(|&l| l != NO_LIGHT)? as usize;
         match &self.lights[first] {
             Light::Area(a) if a.single_triangle => Some(first + prim as usize),
             _ => Some(first),

@@ -291,7 +291,9 @@ impl Builder<'_> {
                     geometry.objects.push(Object::mesh(id, o.placement, o.time_range));
                     emitter_shapes.push(EmitterShape::Mesh);
                     object_materials.push(m as u32);
-                    object_names.push(shape.name.as_deref().map(Box::from));
+                    if let Some(name) = &shape.name {
+                        object_names.push((object_materials.len() as u32 - 1, Box::from(name.as_str())));
+                    }
                 }
                 continue;
             }
@@ -334,7 +336,9 @@ impl Builder<'_> {
                 }
             }
             object_materials.push(material as u32);
-            object_names.push(shape.name.as_deref().map(Box::from));
+            if let Some(name) = &shape.name {
+                object_names.push((object_materials.len() as u32 - 1, Box::from(name.as_str())));
+            }
         }
 
         // Lights: every emissive object, then the others.
