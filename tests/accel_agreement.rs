@@ -32,10 +32,10 @@ backend_test!(closed_mesh_is_watertight, |backend| {
     }
     use glam::Quat;
     use strata::geometry::{InstanceMotion, QuatDecomposition};
-    geometry.objects[0].placement = Placement::Instance(InstanceMotion::Quaternions(vec![
+    geometry.objects[0].placement = Placement::Instance(Box::new(InstanceMotion::Quaternions(vec![
         QuatDecomposition::from_trs(Vec3::ZERO, Quat::IDENTITY, Vec3::ONE),
         QuatDecomposition::from_trs(Vec3::new(1.0, 0.0, 0.0), Quat::from_rotation_y(1.0), Vec3::ONE),
-    ]));
+    ])));
     let accel = accel::build(backend, &geometry).unwrap();
     for i in 0..20_000 {
         let time: f32 = rng.random_range(0.0..1.0);

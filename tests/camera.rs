@@ -597,11 +597,10 @@ fn motion_blur_scene_resamples_timed_keys_and_velocities() {
         &scene.world.geometry.objects[i]
     };
     // Keys at t = 0, 0.2, 1 land on a 5-segment grid: 6 uniform steps.
-    let Placement::Instance(m @ InstanceMotion::Quaternions(_)) =
-        &object("cube keyed at non-uniform times").placement
-    else {
+    let Placement::Instance(m) = &object("cube keyed at non-uniform times").placement else {
         panic!("not quaternion motion")
     };
+    assert!(matches!(**m, InstanceMotion::Quaternions(_)), "not quaternion motion");
     assert_eq!(m.steps(), 6);
     let quad = object("quad moving by vertex velocity");
     assert_eq!(scene.world.geometry.meshes[quad.mesh_id().unwrap() as usize].steps(), 2);

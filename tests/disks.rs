@@ -73,9 +73,9 @@ fn disk_zoo() -> Geometry {
         Object::disks(0, Placement::World, TimeRange::FULL),
         Object::disks(1, Placement::World, TimeRange::FULL),
         Object::disks(2, Placement::World, TimeRange::new(0.3, 0.7).unwrap()),
-        Object::disks(3, Placement::Instance(InstanceMotion::Quaternions(spin)), TimeRange::FULL),
-        Object::disks(3, Placement::Instance(InstanceMotion::Matrices(matrices)), TimeRange::FULL),
-        Object::disks(3, Placement::Instance(InstanceMotion::Static(Box::new(ellipse))), TimeRange::FULL),
+        Object::disks(3, Placement::Instance(Box::new(InstanceMotion::Quaternions(spin))), TimeRange::FULL),
+        Object::disks(3, Placement::Instance(Box::new(InstanceMotion::Matrices(matrices))), TimeRange::FULL),
+        Object::disks(3, Placement::Instance(Box::new(InstanceMotion::Static(ellipse))), TimeRange::FULL),
         Object::mesh(0, Placement::World, TimeRange::FULL),
     ];
     let mut ico = shapes::sphere(Vec3::new(3.0, -1.0, -3.5), 0.5, 3);
@@ -105,7 +105,7 @@ backend_test!(disk_hit_semantics, |backend| {
         ],
         objects: vec![
             Object::disks(0, Placement::World, TimeRange::FULL),
-            Object::disks(1, Placement::Instance(InstanceMotion::Static(Box::new(ellipse))), TimeRange::FULL),
+            Object::disks(1, Placement::Instance(Box::new(InstanceMotion::Static(ellipse))), TimeRange::FULL),
         ],
         ..Default::default()
     };
@@ -154,7 +154,7 @@ backend_test!(disk_hit_semantics, |backend| {
         disks: vec![Disks::one(Vec3::ZERO, Vec3::ONE.normalize(), 1.0)],
         objects: vec![Object::disks(
             0,
-            Placement::Instance(InstanceMotion::Static(Box::new(shear))),
+            Placement::Instance(Box::new(InstanceMotion::Static(shear))),
             TimeRange::FULL,
         )],
         ..Default::default()
@@ -200,7 +200,7 @@ backend_test!(moving_disks_are_where_their_steps_say, |backend| {
         disks: vec![Disks::one(Vec3::ZERO, Vec3::Z, 1.0)],
         objects: vec![Object::disks(
             0,
-            Placement::Instance(InstanceMotion::Quaternions(keys)),
+            Placement::Instance(Box::new(InstanceMotion::Quaternions(keys))),
             TimeRange::FULL,
         )],
         ..Default::default()

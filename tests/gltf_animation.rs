@@ -154,7 +154,10 @@ fn a_cubic_spline_translation_places_the_node_where_the_curve_says_over_the_shut
     let g = &scene.world.geometry;
     assert_eq!(g.objects.len(), 1);
     let o = &g.objects[0];
-    let Placement::Instance(motion @ InstanceMotion::Quaternions(keys)) = &o.placement else {
+    let Placement::Instance(motion) = &o.placement else {
+        panic!("the animated node is not a moving instance: {:?}", o.placement)
+    };
+    let InstanceMotion::Quaternions(keys) = &**motion else {
         panic!("the animated node is not a moving instance: {:?}", o.placement)
     };
     assert!(keys.len() > 2, "a cubic curve needs more than one segment ({} keys)", keys.len());

@@ -63,8 +63,16 @@ fn segment_zoo() -> Geometry {
         Object::segments(0, Placement::World, TimeRange::FULL),
         Object::segments(1, Placement::World, TimeRange::FULL),
         Object::segments(2, Placement::World, TimeRange::new(0.3, 0.7).unwrap()),
-        Object::segments(3, Placement::Instance(InstanceMotion::Quaternions(spin)), TimeRange::FULL),
-        Object::segments(3, Placement::Instance(InstanceMotion::Matrices(matrices)), TimeRange::FULL),
+        Object::segments(
+            3,
+            Placement::Instance(Box::new(InstanceMotion::Quaternions(spin))),
+            TimeRange::FULL,
+        ),
+        Object::segments(
+            3,
+            Placement::Instance(Box::new(InstanceMotion::Matrices(matrices))),
+            TimeRange::FULL,
+        ),
         Object::mesh(0, Placement::World, TimeRange::FULL),
     ];
     let mut ico = shapes::sphere(Vec3::new(3.0, -1.0, -3.5), 0.5, 3);

@@ -69,7 +69,7 @@ backend_test!(translation_keys_move_the_object, |backend| {
         meshes: vec![shapes::unit_box()],
         objects: vec![Object {
             shape: Shape::Mesh(0),
-            placement: Placement::Instance(InstanceMotion::Matrices(keys)),
+            placement: Placement::Instance(Box::new(InstanceMotion::Matrices(keys))),
             time_range: TimeRange::FULL,
         }],
     };
@@ -97,7 +97,7 @@ fn spinning_bar_tip(backend: strata::accel::Backend, motion: InstanceMotion) -> 
         meshes: vec![wall()],
         objects: vec![Object {
             shape: Shape::Mesh(0),
-            placement: Placement::Instance(motion),
+            placement: Placement::Instance(Box::new(motion)),
             time_range: TimeRange::FULL,
         }],
     };

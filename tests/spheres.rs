@@ -63,9 +63,13 @@ fn sphere_zoo() -> Geometry {
         Object::spheres(0, Placement::World, TimeRange::FULL),
         Object::spheres(1, Placement::World, TimeRange::FULL),
         Object::spheres(2, Placement::World, TimeRange::new(0.3, 0.7).unwrap()),
-        Object::spheres(3, Placement::Instance(InstanceMotion::Quaternions(spin)), TimeRange::FULL),
-        Object::spheres(3, Placement::Instance(InstanceMotion::Matrices(matrices)), TimeRange::FULL),
-        Object::spheres(3, Placement::Instance(InstanceMotion::Static(Box::new(ellipsoid))), TimeRange::FULL),
+        Object::spheres(3, Placement::Instance(Box::new(InstanceMotion::Quaternions(spin))), TimeRange::FULL),
+        Object::spheres(
+            3,
+            Placement::Instance(Box::new(InstanceMotion::Matrices(matrices))),
+            TimeRange::FULL,
+        ),
+        Object::spheres(3, Placement::Instance(Box::new(InstanceMotion::Static(ellipsoid))), TimeRange::FULL),
         Object::mesh(0, Placement::World, TimeRange::FULL),
     ];
     let mut ico = shapes::sphere(Vec3::new(3.0, -1.0, -3.5), 0.5, 3);
@@ -98,7 +102,10 @@ backend_test!(rays_from_inside_an_analytic_sphere_never_escape, |backend| {
         ("growing", one(growing, Placement::World)),
         (
             "instanced",
-            one(Spheres::one(Vec3::ZERO, 1.0), Placement::Instance(InstanceMotion::Quaternions(keys))),
+            one(
+                Spheres::one(Vec3::ZERO, 1.0),
+                Placement::Instance(Box::new(InstanceMotion::Quaternions(keys))),
+            ),
         ),
     ];
     let mut rng = Pcg64Mcg::seed_from_u64(11);
@@ -137,7 +144,7 @@ backend_test!(sphere_hit_semantics, |backend| {
             Object::spheres(0, Placement::World, TimeRange::FULL),
             Object::spheres(
                 1,
-                Placement::Instance(InstanceMotion::Static(Box::new(ellipsoid))),
+                Placement::Instance(Box::new(InstanceMotion::Static(ellipsoid))),
                 TimeRange::FULL,
             ),
         ],

@@ -150,7 +150,7 @@ pub fn motion_zoo() -> Geometry {
     let objects = vec![
         Object {
             shape: Shape::Mesh(0),
-            placement: Placement::Instance(InstanceMotion::Static(Box::new(Affine3A::from_translation(
+            placement: Placement::Instance(Box::new(InstanceMotion::Static(Affine3A::from_translation(
                 Vec3::new(-2.5, 0.0, -4.0),
             )))),
             time_range: TimeRange::FULL,
@@ -158,7 +158,7 @@ pub fn motion_zoo() -> Geometry {
         Object::mesh(2, Placement::World, TimeRange::FULL),
         Object {
             shape: Shape::Mesh(1),
-            placement: Placement::Instance(InstanceMotion::Matrices(vec![
+            placement: Placement::Instance(Box::new(InstanceMotion::Matrices(vec![
                 Affine3A::from_scale_rotation_translation(
                     Vec3::splat(0.4),
                     Quat::IDENTITY,
@@ -169,26 +169,26 @@ pub fn motion_zoo() -> Geometry {
                     Quat::IDENTITY,
                     Vec3::new(1.0, 2.0, -4.0),
                 ),
-            ])),
+            ]))),
             time_range: TimeRange::FULL,
         },
         Object {
             shape: Shape::Mesh(1),
-            placement: Placement::Instance(InstanceMotion::Matrices(
+            placement: Placement::Instance(Box::new(InstanceMotion::Matrices(
                 spin(Vec3::new(2.5, -1.5, -4.0)).map(|k| k.to_affine()).to_vec(),
-            )),
+            ))),
             time_range: TimeRange::FULL,
         },
         Object {
             shape: Shape::Mesh(1),
-            placement: Placement::Instance(InstanceMotion::Quaternions(
+            placement: Placement::Instance(Box::new(InstanceMotion::Quaternions(
                 spin(Vec3::new(0.0, -2.0, -4.5)).to_vec(),
-            )),
+            ))),
             time_range: TimeRange::FULL,
         },
         Object {
             shape: Shape::Mesh(0),
-            placement: Placement::Instance(InstanceMotion::Static(Box::new(
+            placement: Placement::Instance(Box::new(InstanceMotion::Static(
                 Affine3A::from_scale_rotation_translation(
                     Vec3::splat(0.6),
                     Quat::IDENTITY,

@@ -38,8 +38,10 @@ pub type MeshId = u32;
 pub enum Placement {
     /// The mesh is already in world space (its own time steps may still deform it).
     World,
-    /// The mesh is instanced with a (possibly moving) object-to-world transform.
-    Instance(InstanceMotion),
+    /// The mesh is instanced with a (possibly moving) object-to-world transform. (Boxed: most
+    /// objects of a large scene are in world space, and inline it would make every `Object`
+    /// 24 bytes larger.)
+    Instance(Box<InstanceMotion>),
 }
 
 /// What an object traces: one of the geometry's triangle meshes, sphere, segment or disk sets.

@@ -198,9 +198,7 @@ pub fn lerp_affine(a: &Affine3A, b: &Affine3A, f: f32) -> Affine3A {
 #[derive(Clone, Debug, PartialEq)]
 pub enum InstanceMotion {
     /// One transform for all times.
-    /// (Boxed: a static transform is the rare case, and inline it would make every object,
-    /// placed in world space or not, 64 bytes larger.)
-    Static(Box<Affine3A>),
+    Static(Affine3A),
     /// Matrix keys spread uniformly over the time range, interpolated linearly.
     Matrices(Vec<Affine3A>),
     /// Quaternion-decomposition keys spread uniformly over the time range.
@@ -220,7 +218,7 @@ impl InstanceMotion {
     /// Key `k` as an affine transform.
     pub fn key(&self, k: usize) -> Affine3A {
         match self {
-            InstanceMotion::Static(m) => **m,
+            InstanceMotion::Static(m) => *m,
             InstanceMotion::Matrices(keys) => keys[k],
             InstanceMotion::Quaternions(keys) => keys[k].to_affine(),
         }
@@ -229,7 +227,7 @@ impl InstanceMotion {
     /// The object-to-world transform at `time`.
     pub fn at(&self, range: &TimeRange, time: f32) -> Affine3A {
         match self {
-            InstanceMotion::Static(m) => **m,
+            InstanceMotion::Static(m) => *m,
             InstanceMotion::Matrices(keys) => {
                 let (i, f) = range.segment(time, keys.len());
                 if keys.len() == 1 {

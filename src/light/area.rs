@@ -194,12 +194,12 @@ pub fn keeps_spheres(placement: &Placement) -> bool {
     }
     match placement {
         Placement::World => true,
-        Placement::Instance(InstanceMotion::Static(m)) => similar(m),
-        Placement::Instance(InstanceMotion::Quaternions(keys)) => keys.iter().all(|k| k.is_similarity()),
-        // Matrices interpolate entry by entry: only keys that differ by a translation stay similar.
-        Placement::Instance(InstanceMotion::Matrices(keys)) => {
-            keys.iter().all(|k| similar(k) && k.matrix3 == keys[0].matrix3)
-        }
+        Placement::Instance(motion) => match &**motion {
+            InstanceMotion::Static(m) => similar(m),
+            InstanceMotion::Quaternions(keys) => keys.iter().all(|k| k.is_similarity()),
+            // Matrices interpolate entry by entry: only keys that differ by a translation stay similar.
+            InstanceMotion::Matrices(keys) => keys.iter().all(|k| similar(k) && k.matrix3 == keys[0].matrix3),
+        },
     }
 }
 

@@ -73,7 +73,7 @@ impl Builder<'_> {
             }
         };
         if !m.keys.iter().any(|k| k.time.is_some()) {
-            return Ok(Placement::Instance(keys));
+            return Ok(Placement::Instance(Box::new(keys)));
         }
         // Keys at given times: resampled onto uniform steps over the time range.
         let mut times = Vec::new();
@@ -86,7 +86,7 @@ impl Builder<'_> {
             }
             times.push(time.0);
         }
-        Ok(Placement::Instance(InstanceMotion::from_timed_keys(&times, &keys, time_range).0))
+        Ok(Placement::Instance(Box::new(InstanceMotion::from_timed_keys(&times, &keys, time_range).0)))
     }
 
     /// Deforms `mesh` by vertex velocities `v`: two exact time steps over `time_range`.

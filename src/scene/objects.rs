@@ -112,7 +112,7 @@ impl Builder<'_> {
             } else if placement == Placement::World && steps.len() == 1 && s.velocity.is_none() {
                 // An ellipsoid: the unit sphere, placed by the transform.
                 let (c, r) = steps[0];
-                placement = Placement::Instance(InstanceMotion::Static(Box::new(
+                placement = Placement::Instance(Box::new(InstanceMotion::Static(
                     x * Affine3A::from_translation(c) * Affine3A::from_scale(Vec3::splat(r)),
                 )));
                 steps = vec![(Vec3::ZERO, 1.0)];
@@ -164,7 +164,7 @@ impl Builder<'_> {
                 normal = (x.matrix3 * normal).normalize();
             } else if placement == Placement::World && steps.len() == 1 && s.velocity.is_none() {
                 // An ellipse: the disk, placed by the transform.
-                placement = Placement::Instance(InstanceMotion::Static(Box::new(x)));
+                placement = Placement::Instance(Box::new(InstanceMotion::Static(x)));
             } else {
                 return Err(self.invalid(
                     tkey,
@@ -385,8 +385,9 @@ impl Builder<'_> {
                     )
                 })
                 .collect();
-            let placement =
-                Placement::Instance(InstanceMotion::Quaternions(super::gltf_animation::continuous(keys)));
+            let placement = Placement::Instance(Box::new(InstanceMotion::Quaternions(
+                super::gltf_animation::continuous(keys),
+            )));
             if own_materials {
                 // split_by_material leaves out the materials this node's triangles do not use.
                 for (mesh, m) in super::gltf::split_by_material(
@@ -607,8 +608,10 @@ impl Builder<'_> {
         // Whether the instance motion keeps right angles at every time.
         let rigid = match placement {
             Placement::World => true,
-            Placement::Instance(InstanceMotion::Quaternions(keys)) => keys.iter().all(|k| k.is_similarity()),
-            Placement::Instance(_) => false,
+            Placement::Instance(motion) => match &**motion {
+                InstanceMotion::Quaternions(keys) => keys.iter().all(|k| k.is_similarity()),
+                InstanceMotion::Static(_) | InstanceMotion::Matrices(_) => false,
+            },
         };
         Ok(match &s.geometry {
             // The corners after the static transform, so a shearing transform is seen.

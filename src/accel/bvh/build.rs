@@ -108,8 +108,10 @@ impl BvhAccel {
             .iter()
             .map(|o| match &o.placement {
                 Placement::World => ToObject::Identity,
-                Placement::Instance(InstanceMotion::Static(m)) => ToObject::Static(m.inverse()),
-                Placement::Instance(_) => ToObject::Moving,
+                Placement::Instance(motion) => match &**motion {
+                    InstanceMotion::Static(m) => ToObject::Static(m.inverse()),
+                    InstanceMotion::Matrices(_) | InstanceMotion::Quaternions(_) => ToObject::Moving,
+                },
             })
             .collect();
 

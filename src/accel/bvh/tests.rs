@@ -329,7 +329,7 @@ fn instance_translation_keys() {
             segments: Vec::new(),
             disks: Vec::new(),
             meshes: vec![quad.clone()],
-            objects: vec![object(0, Placement::Instance(motion), TimeRange::FULL)],
+            objects: vec![object(0, Placement::Instance(Box::new(motion)), TimeRange::FULL)],
         };
         let a = build(&g);
         // At time 0.5 the quad is translated by (2, 0, 1): x in [2, 3] at height 1.
@@ -361,8 +361,8 @@ fn instance_rotation_quaternion_vs_matrix_keys() {
         disks: Vec::new(),
         meshes: vec![bar],
         objects: vec![
-            object(0, Placement::Instance(quat), TimeRange::FULL),
-            object(0, Placement::Instance(matrix), TimeRange::FULL),
+            object(0, Placement::Instance(Box::new(quat)), TimeRange::FULL),
+            object(0, Placement::Instance(Box::new(matrix)), TimeRange::FULL),
         ],
     };
     let only = |i: usize| Geometry {
@@ -414,7 +414,7 @@ fn closest_hit_across_objects_and_shared_meshes() {
         vec![[0, 1, 2]],
     );
     let at = |x: f32| {
-        Placement::Instance(InstanceMotion::Static(Box::new(Affine3A::from_translation(Vec3::new(
+        Placement::Instance(Box::new(InstanceMotion::Static(Affine3A::from_translation(Vec3::new(
             x, 0.0, 0.0,
         )))))
     };
@@ -512,13 +512,13 @@ fn random_rays_match_brute_force() {
             )
         };
         let motion = match i % 3 {
-            0 => InstanceMotion::Static(Box::new(key(&mut rng).to_affine())),
+            0 => InstanceMotion::Static(key(&mut rng).to_affine()),
             1 => InstanceMotion::Matrices((0..3).map(|_| key(&mut rng).to_affine()).collect()),
             _ => InstanceMotion::Quaternions((0..2).map(|_| key(&mut rng)).collect()),
         };
         let start = if i % 4 == 0 { rng.random_range(0.0..0.5) } else { 0.0 };
         let end = if i % 4 == 0 { start + 0.5 } else { 1.0 };
-        objects.push(object(i % 2, Placement::Instance(motion), TimeRange { start, end }));
+        objects.push(object(i % 2, Placement::Instance(Box::new(motion)), TimeRange { start, end }));
     }
     let g = Geometry { spheres: Vec::new(), segments: Vec::new(), disks: Vec::new(), meshes, objects };
     let a = build(&g);

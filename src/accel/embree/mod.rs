@@ -133,9 +133,9 @@ impl EmbreeAccel {
                         }
                     };
                     let child = &children[child];
-                    match motion {
+                    match &**motion {
                         InstanceMotion::Static(m) => {
-                            top.attach_instance_matrices(id, child, std::slice::from_ref(&**m), range)?
+                            top.attach_instance_matrices(id, child, std::slice::from_ref(m), range)?
                         }
                         InstanceMotion::Matrices(keys) => {
                             top.attach_instance_matrices(id, child, keys, range)?
