@@ -50,7 +50,7 @@ backend_test!(closed_mesh_is_watertight, |backend| {
 fn vertex_aimed_escapes(backend: Backend) -> f64 {
     let geometry = util::single(shapes::sphere(Vec3::ZERO, 1.0, 4), TimeRange::FULL);
     let accel = accel::build(backend, &geometry).unwrap();
-    let vertices = &geometry.meshes[0].positions[0];
+    let vertices = &geometry.meshes.get(0).to_mesh().positions[0];
     let mut rng = Pcg64Mcg::seed_from_u64(12);
     let n = 50_000;
     let escaped = (0..n)

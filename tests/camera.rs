@@ -603,7 +603,7 @@ fn motion_blur_scene_resamples_timed_keys_and_velocities() {
     assert!(matches!(**m, InstanceMotion::Quaternions(_)), "not quaternion motion");
     assert_eq!(m.steps(), 6);
     let quad = object("quad moving by vertex velocity");
-    assert_eq!(scene.world.geometry.meshes[quad.mesh_id().unwrap() as usize].steps(), 2);
+    assert_eq!(scene.world.geometry.meshes.get(quad.mesh_id().unwrap()).to_mesh().steps(), 2);
     assert!(scene.world.camera.motion().is_moving());
 }
 

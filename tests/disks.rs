@@ -80,7 +80,7 @@ fn disk_zoo() -> Geometry {
     ];
     let mut ico = shapes::sphere(Vec3::new(3.0, -1.0, -3.5), 0.5, 3);
     ico.normals = None;
-    Geometry { meshes: vec![ico], disks, objects, ..Default::default() }
+    Geometry { meshes: vec![ico].into(), disks, objects, ..Default::default() }
 }
 
 #[test]

@@ -174,7 +174,7 @@ fn a_gltf_quad_renders_as_the_toml_quad_in_every_packing() {
         assert!(want.pixels.iter().any(|p| p.mean()[0] > 0.05), "the quad is lit and seen");
         for file in ["embedded.gltf", "quad.glb", "external.gltf"] {
             let s = gltf_scene(d, file).unwrap_or_else(|e| panic!("{file}: {}", chain(&e)));
-            assert_eq!(s.world.geometry.meshes[1].len(), 2, "{file}");
+            assert_eq!(s.world.geometry.meshes.get(1).to_mesh().len(), 2, "{file}");
             assert!(util::render(&s, b) == want, "{file} on {b:?}: not the TOML quad's image");
         }
     }
@@ -204,7 +204,7 @@ fn node_transforms_nest_and_strips_fans_and_mirrors_give_the_specs_triangles() {
     );
     std::fs::write(d.join("h.gltf"), doc.gltf(&rest)).unwrap();
     let s = gltf_scene(d, "h.gltf").unwrap_or_else(|e| panic!("{}", chain(&e)));
-    let m = &s.world.geometry.meshes[1];
+    let m = &s.world.geometry.meshes.get(1).to_mesh();
     let corners: Vec<[Vec3; 3]> = m.indices.iter().map(|t| t.map(|i| m.positions[0][i as usize])).collect();
     // By hand: p ↦ T(1,2,3) R_y(90°) S(2) (p + (0,0,1)), with R_y(90°)(x, y, z) = (z, y, −x).
     let nested = [Vec3::new(3.0, 2.0, 3.0), Vec3::new(3.0, 2.0, 1.0), Vec3::new(3.0, 4.0, 3.0)];
@@ -540,7 +540,7 @@ fn gltf_materials_are_the_toml_pbr_materials() {
     let toml_plain = &w.materials[2];
     let toml_textured = &w.materials[3];
     let (plain, textured, default) = (w.material(1), w.material(2), w.material(3));
-    let uvs = w.geometry.meshes[2].uvs.as_ref().unwrap().clone();
+    let uvs = w.geometry.meshes.get(2).to_mesh().uvs.as_ref().unwrap().clone();
     for (k, &uv) in uvs.iter().enumerate() {
         assert_eq!(plain.bsdf_at(uv), toml_plain.bsdf_at(uv));
         assert_eq!(default.bsdf_at(uv), Bsdf::MetallicRoughness(MetallicRoughness::new(Vec3::ONE, 1.0, 1.0)));
@@ -574,7 +574,7 @@ fn gltf_materials_are_the_toml_pbr_materials() {
     // Without glTF materials (a TOML material given) the colours are not read.
     let text = format!("{SCENE}[[shapes]]\nmaterial = \"m\"\ntype = \"gltf\"\nfile = \"materials.glb\"\n");
     let s2 = scene::parse(&text, &d.join("scene.toml"), d).unwrap();
-    assert!(s2.world.geometry.meshes[1].colors.is_none());
+    assert!(s2.world.geometry.meshes.get(1).to_mesh().colors.is_none());
     // Wrap modes: u clamps (u = 0 is the left column alone, not blended with the right one),
     // v mirrors (v = 1.5 in Strata's uv is glTF's v = −0.5, mirrored to 0.5).
     let at = |m: &strata::material::Material, u: f32, v: f32| match m.bsdf_at(glam::Vec2::new(u, v)) {

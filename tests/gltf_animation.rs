@@ -162,7 +162,7 @@ fn a_cubic_spline_translation_places_the_node_where_the_curve_says_over_the_shut
     };
     assert!(keys.len() > 2, "a cubic curve needs more than one segment ({} keys)", keys.len());
     let strata::geometry::Shape::Mesh(m) = o.shape else { panic!("not a mesh") };
-    let (lo, hi) = g.meshes[m as usize].bounds();
+    let (lo, hi) = g.meshes.get(m).to_mesh().bounds();
     for (time, x, exact) in [(0.0, 0.625, true), (0.5, 2.0, false), (1.0, 3.375, true)] {
         let a = motion.at(&o.time_range, time);
         let (wlo, whi) = (a.transform_point3(lo), a.transform_point3(hi));
@@ -436,7 +436,7 @@ fn a_mirroring_animated_node_keeps_its_front_side_as_a_still_one_does() {
     let g = &scene.world.geometry;
     let normal = |o: &strata::geometry::Object| {
         let strata::geometry::Shape::Mesh(m) = o.shape else { panic!("not a mesh") };
-        let mesh = &g.meshes[m as usize];
+        let mesh = &g.meshes.get(m).to_mesh();
         let x = match &o.placement {
             Placement::World => glam::Affine3A::IDENTITY,
             Placement::Instance(motion) => motion.at(&o.time_range, 0.0),

@@ -88,8 +88,12 @@ fn scene_with(selection: &str) -> Scene {
 
 /// The world triangles of an area light's object.
 fn triangles(scene: &Scene, object: u32) -> Vec<[DVec3; 3]> {
-    let mesh = &scene.world.geometry.meshes
-        [scene.world.geometry.objects[object as usize].mesh_id().unwrap() as usize];
+    let mesh = &scene
+        .world
+        .geometry
+        .meshes
+        .get(scene.world.geometry.objects[object as usize].mesh_id().unwrap())
+        .to_mesh();
     (0..mesh.len() as u32)
         .map(|prim| scene.world.geometry.world_triangle(object, prim, 0.0).map(|v| v.as_dvec3()))
         .collect()

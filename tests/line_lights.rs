@@ -77,7 +77,7 @@ fn segment_zoo() -> Geometry {
     ];
     let mut ico = shapes::sphere(Vec3::new(3.0, -1.0, -3.5), 0.5, 3);
     ico.normals = None;
-    Geometry { meshes: vec![ico], segments, objects, ..Default::default() }
+    Geometry { meshes: vec![ico].into(), segments, objects, ..Default::default() }
 }
 
 #[test]

@@ -66,7 +66,7 @@ backend_test!(translation_keys_move_the_object, |backend| {
         spheres: Vec::new(),
         segments: Vec::new(),
         disks: Vec::new(),
-        meshes: vec![shapes::unit_box()],
+        meshes: vec![shapes::unit_box()].into(),
         objects: vec![Object {
             shape: Shape::Mesh(0),
             placement: Placement::Instance(Box::new(InstanceMotion::Matrices(keys))),
@@ -94,7 +94,7 @@ fn spinning_bar_tip(backend: strata::accel::Backend, motion: InstanceMotion) -> 
         spheres: Vec::new(),
         segments: Vec::new(),
         disks: Vec::new(),
-        meshes: vec![wall()],
+        meshes: vec![wall()].into(),
         objects: vec![Object {
             shape: Shape::Mesh(0),
             placement: Placement::Instance(Box::new(motion)),

@@ -219,7 +219,7 @@ fn ply_in_ascii_and_both_binary_orders_is_the_obj_mesh_and_renders_identically()
     std::fs::write(d.join("be.ply"), ply_binary(&m, true)).unwrap();
 
     let obj = scene_for(d, "obj", "mesh.obj").unwrap();
-    let obj_mesh = &obj.world.geometry.meshes[1];
+    let obj_mesh = &obj.world.geometry.meshes.get(1).to_mesh();
     // 6 quads → 12 triangles, the pentagon → 3.
     assert_eq!(obj_mesh.len(), 15);
     let want = corners(obj_mesh);
@@ -235,7 +235,7 @@ fn ply_in_ascii_and_both_binary_orders_is_the_obj_mesh_and_renders_identically()
     let images: Vec<_> = [Backend::Embree, Backend::Bvh].into_iter().map(|b| util::render(&obj, b)).collect();
     for file in ["ascii.ply", "le.ply", "be.ply"] {
         let ply = scene_for(d, "ply", file).unwrap_or_else(|e| panic!("{file}: {e}: {:?}", e.source()));
-        let mesh = &ply.world.geometry.meshes[1];
+        let mesh = &ply.world.geometry.meshes.get(1).to_mesh();
         assert_eq!(mesh.positions[0].len(), m.p.len(), "{file}: the PLY's own vertices");
         assert_eq!(corners(mesh), want, "{file}");
         for (b, image) in [Backend::Embree, Backend::Bvh].into_iter().zip(&images) {

@@ -150,7 +150,7 @@ fn cornell_box_geometry_matches_the_spec_corners() {
     // The small box's world-space corners from the spec, local signs −−− and +++.
     let scene = util::load("cornell-box").world;
     let idx = scene.object_named("small box").unwrap() as usize;
-    let mesh = &scene.geometry.meshes[scene.geometry.objects[idx].mesh_id().unwrap() as usize];
+    let mesh = &scene.geometry.meshes.get(scene.geometry.objects[idx].mesh_id().unwrap()).to_mesh();
     for corner in [glam::Vec3::new(0.13582, -1.0, 0.005_397_06), glam::Vec3::new(0.53418, -0.4, 0.754_603)] {
         let nearest = mesh.positions[0].iter().map(|p| (*p - corner).length()).fold(f32::INFINITY, f32::min);
         assert!(nearest < 1e-4, "corner {corner} is {nearest} from the mesh");

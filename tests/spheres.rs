@@ -74,7 +74,7 @@ fn sphere_zoo() -> Geometry {
     ];
     let mut ico = shapes::sphere(Vec3::new(3.0, -1.0, -3.5), 0.5, 3);
     ico.normals = None;
-    Geometry { meshes: vec![ico], spheres, objects, ..Default::default() }
+    Geometry { meshes: vec![ico].into(), spheres, objects, ..Default::default() }
 }
 
 #[test]

@@ -119,7 +119,7 @@ pub fn single(mesh: TriangleMesh, range: TimeRange) -> Geometry {
         spheres: Vec::new(),
         segments: Vec::new(),
         disks: Vec::new(),
-        meshes: vec![mesh],
+        meshes: vec![mesh].into(),
         objects: vec![Object::mesh(0, Placement::World, range)],
     }
 }
@@ -202,7 +202,7 @@ pub fn motion_zoo() -> Geometry {
         spheres: Vec::new(),
         segments: Vec::new(),
         disks: Vec::new(),
-        meshes: vec![sphere, cube, quad],
+        meshes: vec![sphere, cube, quad].into(),
         objects,
     }
 }

@@ -62,7 +62,7 @@ fn test_geometry(level: u32) -> Geometry {
         spheres: Vec::new(),
         segments: Vec::new(),
         disks: Vec::new(),
-        meshes: vec![mesh],
+        meshes: vec![mesh].into(),
         objects: vec![Object::mesh(0, Placement::World, TimeRange::FULL)],
     }
 }

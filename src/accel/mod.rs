@@ -146,16 +146,17 @@ pub const MIN_TIME_SEGMENT: f32 = 1.0e-6;
 /// once; nothing that fails it reaches Embree.
 pub(crate) fn validate(geometry: &Geometry) -> Result<(), AccelError> {
     for (i, mesh) in geometry.meshes.iter().enumerate() {
-        let Some(first) = mesh.positions.first() else {
+        if mesh.steps() == 0 {
             return Err(AccelError::InvalidGeometry(format!("mesh {i} has no time steps")));
-        };
-        if mesh.positions.iter().any(|s| s.len() != first.len()) {
+        }
+        let first = mesh.positions(0);
+        if mesh.position_steps().any(|s| s.len() != first.len()) {
             return Err(AccelError::InvalidGeometry(format!("mesh {i}: time steps differ in vertex count")));
         }
-        if mesh.indices.iter().flatten().any(|&v| v as usize >= first.len()) {
+        if mesh.triangles().flatten().any(|v| v as usize >= first.len()) {
             return Err(AccelError::InvalidGeometry(format!("mesh {i}: vertex index out of range")));
         }
-        if mesh.positions.iter().flatten().any(|p| !p.is_finite()) {
+        if mesh.position_steps().flatten().any(|p| !p.is_finite()) {
             return Err(AccelError::InvalidGeometry(format!("mesh {i}: non-finite vertex position")));
         }
     }

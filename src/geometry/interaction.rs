@@ -38,7 +38,7 @@ impl Geometry {
     pub fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
         let object = &self.objects[hit.geom_id as usize];
         let mesh = match object.shape {
-            Shape::Mesh(m) => &self.meshes[m as usize],
+            Shape::Mesh(m) => self.meshes.get(m),
             Shape::Spheres(s) => return self.sphere_interaction(ray, hit, s),
             Shape::Segments(s) => return self.segment_interaction(ray, hit, s),
             Shape::Disks(s) => return self.disk_interaction(ray, hit, s),
@@ -67,16 +67,16 @@ impl Geometry {
             }
             None => ng,
         };
-        let uv = match &mesh.uvs {
+        let uv = match mesh.uvs() {
             Some(t) => {
-                let idx = mesh.indices[hit.prim_id as usize];
+                let idx = mesh.triangle(hit.prim_id);
                 t[idx[0] as usize] * (1.0 - u - v) + t[idx[1] as usize] * u + t[idx[2] as usize] * v
             }
             None => Vec2::new(u, v),
         };
-        let color = match &mesh.colors {
+        let color = match mesh.colors() {
             Some(c) => {
-                let idx = mesh.indices[hit.prim_id as usize];
+                let idx = mesh.triangle(hit.prim_id);
                 c[idx[0] as usize] * (1.0 - u - v) + c[idx[1] as usize] * u + c[idx[2] as usize] * v
             }
             None => Vec3::ONE,

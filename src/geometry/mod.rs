@@ -19,7 +19,7 @@ use glam::{Affine3A, Vec3};
 pub use disk::{Disks, DisksId};
 pub use frame::Frame;
 pub use interaction::{offset_origin, SurfaceInteraction};
-pub use mesh::TriangleMesh;
+pub use mesh::{MeshPool, MeshRef, Meshes, TriangleMesh, POOL_MAX_TRIANGLES};
 pub use motion::{InstanceMotion, QuatDecomposition, TimeRange};
 pub use ray::{Hit, Ray};
 pub use segment::{Segments, SegmentsId};
@@ -100,7 +100,8 @@ impl Object {
 /// All geometry of a scene. `Hit::geom_id` indexes `objects`.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Geometry {
-    pub meshes: Vec<TriangleMesh>,
+    /// Triangle meshes (objects refer to them with [`Shape::Mesh`]; [`Meshes::get`]).
+    pub meshes: Meshes,
     /// Analytic sphere sets (objects refer to them with [`Shape::Spheres`]).
     pub spheres: Vec<Spheres>,
     /// Capsule segment sets (objects refer to them with [`Shape::Segments`]).
@@ -127,7 +128,7 @@ impl Geometry {
     pub fn world_triangle(&self, object: u32, prim: u32, time: f32) -> [Vec3; 3] {
         let o = &self.objects[object as usize];
         let Shape::Mesh(mesh) = o.shape else { panic!("object {object} is not a triangle mesh") };
-        let tri = self.meshes[mesh as usize].triangle_at(prim, &o.time_range, time);
+        let tri = self.meshes.get(mesh).triangle_at(prim, &o.time_range, time);
         match &o.placement {
             Placement::World => tri,
             Placement::Instance(m) => {
@@ -193,7 +194,7 @@ impl Geometry {
     /// Number of time steps of `shape`.
     pub fn shape_steps(&self, shape: Shape) -> usize {
         match shape {
-            Shape::Mesh(m) => self.meshes[m as usize].steps(),
+            Shape::Mesh(m) => self.meshes.get(m).steps(),
             Shape::Spheres(s) => self.spheres[s as usize].steps(),
             Shape::Segments(s) => self.segments[s as usize].steps(),
             Shape::Disks(s) => self.disks[s as usize].steps(),
@@ -203,7 +204,7 @@ impl Geometry {
     /// Number of primitives (triangles or spheres) of `shape`.
     pub fn shape_len(&self, shape: Shape) -> usize {
         match shape {
-            Shape::Mesh(m) => self.meshes[m as usize].len(),
+            Shape::Mesh(m) => self.meshes.get(m).len(),
             Shape::Spheres(s) => self.spheres[s as usize].len(),
             Shape::Segments(s) => self.segments[s as usize].len(),
             Shape::Disks(s) => self.disks[s as usize].len(),
@@ -213,7 +214,7 @@ impl Geometry {
     /// Object-space box of `shape` over all its time steps.
     pub fn shape_bounds(&self, shape: Shape) -> (Vec3, Vec3) {
         match shape {
-            Shape::Mesh(m) => self.meshes[m as usize].bounds(),
+            Shape::Mesh(m) => self.meshes.get(m).bounds(),
             Shape::Spheres(s) => self.spheres[s as usize].bounds(),
             Shape::Segments(s) => self.segments[s as usize].bounds(),
             Shape::Disks(s) => self.disks[s as usize].bounds(),
@@ -232,7 +233,7 @@ impl Geometry {
 
     /// Total triangle count over all objects (instances count their mesh each time).
     pub fn triangle_count(&self) -> usize {
-        self.objects.iter().filter_map(|o| o.mesh_id()).map(|m| self.meshes[m as usize].len()).sum()
+        self.objects.iter().filter_map(|o| o.mesh_id()).map(|m| self.meshes.get(m).len()).sum()
     }
 
     /// Total analytic sphere count over all objects.

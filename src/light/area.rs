@@ -290,14 +290,12 @@ impl AreaLight {
             (Shape::Spheres(_), _) => Sampled::Spheres,
             (Shape::Disks(_), _) => Sampled::Disks,
             (Shape::Mesh(m), EmitterShape::Rectangle)
-                if geometry.meshes[m as usize].indices == [[0, 1, 2], [0, 2, 3]] =>
+                if geometry.meshes.get(m).triangles().eq([[0, 1, 2], [0, 2, 3]]) =>
             {
                 Sampled::Rectangle
             }
             (Shape::Mesh(m), EmitterShape::Sphere { centre, radius })
-                if o.placement == Placement::World
-                    && geometry.meshes[m as usize].steps() == 1
-                    && radius > 0.0 =>
+                if o.placement == Placement::World && geometry.meshes.get(m).steps() == 1 && radius > 0.0 =>
             {
                 Sampled::Sphere { centre, radius }
             }
@@ -355,17 +353,16 @@ impl AreaLight {
             // A triangle of a world-space mesh stays within the hull of its vertices at every
             // time step (positions are interpolated linearly between steps).
             (Shape::Mesh(m), Placement::World) if self.single_triangle => {
-                let mesh = &geometry.meshes[m as usize];
-                let tri = mesh.indices[self.first_prim as usize];
-                mesh.positions
-                    .iter()
+                let mesh = geometry.meshes.get(m);
+                let tri = mesh.triangle(self.first_prim);
+                mesh.position_steps()
                     .flat_map(|step| tri.map(|i| step[i as usize]))
                     .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)))
             }
             _ => geometry.object_bounds(self.object),
         };
         let fixed = match o.shape {
-            Shape::Mesh(m) => o.placement == Placement::World && geometry.meshes[m as usize].steps() == 1,
+            Shape::Mesh(m) => o.placement == Placement::World && geometry.meshes.get(m).steps() == 1,
             Shape::Disks(d) => o.placement == Placement::World && geometry.disks[d as usize].steps() == 1,
             Shape::Spheres(_) | Shape::Segments(_) => false,
         };
@@ -738,7 +735,7 @@ mod tests {
             spheres: Vec::new(),
             segments: Vec::new(),
             disks: Vec::new(),
-            meshes: vec![mesh],
+            meshes: vec![mesh].into(),
             objects: vec![Object::mesh(0, Placement::World, TimeRange::FULL)],
         }
     }

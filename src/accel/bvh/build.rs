@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use super::{BvhAccel, ToObject};
 use crate::accel::AccelError;
-use crate::geometry::{Disks, Geometry, InstanceMotion, Placement, Segments, Shape, Spheres, TriangleMesh};
+use crate::geometry::{Disks, Geometry, InstanceMotion, MeshRef, Placement, Segments, Shape, Spheres};
 
 /// The obvhs build preset for both levels: `very_fast_build` (PLOC search radius 1, 1 %
 /// reinsertion, up to 3 triangles per leaf). The higher-quality presets built slower and traced
@@ -47,11 +47,13 @@ impl BvhAccel {
                 Shape::Disks(s) => used_disks[s as usize] = true,
             }
         }
-        let blas: Vec<Option<CwBvh>> = geometry
-            .meshes
-            .par_iter()
+        let blas: Vec<Option<CwBvh>> = (0..geometry.meshes.len() as u32)
+            .into_par_iter()
             .zip(used.par_iter())
-            .map(|(mesh, &used)| (used && !mesh.is_empty()).then(|| build_blas(mesh, params)))
+            .map(|(m, &used)| {
+                let mesh = geometry.meshes.get(m);
+                (used && !mesh.is_empty()).then(|| build_blas(mesh, params))
+            })
             .collect();
         let sphere_blas: Vec<Option<CwBvh>> = geometry
             .spheres
@@ -129,14 +131,13 @@ impl BvhAccel {
 }
 
 /// Builds one mesh's BLAS over its triangles' boxes, each the union over all time steps.
-fn build_blas(mesh: &TriangleMesh, params: BvhBuildParams) -> CwBvh {
+fn build_blas(mesh: MeshRef<'_>, params: BvhBuildParams) -> CwBvh {
     let boxes: Vec<Aabb> = mesh
-        .indices
-        .iter()
+        .triangles()
         .map(|idx| {
             let mut b = Aabb::INVALID;
-            for step in &mesh.positions {
-                for &i in idx {
+            for step in mesh.position_steps() {
+                for i in idx {
                     b.extend(step[i as usize].into());
                 }
             }

@@ -201,7 +201,7 @@ impl BvhAccel {
         t_max: f32,
     ) -> Option<Hit> {
         let range = &self.geometry.objects[object as usize].time_range;
-        let mesh = &self.geometry.meshes[m as usize];
+        let mesh = self.geometry.meshes.get(m);
         let blas = self.blas[m as usize].as_ref()?;
         trace_blas::<ANY_HIT>(blas, object, frame, t_max, |prim, t_max| {
             let tri = mesh.triangle_at(prim, range, ray.time);

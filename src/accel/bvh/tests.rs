@@ -21,7 +21,7 @@ fn world(mesh: TriangleMesh) -> Geometry {
         spheres: Vec::new(),
         segments: Vec::new(),
         disks: Vec::new(),
-        meshes: vec![mesh],
+        meshes: vec![mesh].into(),
         objects: vec![object(0, Placement::World, TimeRange::FULL)],
     }
 }
@@ -278,7 +278,7 @@ fn time_range_limits_existence_and_spreads_steps() {
         spheres: Vec::new(),
         segments: Vec::new(),
         disks: Vec::new(),
-        meshes: vec![quad],
+        meshes: vec![quad].into(),
         objects: vec![object(0, Placement::World, range)],
     };
     let a = build(&g);
@@ -302,7 +302,7 @@ fn time_range_limits_existence_and_spreads_steps() {
         spheres: Vec::new(),
         segments: Vec::new(),
         disks: Vec::new(),
-        meshes: vec![moving_quad(&[(0.0, 1.0), (2.0, 1.0)])],
+        meshes: vec![moving_quad(&[(0.0, 1.0), (2.0, 1.0)])].into(),
         objects: vec![object(0, Placement::World, range)],
     };
     let a = build(&g);
@@ -328,7 +328,7 @@ fn instance_translation_keys() {
             spheres: Vec::new(),
             segments: Vec::new(),
             disks: Vec::new(),
-            meshes: vec![quad.clone()],
+            meshes: vec![quad.clone()].into(),
             objects: vec![object(0, Placement::Instance(Box::new(motion)), TimeRange::FULL)],
         };
         let a = build(&g);
@@ -359,7 +359,7 @@ fn instance_rotation_quaternion_vs_matrix_keys() {
         spheres: Vec::new(),
         segments: Vec::new(),
         disks: Vec::new(),
-        meshes: vec![bar],
+        meshes: vec![bar].into(),
         objects: vec![
             object(0, Placement::Instance(Box::new(quat)), TimeRange::FULL),
             object(0, Placement::Instance(Box::new(matrix)), TimeRange::FULL),
@@ -422,7 +422,7 @@ fn closest_hit_across_objects_and_shared_meshes() {
         spheres: Vec::new(),
         segments: Vec::new(),
         disks: Vec::new(),
-        meshes: vec![cube, TriangleMesh::new(vec![], vec![]), wall],
+        meshes: vec![cube, TriangleMesh::new(vec![], vec![]), wall].into(),
         objects: vec![
             object(0, at(10.0), TimeRange::FULL),
             object(0, at(4.5), TimeRange::FULL),
@@ -463,14 +463,14 @@ fn empty_geometry_misses_everything() {
         spheres: Vec::new(),
         segments: Vec::new(),
         disks: Vec::new(),
-        meshes: vec![TriangleMesh::new(vec![], vec![])],
+        meshes: vec![TriangleMesh::new(vec![], vec![])].into(),
         objects: vec![object(0, Placement::World, TimeRange::FULL)],
     };
     let unused = Geometry {
         spheres: Vec::new(),
         segments: Vec::new(),
         disks: Vec::new(),
-        meshes: vec![box_mesh(Vec3::ZERO, Vec3::ONE)],
+        meshes: vec![box_mesh(Vec3::ZERO, Vec3::ONE)].into(),
         objects: vec![],
     };
     for g in [Geometry::default(), empty_mesh, unused] {
@@ -520,7 +520,13 @@ fn random_rays_match_brute_force() {
         let end = if i % 4 == 0 { start + 0.5 } else { 1.0 };
         objects.push(object(i % 2, Placement::Instance(Box::new(motion)), TimeRange { start, end }));
     }
-    let g = Geometry { spheres: Vec::new(), segments: Vec::new(), disks: Vec::new(), meshes, objects };
+    let g = Geometry {
+        spheres: Vec::new(),
+        segments: Vec::new(),
+        disks: Vec::new(),
+        meshes: meshes.into(),
+        objects,
+    };
     let a = build(&g);
 
     let brute = |r: &Ray| {
@@ -530,7 +536,7 @@ fn random_rays_match_brute_force() {
             if !o.time_range.contains(r.time) {
                 continue;
             }
-            for prim in 0..g.meshes[o.mesh_id().unwrap() as usize].len() as u32 {
+            for prim in 0..g.meshes.get(o.mesh_id().unwrap()).len() as u32 {
                 let tri = g.world_triangle(i as u32, prim, r.time);
                 let t_max = best.map_or(r.t_max, |h| h.t);
                 if let Some((t, u, v)) = intersect_triangle(&sheared, &tri, r.t_min, t_max) {

@@ -70,7 +70,7 @@ mod tests {
     #[test]
     fn the_bare_loop_finds_the_hits_the_wrapper_finds() {
         let geometry = Geometry {
-            meshes: vec![shapes::sphere(Vec3::ZERO, 1.0, 3)],
+            meshes: vec![shapes::sphere(Vec3::ZERO, 1.0, 3)].into(),
             objects: vec![Object::mesh(0, Placement::World, TimeRange::FULL)],
             ..Default::default()
         };

@@ -81,7 +81,7 @@ impl EmbreeAccel {
         let mut top = Scene::new(&device)?;
         // Attaches `shape` as geometry `id` of `scene`, existing over `range`.
         let attach = |scene: &mut Scene, id: u32, shape: Shape, range: TimeRange| match shape {
-            Shape::Mesh(m) => scene.attach_mesh(id, &geometry.meshes[m as usize], range),
+            Shape::Mesh(m) => scene.attach_mesh(id, geometry.meshes.get(m), range),
             Shape::Spheres(s) => scene.attach_spheres(id, &geometry.spheres[s as usize], range),
             Shape::Segments(s) => scene.attach_segments(id, &geometry.segments[s as usize], range),
             Shape::Disks(s) => scene.attach_disks(id, &geometry.disks[s as usize], range),
@@ -89,7 +89,7 @@ impl EmbreeAccel {
         // Small static world-space meshes, merged (in object order) into one geometry.
         let mergeable = |object: &crate::geometry::Object| match (object.shape, &object.placement) {
             (Shape::Mesh(m), Placement::World) => {
-                let mesh = &geometry.meshes[m as usize];
+                let mesh = geometry.meshes.get(m);
                 object.time_range == TimeRange::FULL && mesh.steps() == 1 && mesh.len() <= MERGE_MAX_TRIANGLES
             }
             _ => false,
@@ -113,7 +113,7 @@ impl EmbreeAccel {
             match &object.placement {
                 Placement::World => match object.shape {
                     Shape::Mesh(m) if mergeable(object) => {
-                        let mesh = &geometry.meshes[m as usize];
+                        let mesh = geometry.meshes.get(m);
                         merged_id.get_or_insert(id);
                         merged_meshes.push(mesh);
                         merged_prims.extend((0..mesh.len() as u32).map(|p| (id, p)));
@@ -311,7 +311,7 @@ mod tests {
             indices: vec![[0, 1, 2], [0, 2, 3]],
         };
         let geometry = Geometry {
-            meshes: vec![mesh],
+            meshes: vec![mesh].into(),
             objects: vec![Object::mesh(0, Placement::World, range)],
             ..Default::default()
         };
@@ -342,7 +342,7 @@ mod tests {
             indices,
         };
         let geometry = |mesh, time_range| Geometry {
-            meshes: vec![mesh],
+            meshes: vec![mesh].into(),
             objects: vec![Object::mesh(0, Placement::World, time_range)],
             ..Default::default()
         };

@@ -9,7 +9,7 @@ use glam::{Affine3A, Vec3, Vec4};
 use super::device::Device;
 use super::sys;
 use crate::accel::AccelError;
-use crate::geometry::{Disks, QuatDecomposition, Segments, Spheres, TimeRange, TriangleMesh};
+use crate::geometry::{Disks, MeshRef, QuatDecomposition, Segments, Spheres, TimeRange};
 
 /// One owned reference to an Embree scene, released on drop (as rust-openssl owns each C object).
 struct SceneHandle(sys::RTCScene);
@@ -91,7 +91,7 @@ impl<'d> Scene<'d> {
     }
 
     /// Attaches a triangle mesh (all its time steps) as geometry `id`, existing over `range`.
-    pub fn attach_mesh(&mut self, id: u32, mesh: &TriangleMesh, range: TimeRange) -> Result<(), AccelError> {
+    pub fn attach_mesh(&mut self, id: u32, mesh: MeshRef<'_>, range: TimeRange) -> Result<(), AccelError> {
         self.attach_meshes(id, &[mesh], range)
     }
 
@@ -102,7 +102,7 @@ impl<'d> Scene<'d> {
     pub fn attach_meshes(
         &mut self,
         id: u32,
-        meshes: &[&TriangleMesh],
+        meshes: &[MeshRef<'_>],
         range: TimeRange,
     ) -> Result<(), AccelError> {
         let dev = self.device;
@@ -112,7 +112,7 @@ impl<'d> Scene<'d> {
         if meshes.iter().any(|m| m.steps() != mesh_steps) {
             return Err(AccelError::Embree("merged meshes differ in their time steps".into()));
         }
-        let vertex_count: usize = meshes.iter().map(|m| m.positions[0].len()).sum();
+        let vertex_count: usize = meshes.iter().map(|m| m.vertex_count()).sum();
         let triangle_count: usize = meshes.iter().map(|m| m.len()).sum();
         // Embree applies a time range only to motion-blur geometry: give a static mesh
         // with a partial range two identical steps so that it, too, exists only then.
@@ -137,7 +137,7 @@ impl<'d> Scene<'d> {
             if dst.is_null() && vertex_count > 0 {
                 return Err(AccelError::Embree("vertex buffer allocation failed".into()));
             }
-            for (i, p) in meshes.iter().flat_map(|m| &m.positions[step]).enumerate() {
+            for (i, p) in meshes.iter().flat_map(|m| m.positions(step)).enumerate() {
                 // SAFETY: `dst` has room for `vertex_count` items; `i` is in range.
                 unsafe { dst.add(i).write(p.to_array()) };
             }
@@ -159,12 +159,12 @@ impl<'d> Scene<'d> {
         }
         let (mut i, mut base) = (0, 0u32);
         for m in meshes {
-            for tri in &m.indices {
+            for tri in m.triangles() {
                 // SAFETY: `idx` has room for `triangle_count` items; `i` is in range.
                 unsafe { idx.add(i).write(tri.map(|v| v + base)) };
                 i += 1;
             }
-            base += m.positions[0].len() as u32;
+            base += m.vertex_count() as u32;
         }
         self.finish_geometry(&handle, id, range)
     }
@@ -448,6 +448,7 @@ impl CommittedScene {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::TriangleMesh;
 
     /// A geometry Embree refuses to create is an error naming the call, not a null handle used
     /// later (the handle type never holds NULL).
@@ -477,8 +478,8 @@ mod tests {
             indices: vec![[0, 1, 2]],
         };
         let mut scene = Scene::new(&device).unwrap();
-        scene.attach_mesh(7, &mesh, TimeRange::FULL).unwrap();
-        let e = scene.attach_mesh(7, &mesh, TimeRange::FULL).expect_err("duplicate id accepted");
+        scene.attach_mesh(7, mesh.view(), TimeRange::FULL).unwrap();
+        let e = scene.attach_mesh(7, mesh.view(), TimeRange::FULL).expect_err("duplicate id accepted");
         assert!(e.to_string().contains("attach geometry: invalid operation (invalid geometry ID"), "{e}");
     }
 
