@@ -197,12 +197,12 @@ pub fn keeps_spheres(placement: &Placement) -> bool {
     }
     match placement {
         Placement::World => true,
-        Placement::Instance(InstanceMotion::Static(m)) => similar(m),
-        Placement::Instance(InstanceMotion::Quaternions(keys)) => keys.iter().all(|k| k.is_similarity()),
-        // Matrices interpolate entry by entry: only keys that differ by a translation stay similar.
-        Placement::Instance(InstanceMotion::Matrices(keys)) => {
-            keys.iter().all(|k| similar(k) && k.matrix3 == keys[0].matrix3)
-        }
+        Placement::Instance(motion) => match &**motion {
+            InstanceMotion::Static(m) => similar(m),
+            InstanceMotion::Quaternions(keys) => keys.iter().all(|k| k.is_similarity()),
+            // Matrices interpolate entry by entry: only keys that differ by a translation stay similar.
+            InstanceMotion::Matrices(keys) => keys.iter().all(|k| similar(k) && k.matrix3 == keys[0].matrix3),
+        },
     }
 }
 
@@ -304,16 +304,14 @@ impl AreaLight {
             (Shape::Spheres(_), _) => Sampled::Spheres,
             (Shape::Disks(_), _) => Sampled::Disks,
             (Shape::Mesh(m), EmitterShape::Rectangle)
-                if geometry.meshes[m as usize].indices == [[0, 1, 2], [0, 2, 3]] =>
+                if geometry.meshes.get(m).triangles().eq([[0, 1, 2], [0, 2, 3]]) =>
             {
-                let still = o.placement == Placement::World && geometry.meshes[m as usize].steps() == 1;
+                let still = o.placement == Placement::World && geometry.meshes.get(m).steps() == 1;
                 let fixed = still.then(|| rectangle_of(geometry.world_triangle(object, 0, 0.0))).flatten();
                 Sampled::Rectangle { fixed }
             }
             (Shape::Mesh(m), EmitterShape::Sphere { centre, radius })
-                if o.placement == Placement::World
-                    && geometry.meshes[m as usize].steps() == 1
-                    && radius > 0.0 =>
+                if o.placement == Placement::World && geometry.meshes.get(m).steps() == 1 && radius > 0.0 =>
             {
                 Sampled::Sphere { centre, radius }
             }
@@ -390,17 +388,16 @@ impl AreaLight {
             // A triangle of a world-space mesh stays within the hull of its vertices at every
             // time step (positions are interpolated linearly between steps).
             (Shape::Mesh(m), Placement::World) if self.single_triangle => {
-                let mesh = &geometry.meshes[m as usize];
-                let tri = mesh.indices[self.first_prim as usize];
-                mesh.positions
-                    .iter()
+                let mesh = geometry.meshes.get(m);
+                let tri = mesh.triangle(self.first_prim);
+                mesh.position_steps()
                     .flat_map(|step| tri.map(|i| step[i as usize]))
                     .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)))
             }
             _ => geometry.object_bounds(self.object),
         };
         let fixed = match o.shape {
-            Shape::Mesh(m) => o.placement == Placement::World && geometry.meshes[m as usize].steps() == 1,
+            Shape::Mesh(m) => o.placement == Placement::World && geometry.meshes.get(m).steps() == 1,
             Shape::Disks(d) => o.placement == Placement::World && geometry.disks[d as usize].steps() == 1,
             Shape::Spheres(_) | Shape::Segments(_) => false,
         };
@@ -694,7 +691,7 @@ impl AreaLight {
     ) -> LightSample {
         if let Some((texture, _)) = &self.texture {
             if let Shape::Mesh(m) = geometry.objects[self.object as usize].shape {
-                ls.radiance = self.radiance * texture.eval(geometry.meshes[m as usize].uv_at(prim, u, v));
+                ls.radiance = self.radiance * texture.eval(geometry.meshes.get(m).uv_at(prim, u, v));
             }
         }
         ls
@@ -827,7 +824,7 @@ mod tests {
             spheres: Vec::new(),
             segments: Vec::new(),
             disks: Vec::new(),
-            meshes: vec![mesh],
+            meshes: vec![mesh].into(),
             objects: vec![Object::mesh(0, Placement::World, TimeRange::FULL)],
         }
     }

@@ -30,6 +30,12 @@ use crate::geometry::{Geometry, InstanceMotion, Placement, Shape, TimeRange};
 /// such a mesh's triangles.
 const MERGE_MAX_TRIANGLES: usize = 64;
 
+/// A top scene whose merged small meshes have at least this many triangles is built in Embree's
+/// compact layout ([`Scene::set_compact`]): it saves ~35 B per triangle of the whole top scene
+/// (~70 B per quad object), and pays where there are many small objects; an ordinary scene (the
+/// Cornell box: 36 merged triangles) keeps the faster layout.
+const COMPACT_MIN_MERGED_TRIANGLES: usize = 1 << 15;
+
 /// A committed two-level Embree scene.
 pub struct EmbreeAccel {
     // Field order is drop order: scenes before the device.
@@ -75,14 +81,29 @@ impl EmbreeAccel {
         let mut top = Scene::new(&device)?;
         // Attaches `shape` as geometry `id` of `scene`, existing over `range`.
         let attach = |scene: &mut Scene, id: u32, shape: Shape, range: TimeRange| match shape {
-            Shape::Mesh(m) => scene.attach_mesh(id, &geometry.meshes[m as usize], range),
+            Shape::Mesh(m) => scene.attach_mesh(id, geometry.meshes.get(m), range),
             Shape::Spheres(s) => scene.attach_spheres(id, &geometry.spheres[s as usize], range),
             Shape::Segments(s) => scene.attach_segments(id, &geometry.segments[s as usize], range),
             Shape::Disks(s) => scene.attach_disks(id, &geometry.disks[s as usize], range),
         };
         // Small static world-space meshes, merged (in object order) into one geometry.
-        let mut merged_meshes = Vec::new();
-        let mut merged_prims = Vec::new();
+        let mergeable = |object: &crate::geometry::Object| match (object.shape, &object.placement) {
+            (Shape::Mesh(m), Placement::World) => {
+                let mesh = geometry.meshes.get(m);
+                object.time_range == TimeRange::FULL && mesh.steps() == 1 && mesh.len() <= MERGE_MAX_TRIANGLES
+            }
+            _ => false,
+        };
+        // Sized exactly (not grown by doubling): they are alive while Embree builds.
+        let to_merge = geometry.objects.iter().filter(|o| mergeable(o) && geometry.shape_len(o.shape) > 0);
+        let (merged_objects, merged_triangles) =
+            to_merge.fold((0, 0), |(n, t), o| (n + 1, t + geometry.shape_len(o.shape)));
+        let mut merged_meshes = Vec::with_capacity(merged_objects);
+        let mut merged_prims = Vec::with_capacity(merged_triangles);
+        // The merged geometry takes the id of its first object, which has no geometry of its own:
+        // Embree sizes its per-geometry tables by the largest id attached, so an id past every
+        // object (as before) cost ~65 bytes per object in a scene of only small meshes.
+        let mut merged_id = None;
         for (id, object) in geometry.objects.iter().enumerate() {
             let id = id as u32;
             if geometry.shape_len(object.shape) == 0 {
@@ -91,12 +112,9 @@ impl EmbreeAccel {
             let range = object.time_range;
             match &object.placement {
                 Placement::World => match object.shape {
-                    Shape::Mesh(m)
-                        if range == TimeRange::FULL
-                            && geometry.meshes[m as usize].steps() == 1
-                            && geometry.meshes[m as usize].len() <= MERGE_MAX_TRIANGLES =>
-                    {
-                        let mesh = &geometry.meshes[m as usize];
+                    Shape::Mesh(m) if mergeable(object) => {
+                        let mesh = geometry.meshes.get(m);
+                        merged_id.get_or_insert(id);
                         merged_meshes.push(mesh);
                         merged_prims.extend((0..mesh.len() as u32).map(|p| (id, p)));
                     }
@@ -115,9 +133,9 @@ impl EmbreeAccel {
                         }
                     };
                     let child = &children[child];
-                    match motion {
+                    match &**motion {
                         InstanceMotion::Static(m) => {
-                            top.attach_instance_matrices(id, child, std::slice::from_ref(&**m), range)?
+                            top.attach_instance_matrices(id, child, std::slice::from_ref(m), range)?
                         }
                         InstanceMotion::Matrices(keys) => {
                             top.attach_instance_matrices(id, child, keys, range)?
@@ -129,14 +147,17 @@ impl EmbreeAccel {
                 }
             }
         }
-        let merged = if merged_meshes.is_empty() {
-            None
-        } else {
-            // An id no object has.
-            let id = geometry.objects.len() as u32;
-            top.attach_meshes(id, &merged_meshes, TimeRange::FULL)?;
-            Some((id, merged_prims))
+        let merged = match merged_id {
+            None => None,
+            Some(id) => {
+                top.attach_meshes(id, &merged_meshes, TimeRange::FULL)?;
+                if merged_triangles >= COMPACT_MIN_MERGED_TRIANGLES {
+                    top.set_compact()?;
+                }
+                Some((id, merged_prims))
+            }
         };
+        drop(merged_meshes);
         let top = top.commit()?;
         let width = packet_width(&device);
         Ok(EmbreeAccel { top, merged, _children: children, _device: device, width })
@@ -290,7 +311,7 @@ mod tests {
             indices: vec![[0, 1, 2], [0, 2, 3]],
         };
         let geometry = Geometry {
-            meshes: vec![mesh],
+            meshes: vec![mesh].into(),
             objects: vec![Object::mesh(0, Placement::World, range)],
             ..Default::default()
         };
@@ -321,7 +342,7 @@ mod tests {
             indices,
         };
         let geometry = |mesh, time_range| Geometry {
-            meshes: vec![mesh],
+            meshes: vec![mesh].into(),
             objects: vec![Object::mesh(0, Placement::World, time_range)],
             ..Default::default()
         };
