@@ -374,7 +374,7 @@ impl InstanceMotion {
         let r = resample_times(times, range);
         let at = step_times(range, r.steps);
         let motion = match keys {
-            InstanceMotion::Static(m) => InstanceMotion::Static(m.clone()),
+            InstanceMotion::Static(m) => InstanceMotion::Static(*m),
             InstanceMotion::Matrices(k) => {
                 InstanceMotion::Matrices(at.iter().map(|&t| eval_keys(times, k, t, lerp_affine)).collect())
             }
