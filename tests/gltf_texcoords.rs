@@ -69,7 +69,7 @@ fn quads(d: &Path, name: &str, materials: &[String], extra: &str) -> Result<Load
 /// `(s, t)`: triangle 0 `(v0, v1, v2)` holds `s ≥ t` (barycentrics `(s − t, t)`), triangle 1
 /// `(v0, v2, v3)` the rest (`(s, t − s)`).
 fn uv_at(scene: &LoadedScene, object: usize, s: f32, t: f32) -> Vec2 {
-    let mesh = &scene.world.geometry.meshes[object];
+    let mesh = scene.world.geometry.meshes.get(object as u32);
     if s >= t {
         mesh.uv_at(0, s - t, t)
     } else {
