@@ -6,7 +6,7 @@ use rand_pcg::Pcg64Mcg;
 use strata::accel::{self, Backend};
 use strata::geometry::shapes;
 use strata::geometry::Ray;
-use strata::geometry::{Placement, TimeRange};
+use strata::geometry::{Placement, Shape, TimeRange};
 
 use crate::util;
 
@@ -85,7 +85,12 @@ fn vertex_aimed_rays_obvhs_is_watertight_embree_nearly() {
 /// and `v` are too on static geometry, but on moving geometry Embree's packet kernels
 /// interpolate the time steps with other rounding than its single-ray kernels (measured on
 /// Embree 3.13.5 AVX2, seed 23: 49 of 16 624 lanes, all on moving objects, |Δu|, |Δv| ≤ 6·10⁻⁷,
-/// |Δt|/t ≤ 10⁻⁷), so there they are bounded instead: relative 10⁻⁵ on `t`, 10⁻⁵ on `u`, `v`.
+/// |Δt|/t ≤ 10⁻⁷; on Embree 3.13.5 AVX-512, 16 wide: 93 of 32 496 lanes, |Δt|/t ≤ 10⁻⁶ and
+/// |Δu|, |Δv| up to 1.3·10⁻⁵ on a box scaled to 0.2 whose matrix keys spin it), so there they are
+/// bounded instead, both relative to the hit distance: 10⁻⁵ on `t`, and 10⁻⁵ on the distance
+/// between the surface points the two barycentrics name on the triangle at the ray's time
+/// (barycentrics themselves grow as the triangle shrinks: the spun box's 1.3·10⁻⁵ is 5·10⁻⁶
+/// apart in world space at t = 5.3, 10⁻⁶ of the distance); `u`, `v` within 10⁻⁵ on non-meshes.
 #[test]
 fn batch_queries_match_single_ray_queries() {
     let zoo = util::motion_zoo();
@@ -137,9 +142,19 @@ fn batches_match(geometry: &strata::geometry::Geometry) {
                             assert_eq!(a, b, "{backend}: static hit differs on {:?}", rays[i]);
                         } else if a != b {
                             inexact += 1;
-                            let close = (a.t - b.t).abs() <= 1e-5 * b.t
-                                && (a.u - b.u).abs() <= 1e-5
-                                && (a.v - b.v).abs() <= 1e-5;
+                            // The surface points the barycentrics name, on the triangle at the
+                            // ray's time: barycentrics scale with 1/the triangle's size, points
+                            // do not.
+                            let o = &geometry.objects[b.geom_id as usize];
+                            let surface_close = if matches!(o.shape, Shape::Mesh(_)) {
+                                let [p0, p1, p2] =
+                                    geometry.world_triangle(b.geom_id, b.prim_id, rays[i].time);
+                                let at = |h: &accel::Hit| p0 + (p1 - p0) * h.u + (p2 - p0) * h.v;
+                                at(&a).distance(at(&b)) <= 1e-5 * b.t * rays[i].d.length()
+                            } else {
+                                (a.u - b.u).abs() <= 1e-5 && (a.v - b.v).abs() <= 1e-5
+                            };
+                            let close = (a.t - b.t).abs() <= 1e-5 * b.t && surface_close;
                             assert!(close, "{backend}: moving hit {a:?} vs {b:?} on {:?}", rays[i]);
                         }
                     }
