@@ -20,15 +20,10 @@ pub mod sys;
 use std::collections::HashMap;
 
 pub use device::{enable_flush_to_zero, Device};
-pub use scene::{CommittedScene, Scene};
+pub use scene::{CommittedScene, Scene, SharedTriangles};
 
 use super::{Accel, AccelError, Backend, Hit, Ray};
 use crate::geometry::{Geometry, InstanceMotion, Placement, Shape, TimeRange};
-
-/// Static world-space meshes of at most this many triangles (quads, boxes, small tessellations)
-/// share one Embree geometry: a geometry costs Embree about 700 bytes of its own, more than
-/// such a mesh's triangles.
-const MERGE_MAX_TRIANGLES: usize = 64;
 
 /// A top scene whose merged small meshes have at least this many triangles is built in Embree's
 /// compact layout ([`Scene::set_compact`]): it saves ~35 B per triangle of the whole top scene
@@ -86,20 +81,22 @@ impl EmbreeAccel {
             Shape::Segments(s) => scene.attach_segments(id, &geometry.segments[s as usize], range),
             Shape::Disks(s) => scene.attach_disks(id, &geometry.disks[s as usize], range),
         };
-        // Small static world-space meshes, merged (in object order) into one geometry.
-        let mergeable = |object: &crate::geometry::Object| match (object.shape, &object.placement) {
-            (Shape::Mesh(m), Placement::World) => {
-                let mesh = geometry.meshes.get(m);
-                object.time_range == TimeRange::FULL && mesh.steps() == 1 && mesh.len() <= MERGE_MAX_TRIANGLES
+        // Pooled meshes (static, at most `POOL_MAX_TRIANGLES` triangles: quads, boxes, small
+        // tessellations) of world-space objects existing at all times are merged, in object order,
+        // into one geometry that reads the pool's vertices in place: a geometry costs Embree about
+        // 700 bytes of its own, more than such a mesh's triangles.
+        let pooled = |object: &crate::geometry::Object| match (object.shape, &object.placement) {
+            (Shape::Mesh(m), Placement::World) if object.time_range == TimeRange::FULL => {
+                geometry.meshes.pooled_triangles(m)
             }
-            _ => false,
+            _ => None,
         };
-        // Sized exactly (not grown by doubling): they are alive while Embree builds.
-        let to_merge = geometry.objects.iter().filter(|o| mergeable(o) && geometry.shape_len(o.shape) > 0);
-        let (merged_objects, merged_triangles) =
-            to_merge.fold((0, 0), |(n, t), o| (n + 1, t + geometry.shape_len(o.shape)));
-        let mut merged_meshes = Vec::with_capacity(merged_objects);
+        // Sized exactly (not grown by doubling): it is alive while Embree builds.
+        let merged_triangles: usize = geometry.objects.iter().filter_map(pooled).map(|r| r.len()).sum();
         let mut merged_prims = Vec::with_capacity(merged_triangles);
+        // Whether the merged triangles are the whole pool in order (each pooled mesh used by one
+        // such object, as the loader makes them), so Embree can read the pool's triangles too.
+        let mut next_pool_triangle = Some(0);
         // The merged geometry takes the id of its first object, which has no geometry of its own:
         // Embree sizes its per-geometry tables by the largest id attached, so an id past every
         // object (as before) cost ~65 bytes per object in a scene of only small meshes.
@@ -111,14 +108,14 @@ impl EmbreeAccel {
             }
             let range = object.time_range;
             match &object.placement {
-                Placement::World => match object.shape {
-                    Shape::Mesh(m) if mergeable(object) => {
-                        let mesh = geometry.meshes.get(m);
+                Placement::World => match pooled(object) {
+                    Some(triangles) => {
                         merged_id.get_or_insert(id);
-                        merged_meshes.push(mesh);
-                        merged_prims.extend((0..mesh.len() as u32).map(|p| (id, p)));
+                        next_pool_triangle =
+                            next_pool_triangle.filter(|&n| n == triangles.start).map(|_| triangles.end);
+                        merged_prims.extend((0..triangles.len() as u32).map(|p| (id, p)));
                     }
-                    _ => attach(&mut top, id, object.shape, range)?,
+                    None => attach(&mut top, id, object.shape, range)?,
                 },
                 Placement::Instance(motion) => {
                     let key = (object.shape, range.start.to_bits(), range.end.to_bits());
@@ -150,14 +147,21 @@ impl EmbreeAccel {
         let merged = match merged_id {
             None => None,
             Some(id) => {
-                top.attach_meshes(id, &merged_meshes, TimeRange::FULL)?;
+                let pool = geometry.meshes.pool();
+                let all = pool.indices();
+                let mut copied = geometry.objects.iter().filter_map(pooled).flat_map(|r| &all[r]).copied();
+                let triangles = if next_pool_triangle == Some(all.len()) {
+                    SharedTriangles::Shared(all)
+                } else {
+                    SharedTriangles::Copied { count: merged_triangles, triangles: &mut copied }
+                };
+                top.attach_shared_triangles(id, pool.padded_positions(), pool.positions().len(), triangles)?;
                 if merged_triangles >= COMPACT_MIN_MERGED_TRIANGLES {
                     top.set_compact()?;
                 }
                 Some((id, merged_prims))
             }
         };
-        drop(merged_meshes);
         let top = top.commit()?;
         let width = packet_width(&device);
         Ok(EmbreeAccel { top, merged, _children: children, _device: device, width })

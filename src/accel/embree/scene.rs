@@ -4,6 +4,8 @@
 //! "rtcNewScene", "RTC_GEOMETRY_TYPE_TRIANGLE", "RTC_GEOMETRY_TYPE_INSTANCE").
 #![allow(unsafe_code)] // reason: this module wraps Embree's C API.
 
+use std::sync::Arc;
+
 use glam::{Affine3A, Vec3, Vec4};
 
 use super::device::Device;
@@ -43,15 +45,36 @@ impl Drop for GeometryHandle {
     }
 }
 
+/// Memory a scene's geometry reads in place (`rtcSetSharedGeometryBuffer`), owned by the scene
+/// so that it lives as long as the scene: a [`CommittedScene`] releases its Embree scene (and
+/// with it the geometry) before it drops these. Never mutated while shared: the `Arc`s are
+/// shared with the `Geometry` they came from, and a `Vec` behind a shared `Arc` cannot change.
+#[derive(Default)]
+struct Shared {
+    _vertices: Vec<Arc<Vec<Vec3>>>,
+    _triangles: Vec<Arc<Vec<[u32; 3]>>>,
+}
+
+/// The triangles of [`Scene::attach_shared_triangles`]: shared as they are, or copied.
+pub enum SharedTriangles<'a> {
+    /// Every triangle of this array, traced in place.
+    Shared(&'a Arc<Vec<[u32; 3]>>),
+    /// The first `count` of these triangles, copied into a buffer Embree owns.
+    Copied { count: usize, triangles: &'a mut dyn Iterator<Item = [u32; 3]> },
+}
+
 /// A scene being built. Holds a reference to the device.
 pub struct Scene<'d> {
     handle: SceneHandle,
     device: &'d Device,
+    shared: Shared,
 }
 
 /// A committed scene: immutable and safe to trace from many threads.
 pub struct CommittedScene {
+    // Field order is drop order: the Embree scene before the memory it reads.
     handle: SceneHandle,
+    _shared: Shared,
 }
 
 // SAFETY: Embree allows concurrent rtcIntersect1/rtcOccluded1 on a committed scene from any
@@ -75,7 +98,7 @@ impl<'d> Scene<'d> {
             sys::rtcSetSceneBuildQuality(handle.0, sys::RTC_BUILD_QUALITY_MEDIUM);
         }
         device.check("rtcSetSceneFlags")?;
-        Ok(Scene { handle, device })
+        Ok(Scene { handle, device, shared: Shared::default() })
     }
 
     /// Switches the scene to Embree's compact layout (`RTC_SCENE_FLAG_COMPACT`, robust as
@@ -167,6 +190,89 @@ impl<'d> Scene<'d> {
             base += m.vertex_count() as u32;
         }
         self.finish_geometry(&handle, id, range)
+    }
+
+    /// Attaches a static triangle geometry `id` (one time step, the full time range) that reads
+    /// the first `vertex_count` of `vertices` in place instead of copying them, and `triangles`
+    /// (indexing those vertices) in place or copied. The scene keeps both `Arc`s until Embree's
+    /// scene is released. `vertices` must hold at least one element past `vertex_count`:
+    /// Embree reads a shared vertex buffer's last vertex with a 16-byte load (API reference,
+    /// "rtcSetSharedGeometryBuffer"), 4 bytes past a 12-byte vertex.
+    pub fn attach_shared_triangles(
+        &mut self,
+        id: u32,
+        vertices: &Arc<Vec<Vec3>>,
+        vertex_count: usize,
+        triangles: SharedTriangles<'_>,
+    ) -> Result<(), AccelError> {
+        if vertices.len() <= vertex_count {
+            return Err(AccelError::Embree("a shared vertex buffer needs a padding vertex".into()));
+        }
+        let dev = self.device;
+        let handle = GeometryHandle::new(dev, sys::RTC_GEOMETRY_TYPE_TRIANGLE, "rtcNewGeometry(triangle)")?;
+        let geom = handle.0;
+        // SAFETY: `geom` is a live triangle geometry; `vertices` holds `vertex_count` float3
+        // items of 12 bytes (`Vec3` is `repr(C)`, three `f32`, 4-byte aligned as Embree requires)
+        // and one more, so the 16-byte read at the last one stays inside the allocation; the
+        // `Arc` is kept by this scene and then its committed scene, which releases the Embree
+        // scene before it, and nothing can change the `Vec` while the `Arc` is shared.
+        unsafe {
+            sys::rtcSetSharedGeometryBuffer(
+                geom,
+                sys::RTC_BUFFER_TYPE_VERTEX,
+                0,
+                sys::RTC_FORMAT_FLOAT3,
+                vertices.as_ptr().cast(),
+                0,
+                12,
+                vertex_count,
+            )
+        };
+        dev.check("shared vertex buffer")?;
+        self.shared._vertices.push(Arc::clone(vertices));
+        match triangles {
+            SharedTriangles::Shared(t) => {
+                // SAFETY: as for the vertices: `t` holds `t.len()` uint3 items of 12 bytes
+                // (`[u32; 3]`), kept alive and unchanged by this scene as long as Embree's.
+                unsafe {
+                    sys::rtcSetSharedGeometryBuffer(
+                        geom,
+                        sys::RTC_BUFFER_TYPE_INDEX,
+                        0,
+                        sys::RTC_FORMAT_UINT3,
+                        t.as_ptr().cast(),
+                        0,
+                        12,
+                        t.len(),
+                    )
+                };
+                dev.check("shared index buffer")?;
+                self.shared._triangles.push(Arc::clone(t));
+            }
+            SharedTriangles::Copied { count: n, triangles: t } => {
+                // SAFETY: Embree allocates a buffer of `n` uint3 items of 12 bytes that the
+                // geometry owns.
+                let idx = unsafe {
+                    sys::rtcSetNewGeometryBuffer(
+                        geom,
+                        sys::RTC_BUFFER_TYPE_INDEX,
+                        0,
+                        sys::RTC_FORMAT_UINT3,
+                        12,
+                        n,
+                    )
+                } as *mut [u32; 3];
+                dev.check("index buffer")?;
+                if idx.is_null() && n > 0 {
+                    return Err(AccelError::Embree("index buffer allocation failed".into()));
+                }
+                for (i, tri) in t.take(n).enumerate() {
+                    // SAFETY: `idx` has room for `n` items; `take(n)` keeps `i` in range.
+                    unsafe { idx.add(i).write(tri) };
+                }
+            }
+        }
+        self.finish_geometry(&handle, id, TimeRange::FULL)
     }
 
     /// Attaches capsule segments (all their time steps) as a `RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE`
@@ -426,7 +532,7 @@ impl<'d> Scene<'d> {
         // SAFETY: `self.handle` is a live scene with committed geometry.
         unsafe { sys::rtcCommitScene(self.handle.0) };
         self.device.check("rtcCommitScene")?;
-        Ok(CommittedScene { handle: self.handle })
+        Ok(CommittedScene { handle: self.handle, _shared: self.shared })
     }
 }
 
