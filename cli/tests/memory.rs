@@ -53,14 +53,15 @@ fn quads(n: usize) -> String {
     s
 }
 
-/// Issue 10's per-object target is 300 bytes; this bounds it at 800 (measured 749 B on Embree
-/// between 500 and 20,000 quads, 716 B at 100,000; 5.7 KB before): the scene is parsed one
-/// `[[shapes]]` table at a time, small static meshes share one Embree geometry, and an object
-/// carries no inline transform or name. What is left is each quad's own `TriangleMesh` (four
-/// vectors, three allocations: ~220 B), the scene text while it loads (136 B of TOML per quad
-/// here), Embree's copy of the triangles and its BVH (docs/production.md, "Memory").
+/// Issue 10's per-object target is 300 bytes; this bounds it at 400 (measured 303 and 308 B on Embree 3
+/// between 500 and 20,000 quads; 436 B with Embree copying the pooled vertices and triangles,
+/// 744 B before the mesh pool, 5.7 KB before the shape-by-shape loader): the scene is parsed one
+/// `[[shapes]]` table at a time, small static meshes live in one shared pool that the merged
+/// Embree geometry reads in place, and an object is 24 bytes with no inline transform or name.
+/// What is left is each quad's 4 vertices and 2 triangles in the pool, its object and material,
+/// the merged geometry's hit table and Embree's BVH (docs/production.md, "Memory").
 #[test]
-fn an_object_costs_at_most_800_bytes_at_peak() {
+fn an_object_costs_at_most_400_bytes_at_peak() {
     let dir = tempfile::tempdir().unwrap();
     let (small_n, large_n) = (500, 20_000);
     std::fs::write(dir.path().join("small.toml"), quads(small_n)).unwrap();
@@ -69,7 +70,7 @@ fn an_object_costs_at_most_800_bytes_at_peak() {
     let large = peak_kib(dir.path(), "large.toml", &[]);
     let per_object = per_unit((small, small_n), (large, large_n));
     eprintln!("objects: {small} KiB at {small_n}, {large} KiB at {large_n}: {per_object:.0} B per object");
-    assert!(per_object <= 800.0, "{per_object:.0} bytes per object at peak");
+    assert!(per_object <= 400.0, "{per_object:.0} bytes per object at peak");
 }
 
 /// Issue 10's per-triangle target (120 bytes per static triangle beyond Embree's own BVH),
