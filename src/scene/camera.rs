@@ -10,6 +10,7 @@ use super::{Builder, SceneError};
 use crate::camera::{
     Aperture, ApertureShape, Camera, CameraKey, CameraMotion, Orthographic, Pinhole, ThinLens,
 };
+use crate::geometry::TimeRange;
 
 impl Builder<'_> {
     /// The `[camera]` section.
@@ -114,7 +115,8 @@ impl Builder<'_> {
         }
     }
 
-    /// `type = "gltf"`: the camera of a glTF file, placed by its node (fixed over the shutter).
+    /// `type = "gltf"`: the camera of a glTF file, placed by its node, moving over the shutter
+    /// where the file's animations move the node over the camera's frame window.
     fn gltf_camera(
         &self,
         c: &CameraSpec,
@@ -127,17 +129,25 @@ impl Builder<'_> {
                 self.invalid("camera", "a glTF camera is placed by its node: no `from`, `to` or `keys`")
             );
         }
+        let window = self.gltf_window(g.window_keys(), "camera")?;
         let file = self.base.join(&g.file);
         self.loaded.borrow_mut().push(file.clone());
-        let cam = super::gltf::load_gltf_camera(&file, g.name.as_deref(), g.index.map(|i| i as usize))
-            .map_err(|source| SceneError::Mesh {
+        let (name, index) = (g.name.as_deref(), g.index.map(|i| i as usize));
+        // The camera's keys span Strata's whole frame; `render.shutter` selects part of it.
+        let cam = super::gltf::load_gltf_camera_at(&file, name, index, &window, &TimeRange::FULL).map_err(
+            |source| SceneError::Mesh {
                 path: self.path.into(),
                 key: "camera.file".into(),
                 file: file.clone(),
                 source: source.into(),
-            })?;
-        let motion =
-            CameraMotion::fixed(CameraKey { time: 0.0, rotation: cam.rotation, position: cam.position });
+            },
+        )?;
+        self.loaded.borrow_mut().extend(cam.files.iter().cloned());
+        let motion = match cam.keys.as_slice() {
+            [key] => CameraMotion::fixed(*key),
+            _ => CameraMotion::keyed(cam.keys)
+                .ok_or_else(|| self.invalid("camera.file", "the glTF camera's keys are not in time order"))?,
+        };
         match cam.projection {
             GltfProjection::Perspective { yfov_degrees } => Pinhole::new(motion, yfov_degrees, width, height)
                 .map(Camera::Pinhole)

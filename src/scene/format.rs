@@ -292,6 +292,20 @@ pub struct GltfCameraSpec {
     /// camera a node of the scene places.
     pub name: Option<String>,
     pub index: Option<u32>,
+    /// The frame window of the file's animations that moves the camera's node, as a `gltf`
+    /// shape's keys of the same names ([`GltfSpec`]).
+    pub time: Option<Finite>,
+    pub frame: Option<Finite>,
+    pub fps: Option<Finite>,
+    pub shutter_frames: Option<Finite>,
+    pub shutter_seconds: Option<Finite>,
+}
+
+impl GltfCameraSpec {
+    /// `time`, `frame`, `fps`, `shutter_frames`, `shutter_seconds`.
+    pub fn window_keys(&self) -> [Option<Finite>; 5] {
+        [self.time, self.frame, self.fps, self.shutter_frames, self.shutter_seconds]
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -830,6 +844,13 @@ pub struct GltfSpec {
     pub shutter_frames: Option<Finite>,
     /// ... or in seconds.
     pub shutter_seconds: Option<Finite>,
+}
+
+impl GltfSpec {
+    /// `time`, `frame`, `fps`, `shutter_frames`, `shutter_seconds`.
+    pub fn window_keys(&self) -> [Option<Finite>; 5] {
+        [self.time, self.frame, self.fps, self.shutter_frames, self.shutter_seconds]
+    }
 }
 
 #[derive(Debug, Deserialize)]

@@ -31,6 +31,7 @@ use gltf::mesh::{Mode, Semantic};
 use thiserror::Error;
 
 use super::gltf_animation::{self, Curve, CurveError, NodeCurves, Property, Window};
+use crate::camera::CameraKey;
 use crate::geometry::{QuatDecomposition, TimeRange, TriangleMesh};
 use crate::material::{
     Bsdf, ImageTexture, Material, MetallicRoughness, MetallicRoughnessTexture, Texture, Wrap,
@@ -372,6 +373,53 @@ fn node_curves(
     Ok(out)
 }
 
+/// The file's node animation ([`gltf_animation`]): each node's curves, its rest
+/// translation/rotation/scale and its fixed matrix, and so any node's world transform at a
+/// Strata time. Mesh nodes ([`load_gltf_at`]) and camera nodes ([`load_gltf_camera_at`]) are
+/// posed by the same [`NodeAnimation::world_at`].
+struct NodeAnimation {
+    curves: Vec<NodeCurves>,
+    rest: Vec<(Vec3, Quat, Vec3)>,
+    fixed: Vec<Mat4>,
+}
+
+impl NodeAnimation {
+    /// Reads every animation of `doc` ([`node_curves`], whose warnings go to `warnings`).
+    fn read(doc: &gltf::Gltf, buffers: &[Vec<u8>], warnings: &mut Vec<String>) -> Result<Self, GltfError> {
+        let curves = node_curves(doc, buffers, warnings)?;
+        let rest = doc
+            .nodes()
+            .map(|n| {
+                let (t, r, s) = n.transform().decomposed();
+                (Vec3::from(t), Quat::from_array(r), Vec3::from(s))
+            })
+            .collect();
+        let fixed = doc.nodes().map(|n| Mat4::from_cols_array_2d(&n.transform().matrix())).collect();
+        Ok(NodeAnimation { curves, rest, fixed })
+    }
+
+    /// Whether an animation channel targets node `n`.
+    fn is_animated(&self, n: usize) -> bool {
+        self.curves[n] != NodeCurves::default()
+    }
+
+    /// Whether the node at the end of `path` (node indices from its root) moves with an
+    /// animation, its own or an ancestor's.
+    fn moves(&self, path: &[usize]) -> bool {
+        path.iter().any(|&n| self.is_animated(n))
+    }
+
+    /// The world transform at Strata time `x` of the node at the end of `path`: the product
+    /// along the path of each node's local transform, animated or fixed, at the file's time
+    /// `window.seconds(x)`.
+    fn world_at(&self, path: &[usize], window: &Window, x: f32) -> Mat4 {
+        let t = window.seconds(x);
+        path.iter().fold(Mat4::IDENTITY, |w, &n| {
+            w * if self.is_animated(n) { self.curves[n].local(self.rest[n], t) } else { self.fixed[n] }
+        })
+    }
+}
+
 /// Loads the default scene (or the first) of the glTF file at `path`: every primitive of every
 /// mesh its nodes place, in world space (normals by the inverse transpose; triangles of a node
 /// with a mirroring transform reversed, so the front side stays the front), merged into one
@@ -406,16 +454,7 @@ pub fn load_gltf_at(
     let buffers = buffers(&doc, &base, &mut files)?;
     let scene = shown_scene(&doc)?;
     let mut warnings = Vec::new();
-    let curves = node_curves(&doc, &buffers, &mut warnings)?;
-    let rest: Vec<(Vec3, Quat, Vec3)> = doc
-        .nodes()
-        .map(|n| {
-            let (t, r, s) = n.transform().decomposed();
-            (Vec3::from(t), Quat::from_array(r), Vec3::from(s))
-        })
-        .collect();
-    let fixed: Vec<Mat4> = doc.nodes().map(|n| Mat4::from_cols_array_2d(&n.transform().matrix())).collect();
-    let is_animated = |n: usize| curves[n] != NodeCurves::default();
+    let animation = NodeAnimation::read(&doc, &buffers, &mut warnings)?;
     let mut out = Parts { read_colors: with_materials, ..Parts::default() };
     // Each material's texture coordinates (with the file's materials only).
     let uv_maps: Vec<UvMap> = if with_materials {
@@ -444,15 +483,8 @@ pub fn load_gltf_at(
         }
         let Some(mesh) = node.mesh() else { return Ok(true) };
         let mut world = world;
-        if path.iter().any(|&n| is_animated(n)) {
-            // The node's world transform at Strata time x: the product along its path of
-            // each node's local transform, animated or fixed, at the file's time for x.
-            let world_at = |x: f32| {
-                let t = window.seconds(x);
-                path.iter().fold(Mat4::IDENTITY, |w, &n| {
-                    w * if is_animated(n) { curves[n].local(rest[n], t) } else { fixed[n] }
-                })
-            };
+        if animation.moves(path) {
+            let world_at = |x: f32| animation.world_at(path, window, x);
             let nkey = format!("nodes[{}]", node.index());
             // The node's primitives in its own space, for its bounds and, if it moves, its mesh.
             let mut own = Parts { read_colors: with_materials, ..Parts::default() };
@@ -466,7 +498,7 @@ pub fn load_gltf_at(
                 return Ok(true);
             }
             let own_mesh = own.into_mesh();
-            for x in crate::geometry::motion::step_times(range, 129) {
+            for x in gltf_animation::reference_times(range) {
                 let w = world_at(x);
                 if !w.is_finite()
                     || Mat3::from_mat4(w).determinant().abs() < crate::geometry::MIN_INVERTIBLE_DETERMINANT
@@ -1189,13 +1221,18 @@ pub fn summarize_gltf(path: &Path) -> Result<GltfSummary, GltfError> {
     })
 }
 
-/// A camera of a glTF file: its node's world placement and its projection.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// A camera of a glTF file: its node's world placement (over the shutter, where an animation
+/// moves it) and its projection.
+#[derive(Clone, Debug, PartialEq)]
 pub struct GltfCamera {
-    /// Camera-to-world rotation (glTF cameras look down −z with +y up, as Strata's do).
-    pub rotation: glam::Quat,
-    pub position: Vec3,
+    /// Camera-to-world keys (glTF cameras look down −z with +y up, as Strata's do): one, at
+    /// time 0, for a still camera; else keys at uniform Strata times over the time range the
+    /// camera was loaded for ([`gltf_animation::camera_keys`]).
+    pub keys: Vec<CameraKey>,
     pub projection: GltfProjection,
+    /// The external buffers read for the camera's animation (none for a file without
+    /// animations, whose buffers the camera does not need).
+    pub files: Vec<PathBuf>,
 }
 
 /// A glTF camera's projection.
@@ -1208,11 +1245,37 @@ pub enum GltfProjection {
 }
 
 /// Which camera: `name` (a `cameras[i].name`), else `index` (into `cameras`), else the first
-/// camera a node of the scene places.
+/// camera a node of the scene places; over the default frame window ([`load_gltf_camera_at`]).
 pub fn load_gltf_camera(
     path: &Path,
     name: Option<&str>,
     index: Option<usize>,
+) -> Result<GltfCamera, GltfError> {
+    load_gltf_camera_at(path, name, index, &Window::DEFAULT, &TimeRange::FULL)
+}
+
+/// The camera-to-world pose of a camera node's world transform `world`, as for a still camera:
+/// its rotation and translation, its scale dropped (`None`: singular or not finite).
+fn camera_pose(world: &Mat4) -> Option<gltf_animation::Pose> {
+    let (_, rotation, position) = world.to_scale_rotation_translation();
+    if !(rotation.is_finite() && position.is_finite()) || world.determinant().abs() < 1e-12 {
+        return None;
+    }
+    Some((rotation.normalize(), position))
+}
+
+/// [`load_gltf_camera`] posed by the file's animations over the frame window `window`: a camera
+/// whose node (or an ancestor) an animation moves over Strata's time range `range` (mapped to
+/// seconds by `window`, as for mesh nodes in [`load_gltf_at`]) gets keys following its world
+/// transform by [`gltf_animation::camera_keys`]'s rule; one still over the window has one key,
+/// its pose at the start of `range`. A file without animations gives exactly what it gave
+/// before animations were read (its buffers are not read).
+pub fn load_gltf_camera_at(
+    path: &Path,
+    name: Option<&str>,
+    index: Option<usize>,
+    window: &Window,
+    range: &TimeRange,
 ) -> Result<GltfCamera, GltfError> {
     let doc = read(path)?;
     let scene = shown_scene(&doc)?;
@@ -1228,14 +1291,51 @@ pub fn load_gltf_camera(
         }
         (None, i) => i,
     };
+    let mut files = Vec::new();
+    let animation = if doc.animations().len() == 0 {
+        None
+    } else {
+        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let buffers = buffers(&doc, &base, &mut files)?;
+        // The warnings (morph targets, skins) are the shape's to give.
+        Some(NodeAnimation::read(&doc, &buffers, &mut Vec::new())?)
+    };
     let mut found = None;
-    walk_nodes(&doc, &scene, |node, world| {
+    walk_node_paths(&doc, &scene, |node, world, path| {
         if let Some(c) = node.camera().filter(|c| wanted.is_none_or(|w| w == c.index())) {
             let key = format!("nodes[{}] (cameras[{}])", node.index(), c.index());
-            let (_, rotation, position) = world.to_scale_rotation_translation();
-            if !(rotation.is_finite() && position.is_finite()) || world.determinant().abs() < 1e-12 {
-                return Err(at(key, "the camera's node transform is singular or not finite"));
-            }
+            let keys = match animation.as_ref().filter(|a| a.moves(path)) {
+                None => {
+                    let (rotation, position) = camera_pose(&world)
+                        .ok_or_else(|| at(&key, "the camera's node transform is singular or not finite"))?;
+                    vec![CameraKey { time: 0.0, rotation, position }]
+                }
+                Some(a) => {
+                    let times = gltf_animation::reference_times(range);
+                    let poses = times
+                        .iter()
+                        .map(|&x| {
+                            camera_pose(&a.world_at(path, window, x)).ok_or_else(|| {
+                                at(
+                                    &key,
+                                    format!(
+                                        "the animated transform is singular or not finite at {} s (a zero scale?)",
+                                        window.seconds(x)
+                                    ),
+                                )
+                            })
+                        })
+                        .collect::<Result<Vec<_>, _>>()?;
+                    match gltf_animation::camera_keys(&times, &poses) {
+                        Some(keys) => keys
+                            .into_iter()
+                            .map(|(time, (rotation, position))| CameraKey { time, rotation, position })
+                            .collect(),
+                        // Still over the window: its pose there.
+                        None => vec![CameraKey { time: 0.0, rotation: poses[0].0, position: poses[0].1 }],
+                    }
+                }
+            };
             let projection = match c.projection() {
                 gltf::camera::Projection::Perspective(p) => {
                     let yfov_degrees = p.yfov().to_degrees();
@@ -1257,7 +1357,7 @@ pub fn load_gltf_camera(
                     GltfProjection::Orthographic { height: 2.0 * o.ymag() }
                 }
             };
-            found = Some(GltfCamera { rotation: rotation.normalize(), position, projection });
+            found = Some(GltfCamera { keys, projection, files: std::mem::take(&mut files) });
             return Ok(false);
         }
         Ok(true)

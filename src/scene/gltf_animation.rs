@@ -259,15 +259,43 @@ const SEGMENT_COUNTS: [usize; 8] = [1, 2, 4, 8, 16, 32, 64, 128];
 /// box, relative to the box's world diagonal, that a segment count may leave.
 pub const MOTION_TOLERANCE: f32 = 1e-3;
 
+/// The Strata times of the reference samples over `range`: 129 uniform steps (128 segments),
+/// at which [`motion_keys`] and [`camera_keys`] evaluate the true motion.
+pub fn reference_times(range: &TimeRange) -> Vec<f32> {
+    step_times(range, SEGMENT_COUNTS[SEGMENT_COUNTS.len() - 1] + 1)
+}
+
+/// The keys of the fewest uniform segments `n` of [`SEGMENT_COUNTS`] that fit: the samples
+/// `samples` at the [`reference_times`] every `128 / n`-th, taken if `fits(j, a, b, f)` holds
+/// for every reference sample `j`, `a → b` being the keys of the segment that holds it and
+/// `f` its fraction of that segment; 128 segments if none fits.
+fn fewest_segments<K: Copy>(samples: &[K], fits: impl Fn(usize, &K, &K, f32) -> bool) -> Vec<K> {
+    let max = SEGMENT_COUNTS[SEGMENT_COUNTS.len() - 1];
+    debug_assert_eq!(samples.len(), max + 1);
+    for &n in &SEGMENT_COUNTS {
+        let stride = max / n;
+        let keys: Vec<K> = (0..=n).map(|k| samples[k * stride]).collect();
+        let fit = (0..=max).all(|j| {
+            let (k, f) = ((j / stride).min(n - 1), (j % stride) as f32 / stride as f32);
+            let f = if j == max { 1.0 } else { f };
+            fits(j, &keys[k], &keys[k + 1], f)
+        });
+        if fit || n == max {
+            return keys;
+        }
+    }
+    unreachable!("the last segment count is always taken")
+}
+
 /// The motion keys of a node whose world transform at Strata time `x` is `world(x)`, over the
 /// time range `range`, for the object-space box `(lo, hi)`: `None` if the transform is the
 /// same at every reference time (the node is then baked as a still one), else keys at uniform
 /// steps over `range`.
 ///
-/// Rule: the transform is evaluated at 129 reference times (128 segments); the keys are the
-/// fewest segments `n` of 1, 2, 4, …, 128 whose interpolation (slerp of the rotation, lerp of
-/// scale, skew and translation, as both backends interpolate) puts every corner of the box
-/// within [`MOTION_TOLERANCE`] of the box's diagonal of where the true transform puts it at
+/// Rule: the transform is evaluated at the 129 [`reference_times`] (128 segments); the keys
+/// are the fewest segments `n` of 1, 2, 4, …, 128 whose interpolation (slerp of the rotation,
+/// lerp of scale, skew and translation, as both backends interpolate) puts every corner of the
+/// box within [`MOTION_TOLERANCE`] of the box's diagonal of where the true transform puts it at
 /// every reference time. A translation that is linear over the window, or a rotation about the
 /// node's own origin at constant speed, needs one segment (two keys); a curve that bends, or a
 /// child turning about a parent, gets more. A `STEP` jump inside the window cannot be met and
@@ -277,9 +305,7 @@ pub fn motion_keys(
     range: &TimeRange,
     (lo, hi): (Vec3, Vec3),
 ) -> Option<Vec<QuatDecomposition>> {
-    let max = SEGMENT_COUNTS[SEGMENT_COUNTS.len() - 1];
-    let times = step_times(range, max + 1);
-    let reference: Vec<Mat4> = times.iter().map(|&x| world(x)).collect();
+    let reference: Vec<Mat4> = reference_times(range).into_iter().map(world).collect();
     if reference.iter().all(|m| *m == reference[0]) {
         return None;
     }
@@ -287,22 +313,52 @@ pub fn motion_keys(
     let decomposed: Vec<QuatDecomposition> = reference.iter().map(decompose).collect();
     let diagonal = |m: &Mat4| (m.transform_point3(hi) - m.transform_point3(lo)).length();
     let scale = reference.iter().map(diagonal).fold(0.0f32, f32::max).max(1e-12);
-    for &n in &SEGMENT_COUNTS {
-        let stride = max / n;
-        let keys: Vec<QuatDecomposition> = (0..=n).map(|k| decomposed[k * stride]).collect();
-        let fits = reference.iter().enumerate().all(|(j, m)| {
-            let (k, f) = ((j / stride).min(n - 1), (j % stride) as f32 / stride as f32);
-            let f = if j == max { 1.0 } else { f };
-            let a = keys[k].interpolate(&keys[k + 1], f).to_affine();
-            corners.iter().all(|&p| {
-                (a.transform_point3(p) - m.transform_point3(p)).length() <= MOTION_TOLERANCE * scale
-            })
-        });
-        if fits || n == max {
-            return Some(continuous(keys));
-        }
+    let keys = fewest_segments(&decomposed, |j, a, b, f| {
+        let (a, m) = (a.interpolate(b, f).to_affine(), &reference[j]);
+        corners
+            .iter()
+            .all(|&p| (a.transform_point3(p) - m.transform_point3(p)).length() <= MOTION_TOLERANCE * scale)
+    });
+    Some(continuous(keys))
+}
+
+/// A camera's pose: its camera-to-world rotation and its eye.
+pub type Pose = (Quat, Vec3);
+
+/// The motion keys of a camera whose pose at the [`reference_times`] `times` is `poses`:
+/// `None` if it is the same at every one (a still camera), else `(time, pose)` at uniform steps.
+///
+/// Rule: as [`motion_keys`], the fewest segments `n` of 1, 2, 4, …, 128 whose interpolation
+/// (slerp of the rotation along the shorter arc, lerp of the eye, as
+/// [`crate::camera::CameraMotion`] interpolates) is, at every reference time, within
+/// [`MOTION_TOLERANCE`] of the true pose, relative to how far the camera moves: the rotation
+/// within that fraction of the largest angle the camera turns from its pose at the first
+/// reference time, the eye within that fraction of the largest distance it travels from
+/// there (each plus a floor for `f32` rounding: 10⁻⁶ rad, 10⁻⁶ of the eye's largest distance
+/// from the origin). So a blur streak of `L` pixels is drawn within `L/1000` pixels of where
+/// the true path puts it. A linear dolly, or a pan about the eye at constant speed, needs one
+/// segment (two keys); an orbit about a turning parent, or a bending curve, more.
+pub fn camera_keys(times: &[f32], poses: &[Pose]) -> Option<Vec<(f32, Pose)>> {
+    if poses.iter().all(|p| *p == poses[0]) {
+        return None;
     }
-    unreachable!("the last segment count is always taken")
+    let (r0, p0) = poses[0];
+    let turn = poses.iter().map(|(r, _)| angle(r0, *r)).fold(0.0f32, f32::max);
+    let travel = poses.iter().map(|(_, p)| (*p - p0).length()).fold(0.0f32, f32::max);
+    let reach = poses.iter().map(|(_, p)| p.length()).fold(0.0f32, f32::max);
+    let (tol_angle, tol_eye) = (MOTION_TOLERANCE * turn + 1e-6, MOTION_TOLERANCE * travel + 1e-6 * reach);
+    let samples: Vec<(f32, Pose)> = times.iter().copied().zip(poses.iter().copied()).collect();
+    Some(fewest_segments(&samples, |j, (_, (ra, pa)), (_, (rb, pb)), f| {
+        let (r, p) = poses[j];
+        angle(slerp_shortest(*ra, *rb, f), r) <= tol_angle && (pa.lerp(*pb, f) - p).length() <= tol_eye
+    }))
+}
+
+/// The angle of the rotation from `a` to `b`, radians (from the half-angle's sine and cosine,
+/// accurate for small angles too, where `acos` of the dot product is not).
+fn angle(a: Quat, b: Quat) -> f32 {
+    let d = a.conjugate() * b;
+    2.0 * d.xyz().length().atan2(d.w.abs())
 }
 
 /// `keys` with each rotation's sign chosen nearest its predecessor's (`q` and `−q` are the same
@@ -505,5 +561,33 @@ mod tests {
         let keys = motion_keys(orbit, &range, bounds).unwrap();
         assert!(keys.len() > 2, "{}", keys.len());
         assert!(motion_keys(|_| Mat4::IDENTITY, &range, bounds).is_none());
+    }
+
+    #[test]
+    fn a_dolly_and_a_pan_need_two_camera_keys_and_an_orbit_follows_its_arc() {
+        let range = TimeRange { start: 0.0, end: 1.0 };
+        let times = reference_times(&range);
+        let keys_of = |pose: &dyn Fn(f32) -> Pose| {
+            let poses: Vec<Pose> = times.iter().map(|&x| pose(x)).collect();
+            camera_keys(&times, &poses)
+        };
+        assert!(keys_of(&|_| (Quat::IDENTITY, Vec3::ONE)).is_none(), "a still camera has no keys");
+        let dolly = keys_of(&|x| (Quat::IDENTITY, Vec3::new(3.0 * x, 1.0, 0.0))).unwrap();
+        assert_eq!(dolly.iter().map(|k| k.0).collect::<Vec<_>>(), [0.0, 1.0]);
+        let pan = keys_of(&|x| (Quat::from_rotation_y(x * FRAC_PI_2), Vec3::Y)).unwrap();
+        assert_eq!(pan.len(), 2, "a pan about the eye at constant speed is one slerp");
+        // An eye 5 from a pivot turning 90°: the chord of n segments sags 5·(1 − cos(π/4n))
+        // below the arc, under 10⁻³ of the travel 5√2 first at n = 16 (5.9·10⁻³ < 7.1·10⁻³;
+        // n = 8 sags 2.4·10⁻²).
+        let orbit = |x: f32| {
+            let r = Quat::from_rotation_y(x * FRAC_PI_2);
+            (r, r * Vec3::new(0.0, 0.0, 5.0))
+        };
+        let keys = keys_of(&orbit).unwrap();
+        assert_eq!(keys.len(), 17);
+        for (k, (t, (r, p))) in keys.iter().enumerate() {
+            assert_eq!(*t, k as f32 / 16.0);
+            assert_eq!((*r, *p), orbit(*t), "the keys are the true poses at their times");
+        }
     }
 }

@@ -42,7 +42,8 @@ pub fn is_gltf(path: &Path) -> bool {
 }
 
 /// The frame window of a glTF file rendered as a whole scene: the `gltf` shape's keys of the
-/// same names (docs/gltf.md, "Animation → motion blur"); `None` takes the key's default.
+/// same names (docs/gltf.md, "Animation → motion blur"), given to the file's own camera too;
+/// `None` takes the key's default.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FrameWindow {
     pub time: Option<f64>,
@@ -86,9 +87,12 @@ pub fn load_at(path: &Path, window: &FrameWindow) -> Result<LoadedScene, SceneEr
             let _ = writeln!(shape, "{k} = {}", toml::Value::Float(v));
         }
     }
-    // The shape's table is the one `scene_text` opens with `[[shapes]]`.
-    text =
-        text.replacen("[[shapes]]\ntype = \"gltf\"\n", &format!("[[shapes]]\ntype = \"gltf\"\n{shape}"), 1);
+    // The shape's table is the one `scene_text` opens with `[[shapes]]`; the file's own camera
+    // (if it has one) takes the same window, so an animated camera node moves over it.
+    for table in ["[[shapes]]", "[camera]"] {
+        let head = format!("{table}\ntype = \"gltf\"\n");
+        text = text.replacen(&head, &format!("{head}{shape}"), 1);
+    }
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     super::parse(&text, path, &base)
 }

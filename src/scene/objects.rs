@@ -352,7 +352,7 @@ impl Builder<'_> {
         own_materials: bool,
     ) -> Result<(Vec<GltfObject>, Vec<String>), SceneError> {
         let GeometrySpec::Gltf(g) = &s.geometry else { unreachable!("called for gltf shapes") };
-        let window = self.gltf_window(g, key)?;
+        let window = self.gltf_window(g.window_keys(), key)?;
         let range = self.time_range(s, key)?;
         let loaded = self.gltf_file(g, key, own_materials, &window, &range)?;
         let mut out = Vec::new();
@@ -432,11 +432,15 @@ impl Builder<'_> {
         Ok((out, loaded.warnings))
     }
 
-    /// The frame window of a `gltf` shape's keys `time` / `frame` + `fps`, `shutter_frames` /
-    /// `shutter_seconds` (docs/gltf.md, "Animation").
-    fn gltf_window(&self, g: &GltfSpec, key: &str) -> Result<Window, SceneError> {
-        let v = |x: Option<super::format::Finite>| x.map(|x| x.0 as f64);
-        Window::from_keys(v(g.time), v(g.frame), v(g.fps), v(g.shutter_frames), v(g.shutter_seconds))
+    /// The frame window of a `gltf` shape's or camera's keys `[time, frame, fps,
+    /// shutter_frames, shutter_seconds]` (docs/gltf.md, "Animation"), an error naming `key.k`.
+    pub(super) fn gltf_window(
+        &self,
+        keys: [Option<super::format::Finite>; 5],
+        key: &str,
+    ) -> Result<Window, SceneError> {
+        let [time, frame, fps, shutter_frames, shutter_seconds] = keys.map(|x| x.map(|x| x.0 as f64));
+        Window::from_keys(time, frame, fps, shutter_frames, shutter_seconds)
             .map_err(|(k, message)| self.invalid(format!("{key}.{k}"), message))
     }
 
