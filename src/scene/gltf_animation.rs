@@ -2,7 +2,8 @@
 //! ("Animations") with the interpolations of its Appendix C ("Animation Sampler
 //! Interpolation Modes", <https://registry.khronos.org/glTF/specs/2.0/glTF-2.0.html>), and the
 //! rule that turns a node's animated world transform over the shutter into Strata's rigid
-//! quaternion motion keys.
+//! quaternion motion keys (and an animated camera node's poses into camera keys, by the same
+//! search for the fewest uniform segments: pbrt-v4 §3.9.8's keyframed camera transforms).
 //!
 //! - `STEP`: the value of the last key at or before `t`.
 //! - `LINEAR`: translation and scale interpolated linearly; rotation (unit quaternions) by

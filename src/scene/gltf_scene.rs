@@ -9,7 +9,8 @@
 //! its shape. The film
 //! has the camera's `aspectRatio` where the file gives one (long side 640 pixels); it, the
 //! sampler and the integrator are otherwise the scene format's defaults, and every command-line override
-//! applies as for a TOML scene. That scene is written as TOML text and built by the one scene
+//! applies as for a TOML scene. The frame window (`--time`, ...) goes into the shape and the
+//! file's own camera alike, so an animated camera moves on the meshes' clock. That scene is written as TOML text and built by the one scene
 //! loader, so a glTF file gets exactly the checks and messages of `type = "gltf"` in a scene.
 
 use std::fmt::Write as _;
