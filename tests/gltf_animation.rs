@@ -21,6 +21,7 @@ use crate::gltf::Doc;
 use crate::util;
 
 /// One animation channel: node, `path`, `interpolation`, key times, values (xyz or xyzw).
+#[derive(Clone, Copy)]
 struct Channel<'a> {
     node: usize,
     path: &'a str,
@@ -447,4 +448,273 @@ fn a_mirroring_animated_node_keeps_its_front_side_as_a_still_one_does() {
     assert_eq!(g.objects.len(), 2);
     let (still, moving) = (normal(&g.objects[0]), normal(&g.objects[1]));
     assert!(still.dot(moving) > 0.999, "still {still}, moving {moving}");
+}
+
+// -------------------------------------------------------------------------------------------
+// Animated glTF cameras: the camera's node (or an ancestor) animated over the frame window
+// gives the camera motion keys over the shutter (docs/gltf.md, "Animated cameras").
+
+/// Writes `name.gltf` with `nodes` (JSON) as the scene's roots `scene_nodes`, `channels`, and
+/// one perspective camera of vertical field of view `yfov_degrees` (mesh 0, a small quad, is
+/// in the file but placed by no node unless `nodes` does).
+fn write_camera_file(
+    dir: &Path,
+    name: &str,
+    nodes: &str,
+    scene_nodes: &str,
+    channels: &[Channel],
+    yfov_degrees: f64,
+) {
+    let yfov = yfov_degrees.to_radians();
+    let extra =
+        format!(r#","cameras":[{{"type":"perspective","perspective":{{"yfov":{yfov},"znear":0.01}}}}]"#);
+    write_file(dir, name, (0.1, 0.1), nodes, scene_nodes, channels, &extra);
+}
+
+/// A scene of `camera` (the `[camera]` table's keys after `type = "gltf"`) over a 64 × 16 box
+/// filtered film, max depth 1, shutter `[0, 1]`, and `shapes` (TOML).
+fn camera_scene(dir: &Path, camera: &str, shapes: &str) -> Result<LoadedScene, String> {
+    let text = format!(
+        "[camera]\ntype = \"gltf\"\n{camera}\n[film]\nresolution = [64, 16]\nfilter = {{ type = \"box\" }}\n\
+         [render]\nmax_depth = 1\nshutter = [0, 1]\n\
+         [materials.white]\nalbedo = [0, 0, 0]\nemission = [1, 1, 1]\n{shapes}"
+    );
+    scene::parse(&text, &dir.join("scene.toml"), dir).map_err(|e| crate::gltf::chain(&e))
+}
+
+/// An emissive half-plane x ≥ `edge` at depth z = −`depth`, facing +z.
+fn half_plane(edge: f64, depth: f64) -> String {
+    format!(
+        "[[shapes]]\ntype = \"quad\"\nmaterial = \"white\"\n\
+         vertices = [[{edge}, -50, -{depth}], [100, -50, -{depth}], [100, 50, -{depth}], [{edge}, 50, -{depth}]]\n"
+    )
+}
+
+/// The camera's eye and view direction (its −z, through the film's centre) at Strata time `t`.
+fn eye_and_view(s: &LoadedScene, t: f32) -> (glam::DVec3, glam::DVec3) {
+    let (w, h) = (s.settings.film.width as f32, s.settings.film.height as f32);
+    let ray = s.world.camera.generate_ray(glam::Vec2::new(w / 2.0, h / 2.0), glam::Vec2::ZERO, t);
+    (ray.o.as_dvec3(), ray.d.as_dvec3().normalize())
+}
+
+#[test]
+fn a_translating_gltf_camera_has_keys_where_its_curve_is_over_the_shutter() {
+    let dir = tempfile::tempdir().unwrap();
+    // The camera node slides LINEAR from (0, 0.5, 3) at 0 s to (D, 0.5, 3) at 1 s, D = 2: by
+    // hand x(t) = D·t (the channel replaces the node's whole rest translation [9, 9, 9]). Its
+    // rest rotation, 30° about y, stays: it looks along R_y(30°)(−z) = (−sin 30°, 0, −cos 30°).
+    // Its scale 2 is ignored, as for a still camera. The window opens at 0.25 s for 0.5 s:
+    // x = 0.5 at shutter open, 1 in the middle, 1.5 at close.
+    let d = 2.0f32;
+    let (s15, c15) = (15f64.to_radians().sin() as f32, 15f64.to_radians().cos() as f32);
+    write_camera_file(
+        dir.path(),
+        "slide.gltf",
+        // Node 1 places the quad, so the file is a scene of its own too.
+        &format!(
+            r#"[{{"camera":0,"translation":[9,9,9],"rotation":[0,{s15},0,{c15}],"scale":[2,2,2]}},{{"mesh":0,"translation":[0,0,-5]}}]"#
+        ),
+        "[0,1]",
+        &[Channel {
+            node: 0,
+            path: "translation",
+            interpolation: "LINEAR",
+            times: &[0.0, 1.0],
+            values: &[[0.0, 0.5, 3.0, 0.0], [d, 0.5, 3.0, 0.0]],
+        }],
+        40.0,
+    );
+    let view = glam::DVec3::new(-30f64.to_radians().sin(), 0.0, -30f64.to_radians().cos());
+    let check = |s: &LoadedScene, what: &str, open: f64, close: f64| {
+        let motion = s.world.camera.motion();
+        // A linear translation is exact with one segment: keys at shutter open and close.
+        let times: Vec<f32> = motion.keys().iter().map(|k| k.time).collect();
+        assert_eq!(times, [0.0, 1.0], "{what}: key times");
+        for (t, x) in [(0.0, open), (0.5, (open + close) / 2.0), (1.0, close)] {
+            let (eye, dir) = eye_and_view(s, t);
+            let want = glam::DVec3::new(x, 0.5, 3.0);
+            assert!((eye - want).length() < 1e-6, "{what}: time {t}: eye {eye}, curve {want}");
+            assert!((dir - view).length() < 1e-6, "{what}: time {t}: view {dir}, want {view}");
+        }
+    };
+    let s =
+        camera_scene(dir.path(), "file = \"slide.gltf\"\ntime = 0.25\nshutter_seconds = 0.5", "").unwrap();
+    check(&s, "[camera] keys", 0.5, 1.5);
+    // The same window as `strata render slide.gltf --time 0.25 --shutter-seconds 0.5` (whole-file
+    // scene): the keys reach the file's own camera. Its default window (0 s, 1/48 s) likewise.
+    let file = dir.path().join("slide.gltf");
+    let window =
+        scene::gltf_scene::FrameWindow { time: Some(0.25), shutter_seconds: Some(0.5), ..Default::default() };
+    let s =
+        scene::gltf_scene::load_at(&file, &window).unwrap_or_else(|e| panic!("{}", crate::gltf::chain(&e)));
+    check(&s, "whole file, --time 0.25 --shutter-seconds 0.5", 0.5, 1.5);
+    let s = scene::load(&file).unwrap_or_else(|e| panic!("{}", crate::gltf::chain(&e)));
+    check(&s, "whole file, default window", 0.0, 2.0 / 48.0);
+    // A still frame (shutter 0 s) and a window past the last key: one key, the pose there.
+    for (keys, x) in [("time = 0.25\nshutter_seconds = 0", 0.5), ("time = 3", 2.0)] {
+        let s = camera_scene(dir.path(), &format!("file = \"slide.gltf\"\n{keys}"), "").unwrap();
+        assert!(!s.world.camera.motion().is_moving(), "{keys}: a still window gives a still camera");
+        let (eye, _) = eye_and_view(&s, 0.7);
+        assert!((eye - glam::DVec3::new(x, 0.5, 3.0)).length() < 1e-6, "{keys}: eye {eye}");
+    }
+}
+
+#[test]
+fn a_panning_gltf_camera_turns_along_the_slerp_and_an_orbiting_one_along_the_arc() {
+    let dir = tempfile::tempdir().unwrap();
+    // Node 0 yaws LINEAR from 0 to 90° about y over 1 s (the window, [0, 1] s). Its view
+    // direction at Strata time t is R_y(90°·t)(−z) = (−sin θ, 0, −cos θ), θ = 90°·t: 22.5° at a
+    // quarter, 45° in the middle, 67.5° at three quarters. The chord between the end frames
+    // (their directions lerped, then normalised) would give atan(1/3) = 18.43° at a quarter.
+    let h = (PI / 4.0).sin() as f32;
+    let yaw = Channel {
+        node: 0,
+        path: "rotation",
+        interpolation: "LINEAR",
+        times: &[0.0, 1.0],
+        values: &[[0.0, 0.0, 0.0, 1.0], [0.0, h, 0.0, h]],
+    };
+    write_camera_file(dir.path(), "pan.gltf", r#"[{"camera":0,"translation":[0,1,0]}]"#, "[0]", &[yaw], 40.0);
+    let s = camera_scene(dir.path(), "file = \"pan.gltf\"\ntime = 0\nshutter_seconds = 1", "").unwrap();
+    // A rotation about the camera's own eye at constant speed is exact with one segment.
+    assert_eq!(s.world.camera.motion().keys().len(), 2);
+    for t in [0.0f64, 0.25, 0.5, 0.75, 1.0] {
+        let th = t * PI / 2.0;
+        let (eye, view) = eye_and_view(&s, t as f32);
+        let want = glam::DVec3::new(-th.sin(), 0.0, -th.cos());
+        let angle = view.angle_between(want);
+        eprintln!("pan t = {t}: view {view:.6}, slerp {want:.6}, {angle:.2e} rad apart");
+        assert!(angle < 1e-5, "t = {t}: view {view}, the slerp gives {want} ({angle} rad apart)");
+        assert!((eye - glam::DVec3::Y).length() < 1e-6, "t = {t}: the eye {eye} stays at (0, 1, 0)");
+    }
+    let (_, quarter) = eye_and_view(&s, 0.25);
+    let chord = glam::DVec3::new(-0.25, 0.0, -0.75).normalize();
+    assert!(quarter.angle_between(chord) > 0.05, "the view at a quarter is the chord's {chord}");
+
+    // An orbit: parent 0 yaws the same way, camera node 1 sits 5 down its +z. The eye runs on
+    // the circle 5·(sin θ, 0, cos θ), always looking at the pivot; at the middle it is 5 from
+    // the pivot (the chord's middle: 5·cos 45° = 3.54). The keys follow the arc within the
+    // loader's tolerance, 10⁻³ of the eye's largest travel from shutter open (5√2) and of the
+    // largest turn (90°).
+    write_camera_file(
+        dir.path(),
+        "orbit.gltf",
+        r#"[{"children":[1]},{"camera":0,"translation":[0,0,5]}]"#,
+        "[0]",
+        &[Channel { node: 0, ..yaw }],
+        40.0,
+    );
+    let s = camera_scene(dir.path(), "file = \"orbit.gltf\"\ntime = 0\nshutter_seconds = 1", "").unwrap();
+    let n = s.world.camera.motion().keys().len();
+    assert!(n > 2, "an orbit needs more than one segment ({n} keys)");
+    let (tol_eye, tol_angle) = (1e-3 * 5.0 * 2f64.sqrt() + 1e-5, 1e-3 * PI / 2.0 + 1e-5);
+    for t in [0.0f64, 0.13, 0.5, 0.61, 0.9, 1.0] {
+        let th = t * PI / 2.0;
+        let (eye, view) = eye_and_view(&s, t as f32);
+        let want = 5.0 * glam::DVec3::new(th.sin(), 0.0, th.cos());
+        eprintln!("orbit t = {t}: eye {eye:.5} ({:.2e} off the arc), {n} keys", (eye - want).length());
+        assert!((eye - want).length() < tol_eye, "t = {t}: eye {eye}, the arc gives {want}");
+        assert!(view.angle_between(-want.normalize()) < tol_angle, "t = {t}: view {view}");
+    }
+}
+
+backend_test!(a_translating_gltf_camera_blurs_a_static_edge_into_a_linear_ramp, |backend| {
+    // `motion::camera_pan_blurs_a_static_edge_into_a_linear_ramp` with the camera a glTF node:
+    // yfov 40°, 64 × 16 px, the node sliding LINEAR from x = 0 to x = D = 3.5 over the 1 s
+    // window, looking down −z at the emissive half-plane x ≥ 1.8 at depth d = 4. The
+    // time-averaged edge is a linear ramp of width D·h/(2d·tan 20°) = 19.2 px; each column's
+    // coverage against the closed form (z-tests, Šidák α = 0.01 over the 64 columns and the
+    // image, seed 1, 256 spp).
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (64u32, 16u32);
+    let (dist, depth, edge, fov) = (3.5f64, 4.0f64, 1.8f64, 40.0f64);
+    write_camera_file(
+        dir.path(),
+        "dolly.gltf",
+        r#"[{"camera":0}]"#,
+        "[0]",
+        &[Channel {
+            node: 0,
+            path: "translation",
+            interpolation: "LINEAR",
+            times: &[0.0, 1.0],
+            values: &[[0.0; 4], [dist as f32, 0.0, 0.0, 0.0]],
+        }],
+        fov,
+    );
+    let scene = camera_scene(
+        dir.path(),
+        "file = \"dolly.gltf\"\ntime = 0\nshutter_seconds = 1",
+        &half_plane(edge, depth),
+    )
+    .unwrap();
+    assert_eq!((scene.settings.film.width, scene.settings.film.height), (w, h));
+    let (_, measured) = crate::motion::coverage_of(scene, backend);
+    let k = h as f64 / (2.0 * depth * (fov / 2.0).to_radians().tan());
+    let (e0, width) = (w as f64 / 2.0 + edge * k, dist * k);
+    assert!((width - 19.2).abs() < 0.05, "ramp width {width} px");
+    let e1 = e0 - width;
+    let ramp = crate::motion::ramp_integral;
+    let column = |x: u32| (ramp(x as f64 + 1.0 - e1) - ramp(x as f64 + 1.0 - e0)) / width;
+    let truth: Vec<f64> = (0..w * h).map(|i| column(i % w)).collect();
+    crate::motion::assert_regions("glTF camera pan", w, &measured, &truth, w as usize, |x, _| {
+        Some(x as usize)
+    });
+});
+
+#[test]
+fn bad_animated_cameras_are_one_line_naming_the_gltf_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = |x: f32| [x, 0.0, 0.0, 0.0];
+    // A camera channel whose sampler's times do not increase, or whose outputs are too few.
+    let cases: [BadCase; 2] = [
+        ("order", "LINEAR", &[0.0, 1.0, 1.0], &[t(0.0), t(1.0), t(2.0)], "animations[0].samplers[0].input"),
+        ("counts", "LINEAR", &[0.0, 1.0], &[t(0.0)], "animations[0].samplers[0].output"),
+    ];
+    for (name, interpolation, times, values, want) in cases {
+        let file = format!("cam-{name}.gltf");
+        let path = "translation";
+        write_camera_file(
+            dir.path(),
+            &file,
+            r#"[{"camera":0}]"#,
+            "[0]",
+            &[Channel { node: 0, path, interpolation, times, values }],
+            40.0,
+        );
+        let e = camera_scene(dir.path(), &format!("file = \"{file}\""), "").expect_err(name);
+        eprintln!("{name}: {e}");
+        assert!(
+            e.contains(want) && e.contains(&file) && e.contains("camera.file") && !e.contains('\n'),
+            "{name}: {e}"
+        );
+    }
+    // A camera whose scale shrinks to 0 at 1 s, inside the window: singular there.
+    write_camera_file(
+        dir.path(),
+        "shrink.gltf",
+        r#"[{"camera":0}]"#,
+        "[0]",
+        &[Channel {
+            node: 0,
+            path: "scale",
+            interpolation: "LINEAR",
+            times: &[0.0, 1.0],
+            values: &[[1.0, 1.0, 1.0, 0.0], [0.0; 4]],
+        }],
+        40.0,
+    );
+    let e =
+        camera_scene(dir.path(), "file = \"shrink.gltf\"\ntime = 0\nshutter_seconds = 1", "").unwrap_err();
+    assert!(e.contains("nodes[0] (cameras[0])") && e.contains("at 1 s") && !e.contains('\n'), "{e}");
+    // Bad window keys name the camera's key.
+    for (keys, want) in [
+        ("fps = 0", "camera.fps: must be positive"),
+        ("frame = 3", "camera.fps: `frame` needs `fps`"),
+        ("time = 1\nframe = 3\nfps = 24", "camera.frame: give `time` or `frame`"),
+        ("shutter_seconds = -1", "camera.shutter_seconds: must not be negative"),
+    ] {
+        let e = camera_scene(dir.path(), &format!("file = \"shrink.gltf\"\n{keys}"), "").unwrap_err();
+        assert!(e.contains(want) && !e.contains('\n'), "{keys}: {e}");
+    }
 }

@@ -152,7 +152,15 @@ const COVERAGE_SPP: u32 = 256;
 /// Renders `text` on `backend` with [`COVERAGE_SPP`] independent samples, seed 1, and returns
 /// channel 0 of every pixel, row by row.
 fn coverage_image(text: &str, backend: strata::accel::Backend) -> (LoadedScene, Vec<f64>) {
-    let mut scene = util::parse(text);
+    coverage_of(util::parse(text), backend)
+}
+
+/// [`coverage_image`] of a scene already loaded (`tests/gltf_animation.rs` loads its own, with
+/// a glTF camera beside it).
+pub(crate) fn coverage_of(
+    mut scene: LoadedScene,
+    backend: strata::accel::Backend,
+) -> (LoadedScene, Vec<f64>) {
     let f = &mut scene.settings.film;
     (f.spp, f.seed, f.sampler) = (COVERAGE_SPP, 1, SamplerType::Independent);
     let film = util::render(&scene, backend);
@@ -175,7 +183,7 @@ fn pixel_average(x: u32, y: u32, n: u32, g: &impl Fn(f64, f64) -> f64) -> f64 {
 /// row, `width` wide); `region(x, y)` gives a pixel's region or `None`; the whole image is one
 /// more region. σ of a region's sum: `sqrt(Σ p(1 − p) / N)`; a region with σ = 0 (every
 /// pixel certain) must match exactly. Panics naming the worst region.
-fn assert_regions(
+pub(crate) fn assert_regions(
     what: &str,
     width: u32,
     measured: &[f64],
@@ -292,7 +300,7 @@ backend_test!(rotating_bar_covers_the_swept_angle_fraction_over_the_shutter, |ba
 });
 
 /// `∫₀ᵘ clamp(s, 0, 1) ds`.
-fn ramp_integral(u: f64) -> f64 {
+pub(crate) fn ramp_integral(u: f64) -> f64 {
     if u <= 0.0 {
         0.0
     } else if u <= 1.0 {
