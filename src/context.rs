@@ -33,10 +33,18 @@ impl RenderContext {
         self.accel.occluded(ray)
     }
 
-    /// The surface details of `hit` along `ray`.
+    /// The surface details of `hit` along `ray`, the shading normal perturbed by the hit
+    /// object's normal map where it has one and the mesh has tangents
+    /// ([`crate::material::NormalMap`]).
     #[inline]
     pub fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
-        self.world.geometry.interaction(ray, hit)
+        let mut si = self.world.geometry.interaction(ray, hit);
+        if si.tangent != glam::Vec4::ZERO {
+            if let Some(map) = self.material(hit.geom_id).normal_map() {
+                si.ns = map.shading_normal(si.ns, si.tangent, si.uv);
+            }
+        }
+        si
     }
 
     /// The material of `object`.

@@ -2,7 +2,7 @@
 //! the ray's time (pbrt-v4 §6.5.3 "Triangle intersection: interaction"; Mitsuba 3
 //! `compute_surface_interaction`).
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 
 use super::disk::disk_surface;
 use super::ray::{Hit, Ray};
@@ -22,6 +22,10 @@ pub struct SurfaceInteraction {
     pub uv: Vec2,
     /// The interpolated vertex colour (1 where the mesh has none).
     pub color: Vec3,
+    /// The interpolated world-space tangent (`xyz`, not normalised) and the handedness `w` (±1)
+    /// of the bitangent `w · (ns × t)`, for a normal map ([`crate::material::NormalMap`]);
+    /// zero where the mesh has no tangents (and on analytic shapes).
+    pub tangent: Vec4,
     /// The object that was hit (index into `Geometry::objects`).
     pub object: u32,
     pub prim: u32,
@@ -47,6 +51,9 @@ impl Geometry {
         let (u, v) = (hit.u, hit.v);
         let p = v0 * (1.0 - u - v) + v1 * u + v2 * v;
         let ng = (v1 - v0).cross(v2 - v0).normalize_or_zero();
+        // Whether the interpolated normal was turned to `ng`'s side (the tangent's handedness
+        // then turns too, so the bitangent keeps pointing along increasing `v`).
+        let mut flipped = false;
         let ns = match mesh.shading_normal_at(hit.prim_id, u, v, &object.time_range, ray.time) {
             Some(n_obj) => {
                 let n = match &object.placement {
@@ -60,12 +67,29 @@ impl Geometry {
                 if n == Vec3::ZERO {
                     ng
                 } else if n.dot(ng) < 0.0 {
+                    flipped = true;
                     -n
                 } else {
                     n
                 }
             }
             None => ng,
+        };
+        // A tangent is a surface direction: it maps by the linear part itself; a mirroring
+        // map (negative determinant) reverses the handedness, as `(M⁻ᵀn) × (Mt)` is then
+        // `−M(n × t)` up to scale.
+        let tangent = match mesh.tangent_at(hit.prim_id, u, v) {
+            None => Vec4::ZERO,
+            Some(t) => {
+                let (xyz, mirror) = match &object.placement {
+                    Placement::World => (t.truncate(), false),
+                    Placement::Instance(m) => {
+                        let x = m.at(&object.time_range, ray.time);
+                        (x.matrix3 * t.truncate(), x.matrix3.determinant() < 0.0)
+                    }
+                };
+                xyz.extend(if mirror != flipped { -t.w } else { t.w })
+            }
         };
         let uv = mesh.uv_at(hit.prim_id, u, v);
         let color = match mesh.colors() {
@@ -81,6 +105,7 @@ impl Geometry {
             ns,
             uv,
             color,
+            tangent,
             object: hit.geom_id,
             prim: hit.prim_id,
             time: ray.time,
@@ -115,6 +140,7 @@ impl Geometry {
             ns: ng,
             uv: sphere_uv(n_obj),
             color: Vec3::ONE,
+            tangent: Vec4::ZERO,
             object: hit.geom_id,
             prim: hit.prim_id,
             time: ray.time,
@@ -147,6 +173,7 @@ impl Geometry {
             ns: ng,
             uv,
             color: Vec3::ONE,
+            tangent: Vec4::ZERO,
             object: hit.geom_id,
             prim: hit.prim_id,
             time: ray.time,
@@ -176,6 +203,7 @@ impl Geometry {
             ns: ng,
             uv,
             color: Vec3::ONE,
+            tangent: Vec4::ZERO,
             object: hit.geom_id,
             prim: hit.prim_id,
             time: ray.time,

@@ -11,7 +11,7 @@
 
 use std::sync::Arc;
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 
 use super::motion::TimeRange;
 
@@ -28,6 +28,11 @@ pub struct TriangleMesh {
     /// Optional linear RGB vertex colours, one per vertex (glTF's `COLOR_0`), multiplying the
     /// material's base colour.
     pub colors: Option<Vec<Vec3>>,
+    /// Optional tangents, one per vertex (they do not move): `xyz` the tangent (the direction
+    /// of increasing `u`) in the mesh's space, `w` the handedness ±1 of the bitangent
+    /// `w · (n × t)` (glTF's `TANGENT`, or MikkTSpace's). Only meshes whose material has a
+    /// normal map carry them; such a mesh is not pooled.
+    pub tangents: Option<Vec<Vec4>>,
     /// Vertex indices of each triangle.
     pub indices: Vec<[u32; 3]>,
 }
@@ -35,7 +40,14 @@ pub struct TriangleMesh {
 impl TriangleMesh {
     /// A static mesh (one time step).
     pub fn new(positions: Vec<Vec3>, indices: Vec<[u32; 3]>) -> Self {
-        TriangleMesh { positions: vec![positions], normals: None, uvs: None, colors: None, indices }
+        TriangleMesh {
+            positions: vec![positions],
+            normals: None,
+            uvs: None,
+            colors: None,
+            tangents: None,
+            indices,
+        }
     }
 
     /// Number of time steps.
@@ -65,9 +77,13 @@ impl TriangleMesh {
     }
 
     /// Whether the mesh can be stored in a [`Meshes`] pool as it is: one time step, every
-    /// attribute one per vertex, every index in range (anything else stays a mesh of its own,
-    /// for `accel::validate` to report as before).
+    /// attribute one per vertex, every index in range, no tangents (anything else stays a mesh
+    /// of its own, for `accel::validate` to report as before; the pool has no tangent array,
+    /// as only normal-mapped meshes carry tangents).
     fn poolable(&self) -> bool {
+        if self.tangents.is_some() {
+            return false;
+        }
         let [vertices] = &self.positions[..] else { return false };
         let n = vertices.len();
         let per_vertex = |len: usize| len == n;
@@ -96,6 +112,7 @@ impl TriangleMesh {
             normals_later,
             uvs: self.uvs.as_deref(),
             colors: self.colors.as_deref(),
+            tangents: self.tangents.as_deref(),
             indices: &self.indices,
             base: 0,
             stepless: self.positions.is_empty(),
@@ -119,6 +136,7 @@ pub struct MeshRef<'a> {
     normals_later: &'a [Vec<Vec3>],
     uvs: Option<&'a [Vec2]>,
     colors: Option<&'a [Vec3]>,
+    tangents: Option<&'a [Vec4]>,
     indices: &'a [[u32; 3]],
     base: u32,
     /// A `TriangleMesh` without any time step (which `accel::validate` rejects): `first` is
@@ -193,6 +211,25 @@ impl<'a> MeshRef<'a> {
     #[inline]
     pub fn colors(&self) -> Option<&'a [Vec3]> {
         self.colors
+    }
+
+    /// The tangents, one per vertex, if any (see [`TriangleMesh::tangents`]).
+    #[inline]
+    pub fn tangents(&self) -> Option<&'a [Vec4]> {
+        self.tangents
+    }
+
+    /// The interpolated tangent of `prim` at barycentrics `(u, v)` (object space, not
+    /// normalised) with the handedness `w` of the triangle's first vertex, if the mesh has
+    /// tangents. (A triangle's vertices share one handedness unless a uv seam mirrors inside
+    /// it, where no consistent frame exists.)
+    #[inline]
+    pub fn tangent_at(&self, prim: u32, u: f32, v: f32) -> Option<Vec4> {
+        let t = self.tangents?;
+        let idx = self.triangle(prim);
+        let [a, b, c] = idx.map(|i| t[i as usize]);
+        let xyz = a.truncate() * (1.0 - u - v) + b.truncate() * u + c.truncate() * v;
+        Some(xyz.extend(if a.w < 0.0 { -1.0 } else { 1.0 }))
     }
 
     /// The vertex indices of triangle `prim` (into the mesh's own vertex slices).
@@ -277,6 +314,7 @@ impl<'a> MeshRef<'a> {
             }),
             uvs: self.uvs.map(<[Vec2]>::to_vec),
             colors: self.colors.map(<[Vec3]>::to_vec),
+            tangents: self.tangents.map(<[Vec4]>::to_vec),
             indices: self.triangles().collect(),
         }
     }
@@ -369,6 +407,7 @@ impl MeshPool {
             normals_later: &[],
             uvs: slice(s.uv).map(|r| &self.uvs[r]),
             colors: slice(s.color).map(|r| &self.colors[r]),
+            tangents: None,
             indices: &self.indices[self.triangles(i)],
             base: s.vertex,
             stepless: false,
@@ -378,7 +417,7 @@ impl MeshPool {
     /// Appends `mesh` (one time step), returning its pool index.
     fn push(&mut self, mesh: TriangleMesh) -> u32 {
         let i = self.starts.len() as u32 - 1;
-        let TriangleMesh { positions, normals, uvs, colors, indices } = mesh;
+        let TriangleMesh { positions, normals, uvs, colors, tangents: _, indices } = mesh;
         let vertices = positions.into_iter().next().unwrap_or_default();
         let start = self.starts.last_mut().expect("the pool keeps an end entry");
         let base = start.vertex;

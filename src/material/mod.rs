@@ -21,6 +21,7 @@ pub mod dielectric;
 pub mod diffuse;
 pub mod fresnel;
 pub mod metallic_roughness;
+pub mod normal_map;
 pub mod plastic;
 pub mod rough_conductor;
 pub mod rough_dielectric;
@@ -33,6 +34,7 @@ pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
 pub use fresnel::ConductorFresnel;
 pub use metallic_roughness::MetallicRoughness;
+pub use normal_map::NormalMap;
 pub use plastic::Plastic;
 pub use rough_conductor::{roughness_to_alpha, RoughConductor, MIN_ALPHA};
 pub use rough_dielectric::RoughDielectric;
@@ -190,6 +192,9 @@ pub struct Material {
     emission_texture: Option<Texture>,
     /// Whether the surface emits from its back side too (the front is the geometric normal's).
     pub two_sided: bool,
+    /// A tangent-space normal map (glTF's `normalTexture`), perturbing the shading normal
+    /// where the mesh has tangents ([`crate::context::RenderContext::interaction`]).
+    normal_map: Option<NormalMap>,
 }
 
 impl Material {
@@ -208,6 +213,7 @@ impl Material {
             emission: Vec3::ZERO,
             emission_texture: None,
             two_sided: false,
+            normal_map: None,
         }
     }
 
@@ -236,6 +242,17 @@ impl Material {
     /// The emission texture, if any (its value times [`Material::emission`] is the radiance).
     pub fn emission_texture(&self) -> Option<&Texture> {
         self.emission_texture.as_ref()
+    }
+
+    /// The same material with normal map `map`.
+    pub fn with_normal_map(self, map: NormalMap) -> Self {
+        Material { normal_map: Some(map), ..self }
+    }
+
+    /// The normal map, if any.
+    #[inline]
+    pub fn normal_map(&self) -> Option<&NormalMap> {
+        self.normal_map.as_ref()
     }
 
     /// The colour texture, if any.

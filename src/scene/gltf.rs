@@ -20,7 +20,11 @@
 //! (the front) unless the material is `doubleSided`. Back faces are not culled: every surface
 //! is shaded on the side a ray meets it, its normal flipped towards the ray (what the spec asks
 //! of a double-sided material; a single-sided one's back faces, which a rasteriser culls, are
-//! shaded the same way).
+//! shaded the same way). A material's `normalTexture` (linear, not sRGB; its `scale`) is a
+//! tangent-space normal map ([`crate::material::NormalMap`]): its primitives carry per-vertex
+//! tangents, the file's `TANGENT` (with `NORMAL`; the spec ignores it on flat-shaded
+//! primitives) or, without one, MikkTSpace's (`bevy_mikktspace`, the spec's default) from the
+//! positions, normals and the normal texture's (Strata, `v`-flipped) texture coordinates.
 
 use std::path::{Path, PathBuf};
 
@@ -33,7 +37,7 @@ use thiserror::Error;
 use super::gltf_animation::{self, Curve, CurveError, NodeCurves, Property, Window};
 use crate::geometry::{QuatDecomposition, TimeRange, TriangleMesh};
 use crate::material::{
-    Bsdf, ImageTexture, Material, MetallicRoughness, MetallicRoughnessTexture, Texture, Wrap,
+    Bsdf, ImageTexture, Material, MetallicRoughness, MetallicRoughnessTexture, NormalMap, Texture, Wrap,
 };
 
 /// Why a glTF file gives no mesh.
@@ -426,6 +430,8 @@ pub fn load_gltf_at(
     let uv_map = |p: &gltf::Primitive| {
         p.material().index().and_then(|i| uv_maps.get(i).copied()).unwrap_or(UvMap::PLAIN)
     };
+    // Whether a primitive's material has a normal map, so its vertices need tangents.
+    let needs_tangents = |p: &gltf::Primitive| with_materials && p.material().normal_texture().is_some();
     // The glTF materials used, in order of first use (`None`: the default material), and
     // each triangle's index into them.
     let mut groups: Vec<Option<usize>> = Vec::new();
@@ -459,7 +465,7 @@ pub fn load_gltf_at(
             let mut own_materials = Vec::new();
             for p in mesh.primitives() {
                 let key = format!("meshes[{}].primitives[{}]", mesh.index(), p.index());
-                own.primitive(&p, &key, Mat4::IDENTITY, &buffers, uv_map(&p))?;
+                own.primitive(&p, &key, Mat4::IDENTITY, &buffers, uv_map(&p), needs_tangents(&p))?;
                 own_materials.resize(own.indices.len(), group_of(p.material().index()));
             }
             if own.indices.is_empty() {
@@ -505,7 +511,7 @@ pub fn load_gltf_at(
         for p in mesh.primitives() {
             let key = format!("meshes[{}].primitives[{}]", mesh.index(), p.index());
             let before = out.indices.len();
-            out.primitive(&p, &key, world, &buffers, uv_map(&p))?;
+            out.primitive(&p, &key, world, &buffers, uv_map(&p), needs_tangents(&p))?;
             let group = group_of(p.material().index());
             triangle_materials.resize(before, 0);
             triangle_materials.resize(out.indices.len(), group);
@@ -563,7 +569,7 @@ fn material(
     let colour = match pbr.base_color_texture() {
         None => None,
         Some(info) => {
-            let mut image = image_texture(&info, buffers, base, files, true)?;
+            let mut image = image_texture(info.texture(), buffers, base, files, true)?;
             for t in &mut image.texels {
                 *t *= base_color;
             }
@@ -572,10 +578,20 @@ fn material(
     };
     let mut material = Material::with_texture(bsdf, colour);
     if let Some(info) = pbr.metallic_roughness_texture() {
-        let image = image_texture(&info, buffers, base, files, false)?;
+        let image = image_texture(info.texture(), buffers, base, files, false)?;
         let texture = Texture::Image(std::sync::Arc::new(image));
         material =
             material.with_metallic_roughness(MetallicRoughnessTexture { texture, metallic, roughness });
+    }
+    if let Some(normal) = m.normal_texture() {
+        let scale = normal.scale();
+        if !scale.is_finite() {
+            return Err(at(format!("{mkey}.normalTexture.scale"), "must be finite"));
+        }
+        // Linear data (encoded vectors), not sRGB colour.
+        let image = image_texture(normal.texture(), buffers, base, files, false)?;
+        let texture = Texture::Image(std::sync::Arc::new(image));
+        material = material.with_normal_map(NormalMap { texture, scale });
     }
     emission(material, m, &mkey, buffers, base, files)
 }
@@ -617,7 +633,7 @@ fn emission(
     match m.emissive_texture() {
         None => Ok(material.emitting(radiance, m.double_sided())),
         Some(info) => {
-            let image = image_texture(&info, buffers, base, files, true)?;
+            let image = image_texture(info.texture(), buffers, base, files, true)?;
             let texture = Texture::Image(std::sync::Arc::new(image));
             if texture.max_component() <= 0.0 {
                 return Ok(material);
@@ -627,17 +643,16 @@ fn emission(
     }
 }
 
-/// The image a texture reference names, decoded (sRGB → linear when `srgb`) with its
+/// The image texture `texture` names, decoded (sRGB → linear when `srgb`) with its
 /// sampler's wrap modes: from a buffer view, a `data:` URI or a file beside the glTF file.
 fn image_texture(
-    info: &gltf::texture::Info,
+    texture: gltf::texture::Texture,
     buffers: &[Vec<u8>],
     base: &Path,
     files: &mut Vec<PathBuf>,
     srgb: bool,
 ) -> Result<ImageTexture, GltfError> {
     // The texture coordinates it reads were checked and baked into the vertices (`UvMap`).
-    let texture = info.texture();
     let image = texture.source();
     let ikey = format!("images[{}]", image.index());
     let ext = |mime: &str| match mime {
@@ -719,16 +734,70 @@ impl UvMap {
     /// `v' = sy·v·cos r − sx·u·sin r + oy`, as the extension's example (its "lower left
     /// quadrant, rotated clockwise 90°") and its implementations (Cesium, three.js) read it.
     fn of(info: &gltf::texture::Info, key: &str) -> Result<UvMap, GltfError> {
-        let mut map = UvMap { set: info.tex_coord(), ..UvMap::PLAIN };
-        if let Some(t) = info.texture_transform() {
+        let transform =
+            info.texture_transform().map(|t| (t.offset(), t.rotation(), t.scale(), t.tex_coord()));
+        UvMap::of_parts(info.tex_coord(), transform, key)
+    }
+
+    /// The map of a `normalTexture` (named `key`): the `gltf` crate has no typed
+    /// `KHR_texture_transform` on it, so the extension's JSON is read here (its defaults:
+    /// offset 0, rotation 0, scale 1, no `texCoord`).
+    fn of_normal(info: &gltf::material::NormalTexture, key: &str) -> Result<UvMap, GltfError> {
+        let transform = match info.extension_value("KHR_texture_transform") {
+            None => None,
+            Some(v) => {
+                let tkey = format!("{key}.extensions.KHR_texture_transform");
+                let bad = |what: &str| {
+                    at(
+                        format!("{tkey}.{what}"),
+                        "is not a number or an array of two numbers as the extension says",
+                    )
+                };
+                let pair = |what: &str, default: [f32; 2]| match v.get(what) {
+                    None => Ok(default),
+                    Some(x) => match x.as_array().map(|a| a.iter().map(|e| e.as_f64()).collect::<Vec<_>>()) {
+                        Some(a) if a.len() == 2 && a.iter().all(Option::is_some) => {
+                            Ok([a[0].unwrap_or(0.0) as f32, a[1].unwrap_or(0.0) as f32])
+                        }
+                        _ => Err(bad(what)),
+                    },
+                };
+                let offset = pair("offset", [0.0, 0.0])?;
+                let scale = pair("scale", [1.0, 1.0])?;
+                let rotation = match v.get("rotation") {
+                    None => 0.0,
+                    Some(x) => x.as_f64().ok_or_else(|| bad("rotation"))? as f32,
+                };
+                let set = match v.get("texCoord") {
+                    None => None,
+                    Some(x) => Some(
+                        x.as_u64()
+                            .and_then(|n| u32::try_from(n).ok())
+                            .ok_or_else(|| at(format!("{tkey}.texCoord"), "is not a set index"))?,
+                    ),
+                };
+                Some((offset, rotation, scale, set))
+            }
+        };
+        UvMap::of_parts(info.tex_coord(), transform, key)
+    }
+
+    /// The map of set `set` through an optional transform `(offset, rotation, scale,
+    /// texCoord override)` (see [`UvMap::of`]).
+    fn of_parts(
+        set: u32,
+        transform: Option<([f32; 2], f32, [f32; 2], Option<u32>)>,
+        key: &str,
+    ) -> Result<UvMap, GltfError> {
+        let mut map = UvMap { set, ..UvMap::PLAIN };
+        if let Some(([ox, oy], r, [sx, sy], set)) = transform {
             let tkey = format!("{key}.extensions.KHR_texture_transform");
-            let ([ox, oy], r, [sx, sy]) = (t.offset(), t.rotation(), t.scale());
             if ![ox, oy, r, sx, sy].iter().all(|x| x.is_finite()) {
                 return Err(at(tkey, "offset, rotation and scale must be finite"));
             }
             let (sin, cos) = r.sin_cos();
             map.transform = [sx * cos, sy * sin, ox, -sx * sin, sy * cos, oy];
-            if let Some(set) = t.tex_coord() {
+            if let Some(set) = set {
                 if set > 1 {
                     return Err(at(format!("{tkey}.texCoord"), "only TEXCOORD_0 and TEXCOORD_1 are read"));
                 }
@@ -742,7 +811,7 @@ impl UvMap {
     }
 
     /// The map shared by every texture material `m` has that Strata reads (its base colour,
-    /// metallic-roughness and, when it emits, emissive textures); [`UvMap::PLAIN`] without
+    /// metallic-roughness, normal and, when it emits, emissive textures); [`UvMap::PLAIN`] without
     /// textures. Textures of one material that read different coordinates are an error naming
     /// the second.
     fn of_material(m: &gltf::Material) -> Result<UvMap, GltfError> {
@@ -757,10 +826,17 @@ impl UvMap {
             ),
             (m.emissive_texture().filter(|_| emits), format!("{mkey}.emissiveTexture")),
         ];
+        let normal = m.normal_texture().map(|n| {
+            let key = format!("{mkey}.normalTexture");
+            (UvMap::of_normal(&n, &key), key)
+        });
+        let maps = textures
+            .into_iter()
+            .filter_map(|(info, key)| info.map(|info| (UvMap::of(&info, &key), key)))
+            .chain(normal);
         let mut first: Option<(UvMap, String)> = None;
-        for (info, key) in textures {
-            let Some(info) = info else { continue };
-            let map = UvMap::of(&info, &key)?;
+        for (map, key) in maps {
+            let map = map?;
             match &first {
                 None => first = Some((map, key)),
                 Some((m0, k0)) if *m0 != map => {
@@ -826,6 +902,12 @@ pub fn split_by_material(
             normals: mesh.normals.as_ref().map(|steps| steps.iter().map(pick).collect()),
             uvs: mesh.uvs.as_ref().map(|uv| order.iter().map(|&i| uv[i as usize]).collect()),
             colors: mesh.colors.as_ref().map(pick),
+            // Only parts with a normal-mapped material keep tangents (the others stay poolable).
+            tangents: mesh
+                .tangents
+                .as_ref()
+                .filter(|_| material.normal_map().is_some())
+                .map(|t| order.iter().map(|&i| t[i as usize]).collect()),
             indices,
         };
         out.push((part, material));
@@ -846,6 +928,9 @@ struct Parts {
     indices: Vec<[u32; 3]>,
     any_normals: bool,
     any_uvs: bool,
+    /// Tangents (zero on primitives without a normal-mapped material).
+    tangents: Vec<Vec4>,
+    any_tangents: bool,
 }
 
 impl Parts {
@@ -855,11 +940,13 @@ impl Parts {
         mesh.normals = self.any_normals.then_some(vec![self.normals]);
         mesh.uvs = self.any_uvs.then_some(self.uvs);
         mesh.colors = self.any_colors.then_some(self.colors);
+        mesh.tangents = self.any_tangents.then_some(self.tangents);
         mesh
     }
 
     /// Appends primitive `p` (named `key`), placed by `world`, its texture coordinates those
-    /// `uv_map` says (its material's).
+    /// `uv_map` says (its material's), with tangents if `tangents` (its material has a normal
+    /// map).
     fn primitive(
         &mut self,
         p: &gltf::Primitive,
@@ -867,6 +954,7 @@ impl Parts {
         world: Mat4,
         buffers: &[Vec<u8>],
         uv_map: UvMap,
+        tangents: bool,
     ) -> Result<(), GltfError> {
         let data = |b: gltf::Buffer| buffers.get(b.index()).map(Vec::as_slice);
         let reader = p.reader(data);
@@ -999,42 +1087,163 @@ impl Parts {
                 ))
             }
         };
+        // Tangents, per triangle corner in the primitive's own space (before any winding swap):
+        // the file's TANGENT where it has normals too (glTF: without NORMAL, "the provided
+        // tangents (if present) MUST be ignored"), else MikkTSpace's.
+        let file_tangents: Option<Vec<Vec4>> = match p.get(&Semantic::Tangents) {
+            Some(a) if tangents && normals.is_some() => {
+                let tkey = format!("{key}.attributes.TANGENT");
+                check_accessor(&a, &tkey, Dimensions::Vec4, &[DataType::F32], buffers)?;
+                let v: Vec<Vec4> = reader
+                    .read_tangents()
+                    .ok_or_else(|| at(&tkey, "cannot be read"))?
+                    .map(Vec4::from)
+                    .collect();
+                if v.len() != n {
+                    return Err(at(tkey, format!("{} tangents for {n} positions", v.len())));
+                }
+                if let Some(i) = v.iter().position(|t| !t.is_finite() || t.w == 0.0) {
+                    return Err(at(tkey, format!("tangent {i} is not finite or its w (handedness) is 0")));
+                }
+                Some(v)
+            }
+            _ => None,
+        };
+        let mut corners: Option<Vec<[Vec4; 3]>> = match &file_tangents {
+            Some(v) => Some(tris.iter().map(|t| t.map(|i| v[i as usize])).collect()),
+            None if tangents => Some(mikktspace_tangents(&local, normals.as_deref(), uvs.as_deref(), &tris)),
+            None => None,
+        };
         let linear = Mat3::from_mat4(world);
-        if linear.determinant() < 0.0 {
+        let mirror = linear.determinant() < 0.0;
+        if mirror {
             for t in &mut tris {
                 t.swap(1, 2);
             }
+            for c in corners.iter_mut().flatten() {
+                c.swap(1, 2);
+            }
         }
+        // A tangent maps by the linear part; a mirror reverses its handedness.
+        let world_tangent = |t: Vec4| {
+            if t == Vec4::ZERO {
+                t
+            } else {
+                (linear * t.truncate()).extend(if mirror { -t.w } else { t.w })
+            }
+        };
+        // One tangent per vertex if every corner of a vertex has the same (always for the
+        // file's; MikkTSpace's differ only where a vertex is shared across a uv mirror seam or
+        // a smoothing split), else each triangle gets vertices of its own.
+        let per_vertex: Option<Vec<Vec4>> = match &corners {
+            None => Some(vec![Vec4::ZERO; n]),
+            Some(c) => {
+                let mut v: Vec<Option<Vec4>> = vec![None; n];
+                let mut same = true;
+                for (t, c) in tris.iter().zip(c) {
+                    for (&i, &ct) in t.iter().zip(c) {
+                        match v[i as usize] {
+                            None => v[i as usize] = Some(ct),
+                            Some(old) => same &= old == ct,
+                        }
+                    }
+                }
+                same.then(|| v.into_iter().map(|t| world_tangent(t.unwrap_or(Vec4::ZERO))).collect())
+            }
+        };
         let normal_matrix = linear.inverse().transpose();
         let world_pos: Vec<Vec3> = local.iter().map(|&q| world.transform_point3(q)).collect();
         let base = self.positions.len() as u32;
-        match &normals {
-            Some(nv) => {
+        match (&normals, per_vertex) {
+            (Some(nv), Some(tv)) => {
                 self.positions.extend(&world_pos);
                 self.normals.extend(nv.iter().map(|&v| (normal_matrix * v).normalize_or_zero()));
                 self.uvs.extend((0..n).map(|i| uvs.as_ref().map_or(Vec2::ZERO, |u| u[i])));
                 self.colors.extend((0..n).map(|i| colors.as_ref().map_or(Vec3::ONE, |c| c[i])));
+                self.tangents.extend(tv);
                 self.indices.extend(tris.iter().map(|t| t.map(|i| base + i)));
                 self.any_normals = true;
             }
-            None => {
-                // Flat: three vertices of its own per triangle, each with the face normal.
+            _ => {
+                // Three vertices of its own per triangle: flat (each with the face normal), or
+                // smooth with tangents that differ between a vertex's triangles.
                 for (k, t) in tris.iter().enumerate() {
                     let [a, b, c] = t.map(|i| world_pos[i as usize]);
                     let face = (b - a).cross(c - a).normalize_or_zero();
                     self.positions.extend([a, b, c]);
-                    self.normals.extend([face; 3]);
+                    match &normals {
+                        None => self.normals.extend([face; 3]),
+                        Some(nv) => {
+                            self.normals
+                                .extend(t.map(|i| (normal_matrix * nv[i as usize]).normalize_or_zero()));
+                            self.any_normals = true;
+                        }
+                    }
                     self.uvs.extend(t.map(|i| uvs.as_ref().map_or(Vec2::ZERO, |u| u[i as usize])));
                     self.colors.extend(t.map(|i| colors.as_ref().map_or(Vec3::ONE, |c| c[i as usize])));
+                    self.tangents
+                        .extend(corners.as_ref().map_or([Vec4::ZERO; 3], |c| c[k].map(world_tangent)));
                     let v = base + 3 * k as u32;
                     self.indices.push([v, v + 1, v + 2]);
                 }
             }
         }
+        self.any_tangents |= tangents;
         self.any_uvs |= uvs.is_some();
         self.any_colors |= colors.is_some();
         Ok(())
     }
+}
+
+/// MikkTSpace tangents (`bevy_mikktspace`, byte-identical to Mikkelsen's reference code) of
+/// triangles `tris` over `positions` with per-vertex `normals` (else each triangle's face
+/// normal) and texture coordinates `uvs` (Strata's: `v` up, so the bitangent `w · (n × t)`
+/// points along increasing Strata `v`, the image's up, as glTF's normal textures encode it),
+/// per triangle corner. A corner MikkTSpace gives no tangent (a degenerate triangle without
+/// neighbours, no texture coordinates) gets zero: no normal mapping there.
+fn mikktspace_tangents(
+    positions: &[Vec3],
+    normals: Option<&[Vec3]>,
+    uvs: Option<&[Vec2]>,
+    tris: &[[u32; 3]],
+) -> Vec<[Vec4; 3]> {
+    struct Mikk<'a> {
+        positions: &'a [Vec3],
+        normals: Option<&'a [Vec3]>,
+        uvs: Option<&'a [Vec2]>,
+        tris: &'a [[u32; 3]],
+        out: Vec<[Vec4; 3]>,
+    }
+    impl bevy_mikktspace::Geometry for Mikk<'_> {
+        fn num_faces(&self) -> usize {
+            self.tris.len()
+        }
+        fn num_vertices_of_face(&self, _face: usize) -> usize {
+            3
+        }
+        fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+            self.positions[self.tris[face][vert] as usize].to_array()
+        }
+        fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+            match self.normals {
+                Some(n) => n[self.tris[face][vert] as usize].to_array(),
+                None => {
+                    let [a, b, c] = self.tris[face].map(|i| self.positions[i as usize]);
+                    (b - a).cross(c - a).normalize_or_zero().to_array()
+                }
+            }
+        }
+        fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+            self.uvs.map_or([0.0; 2], |u| u[self.tris[face][vert] as usize].to_array())
+        }
+        fn set_tangent(&mut self, ts: Option<bevy_mikktspace::TangentSpace>, face: usize, vert: usize) {
+            self.out[face][vert] = ts.map_or(Vec4::ZERO, |t| Vec4::from(t.tangent_encoded()));
+        }
+    }
+    let mut m = Mikk { positions, normals, uvs, tris, out: vec![[Vec4::ZERO; 3]; tris.len()] };
+    // The error type has no values (`GenerateTangentSpaceError` is an empty enum).
+    let _ = bevy_mikktspace::generate_tangents(&mut m);
+    m.out
 }
 
 /// What the nodes of a glTF file's scene place besides meshes, for reading the file as a

@@ -35,6 +35,14 @@ impl Builder<'_> {
                 *n = (normal_matrix * *n).normalize_or_zero();
             }
         }
+        // Tangents are surface directions (the linear part itself); a mirror reverses their
+        // handedness (`geometry::interaction` does the same for instances).
+        if let Some(tangents) = &mut mesh.tangents {
+            let w = if x.matrix3.determinant() < 0.0 { -1.0 } else { 1.0 };
+            for t in tangents {
+                *t = (x.matrix3 * t.truncate()).extend(t.w * w);
+            }
+        }
         Ok(())
     }
 

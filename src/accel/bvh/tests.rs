@@ -61,7 +61,14 @@ fn moving_quad(steps: &[(f32, f32)]) -> TriangleMesh {
             ]
         })
         .collect();
-    TriangleMesh { positions, normals: None, uvs: None, colors: None, indices: vec![[0, 1, 2], [0, 2, 3]] }
+    TriangleMesh {
+        positions,
+        normals: None,
+        uvs: None,
+        colors: None,
+        tangents: None,
+        indices: vec![[0, 1, 2], [0, 2, 3]],
+    }
 }
 
 /// The closed surface of the cube `[-n/2, n/2]³` split into `n × n` quads per face, with shared
@@ -500,6 +507,7 @@ fn random_rays_match_brute_force() {
         normals: None,
         uvs: None,
         colors: None,
+        tangents: None,
         indices: (0..20).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect(),
     });
     let mut objects = vec![object(2, Placement::World, TimeRange::FULL)];

@@ -308,6 +308,7 @@ mod tests {
             normals: None,
             uvs: None,
             colors: None,
+            tangents: None,
             indices: vec![[0, 1, 2], [0, 2, 3]],
         };
         let geometry = Geometry {
@@ -339,6 +340,7 @@ mod tests {
             normals: None,
             uvs: None,
             colors: None,
+            tangents: None,
             indices,
         };
         let geometry = |mesh, time_range| Geometry {

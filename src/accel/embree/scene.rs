@@ -475,6 +475,7 @@ mod tests {
             normals: None,
             uvs: None,
             colors: None,
+            tangents: None,
             indices: vec![[0, 1, 2]],
         };
         let mut scene = Scene::new(&device).unwrap();
