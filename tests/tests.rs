@@ -13,6 +13,7 @@ mod emitters;
 mod gltf;
 mod gltf_animation;
 mod gltf_emission;
+mod gltf_normal;
 mod gltf_texcoords;
 mod image_io;
 mod light_reference;
