@@ -188,9 +188,13 @@ fn bad_normal_maps_and_tangents_are_one_line_naming_the_gltf_path() {
     let q = Quad { mirrored: false, tangent: None, normals: true, scale: 1.0 };
     let bad_index = r#"{"normalTexture":{"index":4}}"#;
     let e = load(d, "index.gltf", q, Some(bad_index), "").map(drop).unwrap_err();
-    assert!(e.contains("cannot load index.gltf") && e.contains("materials[0].normalTexture"), "{e}");
+    assert!(
+        e.contains("shapes[0].file: cannot load") && e.contains("materials[0].normalTexture.index"),
+        "{e}"
+    );
     assert!(!e.contains('\n'), "{e}");
-    let bad_transform = r#"{"normalTexture":{"index":0,"extensions":{"KHR_texture_transform":{"scale":[1]}}}}"#;
+    let bad_transform =
+        r#"{"normalTexture":{"index":0,"extensions":{"KHR_texture_transform":{"scale":[1]}}}}"#;
     let e = load(d, "transform.gltf", q, Some(bad_transform), "").map(drop).unwrap_err();
     assert!(e.contains("materials[0].normalTexture.extensions.KHR_texture_transform.scale"), "{e}");
     let set = r#"{"normalTexture":{"index":0,"texCoord":2}}"#;
@@ -222,7 +226,7 @@ fn a_tangent_of_the_wrong_type_or_count_is_one_line_naming_it() {
               "materials":[{material}],"textures":[{{"source":0}}],"images":[{{"uri":"n.png"}}]"#
         );
         std::fs::write(d.join(name), doc.gltf(&rest)).unwrap();
-        let text = format!("[camera]\nfrom = [0, 0, 3]\nto = [0, 0, 0]\n[[shapes]]\ntype = \"gltf\"\nfile = \"{name}\"\n");
+        let text = format!("[camera]\nfrom = [0, 0, 3]\nto = [0, 0, 0]\nfov = 40\n[[shapes]]\ntype = \"gltf\"\nfile = \"{name}\"\n");
         scene::parse(&text, &d.join("scene.toml"), d).map(drop).map_err(|e| chain(&e))
     };
     for (name, ty, count, w, want) in [
@@ -231,7 +235,7 @@ fn a_tangent_of_the_wrong_type_or_count_is_one_line_naming_it() {
         ("w.gltf", "VEC4", 3, 0.0, "tangent 0 is not finite or its w (handedness) is 0"),
     ] {
         let e = write(name, ty, count, w).unwrap_err();
-        assert!(e.contains(&format!("cannot load {name}")), "{e}");
+        assert!(e.contains("shapes[0].file: cannot load") && e.contains(name), "{e}");
         assert!(e.contains("meshes[0].primitives[0].attributes.TANGENT") && e.contains(want), "{name}: {e}");
         assert!(!e.contains('\n'), "{e}");
     }
