@@ -714,6 +714,9 @@ fn image_texture(
     Ok(image)
 }
 
+/// A `KHR_texture_transform`: offset, rotation (radians), scale and the `texCoord` override.
+type TextureTransform = ([f32; 2], f32, [f32; 2], Option<u32>);
+
 /// Which texture coordinates a material's textures read: the set `TEXCOORD_<set>` and the
 /// `KHR_texture_transform` in glTF's uv space, `u' = a·u + b·v + c`, `v' = d·u + e·v + f`
 /// (`[a, b, c, d, e, f]`), before the `v` flip. The importer bakes it into the vertices of the
@@ -782,13 +785,8 @@ impl UvMap {
         UvMap::of_parts(info.tex_coord(), transform, key)
     }
 
-    /// The map of set `set` through an optional transform `(offset, rotation, scale,
-    /// texCoord override)` (see [`UvMap::of`]).
-    fn of_parts(
-        set: u32,
-        transform: Option<([f32; 2], f32, [f32; 2], Option<u32>)>,
-        key: &str,
-    ) -> Result<UvMap, GltfError> {
+    /// The map of set `set` through an optional transform (see [`UvMap::of`]).
+    fn of_parts(set: u32, transform: Option<TextureTransform>, key: &str) -> Result<UvMap, GltfError> {
         let mut map = UvMap { set, ..UvMap::PLAIN };
         if let Some(([ox, oy], r, [sx, sy], set)) = transform {
             let tkey = format!("{key}.extensions.KHR_texture_transform");
