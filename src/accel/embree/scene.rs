@@ -115,80 +115,35 @@ impl<'d> Scene<'d> {
 
     /// Attaches a triangle mesh (all its time steps) as geometry `id`, existing over `range`.
     pub fn attach_mesh(&mut self, id: u32, mesh: MeshRef<'_>, range: TimeRange) -> Result<(), AccelError> {
-        self.attach_meshes(id, &[mesh], range)
-    }
-
-    /// Attaches `meshes`, which have the same number of time steps, as one triangle geometry
-    /// `id` existing over `range`: their vertices one after the other, and their triangles in
-    /// order, so that triangle `k` of `meshes[j]` is primitive `k` plus the triangle counts of
-    /// the meshes before it.
-    pub fn attach_meshes(
-        &mut self,
-        id: u32,
-        meshes: &[MeshRef<'_>],
-        range: TimeRange,
-    ) -> Result<(), AccelError> {
         let dev = self.device;
         let handle = GeometryHandle::new(dev, sys::RTC_GEOMETRY_TYPE_TRIANGLE, "rtcNewGeometry(triangle)")?;
         let geom = handle.0;
-        let mesh_steps = meshes.first().map_or(1, |m| m.steps());
-        if meshes.iter().any(|m| m.steps() != mesh_steps) {
-            return Err(AccelError::Embree("merged meshes differ in their time steps".into()));
-        }
-        let vertex_count: usize = meshes.iter().map(|m| m.vertex_count()).sum();
-        let triangle_count: usize = meshes.iter().map(|m| m.len()).sum();
+        let steps = mesh.steps().max(1);
         // Embree applies a time range only to motion-blur geometry: give a static mesh
         // with a partial range two identical steps so that it, too, exists only then.
-        let slots = if mesh_steps == 1 && range != TimeRange::FULL { 2 } else { mesh_steps };
+        let slots = if steps == 1 && range != TimeRange::FULL { 2 } else { steps };
         // SAFETY: `geom` is a live triangle geometry.
         unsafe { sys::rtcSetGeometryTimeStepCount(geom, slots as u32) };
         for slot in 0..slots {
-            let step = slot.min(mesh_steps - 1);
-            // SAFETY: Embree allocates (with its required padding) a buffer of
-            // `vertex_count` float3 items of 12 bytes that the geometry owns.
-            let dst = unsafe {
-                sys::rtcSetNewGeometryBuffer(
-                    geom,
-                    sys::RTC_BUFFER_TYPE_VERTEX,
-                    slot as u32,
-                    sys::RTC_FORMAT_FLOAT3,
-                    12,
-                    vertex_count,
-                )
-            } as *mut [f32; 3];
-            dev.check("vertex buffer")?;
-            if dst.is_null() && vertex_count > 0 {
-                return Err(AccelError::Embree("vertex buffer allocation failed".into()));
-            }
-            for (i, p) in meshes.iter().flat_map(|m| m.positions(step)).enumerate() {
-                // SAFETY: `dst` has room for `vertex_count` items; `i` is in range.
-                unsafe { dst.add(i).write(p.to_array()) };
-            }
-        }
-        // SAFETY: as above, for the index buffer of `triangle_count` uint3 items.
-        let idx = unsafe {
-            sys::rtcSetNewGeometryBuffer(
+            let vertices = mesh.positions(slot.min(steps - 1)).iter().map(|p| p.to_array());
+            let n = mesh.vertex_count();
+            fill_new_buffer(
+                dev,
                 geom,
-                sys::RTC_BUFFER_TYPE_INDEX,
-                0,
-                sys::RTC_FORMAT_UINT3,
-                12,
-                triangle_count,
-            )
-        } as *mut [u32; 3];
-        dev.check("index buffer")?;
-        if idx.is_null() && triangle_count > 0 {
-            return Err(AccelError::Embree("index buffer allocation failed".into()));
+                (sys::RTC_BUFFER_TYPE_VERTEX, slot, sys::RTC_FORMAT_FLOAT3),
+                n,
+                vertices,
+                "vertex buffer",
+            )?;
         }
-        let (mut i, mut base) = (0, 0u32);
-        for m in meshes {
-            for tri in m.triangles() {
-                // SAFETY: `idx` has room for `triangle_count` items; `i` is in range.
-                unsafe { idx.add(i).write(tri.map(|v| v + base)) };
-                i += 1;
-            }
-            base += m.vertex_count() as u32;
-        }
+        fill_new_buffer(
+            dev,
+            geom,
+            (sys::RTC_BUFFER_TYPE_INDEX, 0, sys::RTC_FORMAT_UINT3),
+            mesh.len(),
+            mesh.triangles(),
+            "index buffer",
+        )?;
         self.finish_geometry(&handle, id, range)
     }
 
@@ -250,26 +205,14 @@ impl<'d> Scene<'d> {
                 self.shared._triangles.push(Arc::clone(t));
             }
             SharedTriangles::Copied { count: n, triangles: t } => {
-                // SAFETY: Embree allocates a buffer of `n` uint3 items of 12 bytes that the
-                // geometry owns.
-                let idx = unsafe {
-                    sys::rtcSetNewGeometryBuffer(
-                        geom,
-                        sys::RTC_BUFFER_TYPE_INDEX,
-                        0,
-                        sys::RTC_FORMAT_UINT3,
-                        12,
-                        n,
-                    )
-                } as *mut [u32; 3];
-                dev.check("index buffer")?;
-                if idx.is_null() && n > 0 {
-                    return Err(AccelError::Embree("index buffer allocation failed".into()));
-                }
-                for (i, tri) in t.take(n).enumerate() {
-                    // SAFETY: `idx` has room for `n` items; `take(n)` keeps `i` in range.
-                    unsafe { idx.add(i).write(tri) };
-                }
+                fill_new_buffer(
+                    dev,
+                    geom,
+                    (sys::RTC_BUFFER_TYPE_INDEX, 0, sys::RTC_FORMAT_UINT3),
+                    n,
+                    t,
+                    "index buffer",
+                )?;
             }
         }
         self.finish_geometry(&handle, id, TimeRange::FULL)
@@ -296,18 +239,15 @@ impl<'d> Scene<'d> {
         let geom = handle.0;
         self.set_float4_steps(geom, &segments.steps, range, "segment buffer")?;
         let n = segments.len();
-        // SAFETY: Embree allocates a buffer of `n` uint items of 4 bytes that the geometry owns.
-        let idx = unsafe {
-            sys::rtcSetNewGeometryBuffer(geom, sys::RTC_BUFFER_TYPE_INDEX, 0, sys::RTC_FORMAT_UINT, 4, n)
-        } as *mut u32;
-        dev.check("segment index buffer")?;
-        if idx.is_null() && n > 0 {
-            return Err(AccelError::Embree("segment index buffer allocation failed".into()));
-        }
-        for i in 0..n {
-            // SAFETY: `idx` has room for `n` items; `i` is in range.
-            unsafe { idx.add(i).write(2 * i as u32) };
-        }
+        let starts = (0..n as u32).map(|i| 2 * i);
+        fill_new_buffer(
+            dev,
+            geom,
+            (sys::RTC_BUFFER_TYPE_INDEX, 0, sys::RTC_FORMAT_UINT),
+            n,
+            starts,
+            "segment index buffer",
+        )?;
         self.finish_geometry(&handle, id, range)
     }
 
@@ -331,26 +271,15 @@ impl<'d> Scene<'d> {
         // SAFETY: `geom` is a live geometry of a type with vertex time steps.
         unsafe { sys::rtcSetGeometryTimeStepCount(geom, count as u32) };
         for (slot, points) in steps.into_iter().enumerate() {
-            // SAFETY: Embree allocates (with its required padding) a buffer of `points.len()`
-            // float4 items of 16 bytes that the geometry owns.
-            let dst = unsafe {
-                sys::rtcSetNewGeometryBuffer(
-                    geom,
-                    sys::RTC_BUFFER_TYPE_VERTEX,
-                    slot as u32,
-                    sys::RTC_FORMAT_FLOAT4,
-                    16,
-                    points.len(),
-                )
-            } as *mut [f32; 4];
-            dev.check(what)?;
-            if dst.is_null() && !points.is_empty() {
-                return Err(AccelError::Embree(format!("{what} allocation failed")));
-            }
-            for (i, p) in points.iter().enumerate() {
-                // SAFETY: `dst` has room for `points.len()` items; `i` is in range.
-                unsafe { dst.add(i).write(p.to_array()) };
-            }
+            let (n, points) = (points.len(), points.iter().map(|p| p.to_array()));
+            fill_new_buffer(
+                dev,
+                geom,
+                (sys::RTC_BUFFER_TYPE_VERTEX, slot, sys::RTC_FORMAT_FLOAT4),
+                n,
+                points,
+                what,
+            )?;
         }
         Ok(count)
     }
@@ -384,28 +313,15 @@ impl<'d> Scene<'d> {
         let slots = self.set_float4_steps(geom, &disks.steps, range, "disc buffer")?;
         let n = disks.len();
         for slot in 0..slots {
-            // SAFETY: Embree allocates (with its required padding) a buffer of `n` float3
-            // items of 12 bytes that the geometry owns; `slot` is below the time step count
-            // `set_float4_steps` set.
-            let dst = unsafe {
-                sys::rtcSetNewGeometryBuffer(
-                    geom,
-                    sys::RTC_BUFFER_TYPE_NORMAL,
-                    slot as u32,
-                    sys::RTC_FORMAT_FLOAT3,
-                    12,
-                    n,
-                )
-            } as *mut [f32; 3];
-            dev.check("disc normal buffer")?;
-            if dst.is_null() && n > 0 {
-                return Err(AccelError::Embree("disc normal buffer allocation failed".into()));
-            }
-            for (i, normal) in disks.normals.iter().enumerate() {
-                // SAFETY: `dst` has room for `n` items; `i` is in range (validated: one normal
-                // per disk).
-                unsafe { dst.add(i).write(normal.to_array()) };
-            }
+            let normals = disks.normals.iter().map(|n| n.to_array());
+            fill_new_buffer(
+                dev,
+                geom,
+                (sys::RTC_BUFFER_TYPE_NORMAL, slot, sys::RTC_FORMAT_FLOAT3),
+                n,
+                normals,
+                "disc normal buffer",
+            )?;
         }
         self.finish_geometry(&handle, id, range)
     }
@@ -534,6 +450,36 @@ impl<'d> Scene<'d> {
         self.device.check("rtcCommitScene")?;
         Ok(CommittedScene { handle: self.handle, _shared: self.shared })
     }
+}
+
+/// Has Embree allocate buffer `(kind, slot, format)` of `geom` with `n` items of
+/// `size_of::<T>()` bytes, and writes the first `n` of `items` into it: every geometry
+/// buffer Strata does not share is filled this way. `T` is the item's layout (`[f32; 3]` for
+/// float3, `[u32; 3]` for uint3, `u32`, `[f32; 4]`), which `format` must describe for Embree to
+/// read the right values; the writes stay inside the buffer whatever `format` says.
+fn fill_new_buffer<T: Copy>(
+    dev: &Device,
+    geom: sys::RTCGeometry,
+    (kind, slot, format): (sys::RTCBufferType, usize, sys::RTCFormat),
+    n: usize,
+    items: impl Iterator<Item = T>,
+    what: &str,
+) -> Result<(), AccelError> {
+    // SAFETY: `geom` is a live geometry; Embree allocates (with its required padding) a
+    // buffer of `n` items of `size_of::<T>()` bytes that the geometry owns.
+    let dst =
+        unsafe { sys::rtcSetNewGeometryBuffer(geom, kind, slot as u32, format, std::mem::size_of::<T>(), n) }
+            as *mut T;
+    dev.check(what)?;
+    if dst.is_null() && n > 0 {
+        return Err(AccelError::Embree(format!("{what} allocation failed")));
+    }
+    for (i, item) in items.take(n).enumerate() {
+        // SAFETY: `dst` has room for `n` items of `T` (Embree's buffers are 16-byte aligned);
+        // `take(n)` keeps `i` below `n`.
+        unsafe { dst.add(i).write(item) };
+    }
+    Ok(())
 }
 
 impl CommittedScene {
