@@ -13,7 +13,7 @@ dependency; `make blender-fixtures` makes the venv under target/ and runs this):
 Outputs (OUT_DIR defaults to tests/data/blender):
 - scene.glb: exported by `bpy.ops.export_scene.gltf` (GLB, +Y up, the exporter's defaults
   otherwise: animations sampled at every frame, lighting mode "Standard"). Objects:
-  `Textured` (a 2 x 2 quad showing an 8 x 8 image of four coloured quadrants: a V flip or a
+  `Textured` (a 2 x 2 quad showing a 256 x 256 image of four coloured quadrants: a V flip or a
   mirror swaps them), `Metal` (metallic 1, roughness 0.25), `Rough` (metallic 0, roughness
   0.9), `Emitter` (emission strength 4), `Spinner` (turns 90 degrees about Blender's +Z over
   frames 0..24, LINEAR), `Slider` (moves +1 along Blender's +X over frames 0..24, LINEAR),
@@ -54,6 +54,12 @@ FRAMES = [0, 6, 12, 24]
 CYCLES_SPP = 1024
 # The textured quad's image quadrants as seen in Blender (image top-left, top-right,
 # bottom-left, bottom-right), sRGB byte values 0 or 255 so their decoding is exact.
+# 256 texels across: a texel is a tenth of a pixel in the render, so the one-texel band where
+# bilinear filtering blends two quadrants (or, through REPEAT, the opposite edge) covers a tenth
+# of a pixel. Cycles filters 8-bit sRGB textures before decoding them, Strata (as the glTF spec
+# says) decodes the texels first: with an 8 x 8 image the blended bands were three pixels wide
+# and differed by up to 0.29 (red/green midpoint: linear 0.5 + 0.5 against 0.26 + 0.19).
+TEXELS = 256
 QUADRANTS = {"top_left": (1, 0, 0), "top_right": (0, 1, 0), "bottom_left": (0, 0, 1), "bottom_right": (1, 1, 1)}
 
 
@@ -91,12 +97,12 @@ def mesh_object(name, build, mat, location, rotation=(0, 0, 0)):
 
 
 def quadrant_image():
-    img = bpy.data.images.new("quadrants", 8, 8, alpha=False)
+    n = TEXELS
+    img = bpy.data.images.new("quadrants", n, n, alpha=False)
     px = []
-    for row in range(8):  # Blender's rows run from the bottom
-        for col in range(8):
-            top = row >= 4
-            key = ("top_" if top else "bottom_") + ("left" if col < 4 else "right")
+    for row in range(n):  # Blender's rows run from the bottom
+        for col in range(n):
+            key = ("top_" if row >= n // 2 else "bottom_") + ("left" if col < n // 2 else "right")
             px += [*QUADRANTS[key], 1.0]
     img.pixels = px
     path = os.path.join(bpy.app.tempdir, "quadrants.png")
