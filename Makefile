@@ -6,7 +6,7 @@ CARGO ?= cargo
 export PATH := $(shell scripts/install-deps --path)
 OUT ?= out
 
-.PHONY: deps build render test tests test-deb test-debian13 test-slurm fuzz lint bench bench-peers clean
+.PHONY: deps build render test tests test-deb test-debian13 test-slurm fuzz lint bench bench-peers blender-fixtures clean
 
 deps:
 	scripts/install-deps
@@ -61,6 +61,16 @@ bench: build
 # scene, with peak RSS (docs/benchmarks.md). Installs libllvm19 and a venv; BENCH_SMOKE=1: tiny.
 bench-peers: deps
 	scripts/bench-peers
+
+# Regenerates tests/data/blender/ (scene.glb, truth.json, cycles-albedo.exr; docs/gltf.md,
+# "Blender fixtures") with Blender 5.0.1's glTF exporter and Cycles, from the `bpy` wheel in a
+# venv under target/ (362 MB; needs Python 3.11). Never run by the tests or CI: they read the
+# committed outputs.
+BPY_VENV ?= target/bpy-venv
+blender-fixtures:
+	test -x $(BPY_VENV)/bin/python || python3.11 -m venv $(BPY_VENV)
+	$(BPY_VENV)/bin/python -c 'import bpy' 2>/dev/null || $(BPY_VENV)/bin/pip install bpy==5.0.1
+	$(BPY_VENV)/bin/python scripts/blender_fixtures.py
 
 clean:
 	$(CARGO) clean

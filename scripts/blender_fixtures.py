@@ -56,9 +56,8 @@ CYCLES_SPP = 1024
 # bottom-left, bottom-right), sRGB byte values 0 or 255 so their decoding is exact.
 # 256 texels across: a texel is a tenth of a pixel in the render, so the one-texel band where
 # bilinear filtering blends two quadrants (or, through REPEAT, the opposite edge) covers a tenth
-# of a pixel. Cycles filters 8-bit sRGB textures before decoding them, Strata (as the glTF spec
-# says) decodes the texels first: with an 8 x 8 image the blended bands were three pixels wide
-# and differed by up to 0.29 (red/green midpoint: linear 0.5 + 0.5 against 0.26 + 0.19).
+# of a pixel. Cycles filters 8-bit sRGB textures before decoding them, Strata decodes the texels
+# first: with an 8 x 8 image the blended bands were three pixels wide and differed by up to 0.29 (red/green midpoint: linear 0.5 + 0.5 against 0.26 + 0.19).
 TEXELS = 256
 QUADRANTS = {"top_left": (1, 0, 0), "top_right": (0, 1, 0), "bottom_left": (0, 0, 1), "bottom_right": (1, 1, 1)}
 
