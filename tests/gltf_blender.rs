@@ -22,6 +22,7 @@ use std::path::PathBuf;
 
 use glam::{DMat3, DVec3, Vec2, Vec3};
 use serde_json::Value;
+use strata::accel::Backend;
 use strata::geometry::TimeRange;
 use strata::image_io::read_image;
 use strata::render::RenderJob;
@@ -160,7 +161,8 @@ fn node_names() -> Vec<String> {
 /// The rigid animated objects' node-to-world transforms at the open and close of shutters
 /// over frames 0–6, 6–12 and 12–24 (Strata's keys from its evaluation of the exporter's
 /// sampled curves) against Blender's evaluated `matrix_world` at those frames, converted to
-/// Y-up (`C · M · Cᵀ`): rotation entries and translation within 10⁻⁵ (f32).
+/// Y-up (`C · M · Cᵀ`): rotation entries and translation within 10⁻⁵ (f32); and inside one
+/// window over frames 0–24, the interpolated keys against Blender's bounds at frames 6 and 12.
 #[test]
 fn blender_animated_objects_are_posed_as_blender_evaluates_them() {
     let truth = truth();
@@ -195,6 +197,31 @@ fn blender_animated_objects_are_posed_as_blender_evaluates_them() {
                     "{name} at frame {frame}: {got_t} vs {want_t}"
                 );
             }
+        }
+    }
+    // One window over frames 0–24: the keys the loader fits (docs/gltf.md, "Motion keys"),
+    // interpolated as both backends do, put the objects' vertices where Blender puts them at
+    // frames 6 and 12, inside the window: bounds within the loader's 10⁻³ of the box diagonal.
+    let window = Window { start: 0.0, length: 24.0 / FPS };
+    let m = gltf::load_gltf_at(&glb(), true, &window, &TimeRange::FULL).unwrap();
+    for a in &m.animated {
+        let name = &nodes[a.node];
+        for frame in [6u32, 12] {
+            let (i, t) = TimeRange::FULL.segment(frame as f32 / 24.0, a.keys.len());
+            let xf = a.keys[i].interpolate(&a.keys[i + 1], t).to_affine();
+            let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+            for p in &a.mesh.positions[0] {
+                let q = xf.transform_point3(*p).as_dvec3();
+                (lo, hi) = (lo.min(q), hi.max(q));
+            }
+            let (blo, bhi) = blender_bounds(&truth, name, frame);
+            let err = (lo - blo).abs().max_element().max((hi - bhi).abs().max_element());
+            let tol = 1e-3 * (bhi - blo).length();
+            assert!(
+                err < tol,
+                "{name} at frame {frame} ({} keys): {lo}..{hi}, Blender's {blo}..{bhi}",
+                a.keys.len()
+            );
         }
     }
 }
@@ -302,10 +329,19 @@ fn blender_lights_keep_their_power_and_cones() {
 /// material's base colour as its emission (docs/gltf.md, "Blender fixtures").
 #[test]
 fn blender_file_renders_the_albedo_cycles_renders() {
+    for backend in [Backend::Embree, Backend::Bvh] {
+        albedo_against_cycles(backend);
+    }
+}
+
+/// [`blender_file_renders_the_albedo_cycles_renders`] on `backend`.
+fn albedo_against_cycles(backend: Backend) {
     let truth = truth();
     let scene = albedo_scene(64);
     let job = RenderJob { first_hit_aovs: true, ..RenderJob::default() };
-    let (film, _) = util::render_job(&scene, &job);
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let (film, _) =
+        util::renderer(&scene, backend).render_job(&job, &std::sync::atomic::AtomicU64::new(0), &stop);
     let cycles = read_image(&dir().join("cycles-albedo.exr")).unwrap();
     let (w, h) = (128usize, 96usize);
     assert_eq!((cycles.width as usize, cycles.height as usize), (w, h));
@@ -368,7 +404,7 @@ fn blender_file_renders_the_albedo_cycles_renders() {
     let mean_abs = sum / (3 * n) as f64;
     let frac = |t: f64| diffs.iter().filter(|&&d| d > t).count() as f64 / diffs.len() as f64;
     eprintln!(
-        "albedo vs Cycles: {n} pixels ({} left out), mean abs {mean_abs:.5}; flat {} worst {flat_worst:.2e}; \
+        "{backend:?}: albedo vs Cycles: {n} pixels ({} left out), mean abs {mean_abs:.5}; flat {} worst {flat_worst:.2e}; \
          edges {edges} worst {edge_worst:.4}; > 0.01: {:.4}, > 0.05: {:.4}, > 0.1: {:.4}",
         w * h - n,
         n - edges,
@@ -383,18 +419,21 @@ fn blender_file_renders_the_albedo_cycles_renders() {
     // 1/64 at Cycles' 1024, together σ ≤ 0.0644; a pixel off by more than 4σ = 0.26 is a
     // silhouette or texture in the wrong place. The mean over all pixels is then at most the
     // edge pixels' share of E|N(0, σ)| = 0.8σ.
-    assert!(n >= w * h * 98 / 100, "{} pixels left out as the skinned column's", w * h - n);
-    assert!(flat_worst < 1e-4, "a flat pixel differs by {flat_worst}");
-    assert!(edge_worst < 0.26, "an edge pixel differs by {edge_worst}");
+    assert!(n >= w * h * 98 / 100, "{backend:?}: {} pixels left out as the skinned column's", w * h - n);
+    assert!(flat_worst < 1e-4, "{backend:?}: a flat pixel differs by {flat_worst}");
+    assert!(edge_worst < 0.26, "{backend:?}: an edge pixel differs by {edge_worst}");
     let mean_bound = edges as f64 / n as f64 * 0.8 * 0.0644;
-    assert!(mean_abs < mean_bound, "mean abs difference {mean_abs} above {mean_bound}");
+    assert!(mean_abs < mean_bound, "{backend:?}: mean abs difference {mean_abs} above {mean_bound}");
     // The textured quad's quadrants: the colour Blender shows there, in both images.
     for (key, q) in truth["textured_quadrants"].as_object().unwrap() {
         let (x, y) = (f(&q["pixel"][0]) as usize, f(&q["pixel"][1]) as usize);
         let want = v3(&q["srgb"]);
         for (who, got) in [("Strata", strata(x, y)), ("Cycles", cyc(x, y))] {
             let err = (DVec3::from_array(got) - want).abs().max_element();
-            assert!(err < 0.02, "{key} quadrant at ({x}, {y}): {who} {got:?}, Blender shows {want}");
+            assert!(
+                err < 0.02,
+                "{backend:?}: {key} quadrant at ({x}, {y}): {who} {got:?}, Blender shows {want}"
+            );
         }
     }
 }
