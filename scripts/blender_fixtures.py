@@ -35,6 +35,11 @@ Outputs (OUT_DIR defaults to tests/data/blender):
   over each pixel by a 1-pixel box filter (1024 samples, no adaptive sampling, no denoising,
   view transform Standard, linear float EXR): what Strata's `albedo` AOV is for `pbr`
   materials.
+- point-only.glb: scene.glb without the spot light, and cycles-direct.exr: it imported the same
+  way and rendered with every material a white Diffuse BSDF (roughness 0: Lambert) lit by the
+  point light alone (radius 0, no soft falloff), direct light only (max bounces 0), light
+  threshold 0, otherwise as cycles-albedo.exr: what Strata's `direct` integrator gives the file
+  with a white `diffuse` material.
 
 Deterministic up to the exporter's and Cycles' own behaviour (Cycles' seed is fixed)."""
 import json
@@ -373,22 +378,32 @@ def export(path):
     )
 
 
-def render_cycles(glb, exr):
-    """The exported file imported into a fresh scene and rendered: base colour as emission."""
+def render_cycles(glb, exr, direct=False):
+    """The exported file imported into a fresh scene and rendered: base colour as emission,
+    no lights; or (`direct`) every material a white Diffuse BSDF lit by the file's lights
+    alone, direct light only (no bounces)."""
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     bpy.ops.import_scene.gltf(filepath=glb)
     scene.render.fps, scene.render.fps_base = FPS, 1.0
     for ob in list(scene.objects):
-        if ob.type == "LIGHT":
+        if ob.type == "LIGHT" and not direct:
             bpy.data.objects.remove(ob)
+    for light in bpy.data.lights:
+        light.shadow_soft_size = 0.0
+        if hasattr(light, "use_soft_falloff"):
+            light.use_soft_falloff = False
     scene.camera = next(o for o in scene.objects if o.type == "CAMERA")
     for m in bpy.data.materials:
-        if not m.use_nodes:
-            continue
         nt = m.node_tree
         bsdf = next(n for n in nt.nodes if n.type == "BSDF_PRINCIPLED")
         out = next(n for n in nt.nodes if n.type == "OUTPUT_MATERIAL")
+        if direct:
+            d = nt.nodes.new("ShaderNodeBsdfDiffuse")
+            d.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+            d.inputs["Roughness"].default_value = 0.0
+            nt.links.new(d.outputs["BSDF"], out.inputs["Surface"])
+            continue
         em = nt.nodes.new("ShaderNodeEmission")
         em.inputs["Strength"].default_value = 1.0
         base = bsdf.inputs["Base Color"]
@@ -415,6 +430,7 @@ def render_cycles(glb, exr):
     c.pixel_filter_type = "BOX"
     c.filter_width = 1.0
     c.max_bounces = 0
+    c.light_sampling_threshold = 0.0
     scene.view_settings.view_transform = "Standard"
     scene.view_settings.look = "None"
     scene.view_settings.exposure = 0.0
@@ -435,11 +451,17 @@ def main():
     scene, tex = build_scene()
     t = truths(scene, tex)
     export(glb)
+    # The same scene without the spot, for the direct-light comparison: Cycles' spot blend
+    # (a smoothstep over `spot_blend · (1 − cos(spot_size/2))` in cos) is not glTF's cone
+    # falloff, so only the point light, whose units are the glTF ones, is compared.
+    bpy.data.objects.remove(bpy.data.objects["Spot"])
+    export(os.path.join(OUT, "point-only.glb"))
     t["exporter"] = {"blender": bpy.app.version_string, "options": "GLB, export_yup, defaults otherwise"}
     with open(os.path.join(OUT, "truth.json"), "w") as f:
         json.dump(t, f, indent=1, sort_keys=True)
         f.write("\n")
     render_cycles(glb, os.path.join(OUT, "cycles-albedo.exr"))
+    render_cycles(os.path.join(OUT, "point-only.glb"), os.path.join(OUT, "cycles-direct.exr"), direct=True)
 
 
 main()

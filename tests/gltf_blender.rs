@@ -352,25 +352,7 @@ fn albedo_against_cycles(backend: Backend) {
         std::array::from_fn(|c| cycles.pixels[(y * w + x) * nc + ch[c]] as f64)
     };
     let strata = |x: usize, y: usize| -> [f64; 3] { film.aovs[y * w + x].albedo };
-    // NOT_YET_MORPH_AND_SKIN: the skinned column is drawn where the importer places it today
-    // (offset by its armature's translation, see above) and Cycles where the skin puts it; its
-    // pixels in either image (its colour (0.9, 0.9, 0.3) times coverage: R = G = 3B, unique in the
-    // scene), grown by one pixel for the ones it shares with its neighbours, are left out.
-    let column = |p: [f64; 3]| {
-        p[0] > 0.05 && (p[0] - p[1]).abs() < 0.02 * p[0] && (p[0] - 3.0 * p[2]).abs() < 0.06 * p[0]
-    };
-    let mut skip = vec![false; w * h];
-    for y in 0..h {
-        for x in 0..w {
-            if column(strata(x, y)) || column(cyc(x, y)) {
-                for (yy, xx) in (y.saturating_sub(1)..(y + 2).min(h))
-                    .flat_map(|yy| (x.saturating_sub(1)..(x + 2).min(w)).map(move |xx| (yy, xx)))
-                {
-                    skip[yy * w + xx] = true;
-                }
-            }
-        }
-    }
+    let skip = column_mask(&film, &cycles);
     // A pixel is flat where Cycles' 3 × 3 neighbourhood is one colour (within 10⁻⁴): no edge
     // crosses it, so both estimators see one base colour.
     let flat = |x: usize, y: usize| {
@@ -436,4 +418,137 @@ fn albedo_against_cycles(backend: Backend) {
             );
         }
     }
+}
+
+/// NOT_YET_MORPH_AND_SKIN: the skinned column is drawn where the importer places it today
+/// (offset by its armature's translation, see above) and Cycles where the skin puts it: its
+/// pixels in either albedo image (its colour (0.9, 0.9, 0.3) times coverage: R = G = 3B, unique
+/// in the scene), grown by one pixel for the ones it shares with its neighbours.
+fn column_mask(film: &strata::film::Film, cycles: &strata::image_io::Image) -> Vec<bool> {
+    let (w, h) = (128usize, 96usize);
+    let ch: Vec<usize> =
+        ["R", "G", "B"].iter().map(|c| cycles.channels.iter().position(|n| n == c).unwrap()).collect();
+    let nc = cycles.channels.len();
+    let cyc = |x: usize, y: usize| -> [f64; 3] {
+        std::array::from_fn(|c| cycles.pixels[(y * w + x) * nc + ch[c]] as f64)
+    };
+    let strata = |x: usize, y: usize| -> [f64; 3] { film.aovs[y * w + x].albedo };
+    let column = |p: [f64; 3]| {
+        p[0] > 0.05 && (p[0] - p[1]).abs() < 0.02 * p[0] && (p[0] - 3.0 * p[2]).abs() < 0.06 * p[0]
+    };
+    let mut skip = vec![false; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            if column(strata(x, y)) || column(cyc(x, y)) {
+                for yy in y.saturating_sub(1)..(y + 2).min(h) {
+                    for xx in x.saturating_sub(1)..(x + 2).min(w) {
+                        skip[yy * w + xx] = true;
+                    }
+                }
+            }
+        }
+    }
+    skip
+}
+
+/// The albedo AOV of [`albedo_scene`] on `backend` (64 spp).
+fn albedo_film(backend: Backend) -> strata::film::Film {
+    let scene = albedo_scene(64);
+    let job = RenderJob { first_hit_aovs: true, ..RenderJob::default() };
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    util::renderer(&scene, backend).render_job(&job, &std::sync::atomic::AtomicU64::new(0), &stop).0
+}
+
+/// Strata's `direct` integrator on `point-only.glb` (the scene without its spot) with a white
+/// `diffuse` material for every mesh and the file's point light, against Cycles' render of the
+/// same file with white Lambertian materials and direct light only (`cycles-direct.exr`): each
+/// pixel within 5 standard errors of the difference of the two pixel means (the per-sample
+/// variance Strata measures, over Strata's 128 and Cycles' 1024 samples: the same integrand,
+/// the point light being deterministic; for a pixel whose samples all missed a sliver of lit
+/// surface, the largest of its 3 × 3 neighbourhood), plus 10⁻⁴ relative for the films' f32
+/// sums. This is
+/// the light's unit end to end: Blender's 500 W point light is `P / 4π` W/sr in both.
+#[test]
+fn blender_point_light_lights_the_file_as_cycles_does() {
+    let file = dir().join("point-only.glb");
+    let text = format!(
+        r#"[film]
+resolution = [128, 96]
+spp = 128
+seed = 1
+filter = {{ type = "box" }}
+[camera]
+type = "gltf"
+file = "{f}"
+shutter_seconds = 0
+[render]
+integrator = "direct"
+[materials.white]
+albedo = [1, 1, 1]
+[[shapes]]
+type = "gltf"
+file = "{f}"
+material = "white"
+shutter_seconds = 0
+[[lights]]
+type = "gltf"
+file = "{f}"
+"#,
+        f = file.display()
+    );
+    let scene = util::parse_named(&text, "direct.toml");
+    let film = util::render(&scene, Backend::Embree);
+    let cycles = read_image(&dir().join("cycles-direct.exr")).unwrap();
+    let skip =
+        column_mask(&albedo_film(Backend::Embree), &read_image(&dir().join("cycles-albedo.exr")).unwrap());
+    let (w, h) = (128usize, 96usize);
+    let ch: Vec<usize> =
+        ["R", "G", "B"].iter().map(|c| cycles.channels.iter().position(|n| n == c).unwrap()).collect();
+    let nc = cycles.channels.len();
+    let (mut worst, mut worst_at, mut n, mut sum_abs, mut sum_c) = (0.0f64, (0, 0), 0usize, 0.0, 0.0);
+    let (mut lit, mut lit_rel, mut lit_se) = (0usize, 0.0f64, 0.0f64);
+    for y in 0..h {
+        for x in 0..w {
+            if skip[y * w + x] {
+                continue;
+            }
+            n += 1;
+            let p = film.pixel(x as u32, y as u32);
+            let (m, k) = (p.estimate(), p.count() as f64);
+            // A pixel whose samples all missed a sliver of lit surface (or hit one colour) has
+            // no variance of its own: its 3 × 3 neighbourhood's largest per-sample variance
+            // stands for it (the sliver's edge runs on through a neighbour).
+            let mut var = p.variance();
+            if var == [0.0; 3] {
+                for yy in y.saturating_sub(1)..(y + 2).min(h) {
+                    for xx in x.saturating_sub(1)..(x + 2).min(w) {
+                        let v = film.pixel(xx as u32, yy as u32).variance();
+                        var = std::array::from_fn(|c| var[c].max(v[c]));
+                    }
+                }
+            }
+            for c in 0..3 {
+                let cy = cycles.pixels[(y * w + x) * nc + ch[c]] as f64;
+                let se = (var[c] / k + var[c] / 1024.0).sqrt();
+                let d = (m[c] - cy).abs();
+                sum_abs += d;
+                sum_c += cy;
+                let z = (d - 1e-4 * cy.abs()).max(0.0) / se.max(1e-12);
+                if cy > 0.05 {
+                    (lit, lit_rel, lit_se) = (lit + 1, lit_rel + d / cy, lit_se + se / cy);
+                }
+                if z > worst {
+                    (worst, worst_at) = (z, (x, y));
+                }
+            }
+        }
+    }
+    eprintln!(
+        "direct vs Cycles: {n} pixels, mean abs {:.2e} (mean Cycles {:.4}), worst {worst:.2} standard errors at {worst_at:?}; over the {lit} channels above 0.05 the mean relative difference {:.2e}, the mean relative standard error {:.2e}",
+        sum_abs / (3 * n) as f64,
+        sum_c / (3 * n) as f64,
+        lit_rel / lit as f64,
+        lit_se / lit as f64
+    );
+    assert!(worst <= 5.0, "pixel {worst_at:?} is {worst} standard errors from Cycles'");
 }
