@@ -451,9 +451,9 @@ def main():
     scene, tex = build_scene()
     t = truths(scene, tex)
     export(glb)
-    # The same scene without the spot, for the direct-light comparison: Cycles' spot blend
-    # (a smoothstep over `spot_blend · (1 − cos(spot_size/2))` in cos) is not glTF's cone
-    # falloff, so only the point light, whose units are the glTF ones, is compared.
+    # The same scene without the spot, for the direct-light comparison: Cycles smooths a spot's
+    # edge by its own rule, not glTF's inner/outer cone falloff, so only the point light is
+    # compared.
     bpy.data.objects.remove(bpy.data.objects["Spot"])
     export(os.path.join(OUT, "point-only.glb"))
     t["exporter"] = {"blender": bpy.app.version_string, "options": "GLB, export_yup, defaults otherwise"}
