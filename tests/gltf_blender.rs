@@ -5,8 +5,10 @@
 //! triangle and vertex counts and world bounds per object, the animated objects' poses at
 //! frames 0, 6, 12 and 24, the camera's field of view and framing (each object's origin lands
 //! at the pixel `bpy_extras.object_utils.world_to_camera_view` projects it to), the lights in
-//! the units of docs/gltf.md, and the albedo AOV against Cycles' base colour (silhouettes,
-//! texture orientation, per-pixel difference). See docs/gltf.md, "Blender fixtures".
+//! the units of docs/gltf.md, the albedo AOV against Cycles' base colour (silhouettes,
+//! texture orientation, per-pixel difference, on both backends), and the direct light of the
+//! file's point light on white diffuse surfaces against Cycles' (`point-only.glb`,
+//! `cycles-direct.exr`). See docs/gltf.md, "Blender fixtures".
 //!
 //! Blender is Z-up, glTF Y-up: the exporter writes a Blender point `(x, y, z)` as glTF
 //! `(x, z, −y)` ([`yup`]), a rotation `R` as `C · R · Cᵀ`.
