@@ -159,6 +159,24 @@ pub(crate) fn validate(geometry: &Geometry) -> Result<(), AccelError> {
         if mesh.position_steps().flatten().any(|p| !p.is_finite()) {
             return Err(AccelError::InvalidGeometry(format!("mesh {i}: non-finite vertex position")));
         }
+        if mesh.alpha_mask().is_some() {
+            // The alpha test indexes these per vertex (and runs inside Embree's callbacks).
+            let n = first.len();
+            let texels = |t: &crate::geometry::AlphaTexture| t.width as usize * t.height as usize;
+            let bad_texture = mesh
+                .alpha_mask()
+                .and_then(|m| m.texture.as_ref())
+                .is_some_and(|t| t.alpha.len() != texels(t));
+            if bad_texture
+                || mesh.uvs().is_some_and(|t| t.len() != n)
+                || mesh.alphas().is_some_and(|a| a.len() != n)
+            {
+                return Err(AccelError::InvalidGeometry(format!(
+                    "mesh {i}: an alpha mask whose texture is not width × height texels, or texture \
+                     coordinates or vertex alphas not one per vertex"
+                )));
+            }
+        }
     }
     for (i, spheres) in geometry.spheres.iter().enumerate() {
         let Some(first) = spheres.steps.first() else {

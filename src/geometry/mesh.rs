@@ -13,6 +13,7 @@ use std::sync::Arc;
 
 use glam::{Vec2, Vec3, Vec4};
 
+use super::alpha::{self, AlphaMask};
 use super::motion::TimeRange;
 
 /// A triangle mesh in object space. `positions[s]` holds the vertices at time step `s`; steps
@@ -33,6 +34,13 @@ pub struct TriangleMesh {
     /// `w · (n × t)` (glTF's `TANGENT`, or MikkTSpace's). Only meshes whose material has a
     /// normal map carry them; such a mesh is not pooled.
     pub tangents: Option<Vec<Vec4>>,
+    /// Optional vertex alphas, one per vertex (glTF's `COLOR_0` alpha): part of the alpha of
+    /// `alpha_mask`, carried only with one.
+    pub alphas: Option<Vec<f32>>,
+    /// Where the surface exists (glTF's `alphaMode` `MASK`, [`super::alpha`]): both backends
+    /// ignore hits where it does not. Only meshes of a masked material carry one; such a mesh
+    /// is not pooled.
+    pub alpha_mask: Option<Arc<AlphaMask>>,
     /// Vertex indices of each triangle.
     pub indices: Vec<[u32; 3]>,
 }
@@ -46,6 +54,8 @@ impl TriangleMesh {
             uvs: None,
             colors: None,
             tangents: None,
+            alphas: None,
+            alpha_mask: None,
             indices,
         }
     }
@@ -81,7 +91,7 @@ impl TriangleMesh {
     /// of its own, for `accel::validate` to report as before; the pool has no tangent array,
     /// as only normal-mapped meshes carry tangents).
     fn poolable(&self) -> bool {
-        if self.tangents.is_some() {
+        if self.tangents.is_some() || self.alphas.is_some() || self.alpha_mask.is_some() {
             return false;
         }
         let [vertices] = &self.positions[..] else { return false };
@@ -113,6 +123,8 @@ impl TriangleMesh {
             uvs: self.uvs.as_deref(),
             colors: self.colors.as_deref(),
             tangents: self.tangents.as_deref(),
+            alphas: self.alphas.as_deref(),
+            alpha_mask: self.alpha_mask.as_ref(),
             indices: &self.indices,
             base: 0,
             stepless: self.positions.is_empty(),
@@ -137,6 +149,8 @@ pub struct MeshRef<'a> {
     uvs: Option<&'a [Vec2]>,
     colors: Option<&'a [Vec3]>,
     tangents: Option<&'a [Vec4]>,
+    alphas: Option<&'a [f32]>,
+    alpha_mask: Option<&'a Arc<AlphaMask>>,
     indices: &'a [[u32; 3]],
     base: u32,
     /// A `TriangleMesh` without any time step (which `accel::validate` rejects): `first` is
@@ -211,6 +225,28 @@ impl<'a> MeshRef<'a> {
     #[inline]
     pub fn colors(&self) -> Option<&'a [Vec3]> {
         self.colors
+    }
+
+    /// The vertex alphas, one per vertex, if any (see [`TriangleMesh::alphas`]).
+    #[inline]
+    pub fn alphas(&self) -> Option<&'a [f32]> {
+        self.alphas
+    }
+
+    /// The alpha mask, if any (see [`TriangleMesh::alpha_mask`]).
+    #[inline]
+    pub fn alpha_mask(&self) -> Option<&'a Arc<AlphaMask>> {
+        self.alpha_mask
+    }
+
+    /// Whether the surface exists at barycentrics `(u, v)` of triangle `prim`: always without
+    /// an alpha mask, else [`alpha::covers`].
+    #[inline]
+    pub fn covers(&self, prim: u32, u: f32, v: f32) -> bool {
+        match self.alpha_mask {
+            None => true,
+            Some(mask) => alpha::covers(mask, self.uvs, self.alphas, self.triangle(prim), u, v),
+        }
     }
 
     /// The tangents, one per vertex, if any (see [`TriangleMesh::tangents`]).
@@ -315,6 +351,8 @@ impl<'a> MeshRef<'a> {
             uvs: self.uvs.map(<[Vec2]>::to_vec),
             colors: self.colors.map(<[Vec3]>::to_vec),
             tangents: self.tangents.map(<[Vec4]>::to_vec),
+            alphas: self.alphas.map(<[f32]>::to_vec),
+            alpha_mask: self.alpha_mask.cloned(),
             indices: self.triangles().collect(),
         }
     }
@@ -408,6 +446,8 @@ impl MeshPool {
             uvs: slice(s.uv).map(|r| &self.uvs[r]),
             colors: slice(s.color).map(|r| &self.colors[r]),
             tangents: None,
+            alphas: None,
+            alpha_mask: None,
             indices: &self.indices[self.triangles(i)],
             base: s.vertex,
             stepless: false,
@@ -417,7 +457,7 @@ impl MeshPool {
     /// Appends `mesh` (one time step), returning its pool index.
     fn push(&mut self, mesh: TriangleMesh) -> u32 {
         let i = self.starts.len() as u32 - 1;
-        let TriangleMesh { positions, normals, uvs, colors, tangents: _, indices } = mesh;
+        let TriangleMesh { positions, normals, uvs, colors, indices, .. } = mesh;
         let vertices = positions.into_iter().next().unwrap_or_default();
         let start = self.starts.last_mut().expect("the pool keeps an end entry");
         let base = start.vertex;

@@ -4,6 +4,7 @@
 //! Both ray-tracing backends are built from a [`Geometry`] and return the same
 //! [`Hit`] ([`ray`], shared with `crate::accel`); everything after the hit is computed here, once.
 
+pub mod alpha;
 pub mod disk;
 pub mod frame;
 pub mod interaction;
@@ -13,9 +14,11 @@ pub mod ray;
 pub mod segment;
 pub mod shapes;
 pub mod sphere;
+pub mod texel;
 
 use glam::{Affine3A, Vec3};
 
+pub use alpha::{AlphaMask, AlphaTexture, MeshCoverage};
 pub use disk::{Disks, DisksId};
 pub use frame::Frame;
 pub use interaction::{offset_origin, SurfaceInteraction};

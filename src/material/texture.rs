@@ -13,6 +13,8 @@ use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
+pub use crate::geometry::texel::Wrap;
+use crate::geometry::texel::bilinear_taps;
 use crate::image_io::{read_image, ImageIoError};
 
 /// A colour that varies over a surface.
@@ -91,37 +93,6 @@ pub fn srgb_to_linear(x: f32) -> f32 {
     }
 }
 
-/// How texel indices outside the image wrap (OpenGL's, as glTF's samplers name them).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Wrap {
-    /// `REPEAT`: the image tiles.
-    #[default]
-    Repeat,
-    /// `CLAMP_TO_EDGE`: the edge texels extend.
-    Clamp,
-    /// `MIRRORED_REPEAT`: the image tiles, every other copy mirrored.
-    Mirror,
-}
-
-impl Wrap {
-    /// Texel index `i` of an axis of `n` texels wrapped into `0..n`.
-    #[inline]
-    fn index(self, i: i64, n: i64) -> usize {
-        (match self {
-            Wrap::Repeat => i.rem_euclid(n),
-            Wrap::Clamp => i.clamp(0, n - 1),
-            Wrap::Mirror => {
-                let p = i.rem_euclid(2 * n);
-                if p < n {
-                    p
-                } else {
-                    2 * n - 1 - p
-                }
-            }
-        }) as usize
-    }
-}
-
 /// Linear RGB texels, row by row from the top.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ImageTexture {
@@ -158,27 +129,17 @@ impl ImageTexture {
         Ok(ImageTexture { width: image.width, height: image.height, texels, wrap: [Wrap::Repeat; 2] })
     }
 
-    #[inline]
-    fn texel(&self, x: i64, y: i64) -> Vec3 {
-        let x = self.wrap[0].index(x, self.width as i64);
-        let y = self.wrap[1].index(y, self.height as i64);
-        self.texels[y * self.width as usize + x]
-    }
-
     /// Bilinear lookup with the texture's wrapping; texel `(i, j)`'s centre is at
-    /// `uv = ((i + ½)/w, 1 − (j + ½)/h)`.
+    /// `uv = ((i + ½)/w, 1 − (j + ½)/h)` ([`bilinear_taps`]).
     #[inline]
     pub fn lookup(&self, uv: Vec2) -> Vec3 {
         if self.texels.is_empty() {
             return Vec3::ZERO;
         }
-        let x = uv.x * self.width as f32 - 0.5;
-        let y = (1.0 - uv.y) * self.height as f32 - 0.5;
-        let (x0, y0) = (x.floor(), y.floor());
-        let (fx, fy) = (x - x0, y - y0);
-        let (x0, y0) = (x0 as i64, y0 as i64);
-        let top = self.texel(x0, y0).lerp(self.texel(x0 + 1, y0), fx);
-        let bottom = self.texel(x0, y0 + 1).lerp(self.texel(x0 + 1, y0 + 1), fx);
+        let ([a, b, c, d], fx, fy) = bilinear_taps(self.width, self.height, self.wrap, uv);
+        let t = &self.texels;
+        let top = t[a].lerp(t[b], fx);
+        let bottom = t[c].lerp(t[d], fx);
         top.lerp(bottom, fy)
     }
 }

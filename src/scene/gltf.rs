@@ -36,7 +36,7 @@ use thiserror::Error;
 
 use super::gltf_animation::{self, Curve, CurveError, NodeCurves, Property, Window};
 use crate::camera::CameraKey;
-use crate::geometry::{QuatDecomposition, TimeRange, TriangleMesh};
+use crate::geometry::{AlphaMask, AlphaTexture, QuatDecomposition, TimeRange, TriangleMesh};
 use crate::material::{
     Bsdf, ImageTexture, Material, MetallicRoughness, MetallicRoughnessTexture, NormalMap, Texture, Wrap,
 };
@@ -69,6 +69,9 @@ pub struct GltfMesh {
     pub materials: Vec<Material>,
     /// Per triangle of `mesh`, its index into `materials` (empty unless asked for).
     pub triangle_materials: Vec<u32>,
+    /// Per material of `materials`, its alpha mask (`alphaMode` `MASK`, or `BLEND` read as
+    /// `MASK` at 0.5), if it has one that can hide anything ([`crate::geometry::alpha`]).
+    pub alpha_masks: Vec<Option<std::sync::Arc<AlphaMask>>>,
     /// The nodes whose world transform changes over the frame window, each with its own
     /// mesh (in the node's space) and motion keys; `mesh` holds the others (and may then be
     /// empty).
@@ -560,32 +563,64 @@ pub fn load_gltf_at(
             files,
             materials: Vec::new(),
             triangle_materials: Vec::new(),
+            alpha_masks: Vec::new(),
             animated,
             warnings,
         });
     }
     let mut materials = Vec::new();
+    let mut alpha_masks = Vec::new();
+    // The materials whose BLEND is read as MASK, and the emitting ones whose mask is dropped.
+    let (mut blended, mut emitting_masks) = (Vec::new(), Vec::new());
     for g in &groups {
-        materials.push(match g.and_then(|i| doc.materials().nth(i)) {
-            Some(m) => material(&m, &buffers, &base, &mut files)?,
-            None => Material::new(Bsdf::MetallicRoughness(MetallicRoughness::new(Vec3::ONE, 1.0, 1.0))),
-        });
+        let (material, mask) = match g.and_then(|i| doc.materials().nth(i)) {
+            Some(m) => {
+                let mkey = format!("materials[{}]", m.index().unwrap_or(0));
+                let (material, mask) = material(&m, &buffers, &base, &mut files)?;
+                if m.alpha_mode() == gltf::material::AlphaMode::Blend {
+                    blended.push(mkey.clone());
+                }
+                if mask.is_some() && material.is_emissive() {
+                    emitting_masks.push(mkey);
+                    (material, None)
+                } else {
+                    (material, mask)
+                }
+            }
+            None => (Material::new(Bsdf::MetallicRoughness(MetallicRoughness::new(Vec3::ONE, 1.0, 1.0))), None),
+        };
+        materials.push(material);
+        alpha_masks.push(mask.map(std::sync::Arc::new));
     }
-    Ok(GltfMesh { mesh, files, materials, triangle_materials, animated, warnings })
+    if !blended.is_empty() {
+        warnings.push(format!(
+            "{}: alphaMode BLEND is rendered as MASK at alphaCutoff 0.5 (Strata does not blend)",
+            blended.join(", ")
+        ));
+    }
+    if !emitting_masks.is_empty() {
+        warnings.push(format!(
+            "{}: an emitting material's alpha mask is not imported (area lights emit from the whole \
+             surface, so the surface stays whole)",
+            emitting_masks.join(", ")
+        ));
+    }
+    Ok(GltfMesh { mesh, files, materials, triangle_materials, alpha_masks, animated, warnings })
 }
 
-/// glTF material `m` as a [`MetallicRoughness`] material (see the module doc).
+/// glTF material `m` as a [`MetallicRoughness`] material (see the module doc), and its alpha
+/// mask ([`alpha_mask`]).
 fn material(
     m: &gltf::Material,
     buffers: &[Vec<u8>],
     base: &Path,
     files: &mut Vec<PathBuf>,
-) -> Result<Material, GltfError> {
+) -> Result<(Material, Option<AlphaMask>), GltfError> {
     let mkey = format!("materials[{}]", m.index().unwrap_or(0));
     let key = format!("{mkey}.pbrMetallicRoughness");
     let pbr = m.pbr_metallic_roughness();
     let unit = |x: f32| (0.0..=1.0).contains(&x);
-    let [r, g, b, _] = pbr.base_color_factor();
+    let [r, g, b, alpha] = pbr.base_color_factor();
     let base_color = Vec3::new(r, g, b);
     if !(unit(r) && unit(g) && unit(b)) {
         return Err(at(format!("{key}.baseColorFactor"), "each component must be in [0, 1]"));
@@ -598,16 +633,30 @@ fn material(
         return Err(at(format!("{key}.roughnessFactor"), "must be in [0, 1]"));
     }
     let bsdf = Bsdf::MetallicRoughness(MetallicRoughness::new(base_color, metallic, roughness));
+    let masked = m.alpha_mode() != gltf::material::AlphaMode::Opaque;
+    if masked && !unit(alpha) {
+        return Err(at(format!("{key}.baseColorFactor"), "each component must be in [0, 1]"));
+    }
+    let mut texture_alpha = None;
     let colour = match pbr.base_color_texture() {
         None => None,
         Some(info) => {
-            let mut image = image_texture(info.texture(), buffers, base, files, true)?;
+            let (mut image, a) = image_texture_and_alpha(info.texture(), buffers, base, files, true)?;
+            if masked {
+                texture_alpha = a.map(|alpha| AlphaTexture {
+                    width: image.width,
+                    height: image.height,
+                    alpha,
+                    wrap: image.wrap,
+                });
+            }
             for t in &mut image.texels {
                 *t *= base_color;
             }
             Some(Texture::Image(std::sync::Arc::new(image)))
         }
     };
+    let mask = alpha_mask(m, &mkey, alpha, texture_alpha)?;
     let mut material = Material::with_texture(bsdf, colour);
     if let Some(info) = pbr.metallic_roughness_texture() {
         let image = image_texture(info.texture(), buffers, base, files, false)?;
@@ -625,7 +674,33 @@ fn material(
         let texture = Texture::Image(std::sync::Arc::new(image));
         material = material.with_normal_map(NormalMap { texture, scale });
     }
-    emission(material, m, &mkey, buffers, base, files)
+    Ok((emission(material, m, &mkey, buffers, base, files)?, mask))
+}
+
+/// The alpha mask of glTF material `m` (named `mkey`; spec §3.9.4, "Alpha Coverage"): none for
+/// `OPAQUE`; for `MASK` its `alphaCutoff` (default 0.5; negative or NaN is an error naming
+/// `materials[i].alphaCutoff`), for `BLEND` a cutoff of 0.5 (the caller warns); the alpha is
+/// `factor` (`baseColorFactor`'s) times the base colour texture's `texture_alpha` (and the
+/// vertices' `COLOR_0` alpha, which the mesh carries). A mask that hides nothing (every alpha
+/// it can give is at least the cutoff, before vertex alphas) is the caller's to drop, per mesh.
+fn alpha_mask(
+    m: &gltf::Material,
+    mkey: &str,
+    factor: f32,
+    texture_alpha: Option<AlphaTexture>,
+) -> Result<Option<AlphaMask>, GltfError> {
+    let cutoff = match m.alpha_mode() {
+        gltf::material::AlphaMode::Opaque => return Ok(None),
+        gltf::material::AlphaMode::Blend => 0.5,
+        gltf::material::AlphaMode::Mask => {
+            let cutoff = m.alpha_cutoff().unwrap_or(0.5);
+            if !(cutoff >= 0.0) {
+                return Err(at(format!("{mkey}.alphaCutoff"), format!("is {cutoff}; it must be at least 0")));
+            }
+            cutoff
+        }
+    };
+    Ok(Some(AlphaMask { cutoff, factor, texture: texture_alpha }))
 }
 
 /// `material` with glTF material `m`'s (named `mkey`) emission, if it emits: radiance
@@ -684,6 +759,17 @@ fn image_texture(
     files: &mut Vec<PathBuf>,
     srgb: bool,
 ) -> Result<ImageTexture, GltfError> {
+    Ok(image_texture_and_alpha(texture, buffers, base, files, srgb)?.0)
+}
+
+/// [`image_texture`], and the image's alpha channel (`A`, linear), if it has one.
+fn image_texture_and_alpha(
+    texture: gltf::texture::Texture,
+    buffers: &[Vec<u8>],
+    base: &Path,
+    files: &mut Vec<PathBuf>,
+    srgb: bool,
+) -> Result<(ImageTexture, Option<Vec<f32>>), GltfError> {
     // The texture coordinates it reads were checked and baked into the vertices (`UvMap`).
     let image = texture.source();
     let ikey = format!("images[{}]", image.index());
@@ -743,7 +829,11 @@ fn image_texture(
         gltf::texture::WrappingMode::MirroredRepeat => Wrap::Mirror,
     };
     image.wrap = [wrap(texture.sampler().wrap_s()), wrap(texture.sampler().wrap_t())];
-    Ok(image)
+    let alpha = decoded.channel("A").map(|a| {
+        let n = decoded.channels.len();
+        decoded.pixels.chunks_exact(n).map(|p| p[a]).collect()
+    });
+    Ok((image, alpha))
 }
 
 /// A `KHR_texture_transform`: offset, rotation (radians), scale and the `texCoord` override.
@@ -898,11 +988,13 @@ impl UvMap {
 
 /// `mesh` cut into one mesh per material: triangle `t` goes with `materials[groups[t]]`
 /// (vertices renumbered, every time step and attribute kept); groups with no triangle are left
-/// out.
+/// out. A part of a material with an alpha mask (`alpha_masks[g]`, [`GltfMesh::alpha_masks`])
+/// carries it with its vertex alphas, unless the mask hides nothing of it.
 pub fn split_by_material(
     mesh: &TriangleMesh,
     groups: &[u32],
     materials: Vec<Material>,
+    alpha_masks: &[Option<std::sync::Arc<AlphaMask>>],
 ) -> Vec<(TriangleMesh, Material)> {
     let n = mesh.positions.first().map_or(0, Vec::len);
     let mut out = Vec::new();
@@ -927,6 +1019,13 @@ pub fn split_by_material(
             continue;
         }
         let pick = |v: &Vec<Vec3>| order.iter().map(|&i| v[i as usize]).collect::<Vec<_>>();
+        let alphas: Option<Vec<f32>> =
+            mesh.alphas.as_ref().map(|a| order.iter().map(|&i| a[i as usize]).collect());
+        let min_alpha = alphas.as_ref().map_or(1.0, |a| a.iter().copied().fold(1.0, f32::min));
+        // Only a mask that can hide part of this mesh is kept (a mask that hides nothing would
+        // cost every ray an alpha test for no change).
+        let alpha_mask =
+            alpha_masks.get(g).cloned().flatten().filter(|m| !m.covers_everywhere(min_alpha));
         let part = TriangleMesh {
             positions: mesh.positions.iter().map(pick).collect(),
             normals: mesh.normals.as_ref().map(|steps| steps.iter().map(pick).collect()),
@@ -938,6 +1037,8 @@ pub fn split_by_material(
                 .as_ref()
                 .filter(|_| material.normal_map().is_some())
                 .map(|t| order.iter().map(|&i| t[i as usize]).collect()),
+            alphas: alphas.filter(|_| alpha_mask.is_some()),
+            alpha_mask,
             indices,
         };
         out.push((part, material));
@@ -952,9 +1053,12 @@ struct Parts {
     normals: Vec<Vec3>,
     uvs: Vec<Vec2>,
     colors: Vec<Vec3>,
+    /// `COLOR_0`'s alpha (1 where it has none), for alpha masks.
+    alphas: Vec<f32>,
     /// Whether `COLOR_0` is read (with materials only).
     read_colors: bool,
     any_colors: bool,
+    any_alphas: bool,
     indices: Vec<[u32; 3]>,
     any_normals: bool,
     any_uvs: bool,
@@ -970,6 +1074,7 @@ impl Parts {
         mesh.normals = self.any_normals.then_some(vec![self.normals]);
         mesh.uvs = self.any_uvs.then_some(self.uvs);
         mesh.colors = self.any_colors.then_some(self.colors);
+        mesh.alphas = self.any_alphas.then_some(self.alphas);
         mesh.tangents = self.any_tangents.then_some(self.tangents);
         mesh
     }
@@ -1050,28 +1155,33 @@ impl Parts {
                 Some(v)
             }
         };
-        let colors: Option<Vec<Vec3>> = match p.get(&Semantic::Colors(0)).filter(|_| self.read_colors) {
-            None => None,
-            Some(a) => {
-                let ckey = format!("{key}.attributes.COLOR_0");
-                let dims =
-                    if a.dimensions() == Dimensions::Vec4 { Dimensions::Vec4 } else { Dimensions::Vec3 };
-                check_accessor(&a, &ckey, dims, &[DataType::F32, DataType::U8, DataType::U16], buffers)?;
-                let v: Vec<Vec3> = reader
-                    .read_colors(0)
-                    .ok_or_else(|| at(&ckey, "cannot be read"))?
-                    .into_rgb_f32()
-                    .map(Vec3::from)
-                    .collect();
-                if v.len() != n {
-                    return Err(at(ckey, format!("{} colours for {n} positions", v.len())));
+        // COLOR_0 as RGBA (alpha 1 for a VEC3 accessor), its alpha kept for alpha masks.
+        let (colors, alphas): (Option<Vec<Vec3>>, Option<Vec<f32>>) =
+            match p.get(&Semantic::Colors(0)).filter(|_| self.read_colors) {
+                None => (None, None),
+                Some(a) => {
+                    let ckey = format!("{key}.attributes.COLOR_0");
+                    let rgba = a.dimensions() == Dimensions::Vec4;
+                    let dims = if rgba { Dimensions::Vec4 } else { Dimensions::Vec3 };
+                    check_accessor(&a, &ckey, dims, &[DataType::F32, DataType::U8, DataType::U16], buffers)?;
+                    let v: Vec<glam::Vec4> = reader
+                        .read_colors(0)
+                        .ok_or_else(|| at(&ckey, "cannot be read"))?
+                        .into_rgba_f32()
+                        .map(Vec4::from)
+                        .collect();
+                    if v.len() != n {
+                        return Err(at(ckey, format!("{} colours for {n} positions", v.len())));
+                    }
+                    if let Some(i) =
+                        v.iter().position(|c| !(c.min_element() >= 0.0 && c.max_element() <= 1.0))
+                    {
+                        return Err(at(ckey, format!("colour {i} is not in [0, 1]")));
+                    }
+                    let alphas = rgba.then(|| v.iter().map(|c| c.w).collect());
+                    (Some(v.into_iter().map(Vec4::truncate).collect()), alphas)
                 }
-                if let Some(i) = v.iter().position(|c| !(c.min_element() >= 0.0 && c.max_element() <= 1.0)) {
-                    return Err(at(ckey, format!("colour {i} is not in [0, 1]")));
-                }
-                Some(v)
-            }
-        };
+            };
         // The vertex list of the primitive's mode, then its triangles.
         let list: Vec<u32> = match p.indices() {
             None => (0..n as u32).collect(),
@@ -1190,6 +1300,7 @@ impl Parts {
                 self.normals.extend(nv.iter().map(|&v| (normal_matrix * v).normalize_or_zero()));
                 self.uvs.extend((0..n).map(|i| uvs.as_ref().map_or(Vec2::ZERO, |u| u[i])));
                 self.colors.extend((0..n).map(|i| colors.as_ref().map_or(Vec3::ONE, |c| c[i])));
+                self.alphas.extend((0..n).map(|i| alphas.as_ref().map_or(1.0, |a| a[i])));
                 self.tangents.extend(tv);
                 self.indices.extend(tris.iter().map(|t| t.map(|i| base + i)));
                 self.any_normals = true;
@@ -1211,6 +1322,7 @@ impl Parts {
                     }
                     self.uvs.extend(t.map(|i| uvs.as_ref().map_or(Vec2::ZERO, |u| u[i as usize])));
                     self.colors.extend(t.map(|i| colors.as_ref().map_or(Vec3::ONE, |c| c[i as usize])));
+                    self.alphas.extend(t.map(|i| alphas.as_ref().map_or(1.0, |a| a[i as usize])));
                     self.tangents
                         .extend(corners.as_ref().map_or([Vec4::ZERO; 3], |c| c[k].map(world_tangent)));
                     let v = base + 3 * k as u32;
@@ -1221,6 +1333,7 @@ impl Parts {
         self.any_tangents |= tangents;
         self.any_uvs |= uvs.is_some();
         self.any_colors |= colors.is_some();
+        self.any_alphas |= alphas.is_some();
         Ok(())
     }
 }

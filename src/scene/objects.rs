@@ -394,6 +394,7 @@ impl Builder<'_> {
                     &node.mesh,
                     &node.triangle_materials,
                     loaded.materials.clone(),
+                    &loaded.alpha_masks,
                 ) {
                     moving.push(GltfObject {
                         mesh,
@@ -415,7 +416,12 @@ impl Builder<'_> {
             let (mesh, placement, time_range) = self.place_mesh(s, loaded.mesh, key)?;
             if own_materials {
                 for (mesh, m) in
-                    super::gltf::split_by_material(&mesh, &loaded.triangle_materials, loaded.materials)
+                    super::gltf::split_by_material(
+                        &mesh,
+                        &loaded.triangle_materials,
+                        loaded.materials,
+                        &loaded.alpha_masks,
+                    )
                 {
                     out.push(GltfObject {
                         mesh,

@@ -34,6 +34,11 @@
 //! double-sided, with Embree's barycentrics `p = (1−u−v)·v0 + u·v1 + v·v2`. All motion rules come
 //! from [`crate::geometry::motion`]; nothing is interpolated here.
 //!
+//! A triangle of an alpha-masked mesh (glTF `alphaMode` `MASK`) is hit only where
+//! [`crate::geometry::MeshRef::covers`] says the surface exists, tested inside the triangle
+//! loop (an any-hit test), so a masked-out hit neither ends an occlusion query nor shortens
+//! the closest-hit search; unmasked meshes take the loop without the test.
+//!
 //! A hit is accepted for `t_min < t ≤ t_max`, the comparisons Embree's triangle intersectors make
 //! (exclusive near bound, inclusive far bound). While searching for the closest hit the far bound
 //! shrinks to the closest hit so far; `occluded` stops at the first accepted hit.
@@ -203,6 +208,15 @@ impl BvhAccel {
         let range = &self.geometry.objects[object as usize].time_range;
         let mesh = self.geometry.meshes.get(m);
         let blas = self.blas[m as usize].as_ref()?;
+        if mesh.alpha_mask().is_some() {
+            // The any-hit test of an alpha-masked mesh: a hit where the mask has no surface is
+            // no hit, for the closest hit and occlusion alike (`geometry::alpha`).
+            return trace_blas::<ANY_HIT>(blas, object, frame, t_max, |prim, t_max| {
+                let tri = mesh.triangle_at(prim, range, ray.time);
+                intersect_triangle(&frame.tri, &tri, ray.t_min, t_max)
+                    .filter(|&(_, u, v)| mesh.covers(prim, u, v))
+            });
+        }
         trace_blas::<ANY_HIT>(blas, object, frame, t_max, |prim, t_max| {
             let tri = mesh.triangle_at(prim, range, ray.time);
             intersect_triangle(&frame.tri, &tri, ray.t_min, t_max)

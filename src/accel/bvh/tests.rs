@@ -67,6 +67,8 @@ fn moving_quad(steps: &[(f32, f32)]) -> TriangleMesh {
         uvs: None,
         colors: None,
         tangents: None,
+        alphas: None,
+        alpha_mask: None,
         indices: vec![[0, 1, 2], [0, 2, 3]],
     }
 }
@@ -508,6 +510,8 @@ fn random_rays_match_brute_force() {
         uvs: None,
         colors: None,
         tangents: None,
+        alphas: None,
+        alpha_mask: None,
         indices: (0..20).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect(),
     });
     let mut objects = vec![object(2, Placement::World, TimeRange::FULL)];

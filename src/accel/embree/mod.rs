@@ -313,6 +313,8 @@ mod tests {
             uvs: None,
             colors: None,
             tangents: None,
+            alphas: None,
+            alpha_mask: None,
             indices: vec![[0, 1, 2], [0, 2, 3]],
         };
         let geometry = Geometry {
@@ -345,6 +347,8 @@ mod tests {
             uvs: None,
             colors: None,
             tangents: None,
+            alphas: None,
+            alpha_mask: None,
             indices,
         };
         let geometry = |mesh, time_range| Geometry {

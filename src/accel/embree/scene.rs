@@ -11,7 +11,7 @@ use glam::{Affine3A, Vec3, Vec4};
 use super::device::Device;
 use super::sys;
 use crate::accel::AccelError;
-use crate::geometry::{Disks, MeshRef, QuatDecomposition, Segments, Spheres, TimeRange};
+use crate::geometry::{Disks, MeshCoverage, MeshRef, QuatDecomposition, Segments, Spheres, TimeRange};
 
 /// One owned reference to an Embree scene, released on drop (as rust-openssl owns each C object).
 struct SceneHandle(sys::RTCScene);
@@ -53,6 +53,9 @@ impl Drop for GeometryHandle {
 struct Shared {
     _vertices: Vec<Arc<Vec<Vec3>>>,
     _triangles: Vec<Arc<Vec<[u32; 3]>>>,
+    /// What the alpha filter of each alpha-masked mesh reads through its geometry's user data
+    /// pointer ([`alpha_filter`]); boxed, so the pointer stays put.
+    _coverage: Vec<Box<MeshCoverage>>,
 }
 
 /// The triangles of [`Scene::attach_shared_triangles`]: shared as they are, or copied.
@@ -144,7 +147,26 @@ impl<'d> Scene<'d> {
             mesh.triangles(),
             "index buffer",
         )?;
+        if let Some(coverage) = MeshCoverage::of(&mesh) {
+            self.set_alpha_filter(geom, Box::new(coverage))?;
+        }
         self.finish_geometry(&handle, id, range)
+    }
+
+    /// Gives an alpha-masked mesh's geometry `geom` the intersection and occlusion filter
+    /// [`alpha_filter`] over `coverage`, which the scene keeps until Embree's scene is released.
+    fn set_alpha_filter(&mut self, geom: sys::RTCGeometry, coverage: Box<MeshCoverage>) -> Result<(), AccelError> {
+        let user: *const MeshCoverage = &*coverage;
+        // SAFETY: `geom` is a live, uncommitted triangle geometry; `user` points into the box,
+        // which this scene and then its committed scene own (dropped after Embree's scene is
+        // released, and a box's contents never move), and is only read, by `alpha_filter`.
+        unsafe {
+            sys::rtcSetGeometryUserData(geom, user.cast_mut().cast());
+            sys::rtcSetGeometryIntersectFilterFunction(geom, Some(alpha_filter));
+            sys::rtcSetGeometryOccludedFilterFunction(geom, Some(alpha_filter));
+        }
+        self.shared._coverage.push(coverage);
+        self.device.check("alpha filter")
     }
 
     /// Attaches a static triangle geometry `id` (one time step, the full time range) that reads
@@ -452,6 +474,43 @@ impl<'d> Scene<'d> {
     }
 }
 
+/// The intersection and occlusion filter of an alpha-masked mesh (Embree API reference,
+/// "rtcSetGeometryIntersectFilterFunction", the same in Embree 3 and 4): Embree calls it for
+/// each candidate hit, with `N` lanes (1 for `rtcIntersect1`/`rtcOccluded1`, 4, 8 or 16 for
+/// packets) of which those whose `valid` is non-zero hold one; a lane whose hit the mask has no
+/// surface at ([`MeshCoverage::covers`]) is set invalid, and Embree goes on as if the triangle
+/// were not there. The hit is Embree's structure of arrays `RTCHitN`: `Ng_x, Ng_y, Ng_z, u, v,
+/// primID, …`, each `N` wide (`RTCHitN_u` and its siblings, inline functions bindgen skips).
+/// Allocates nothing; a panic (none is possible on validated geometry) is caught, not unwound
+/// into Embree.
+unsafe extern "C" fn alpha_filter(args: *const sys::RTCFilterFunctionNArguments) {
+    let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        // SAFETY: Embree passes arguments valid for the call.
+        let args = unsafe { &*args };
+        // SAFETY: the user data of every geometry given this filter is a `MeshCoverage` its
+        // scene keeps alive (`Scene::set_alpha_filter`), read-only here.
+        let coverage = unsafe { &*(args.geometryUserPtr as *const MeshCoverage) };
+        let n = args.N as usize;
+        let hit = args.hit as *const f32;
+        for i in 0..n {
+            // SAFETY: `valid` has `N` entries.
+            let valid = unsafe { args.valid.add(i) };
+            // SAFETY: as above; Embree allows the filter to write `valid`.
+            if unsafe { *valid } == 0 {
+                continue;
+            }
+            // SAFETY: `hit` is an `RTCHitN` of `N` lanes: `u` at `3N + i`, `v` at `4N + i` (f32),
+            // `primID` at `5N + i` (u32, the same size).
+            let (u, v, prim) =
+                unsafe { (*hit.add(3 * n + i), *hit.add(4 * n + i), *hit.add(5 * n + i).cast::<u32>()) };
+            if !coverage.covers(prim, u, v) {
+                // SAFETY: as above.
+                unsafe { *valid = 0 };
+            }
+        }
+    }));
+}
+
 /// Has Embree allocate buffer `(kind, slot, format)` of `geom` with `n` items of
 /// `size_of::<T>()` bytes, and writes the first `n` of `items` into it: every geometry
 /// buffer Strata does not share is filled this way. `T` is the item's layout (`[f32; 3]` for
@@ -528,6 +587,8 @@ mod tests {
             uvs: None,
             colors: None,
             tangents: None,
+            alphas: None,
+            alpha_mask: None,
             indices: vec![[0, 1, 2]],
         };
         let mut scene = Scene::new(&device).unwrap();
