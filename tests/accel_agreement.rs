@@ -20,6 +20,53 @@ fn backends_agree_on_random_rays_with_motion() {
     util::ab_agreement(&util::motion_zoo(), 7, 100_000, false).assert_within_bounds("triangles");
 }
 
+/// The motion zoo with every mesh alpha-masked: an 8 × 8 alpha texture, transparent on the
+/// texels with `(x + 2y) mod 5 = 0` (a fifth of them, in diagonal stripes), read at the meshes'
+/// texture coordinates (the barycentrics where a mesh has none), and on the deforming quad also
+/// vertex alphas `1, 1, 0.7, 0.7`.
+fn masked_zoo() -> strata::geometry::Geometry {
+    use std::sync::Arc;
+    use strata::geometry::{AlphaMask, AlphaTexture, Meshes};
+    use strata::material::Wrap;
+    let mut g = util::motion_zoo();
+    let alpha = (0..64).map(|i| if (i % 8 + 2 * (i / 8)) % 5 == 0 { 0.0 } else { 1.0 }).collect();
+    let texture = AlphaTexture { width: 8, height: 8, alpha, wrap: [Wrap::Repeat; 2] };
+    let mask = Arc::new(AlphaMask { cutoff: 0.5, factor: 1.0, texture: Some(texture) });
+    let meshes: Meshes = g
+        .meshes
+        .iter()
+        .map(|m| {
+            let mut m = m.to_mesh();
+            if m.steps() > 1 {
+                m.alphas = Some(vec![1.0, 1.0, 0.7, 0.7]);
+            }
+            m.alpha_mask = Some(Arc::clone(&mask));
+            m
+        })
+        .collect();
+    g.meshes = meshes;
+    g
+}
+
+#[test]
+fn backends_agree_on_an_alpha_masked_animated_scene() {
+    // Seed 5, chosen before the first run. The same bounds as the unmasked zoo (Poisson upper
+    // limits, `AbAgreement::assert_within_bounds`) but for the share of rays that hit, which
+    // the mask lowers: at least a tenth, as `batches_match` asks of its lanes.
+    let g = masked_zoo();
+    let a = util::ab_agreement(&g, 5, 100_000, true);
+    eprintln!("masked zoo: {a:?}");
+    assert!(a.hits > a.n / 10, "too few hits ({}) for a meaningful test", a.hits);
+    assert!(a.disagree <= 2 && a.other_prim <= 5, "{a:?}");
+    assert!(a.worst_dt < 1e-4 && a.worst_dp < 1e-4, "{a:?}");
+    // The mask is in force: fewer hits than the unmasked zoo from the same rays.
+    let plain = util::ab_agreement(&util::motion_zoo(), 5, 100_000, false);
+    assert!(a.hits < plain.hits * 19 / 20, "masked {} vs plain {} hits", a.hits, plain.hits);
+    // Packets (Embree's rtcIntersect/Occluded 4/8/16 call the filter with N lanes) answer as
+    // single rays.
+    batches_match(&g);
+}
+
 backend_test!(closed_mesh_is_watertight, |backend| {
     // Rays from inside a closed icosphere (static, then instanced and moving) never escape.
     let mut geometry = util::single(shapes::sphere(Vec3::ZERO, 1.0, 4), TimeRange::FULL);

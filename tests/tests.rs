@@ -11,6 +11,7 @@ mod camera;
 mod disks;
 mod emitters;
 mod gltf;
+mod gltf_alpha;
 mod gltf_animation;
 mod gltf_emission;
 mod gltf_normal;

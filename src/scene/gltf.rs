@@ -13,8 +13,11 @@
 //! the sampler's wrap modes (filters are ignored: lookups are bilinear). glTF's texture coordinates have
 //! `(0, 0)` at the image's top-left corner, Strata's at its bottom-left, so `v` is flipped on
 //! import (`v' = 1 − v`) and any texture, glTF's or a TOML material's, lands where the file's
-//! authoring tool showed it. `COLOR_0` (linear RGB; alpha ignored) multiplies the base colour
-//! per vertex, interpolated over each triangle. A material's `emissiveFactor` (times
+//! authoring tool showed it. `COLOR_0` (linear RGB) multiplies the base colour
+//! per vertex, interpolated over each triangle. A material's `alphaMode` `MASK` (with its
+//! `alphaCutoff`; `BLEND` is read as `MASK` at 0.5, with a warning) is an alpha mask on its
+//! meshes ([`crate::geometry::alpha`]): alpha = `baseColorFactor`'s × `baseColorTexture`'s ×
+//! `COLOR_0`'s, and where it is below the cutoff rays pass through the surface. A material's `emissiveFactor` (times
 //! `KHR_materials_emissive_strength`, times its sRGB `emissiveTexture`) is its emission: the
 //! scene loader makes every emitting object an area light, as for a TOML `emission`, one-sided
 //! (the front) unless the material is `doubleSided`. Back faces are not culled: every surface
