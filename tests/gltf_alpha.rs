@@ -63,7 +63,8 @@ fn png_rgba8(width: u32, pixels: &[[u8; 4]]) -> Vec<u8> {
 
 /// A 4 × 1 RGBA PNG, alpha `0, 0, 0, 1` from left to right (grey RGB), as `images[0]`'s view.
 fn alpha_png(doc: &mut Doc) -> usize {
-    let png = png_rgba8(4, &[[128, 128, 128, 0], [128, 128, 128, 0], [128, 128, 128, 0], [128, 128, 128, 255]]);
+    let png =
+        png_rgba8(4, &[[128, 128, 128, 0], [128, 128, 128, 0], [128, 128, 128, 0], [128, 128, 128, 255]]);
     doc.accessor(&png, png.len(), "SCALAR", 5121)
 }
 
@@ -82,7 +83,8 @@ fn write_quads(d: &Path, name: &str, quads: &[([[f32; 3]; 4], Option<f32>)], mat
         let color = match alpha {
             None => String::new(),
             Some(a) => {
-                let b: Vec<u8> = [1.0, 1.0, 1.0, *a].repeat(4).iter().flat_map(|x: &f32| x.to_le_bytes()).collect();
+                let b: Vec<u8> =
+                    [1.0, 1.0, 1.0, *a].repeat(4).iter().flat_map(|x: &f32| x.to_le_bytes()).collect();
                 format!(r#","COLOR_0":{}"#, doc.accessor(&b, 4, "VEC4", 5126))
             }
         };
@@ -102,7 +104,9 @@ fn write_quads(d: &Path, name: &str, quads: &[([[f32; 3]; 4], Option<f32>)], mat
 
 /// The masked material: the alpha PNG as base colour texture, `alphaMode` `mode`.
 fn textured(mode: &str) -> String {
-    format!(r#"{{"pbrMetallicRoughness":{{"baseColorFactor":[0,0,0,1],"baseColorTexture":{{"index":0}}}},"alphaMode":"{mode}"}}"#)
+    format!(
+        r#"{{"pbrMetallicRoughness":{{"baseColorFactor":[0,0,0,1],"baseColorTexture":{{"index":0}}}},"alphaMode":"{mode}"}}"#
+    )
 }
 
 fn load(d: &Path, toml: &str) -> Result<LoadedScene, String> {
@@ -117,7 +121,10 @@ fn bright_pixels(scene: &mut LoadedScene, bright: f64) -> Vec<(String, Vec<bool>
         for path in [RenderPath::Scalar, RenderPath::Packet] {
             scene.settings.render_path = path;
             let film = util::render(scene, backend);
-            out.push((format!("{backend} {path}"), film.pixels.iter().map(|p| p.mean()[0] > 0.5 * bright).collect()));
+            out.push((
+                format!("{backend} {path}"),
+                film.pixels.iter().map(|p| p.mean()[0] > 0.5 * bright).collect(),
+            ));
         }
     }
     out
@@ -171,7 +178,12 @@ file = "mask.gltf"
     assert_eq!(want.iter().filter(|b| !**b).count(), 100, "5 × 20 pixels are the opaque quarter");
     for (what, got) in bright_pixels(&mut s, 1.0) {
         let wrong: Vec<usize> = (0..1600).filter(|&i| got[i] != want[i]).collect();
-        assert!(wrong.is_empty(), "{what}: {} pixels differ from the mask, e.g. {:?}", wrong.len(), &wrong[..wrong.len().min(8)]);
+        assert!(
+            wrong.is_empty(),
+            "{what}: {} pixels differ from the mask, e.g. {:?}",
+            wrong.len(),
+            &wrong[..wrong.len().min(8)]
+        );
     }
 }
 
@@ -267,7 +279,11 @@ fn the_cutoff_is_inclusive_the_alphas_multiply_and_blend_is_mask_at_one_half() {
     let s = load(d, toml).unwrap();
     let blend: Vec<&String> = s.warnings.iter().filter(|w| w.contains("BLEND")).collect();
     assert_eq!(blend.len(), 1, "one BLEND warning: {:?}", s.warnings);
-    assert!(blend[0].contains("materials[3], materials[4]") && blend[0].contains("MASK at alphaCutoff 0.5"), "{}", blend[0]);
+    assert!(
+        blend[0].contains("materials[3], materials[4]") && blend[0].contains("MASK at alphaCutoff 0.5"),
+        "{}",
+        blend[0]
+    );
     assert!(
         s.warnings.iter().any(|w| w.contains("materials[9]") && w.contains("emitting")),
         "the emitting mask is warned about: {:?}",

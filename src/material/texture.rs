@@ -13,8 +13,8 @@ use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
-pub use crate::geometry::texel::Wrap;
 use crate::geometry::texel::bilinear_taps;
+pub use crate::geometry::texel::Wrap;
 use crate::image_io::{read_image, ImageIoError};
 
 /// A colour that varies over a surface.

@@ -590,7 +590,9 @@ pub fn load_gltf_at(
                     (material, mask)
                 }
             }
-            None => (Material::new(Bsdf::MetallicRoughness(MetallicRoughness::new(Vec3::ONE, 1.0, 1.0))), None),
+            None => {
+                (Material::new(Bsdf::MetallicRoughness(MetallicRoughness::new(Vec3::ONE, 1.0, 1.0))), None)
+            }
         };
         materials.push(material);
         alpha_masks.push(mask.map(std::sync::Arc::new));
@@ -1027,8 +1029,7 @@ pub fn split_by_material(
         let min_alpha = alphas.as_ref().map_or(1.0, |a| a.iter().copied().fold(1.0, f32::min));
         // Only a mask that can hide part of this mesh is kept (a mask that hides nothing would
         // cost every ray an alpha test for no change).
-        let alpha_mask =
-            alpha_masks.get(g).cloned().flatten().filter(|m| !m.covers_everywhere(min_alpha));
+        let alpha_mask = alpha_masks.get(g).cloned().flatten().filter(|m| !m.covers_everywhere(min_alpha));
         let part = TriangleMesh {
             positions: mesh.positions.iter().map(pick).collect(),
             normals: mesh.normals.as_ref().map(|steps| steps.iter().map(pick).collect()),
@@ -1159,32 +1160,32 @@ impl Parts {
             }
         };
         // COLOR_0 as RGBA (alpha 1 for a VEC3 accessor), its alpha kept for alpha masks.
-        let (colors, alphas): (Option<Vec<Vec3>>, Option<Vec<f32>>) =
-            match p.get(&Semantic::Colors(0)).filter(|_| self.read_colors) {
-                None => (None, None),
-                Some(a) => {
-                    let ckey = format!("{key}.attributes.COLOR_0");
-                    let rgba = a.dimensions() == Dimensions::Vec4;
-                    let dims = if rgba { Dimensions::Vec4 } else { Dimensions::Vec3 };
-                    check_accessor(&a, &ckey, dims, &[DataType::F32, DataType::U8, DataType::U16], buffers)?;
-                    let v: Vec<glam::Vec4> = reader
-                        .read_colors(0)
-                        .ok_or_else(|| at(&ckey, "cannot be read"))?
-                        .into_rgba_f32()
-                        .map(Vec4::from)
-                        .collect();
-                    if v.len() != n {
-                        return Err(at(ckey, format!("{} colours for {n} positions", v.len())));
-                    }
-                    if let Some(i) =
-                        v.iter().position(|c| !(c.min_element() >= 0.0 && c.max_element() <= 1.0))
-                    {
-                        return Err(at(ckey, format!("colour {i} is not in [0, 1]")));
-                    }
-                    let alphas = rgba.then(|| v.iter().map(|c| c.w).collect());
-                    (Some(v.into_iter().map(Vec4::truncate).collect()), alphas)
+        let (colors, alphas): (Option<Vec<Vec3>>, Option<Vec<f32>>) = match p
+            .get(&Semantic::Colors(0))
+            .filter(|_| self.read_colors)
+        {
+            None => (None, None),
+            Some(a) => {
+                let ckey = format!("{key}.attributes.COLOR_0");
+                let rgba = a.dimensions() == Dimensions::Vec4;
+                let dims = if rgba { Dimensions::Vec4 } else { Dimensions::Vec3 };
+                check_accessor(&a, &ckey, dims, &[DataType::F32, DataType::U8, DataType::U16], buffers)?;
+                let v: Vec<glam::Vec4> = reader
+                    .read_colors(0)
+                    .ok_or_else(|| at(&ckey, "cannot be read"))?
+                    .into_rgba_f32()
+                    .map(Vec4::from)
+                    .collect();
+                if v.len() != n {
+                    return Err(at(ckey, format!("{} colours for {n} positions", v.len())));
                 }
-            };
+                if let Some(i) = v.iter().position(|c| !(c.min_element() >= 0.0 && c.max_element() <= 1.0)) {
+                    return Err(at(ckey, format!("colour {i} is not in [0, 1]")));
+                }
+                let alphas = rgba.then(|| v.iter().map(|c| c.w).collect());
+                (Some(v.into_iter().map(Vec4::truncate).collect()), alphas)
+            }
+        };
         // The vertex list of the primitive's mode, then its triangles.
         let list: Vec<u32> = match p.indices() {
             None => (0..n as u32).collect(),

@@ -415,14 +415,12 @@ impl Builder<'_> {
         if !loaded.mesh.indices.is_empty() {
             let (mesh, placement, time_range) = self.place_mesh(s, loaded.mesh, key)?;
             if own_materials {
-                for (mesh, m) in
-                    super::gltf::split_by_material(
-                        &mesh,
-                        &loaded.triangle_materials,
-                        loaded.materials,
-                        &loaded.alpha_masks,
-                    )
-                {
+                for (mesh, m) in super::gltf::split_by_material(
+                    &mesh,
+                    &loaded.triangle_materials,
+                    loaded.materials,
+                    &loaded.alpha_masks,
+                ) {
                     out.push(GltfObject {
                         mesh,
                         material: Some(m),

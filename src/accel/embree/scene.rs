@@ -155,7 +155,11 @@ impl<'d> Scene<'d> {
 
     /// Gives an alpha-masked mesh's geometry `geom` the intersection and occlusion filter
     /// [`alpha_filter`] over `coverage`, which the scene keeps until Embree's scene is released.
-    fn set_alpha_filter(&mut self, geom: sys::RTCGeometry, coverage: Box<MeshCoverage>) -> Result<(), AccelError> {
+    fn set_alpha_filter(
+        &mut self,
+        geom: sys::RTCGeometry,
+        coverage: Box<MeshCoverage>,
+    ) -> Result<(), AccelError> {
         let user: *const MeshCoverage = &*coverage;
         // SAFETY: `geom` is a live, uncommitted triangle geometry; `user` points into the box,
         // which this scene and then its committed scene own (dropped after Embree's scene is
