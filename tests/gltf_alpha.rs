@@ -330,7 +330,7 @@ fn a_bad_alpha_cutoff_or_factor_is_one_line_naming_it() {
         let name = format!("bad{k}.gltf");
         write_quads(d, &name, &[(row(1)[0], None)], &[material.to_string()]);
         let toml = format!("[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\nfov = 40\n[[shapes]]\ntype = \"gltf\"\nfile = \"{name}\"\n");
-        let e = load(d, &toml).err().expect("a bad alpha accepted");
+        let Err(e) = load(d, &toml) else { panic!("{material}: a bad alpha accepted") };
         assert!(e.contains(path) && e.contains(&name) && !e.contains('\n'), "{material}: {e}");
     }
     // An OPAQUE material's alpha is not read: any cutoff is ignored, as the spec says.

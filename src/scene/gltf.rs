@@ -699,7 +699,7 @@ fn alpha_mask(
         gltf::material::AlphaMode::Blend => 0.5,
         gltf::material::AlphaMode::Mask => {
             let cutoff = m.alpha_cutoff().unwrap_or(0.5);
-            if !(cutoff >= 0.0) {
+            if cutoff.is_nan() || cutoff < 0.0 {
                 return Err(at(format!("{mkey}.alphaCutoff"), format!("is {cutoff}; it must be at least 0")));
             }
             cutoff

@@ -55,6 +55,8 @@ struct Shared {
     _triangles: Vec<Arc<Vec<[u32; 3]>>>,
     /// What the alpha filter of each alpha-masked mesh reads through its geometry's user data
     /// pointer ([`alpha_filter`]); boxed, so the pointer stays put.
+    #[allow(clippy::vec_box)]
+    // reason: Embree holds a pointer into each box; a `Vec<MeshCoverage>` would move them as it grows.
     _coverage: Vec<Box<MeshCoverage>>,
 }
 
