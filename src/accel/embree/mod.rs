@@ -10,6 +10,9 @@
 //! on both backends; small static world-space meshes share one geometry (a geometry costs Embree
 //! about 700 bytes of its own), whose hits are mapped back to their object and primitive. Motion follows [`crate::geometry::motion`]: time steps for deformation,
 //! matrix or quaternion keys for instances, `rtcSetGeometryTimeRange` for partial existence.
+//! An alpha-masked mesh (`geometry::alpha`) is its own geometry (never merged: masked meshes are
+//! not pooled) with an intersection and an occlusion filter function that drops the hits the
+//! mask has no surface at, for single rays and packets alike; no other geometry has a filter.
 
 pub mod bare;
 mod device;
