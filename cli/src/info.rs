@@ -77,6 +77,8 @@ fn describe(path: &Path, json: bool) -> anyhow::Result<ExitCode> {
         .map(|a| format!("{} {}–{} s, {} channels", a.name, a.start, a.end, a.channels))
         .collect();
     println!("animations   {}", list(&animations));
+    println!("morphs       {}", list(&s.morph_targets));
+    println!("skins        {}", list(&s.skins));
     println!("ignored      {}", list(&s.ignored_extensions));
     for w in &s.warnings {
         println!("warning      {w}");

@@ -34,7 +34,7 @@ use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::{Mode, Semantic};
 use thiserror::Error;
 
-use super::gltf_animation::{self, Curve, CurveError, NodeCurves, Property, Window};
+use super::gltf_animation::{self, Curve, CurveError, NodeCurves, Property, WeightCurve, Window};
 use crate::camera::CameraKey;
 use crate::geometry::{QuatDecomposition, TimeRange, TriangleMesh};
 use crate::material::{
@@ -56,7 +56,7 @@ pub enum GltfError {
     At { at: String, message: String },
 }
 
-fn at(at: impl Into<String>, message: impl Into<String>) -> GltfError {
+pub(super) fn at(at: impl Into<String>, message: impl Into<String>) -> GltfError {
     GltfError::At { at: at.into(), message: message.into() }
 }
 
@@ -73,8 +73,23 @@ pub struct GltfMesh {
     /// mesh (in the node's space) and motion keys; `mesh` holds the others (and may then be
     /// empty).
     pub animated: Vec<AnimatedNode>,
-    /// One line per thing in the file that is read past (morph-target weights, skins).
+    /// The mesh nodes that deform over the frame window (animated morph-target weights, or a
+    /// skin whose joints move), each in world space with vertex time steps
+    /// ([`super::gltf_deform`]).
+    pub deformed: Vec<DeformedNode>,
+    /// One line per thing in the file that is read past.
     pub warnings: Vec<String>,
+}
+
+/// A mesh node deformed over the frame window ([`super::gltf_deform`]).
+pub struct DeformedNode {
+    /// Its index in the file's `nodes`.
+    pub node: usize,
+    /// Its primitives in world space, with vertex (and normal) time steps uniform over the
+    /// time range it was loaded for.
+    pub mesh: TriangleMesh,
+    /// Per triangle of `mesh`, its index into [`GltfMesh::materials`] (empty unless asked for).
+    pub triangle_materials: Vec<u32>,
 }
 
 /// A mesh node animated over the frame window ([`super::gltf_animation`]).
@@ -158,7 +173,7 @@ fn percent_decode(uri: &str) -> String {
 
 /// Checks that accessor `a` (named `key`) is dense, of `types`, and lies inside its buffer
 /// view and buffer, with checked arithmetic (the reader's own would wrap or return nothing).
-fn check_accessor(
+pub(super) fn check_accessor(
     a: &gltf::Accessor,
     key: &str,
     dims: Dimensions,
@@ -287,18 +302,19 @@ fn walk_node_paths<'a>(
     Ok(())
 }
 
-/// Each node's animation curves (indexed by node; empty for a node nothing animates), from
-/// every animation of the file (all play at once, over the same time), and one warning line
-/// for morph-target weight channels, which are read past.
+/// Each node's animation curves (indexed by node; empty for a node nothing animates) and
+/// morph-target weight curves, from every animation of the file (all play at once, over the
+/// same time). (`warnings` is for what is read past; nothing is, today.)
+#[allow(clippy::type_complexity)] // (transform curves, weight curves) per node, used once
 fn node_curves(
     doc: &gltf::Gltf,
     buffers: &[Vec<u8>],
     warnings: &mut Vec<String>,
-) -> Result<Vec<NodeCurves>, GltfError> {
+) -> Result<(Vec<NodeCurves>, Vec<Option<WeightCurve>>), GltfError> {
     let mut out = vec![NodeCurves::default(); doc.nodes().len()];
     // Which channel set each node's property, for the message of a second one.
     let mut set_by: Vec<[Option<String>; 3]> = vec![Default::default(); doc.nodes().len()];
-    let mut weights = 0;
+    let mut weights: Vec<Option<(WeightCurve, String)>> = vec![None; doc.nodes().len()];
     for anim in doc.animations() {
         for channel in anim.channels() {
             let ckey = format!("animations[{}].channels[{}]", anim.index(), channel.index());
@@ -308,7 +324,15 @@ fn node_curves(
                 gltf::animation::Property::Rotation => Property::Rotation,
                 gltf::animation::Property::Scale => Property::Scale,
                 gltf::animation::Property::MorphTargetWeights => {
-                    weights += 1;
+                    let curve = super::gltf_deform::weight_curve(&channel, &ckey, buffers)?;
+                    let slot = &mut weights[node.index()];
+                    if let Some((_, first)) = slot {
+                        return Err(at(
+                            format!("{ckey}.target"),
+                            format!("{first} animates the weights of nodes[{}] already", node.index()),
+                        ));
+                    }
+                    *slot = Some((curve, ckey));
                     continue;
                 }
             };
@@ -363,34 +387,26 @@ fn node_curves(
             *out[node.index()].slot(property) = Some(curve);
         }
     }
-    if weights > 0 {
-        warnings.push(format!(
-            "{weights} morph-target weight channel(s) are not imported (the meshes keep their base shape)"
-        ));
-    }
-    let skinned = doc.nodes().filter(|n| n.skin().is_some()).count();
-    if skinned > 0 {
-        warnings.push(format!(
-            "{skinned} skinned node(s): skins are not imported (the meshes keep their bind pose)"
-        ));
-    }
-    Ok(out)
+    let _ = warnings;
+    Ok((out, weights.into_iter().map(|w| w.map(|(c, _)| c)).collect()))
 }
 
 /// The file's node animation ([`gltf_animation`]): each node's curves, its rest
 /// translation/rotation/scale and its fixed matrix, and so any node's world transform at a
 /// Strata time. Mesh nodes ([`load_gltf_at`]) and camera nodes ([`load_gltf_camera_at`]) are
 /// posed by the same [`NodeAnimation::world_at`].
-struct NodeAnimation {
+pub(super) struct NodeAnimation {
     curves: Vec<NodeCurves>,
     rest: Vec<(Vec3, Quat, Vec3)>,
     fixed: Vec<Mat4>,
+    /// Each node's morph-target weight curve, if a `weights` channel targets it.
+    pub(super) weights: Vec<Option<WeightCurve>>,
 }
 
 impl NodeAnimation {
     /// Reads every animation of `doc` ([`node_curves`], whose warnings go to `warnings`).
     fn read(doc: &gltf::Gltf, buffers: &[Vec<u8>], warnings: &mut Vec<String>) -> Result<Self, GltfError> {
-        let curves = node_curves(doc, buffers, warnings)?;
+        let (curves, weights) = node_curves(doc, buffers, warnings)?;
         let rest = doc
             .nodes()
             .map(|n| {
@@ -399,7 +415,7 @@ impl NodeAnimation {
             })
             .collect();
         let fixed = doc.nodes().map(|n| Mat4::from_cols_array_2d(&n.transform().matrix())).collect();
-        Ok(NodeAnimation { curves, rest, fixed })
+        Ok(NodeAnimation { curves, rest, fixed, weights })
     }
 
     /// Whether an animation channel targets node `n`.
@@ -409,14 +425,14 @@ impl NodeAnimation {
 
     /// Whether the node at the end of `path` (node indices from its root) moves with an
     /// animation, its own or an ancestor's.
-    fn moves(&self, path: &[usize]) -> bool {
+    pub(super) fn moves(&self, path: &[usize]) -> bool {
         path.iter().any(|&n| self.is_animated(n))
     }
 
     /// The world transform at Strata time `x` of the node at the end of `path`: the product
     /// along the path of each node's local transform, animated or fixed, at the file's time
     /// `window.seconds(x)`.
-    fn world_at(&self, path: &[usize], window: &Window, x: f32) -> Mat4 {
+    pub(super) fn world_at(&self, path: &[usize], window: &Window, x: f32) -> Mat4 {
         let t = window.seconds(x);
         path.iter().fold(Mat4::IDENTITY, |w, &n| {
             w * if self.is_animated(n) { self.curves[n].local(self.rest[n], t) } else { self.fixed[n] }
@@ -483,23 +499,61 @@ pub fn load_gltf_at(
     };
     let mut triangle_materials: Vec<u32> = Vec::new();
     let mut animated = Vec::new();
+    let mut deformed = Vec::new();
+    let deformation = super::gltf_deform::Deformer::new(&doc, &buffers, &animation, window, range)?;
     walk_node_paths(&doc, &scene, |node, world, path| {
         if !world.is_finite() {
             return Err(at(format!("nodes[{}]", node.index()), "the transform is not finite"));
         }
         let Some(mesh) = node.mesh() else { return Ok(true) };
         let mut world = world;
+        // The node's primitives in its own space (for a moving or deforming node), each
+        // triangle's material group, and each primitive's first vertex and triangle.
+        let node_space = |group_of: &mut dyn FnMut(Option<usize>) -> u32| {
+            let mut own = Parts { read_colors: with_materials, ..Parts::default() };
+            let mut own_materials = Vec::new();
+            let mut starts = Vec::new();
+            for p in mesh.primitives() {
+                let key = format!("meshes[{}].primitives[{}]", mesh.index(), p.index());
+                starts.push((own.positions.len(), own.indices.len()));
+                own.primitive(&p, &key, Mat4::IDENTITY, &buffers, uv_map(&p), needs_tangents(&p))?;
+                own_materials.resize(own.indices.len(), group_of(p.material().index()));
+            }
+            Ok::<_, GltfError>((own, own_materials, starts))
+        };
+        let mut rigid_own = None;
+        if super::gltf_deform::deforms(node) {
+            use super::gltf_deform::Deformed;
+            let (own, own_materials, starts) = node_space(&mut group_of)?;
+            if own.indices.is_empty() {
+                return Ok(true);
+            }
+            match deformation.node(node, path, world, own, &starts)? {
+                Deformed::Still(posed) => {
+                    triangle_materials.resize(out.indices.len(), 0);
+                    triangle_materials.extend(&own_materials);
+                    out.append(posed);
+                    return Ok(true);
+                }
+                Deformed::Steps(mesh) => {
+                    let triangle_materials = if with_materials { own_materials } else { Vec::new() };
+                    deformed.push(DeformedNode { node: node.index(), mesh, triangle_materials });
+                    return Ok(true);
+                }
+                Deformed::Rigid(morphed) => rigid_own = Some((morphed, own_materials)),
+            }
+        }
         if animation.moves(path) {
             let world_at = |x: f32| animation.world_at(path, window, x);
             let nkey = format!("nodes[{}]", node.index());
             // The node's primitives in its own space, for its bounds and, if it moves, its mesh.
-            let mut own = Parts { read_colors: with_materials, ..Parts::default() };
-            let mut own_materials = Vec::new();
-            for p in mesh.primitives() {
-                let key = format!("meshes[{}].primitives[{}]", mesh.index(), p.index());
-                own.primitive(&p, &key, Mat4::IDENTITY, &buffers, uv_map(&p), needs_tangents(&p))?;
-                own_materials.resize(own.indices.len(), group_of(p.material().index()));
-            }
+            let (own, own_materials) = match rigid_own {
+                Some(o) => o,
+                None => {
+                    let (own, own_materials, _) = node_space(&mut group_of)?;
+                    (own, own_materials)
+                }
+            };
             if own.indices.is_empty() {
                 return Ok(true);
             }
@@ -550,7 +604,7 @@ pub fn load_gltf_at(
         }
         Ok(true)
     })?;
-    if out.indices.is_empty() && animated.is_empty() {
+    if out.indices.is_empty() && animated.is_empty() && deformed.is_empty() {
         return Err(at(format!("scenes[{}]", scene.index()), "the scene has no triangles"));
     }
     let mesh = out.into_mesh();
@@ -561,6 +615,7 @@ pub fn load_gltf_at(
             materials: Vec::new(),
             triangle_materials: Vec::new(),
             animated,
+            deformed,
             warnings,
         });
     }
@@ -571,7 +626,7 @@ pub fn load_gltf_at(
             None => Material::new(Bsdf::MetallicRoughness(MetallicRoughness::new(Vec3::ONE, 1.0, 1.0))),
         });
     }
-    Ok(GltfMesh { mesh, files, materials, triangle_materials, animated, warnings })
+    Ok(GltfMesh { mesh, files, materials, triangle_materials, animated, deformed, warnings })
 }
 
 /// glTF material `m` as a [`MetallicRoughness`] material (see the module doc).
@@ -947,25 +1002,28 @@ pub fn split_by_material(
 
 /// The merged mesh being built.
 #[derive(Default)]
-struct Parts {
-    positions: Vec<Vec3>,
-    normals: Vec<Vec3>,
-    uvs: Vec<Vec2>,
-    colors: Vec<Vec3>,
+pub(super) struct Parts {
+    pub(super) positions: Vec<Vec3>,
+    pub(super) normals: Vec<Vec3>,
+    pub(super) uvs: Vec<Vec2>,
+    pub(super) colors: Vec<Vec3>,
     /// Whether `COLOR_0` is read (with materials only).
-    read_colors: bool,
-    any_colors: bool,
-    indices: Vec<[u32; 3]>,
-    any_normals: bool,
-    any_uvs: bool,
+    pub(super) read_colors: bool,
+    pub(super) any_colors: bool,
+    pub(super) indices: Vec<[u32; 3]>,
+    pub(super) any_normals: bool,
+    pub(super) any_uvs: bool,
     /// Tangents (zero on primitives without a normal-mapped material).
-    tangents: Vec<Vec4>,
-    any_tangents: bool,
+    pub(super) tangents: Vec<Vec4>,
+    pub(super) any_tangents: bool,
+    /// Per vertex, the index of the primitive's vertex (its accessors' element) it was made
+    /// from, for the per-vertex data of morph targets and skins ([`super::gltf_deform`]).
+    pub(super) sources: Vec<u32>,
 }
 
 impl Parts {
     /// The mesh of everything appended.
-    fn into_mesh(self) -> TriangleMesh {
+    pub(super) fn into_mesh(self) -> TriangleMesh {
         let mut mesh = TriangleMesh::new(self.positions, self.indices);
         mesh.normals = self.any_normals.then_some(vec![self.normals]);
         mesh.uvs = self.any_uvs.then_some(self.uvs);
@@ -1191,6 +1249,7 @@ impl Parts {
                 self.uvs.extend((0..n).map(|i| uvs.as_ref().map_or(Vec2::ZERO, |u| u[i])));
                 self.colors.extend((0..n).map(|i| colors.as_ref().map_or(Vec3::ONE, |c| c[i])));
                 self.tangents.extend(tv);
+                self.sources.extend(0..n as u32);
                 self.indices.extend(tris.iter().map(|t| t.map(|i| base + i)));
                 self.any_normals = true;
             }
@@ -1213,6 +1272,7 @@ impl Parts {
                     self.colors.extend(t.map(|i| colors.as_ref().map_or(Vec3::ONE, |c| c[i as usize])));
                     self.tangents
                         .extend(corners.as_ref().map_or([Vec4::ZERO; 3], |c| c[k].map(world_tangent)));
+                    self.sources.extend(t);
                     let v = base + 3 * k as u32;
                     self.indices.push([v, v + 1, v + 2]);
                 }
@@ -1333,9 +1393,13 @@ pub struct GltfSummary {
     /// `emissiveTexture` multiplies. Such materials are area lights.
     pub emissive: Vec<String>,
     pub animations: Vec<GltfAnimationSummary>,
+    /// Each mesh with morph targets: its name (or `meshes[i]`) and its target count.
+    pub morph_targets: Vec<String>,
+    /// Each skin: its name (or `skins[i]`) and its joint count.
+    pub skins: Vec<String>,
     /// `extensionsUsed` that Strata does not read ([`READ_EXTENSIONS`]).
     pub ignored_extensions: Vec<String>,
-    /// What the importer reads past (morph targets, skins), one line each.
+    /// What the importer reads past, one line each.
     pub warnings: Vec<String>,
 }
 
@@ -1357,7 +1421,9 @@ pub fn summarize_gltf(path: &Path) -> Result<GltfSummary, GltfError> {
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let buffers = buffers(&doc, &base, &mut Vec::new())?;
     let named = |name: Option<&str>, key: String| name.map_or(key, |n| format!("\"{n}\""));
-    let meshes = std::iter::once(&loaded.mesh).chain(loaded.animated.iter().map(|a| &a.mesh));
+    let meshes = std::iter::once(&loaded.mesh)
+        .chain(loaded.animated.iter().map(|a| &a.mesh))
+        .chain(loaded.deformed.iter().map(|d| &d.mesh));
     let (triangles, vertices) =
         meshes.fold((0, 0), |(t, v), m| (t + m.indices.len(), v + m.positions.first().map_or(0, Vec::len)));
     let mut animations = Vec::new();
@@ -1419,6 +1485,21 @@ pub fn summarize_gltf(path: &Path) -> Result<GltfSummary, GltfError> {
             })
             .collect(),
         animations,
+        morph_targets: doc
+            .meshes()
+            .filter_map(|m| {
+                let n = m.primitives().next().map_or(0, |p| p.morph_targets().len());
+                (n > 0)
+                    .then(|| format!("{} ({n} targets)", named(m.name(), format!("meshes[{}]", m.index()))))
+            })
+            .collect(),
+        skins: doc
+            .skins()
+            .map(|s| {
+                let name = named(s.name(), format!("skins[{}]", s.index()));
+                format!("{name} ({} joints)", s.joints().count())
+            })
+            .collect(),
         ignored_extensions: doc
             .extensions_used()
             .filter(|e| !READ_EXTENSIONS.contains(e))

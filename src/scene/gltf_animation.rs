@@ -66,25 +66,8 @@ impl Curve {
         times: Vec<f32>,
         values: Vec<Vec4>,
     ) -> Result<Curve, CurveError> {
-        if times.is_empty() {
-            return Err(CurveError::Input("has no keys".into()));
-        }
-        if let Some(i) = times.iter().position(|t| !t.is_finite()) {
-            return Err(CurveError::Input(format!("time {i} is not finite")));
-        }
-        if let Some(i) = times.windows(2).position(|w| w[1] <= w[0]) {
-            return Err(CurveError::Input(format!(
-                "times must strictly increase (key {} at {} s, key {} at {} s)",
-                i,
-                times[i],
-                i + 1,
-                times[i + 1]
-            )));
-        }
+        check_times(&times, interpolation)?;
         let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
-        if interpolation == Interpolation::CubicSpline && times.len() < 2 {
-            return Err(CurveError::Input("CUBICSPLINE needs at least two keys".into()));
-        }
         if values.len() != per_key * times.len() {
             return Err(CurveError::Output(format!(
                 "has {} values for {} keys ({per_key} per key with {interpolation:?})",
@@ -154,6 +137,117 @@ impl Curve {
         match self.property {
             Property::Rotation => v.normalize_or(Vec4::W),
             _ => v,
+        }
+    }
+}
+
+/// Checks a sampler's key times: at least one key (two for `CUBICSPLINE`, as the spec
+/// requires), finite, strictly increasing.
+pub(super) fn check_times(times: &[f32], interpolation: Interpolation) -> Result<(), CurveError> {
+    if times.is_empty() {
+        return Err(CurveError::Input("has no keys".into()));
+    }
+    if let Some(i) = times.iter().position(|t| !t.is_finite()) {
+        return Err(CurveError::Input(format!("time {i} is not finite")));
+    }
+    if let Some(i) = times.windows(2).position(|w| w[1] <= w[0]) {
+        return Err(CurveError::Input(format!(
+            "times must strictly increase (key {} at {} s, key {} at {} s)",
+            i,
+            times[i],
+            i + 1,
+            times[i + 1]
+        )));
+    }
+    if interpolation == Interpolation::CubicSpline && times.len() < 2 {
+        return Err(CurveError::Input("CUBICSPLINE needs at least two keys".into()));
+    }
+    Ok(())
+}
+
+/// A `weights` channel's curve: per key one weight per morph target (for `CUBICSPLINE`, per
+/// key the targets' in-tangents, then their values, then their out-tangents: the spec's
+/// layout, Appendix C), each weight interpolated on its own as a scalar `LINEAR` / `STEP` /
+/// `CUBICSPLINE` curve with the module doc's formulas.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WeightCurve {
+    pub interpolation: Interpolation,
+    times: Vec<f32>,
+    values: Vec<f32>,
+    targets: usize,
+}
+
+impl WeightCurve {
+    /// Checks and builds the curve of `targets` weights: the times as for [`Curve::new`],
+    /// `targets` values per key (three times that for `CUBICSPLINE`), finite.
+    pub fn new(
+        interpolation: Interpolation,
+        times: Vec<f32>,
+        values: Vec<f32>,
+        targets: usize,
+    ) -> Result<WeightCurve, CurveError> {
+        check_times(&times, interpolation)?;
+        let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+        if targets == 0 || values.len() != per_key * targets * times.len() {
+            return Err(CurveError::Output(format!(
+                "has {} values for {} keys of {targets} morph targets ({per_key} per key and target with {interpolation:?})",
+                values.len(),
+                times.len()
+            )));
+        }
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            return Err(CurveError::Output(format!("value {i} is not finite")));
+        }
+        Ok(WeightCurve { interpolation, times, values, targets })
+    }
+
+    /// How many weights each key holds.
+    pub fn targets(&self) -> usize {
+        self.targets
+    }
+
+    /// The weights of key `k` (the values, not the tangents, for `CUBICSPLINE`).
+    fn key(&self, k: usize) -> &[f32] {
+        let n = self.targets;
+        match self.interpolation {
+            Interpolation::CubicSpline => &self.values[3 * k * n + n..3 * k * n + 2 * n],
+            _ => &self.values[k * n..(k + 1) * n],
+        }
+    }
+
+    /// The weights at time `t` (seconds) into `out` (one per target), held outside the keys.
+    pub fn eval(&self, t: f32, out: &mut [f32]) {
+        let n = self.times.len();
+        if n == 1 || t.is_nan() || t <= self.times[0] {
+            out.copy_from_slice(self.key(0));
+            return;
+        }
+        if t >= self.times[n - 1] {
+            out.copy_from_slice(self.key(n - 1));
+            return;
+        }
+        let k = self.times.partition_point(|&x| x <= t) - 1;
+        let td = self.times[k + 1] - self.times[k];
+        let s = (t - self.times[k]) / td;
+        match self.interpolation {
+            Interpolation::Step => out.copy_from_slice(self.key(k)),
+            Interpolation::Linear => {
+                for ((o, a), b) in out.iter_mut().zip(self.key(k)).zip(self.key(k + 1)) {
+                    *o = a + (b - a) * s;
+                }
+            }
+            Interpolation::CubicSpline => {
+                let m = self.targets;
+                let (s2, s3) = (s * s, s * s * s);
+                let (h00, h10, h01, h11) =
+                    (2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2);
+                let (k0, k1) = (3 * k * m, 3 * (k + 1) * m);
+                for (i, o) in out.iter_mut().enumerate() {
+                    let (vk, bk) = (self.values[k0 + m + i], self.values[k0 + 2 * m + i]);
+                    let (ak1, vk1) = (self.values[k1 + i], self.values[k1 + m + i]);
+                    *o = h00 * vk + td * h10 * bk + h01 * vk1 + td * h11 * ak1;
+                }
+            }
         }
     }
 }
@@ -254,7 +348,7 @@ impl Window {
 }
 
 /// Segment counts tried, fewest first, for a node's motion keys (the last is Embree's limit).
-const SEGMENT_COUNTS: [usize; 8] = [1, 2, 4, 8, 16, 32, 64, 128];
+pub(super) const SEGMENT_COUNTS: [usize; 8] = [1, 2, 4, 8, 16, 32, 64, 128];
 
 /// Largest distance between the resampled and the true position of a corner of the node's
 /// box, relative to the box's world diagonal, that a segment count may leave.
@@ -590,5 +684,37 @@ mod tests {
             assert_eq!(*t, k as f32 / 16.0);
             assert_eq!((*r, *p), orbit(*t), "the keys are the true poses at their times");
         }
+    }
+
+    #[test]
+    fn weight_curves_interpolate_each_target_with_the_spec_layout() {
+        // Two targets, keys at 0 and 2 s: LINEAR (0, 1) → (1, 3); at 0.5 s, s = 1/4.
+        let c = WeightCurve::new(Interpolation::Linear, vec![0.0, 2.0], vec![0.0, 1.0, 1.0, 3.0], 2).unwrap();
+        let mut w = [0.0; 2];
+        c.eval(0.5, &mut w);
+        assert_eq!(w, [0.25, 1.5]);
+        c.eval(-1.0, &mut w);
+        assert_eq!(w, [0.0, 1.0]);
+        c.eval(5.0, &mut w);
+        assert_eq!(w, [1.0, 3.0]);
+        let c = WeightCurve::new(Interpolation::Step, vec![0.0, 2.0], vec![0.0, 1.0, 1.0, 3.0], 2).unwrap();
+        c.eval(1.999, &mut w);
+        assert_eq!(w, [0.0, 1.0]);
+        // CUBICSPLINE, per key [a0 a1 | v0 v1 | b0 b1]: target 0 goes 0 → 4 with out-tangent 1
+        // and in-tangent 3 (the translation test's curve: 1.5 at s = 1/2 with td = 2), target 1
+        // holds 2 with zero tangents.
+        let values = vec![9.0, 9.0, 0.0, 2.0, 1.0, 0.0, 3.0, 0.0, 4.0, 2.0, 9.0, 9.0];
+        let c = WeightCurve::new(Interpolation::CubicSpline, vec![0.0, 2.0], values, 2).unwrap();
+        c.eval(1.0, &mut w);
+        assert!((w[0] - 1.5).abs() < 1e-6 && (w[1] - 2.0).abs() < 1e-6, "{w:?}");
+        // s = 1/4: 2·9/64·1 + 4·5/32 − 2·3/64·3.
+        c.eval(0.5, &mut w);
+        let want = 2.0 * 9.0 / 64.0 + 4.0 * 5.0 / 32.0 - 2.0 * 3.0 / 64.0 * 3.0;
+        assert!((w[0] - want).abs() < 1e-6, "{w:?} vs {want}");
+        // Counts: 3 values for 2 keys of 2 targets.
+        assert!(matches!(
+            WeightCurve::new(Interpolation::Linear, vec![0.0, 1.0], vec![0.0; 3], 2),
+            Err(CurveError::Output(_))
+        ));
     }
 }

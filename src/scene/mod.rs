@@ -7,7 +7,7 @@
 //! and the settings are assembled (`Builder::build`); each kind of thing the file describes becomes its domain
 //! type in its own module: [`format`] (the file as serde types), [`tagged`] (`type`-tagged
 //! tables, error positions), `camera`, `filter`, `materials`, `objects` (shape → mesh),
-//! [`obj`] (OBJ files and their time steps), [`ply`] (PLY files), [`gltf`] (glTF geometry), [`gltf_animation`] (glTF animation curves → motion keys), `motion` (transform baking, rigid motion, vertex
+//! [`obj`] (OBJ files and their time steps), [`ply`] (PLY files), [`gltf`] (glTF geometry), [`gltf_animation`] (glTF animation curves → motion keys), [`gltf_deform`] (glTF morph targets and skins → vertex time steps), `motion` (transform baking, rigid motion, vertex
 //! velocities), `lights`.
 
 mod camera;
@@ -15,6 +15,7 @@ mod filter;
 pub mod format;
 pub mod gltf;
 pub mod gltf_animation;
+pub mod gltf_deform;
 pub mod gltf_scene;
 mod lights;
 mod loaded;

@@ -356,11 +356,12 @@ impl Builder<'_> {
         let range = self.time_range(s, key)?;
         let loaded = self.gltf_file(g, key, own_materials, &window, &range)?;
         let mut out = Vec::new();
-        if let Some(first) = loaded.animated.first() {
+        let first_moving = loaded.animated.first().map(|a| (a.node, "moves"));
+        if let Some((node, how)) = first_moving.or(loaded.deformed.first().map(|d| (d.node, "deforms"))) {
             let why = |k: &str| {
                 self.invalid(
                     format!("{key}.{k}"),
-                    format!("cannot be combined with the file's animation (nodes[{}] moves)", first.node),
+                    format!("cannot be combined with the file's animation (nodes[{node}] {how})"),
                 )
             };
             if s.motion.is_some() {
@@ -414,9 +415,11 @@ impl Builder<'_> {
         if !loaded.mesh.indices.is_empty() {
             let (mesh, placement, time_range) = self.place_mesh(s, loaded.mesh, key)?;
             if own_materials {
-                for (mesh, m) in
-                    super::gltf::split_by_material(&mesh, &loaded.triangle_materials, loaded.materials)
-                {
+                for (mesh, m) in super::gltf::split_by_material(
+                    &mesh,
+                    &loaded.triangle_materials,
+                    loaded.materials.clone(),
+                ) {
                     out.push(GltfObject {
                         mesh,
                         material: Some(m),
@@ -426,6 +429,25 @@ impl Builder<'_> {
                 }
             } else {
                 out.push(GltfObject { mesh, material: None, placement, time_range });
+            }
+        }
+        // Deforming nodes: world-space vertex steps, placed as the still mesh (the shape's
+        // `transform` baked into every step).
+        for node in loaded.deformed {
+            let (mesh, placement, time_range) = self.place_mesh(s, node.mesh, key)?;
+            if own_materials {
+                for (mesh, m) in
+                    super::gltf::split_by_material(&mesh, &node.triangle_materials, loaded.materials.clone())
+                {
+                    moving.push(GltfObject {
+                        mesh,
+                        material: Some(m),
+                        placement: placement.clone(),
+                        time_range,
+                    });
+                }
+            } else {
+                moving.push(GltfObject { mesh, material: None, placement, time_range });
             }
         }
         out.extend(moving);
