@@ -5,7 +5,7 @@
 //! narrower `render.shutter` on top; a quad on a turning parent blurs along the arc (its
 //! time-averaged centroid at the closed-form distance `2√2/π · R` from the pivot, not on the
 //! chord); Embree and obvhs agree on an animated scene; bad channels are one line naming the
-//! glTF path; morph-target weights and skins are warned about.
+//! glTF path. (Morph targets and skins: `gltf_deform.rs`.)
 //!
 //! Seeds: film seed 1 and ab seed 11, fixed before the first run.
 
@@ -70,7 +70,7 @@ fn write_file(
 
 /// An orthographic view of the emitters alone: max depth 1, box filter, independent samples,
 /// seed 1; `shape` is the gltf shape's extra keys.
-fn emitter_scene(
+pub(crate) fn emitter_scene(
     dir: &Path,
     camera: &str,
     resolution: [u32; 2],
@@ -104,7 +104,7 @@ material = "light"
 }
 
 /// Per-pixel means (channel 0) and variances of the mean, row by row.
-fn image(scene: &LoadedScene) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn image(scene: &LoadedScene) -> (Vec<f64>, Vec<f64>) {
     let film = util::render(scene, Backend::Embree);
     (
         film.pixels.iter().map(|p| p.mean()[0]).collect(),
@@ -114,7 +114,7 @@ fn image(scene: &LoadedScene) -> (Vec<f64>, Vec<f64>) {
 
 /// The weighted mean and variance of positions `x` with weights `c`, the standard error of
 /// the variance from the weights' own variances `v` (delta method), and the mean's.
-fn moments(x: &[f64], c: &[f64], v: &[f64]) -> (f64, f64, f64, f64) {
+pub(crate) fn moments(x: &[f64], c: &[f64], v: &[f64]) -> (f64, f64, f64, f64) {
     let s: f64 = c.iter().sum();
     let mu = x.iter().zip(c).map(|(x, c)| x * c).sum::<f64>() / s;
     let var = x.iter().zip(c).map(|(x, c)| (x - mu).powi(2) * c).sum::<f64>() / s;
@@ -374,37 +374,6 @@ fn bad_animation_channels_are_one_line_naming_the_gltf_path() {
         eprintln!("{name}: {line}");
         assert!(line.contains(want) && line.contains(&file) && !line.contains('\n'), "{name}: {line}");
     }
-}
-
-#[test]
-fn morph_weights_and_skins_are_warned_about_and_still_files_are_unchanged() {
-    let dir = tempfile::tempdir().unwrap();
-    write_file(
-        dir.path(),
-        "weights.gltf",
-        (0.1, 0.1),
-        r#"[{"mesh":0,"skin":0}]"#,
-        "[0]",
-        &[Channel {
-            node: 0,
-            path: "weights",
-            interpolation: "LINEAR",
-            times: &[0.0, 1.0],
-            values: &[[0.0; 4], [1.0; 4]],
-        }],
-        r#","skins":[{"joints":[0]}]"#,
-    );
-    let text = "[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\nfov = 30\n[materials.m]\nalbedo = 0.5\n[[shapes]]\ntype = \"gltf\"\nmaterial = \"m\"\nfile = \"weights.gltf\"\n";
-    let scene = scene::parse(text, &dir.path().join("scene.toml"), dir.path()).unwrap();
-    assert_eq!(scene.warnings.len(), 2, "{:?}", scene.warnings);
-    assert!(
-        scene.warnings[0].contains("morph-target weight") && scene.warnings[1].contains("skin"),
-        "{:?}",
-        scene.warnings
-    );
-    // Nothing moves: the node is baked into one world-space mesh, as without animations.
-    assert_eq!(scene.world.geometry.objects.len(), 1);
-    assert_eq!(scene.world.geometry.objects[0].placement, Placement::World);
 }
 
 #[test]

@@ -12,6 +12,7 @@ mod disks;
 mod emitters;
 mod gltf;
 mod gltf_animation;
+mod gltf_deform;
 mod gltf_emission;
 mod gltf_normal;
 mod gltf_texcoords;

@@ -357,6 +357,8 @@ fn info_describes_a_gltf_file() {
         "lights       none",
         "emissive     none",
         "animations   1: \"spin and slide\" 0–1 s, 2 channels",
+        "morphs       none",
+        "skins        none",
         "ignored      none",
     ] {
         assert!(text.lines().any(|l| l == line), "no line {line:?} in:\n{text}");
