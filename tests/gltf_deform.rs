@@ -46,6 +46,7 @@ type Weights<'a> = (&'a str, &'a [f32], &'a [f32]);
 /// Writes `name`: a quad of half-sizes `(a, b)` centred at `(cx, 0, 0)` facing +z, with one
 /// morph target per entry of `disps` (each displacing every vertex by it); `mesh_extra` and
 /// `node` are JSON (the mesh's further members, node 0), `anim` a weights channel on node 0.
+#[allow(clippy::too_many_arguments)] // the fixture's knobs, each varied by some test
 fn write_morph(
     dir: &Path,
     name: &str,
@@ -371,7 +372,7 @@ fn a_two_joint_skin_places_each_vertex_by_linear_blend_skinning() {
     // middle's by the inverse transpose of ½(I + Rx(θ)) = cos(θ/2)·Rx(θ/2): (0, −sin θ/2, cos θ/2).
     let truth = |i: usize, x: f64| {
         let th = x * PI / 2.0;
-        let px = if i % 2 == 0 { -0.1 } else { 0.1 };
+        let px = if i.is_multiple_of(2) { -0.1 } else { 0.1 };
         match i / 2 {
             0 => (DVec3::new(px, 0.0, 0.0), DVec3::Z),
             1 => (DVec3::new(px, 1.0, 0.0), DVec3::new(0.0, -(th / 2.0).sin(), (th / 2.0).cos())),

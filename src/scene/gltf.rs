@@ -304,12 +304,11 @@ fn walk_node_paths<'a>(
 
 /// Each node's animation curves (indexed by node; empty for a node nothing animates) and
 /// morph-target weight curves, from every animation of the file (all play at once, over the
-/// same time). (`warnings` is for what is read past; nothing is, today.)
+/// same time).
 #[allow(clippy::type_complexity)] // (transform curves, weight curves) per node, used once
 fn node_curves(
     doc: &gltf::Gltf,
     buffers: &[Vec<u8>],
-    warnings: &mut Vec<String>,
 ) -> Result<(Vec<NodeCurves>, Vec<Option<WeightCurve>>), GltfError> {
     let mut out = vec![NodeCurves::default(); doc.nodes().len()];
     // Which channel set each node's property, for the message of a second one.
@@ -387,7 +386,6 @@ fn node_curves(
             *out[node.index()].slot(property) = Some(curve);
         }
     }
-    let _ = warnings;
     Ok((out, weights.into_iter().map(|w| w.map(|(c, _)| c)).collect()))
 }
 
@@ -404,9 +402,9 @@ pub(super) struct NodeAnimation {
 }
 
 impl NodeAnimation {
-    /// Reads every animation of `doc` ([`node_curves`], whose warnings go to `warnings`).
-    fn read(doc: &gltf::Gltf, buffers: &[Vec<u8>], warnings: &mut Vec<String>) -> Result<Self, GltfError> {
-        let (curves, weights) = node_curves(doc, buffers, warnings)?;
+    /// Reads every animation of `doc` ([`node_curves`]).
+    fn read(doc: &gltf::Gltf, buffers: &[Vec<u8>]) -> Result<Self, GltfError> {
+        let (curves, weights) = node_curves(doc, buffers)?;
         let rest = doc
             .nodes()
             .map(|n| {
@@ -473,8 +471,9 @@ pub fn load_gltf_at(
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let buffers = buffers(&doc, &base, &mut files)?;
     let scene = shown_scene(&doc)?;
-    let mut warnings = Vec::new();
-    let animation = NodeAnimation::read(&doc, &buffers, &mut warnings)?;
+    // What the file has that is read past, one line each (nothing today).
+    let warnings = Vec::new();
+    let animation = NodeAnimation::read(&doc, &buffers)?;
     let mut out = Parts { read_colors: with_materials, ..Parts::default() };
     // Each material's texture coordinates (with the file's materials only).
     let uv_maps: Vec<UvMap> = if with_materials {
@@ -1585,8 +1584,7 @@ pub fn load_gltf_camera_at(
     } else {
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let buffers = buffers(&doc, &base, &mut files)?;
-        // The warnings (morph targets, skins) are the shape's to give.
-        Some(NodeAnimation::read(&doc, &buffers, &mut Vec::new())?)
+        Some(NodeAnimation::read(&doc, &buffers)?)
     };
     let mut found = None;
     walk_node_paths(&doc, &scene, |node, world, path| {

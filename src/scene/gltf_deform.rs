@@ -641,10 +641,10 @@ fn read_influences(
     }
     for i in 0..n {
         let sum: f32 = (0..sets).map(|s| weights[s * n + i].iter().sum::<f32>()).sum();
-        if !(sum > 0.0) {
+        if sum <= 0.0 || !sum.is_finite() {
             return Err(at(
                 format!("{key}.attributes.WEIGHTS_0"),
-                format!("vertex {i} has no joint weight (all zero)"),
+                format!("vertex {i} has no joint weight (all zero), or their sum is not finite"),
             ));
         }
         for s in 0..sets {
