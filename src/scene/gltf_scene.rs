@@ -142,8 +142,8 @@ fn scene_text_at(path: &Path, window: &super::gltf_animation::Window) -> Result<
     Ok(t)
 }
 
-/// The world box of a loaded file's meshes: its still mesh and each animated node at its
-/// first key.
+/// The world box of a loaded file's meshes: its still mesh, each animated node at its first
+/// key and each deforming node over its steps.
 fn bounds(g: &gltf::GltfMesh) -> (Vec3, Vec3) {
     let mut b = if g.mesh.indices.is_empty() {
         (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY))
@@ -157,6 +157,12 @@ fn bounds(g: &gltf::GltfMesh) -> (Vec3, Vec3) {
             let q = x.transform_point3(p);
             b = (b.0.min(q), b.1.max(q));
         }
+    }
+    // Deforming nodes are in world space (over a still window they are merged into the
+    // still mesh, so this is for completeness).
+    for node in &g.deformed {
+        let (lo, hi) = node.mesh.bounds();
+        b = (b.0.min(lo), b.1.max(hi));
     }
     b
 }
