@@ -14,6 +14,7 @@ mod gltf;
 mod gltf_alpha;
 mod gltf_animation;
 mod gltf_blender;
+mod gltf_deform;
 mod gltf_emission;
 mod gltf_normal;
 mod gltf_texcoords;
