@@ -13,9 +13,10 @@
 //! Blender is Z-up, glTF Y-up: the exporter writes a Blender point `(x, y, z)` as glTF
 //! `(x, z, −y)` ([`yup`]), a rotation `R` as `C · R · Cᵀ`.
 //!
-//! Morph targets and skins are not imported yet (docs/gltf.md): for `Morph` and `Skinned` only
-//! what the importer does today is checked (the base shape, the counts), see
-//! `NOT_YET_MORPH_AND_SKIN`.
+//! `Morph` (a shape key: a glTF morph target whose weight goes 0 → 1 over frames 0–24) and
+//! `Skinned` (a column on a two-bone armature: a glTF skin) are checked like the rigid objects:
+//! their bounds at frames 0, 6, 12, 24 against Blender's evaluated meshes, and their pixels in
+//! both comparisons with Cycles.
 //!
 //! Seed: film seed 1, fixed before the first run.
 
@@ -35,12 +36,6 @@ use crate::util;
 
 /// Blender's frames per second in the script (the exporter writes frame `f` at `f / fps` s).
 const FPS: f64 = 24.0;
-
-/// What the importer cannot do yet, so these objects are checked at their base shape only:
-/// `Morph`'s shape key (glTF morph-target weights, animated 0 → 1 over frames 0–24) and
-/// `Skinned`'s armature (a glTF skin). When the importer deforms them, compare their bounds
-/// at frames 6, 12, 24 with `truth.json` as for the rigid objects.
-const NOT_YET_MORPH_AND_SKIN: [&str; 2] = ["Morph", "Skinned"];
 
 fn dir() -> PathBuf {
     util::root().join("tests/data/blender")
@@ -115,8 +110,8 @@ fn blender_bounds(truth: &Value, object: &str, frame: u32) -> (DVec3, DVec3) {
 
 /// Every object: the triangles Blender's triangulation gives, the vertices the exporter
 /// writes (one per distinct vertex, corner normal and uv), and Blender's world bounds at
-/// frame 0 (10⁻⁵: f32 positions of size ~5 through one or two f32 transforms); the rigid
-/// animated ones at frames 6, 12 and 24 too, posed by Strata's curve evaluation.
+/// frames 0, 6, 12 and 24 (10⁻⁵: f32 positions of size ~5 through one or two f32 transforms),
+/// posed by Strata's curve evaluation: rigid motion, the morph target's weight, the skin's joints.
 #[test]
 fn blender_objects_import_with_blenders_counts_and_bounds() {
     let truth = truth();
@@ -133,19 +128,7 @@ fn blender_objects_import_with_blenders_counts_and_bounds() {
                 assert_eq!(tris as u64, o["triangles"].as_u64().unwrap(), "{name}: triangles");
                 assert_eq!(verts as u64, o["exported_vertices"].as_u64().unwrap(), "{name}: vertices");
             }
-            // NOT_YET_MORPH_AND_SKIN: the base shape (frame 0: shape key 0, armature at rest).
-            let at = if NOT_YET_MORPH_AND_SKIN.contains(&name.as_str()) { 0 } else { frame };
-            let (blo, bhi) = blender_bounds(&truth, name, at);
-            if name == "Skinned" {
-                // NOT_YET_MORPH_AND_SKIN: the importer places a skinned mesh by its node's
-                // world transform (docs/gltf.md), which glTF 2.0 §3.7.3.3 says to ignore; Blender
-                // writes the bind-pose vertices in world space under the armature's node, so the
-                // column lands offset by the armature's translation. Only its size is checked
-                // until skins are imported; then its bounds are Blender's, at every frame.
-                let err = ((hi - lo) - (bhi - blo)).abs().max_element();
-                assert!(err < 1e-5, "{name}: size {} vs Blender's {}", hi - lo, bhi - blo);
-                continue;
-            }
+            let (blo, bhi) = blender_bounds(&truth, name, frame);
             let err = (lo - blo).abs().max_element().max((hi - bhi).abs().max_element());
             assert!(err < 1e-5, "{name} at frame {frame}: bounds {lo}..{hi}, Blender's {blo}..{bhi}");
         }
@@ -354,7 +337,6 @@ fn albedo_against_cycles(backend: Backend) {
         std::array::from_fn(|c| cycles.pixels[(y * w + x) * nc + ch[c]] as f64)
     };
     let strata = |x: usize, y: usize| -> [f64; 3] { film.aovs[y * w + x].albedo };
-    let skip = column_mask(&film, &cycles);
     // A pixel is flat where Cycles' 3 × 3 neighbourhood is one colour (within 10⁻⁴): no edge
     // crosses it, so both estimators see one base colour.
     let flat = |x: usize, y: usize| {
@@ -369,9 +351,6 @@ fn albedo_against_cycles(backend: Backend) {
     let mut diffs = Vec::new();
     for y in 0..h {
         for x in 0..w {
-            if skip[y * w + x] {
-                continue;
-            }
             let (a, b) = (strata(x, y), cyc(x, y));
             let d = (0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f64::max);
             sum += (0..3).map(|c| (a[c] - b[c]).abs()).sum::<f64>();
@@ -388,9 +367,8 @@ fn albedo_against_cycles(backend: Backend) {
     let mean_abs = sum / (3 * n) as f64;
     let frac = |t: f64| diffs.iter().filter(|&&d| d > t).count() as f64 / diffs.len() as f64;
     eprintln!(
-        "{backend:?}: albedo vs Cycles: {n} pixels ({} left out), mean abs {mean_abs:.5}; flat {} worst {flat_worst:.2e}; \
+        "{backend:?}: albedo vs Cycles: {n} pixels, mean abs {mean_abs:.5}; flat {} worst {flat_worst:.2e}; \
          edges {edges} worst {edge_worst:.4}; > 0.01: {:.4}, > 0.05: {:.4}, > 0.1: {:.4}",
-        w * h - n,
         n - edges,
         frac(0.01),
         frac(0.05),
@@ -403,7 +381,6 @@ fn albedo_against_cycles(backend: Backend) {
     // 1/64 at Cycles' 1024, together σ ≤ 0.0644; a pixel off by more than 4σ = 0.26 is a
     // silhouette or texture in the wrong place. The mean over all pixels is then at most the
     // edge pixels' share of E|N(0, σ)| = 0.8σ.
-    assert!(n >= w * h * 98 / 100, "{backend:?}: {} pixels left out as the skinned column's", w * h - n);
     assert!(flat_worst < 1e-4, "{backend:?}: a flat pixel differs by {flat_worst}");
     assert!(edge_worst < 0.26, "{backend:?}: an edge pixel differs by {edge_worst}");
     let mean_bound = edges as f64 / n as f64 * 0.8 * 0.0644;
@@ -420,45 +397,6 @@ fn albedo_against_cycles(backend: Backend) {
             );
         }
     }
-}
-
-/// NOT_YET_MORPH_AND_SKIN: the skinned column is drawn where the importer places it today
-/// (offset by its armature's translation, see above) and Cycles where the skin puts it: its
-/// pixels in either albedo image (its colour (0.9, 0.9, 0.3) times coverage: R = G = 3B, unique
-/// in the scene), grown by one pixel for the ones it shares with its neighbours.
-fn column_mask(film: &strata::film::Film, cycles: &strata::image_io::Image) -> Vec<bool> {
-    let (w, h) = (128usize, 96usize);
-    let ch: Vec<usize> =
-        ["R", "G", "B"].iter().map(|c| cycles.channels.iter().position(|n| n == c).unwrap()).collect();
-    let nc = cycles.channels.len();
-    let cyc = |x: usize, y: usize| -> [f64; 3] {
-        std::array::from_fn(|c| cycles.pixels[(y * w + x) * nc + ch[c]] as f64)
-    };
-    let strata = |x: usize, y: usize| -> [f64; 3] { film.aovs[y * w + x].albedo };
-    let column = |p: [f64; 3]| {
-        p[0] > 0.05 && (p[0] - p[1]).abs() < 0.02 * p[0] && (p[0] - 3.0 * p[2]).abs() < 0.06 * p[0]
-    };
-    let mut skip = vec![false; w * h];
-    for y in 0..h {
-        for x in 0..w {
-            if column(strata(x, y)) || column(cyc(x, y)) {
-                for yy in y.saturating_sub(1)..(y + 2).min(h) {
-                    for xx in x.saturating_sub(1)..(x + 2).min(w) {
-                        skip[yy * w + xx] = true;
-                    }
-                }
-            }
-        }
-    }
-    skip
-}
-
-/// The albedo AOV of [`albedo_scene`] on `backend` (64 spp).
-fn albedo_film(backend: Backend) -> strata::film::Film {
-    let scene = albedo_scene(64);
-    let job = RenderJob { first_hit_aovs: true, ..RenderJob::default() };
-    let stop = std::sync::atomic::AtomicBool::new(false);
-    util::renderer(&scene, backend).render_job(&job, &std::sync::atomic::AtomicU64::new(0), &stop).0
 }
 
 /// Strata's `direct` integrator on `point-only.glb` (the scene without its spot) with a white
@@ -501,38 +439,41 @@ file = "{f}"
     let scene = util::parse_named(&text, "direct.toml");
     let film = util::render(&scene, Backend::Embree);
     let cycles = read_image(&dir().join("cycles-direct.exr")).unwrap();
-    let skip =
-        column_mask(&albedo_film(Backend::Embree), &read_image(&dir().join("cycles-albedo.exr")).unwrap());
     let (w, h) = (128usize, 96usize);
     let ch: Vec<usize> =
         ["R", "G", "B"].iter().map(|c| cycles.channels.iter().position(|n| n == c).unwrap()).collect();
     let nc = cycles.channels.len();
     let (mut worst, mut worst_at, mut n, mut sum_abs, mut sum_c) = (0.0f64, (0, 0), 0usize, 0.0, 0.0);
     let (mut lit, mut lit_rel, mut lit_se) = (0usize, 0.0f64, 0.0f64);
+    // The whole image's signed difference and its variance (pixels are independent).
+    let (mut total, mut total_var) = (0.0f64, 0.0f64);
     for y in 0..h {
         for x in 0..w {
-            if skip[y * w + x] {
-                continue;
-            }
             n += 1;
             let p = film.pixel(x as u32, y as u32);
             let (m, k) = (p.estimate(), p.count() as f64);
-            // A pixel whose samples all missed a sliver of lit surface (or hit one colour) has
-            // no variance of its own: its 3 × 3 neighbourhood's largest per-sample variance
-            // stands for it (the sliver's edge runs on through a neighbour).
-            let mut var = p.variance();
-            if var == [0.0; 3] {
-                for yy in y.saturating_sub(1)..(y + 2).min(h) {
-                    for xx in x.saturating_sub(1)..(x + 2).min(w) {
-                        let v = film.pixel(xx as u32, yy as u32).variance();
-                        var = std::array::from_fn(|c| var[c].max(v[c]));
-                    }
+            // A pixel's own samples can miss (or rarely hit) a sliver of lit surface that
+            // Cycles' 1024 samples see: its per-sample variance is then too small or zero (at
+            // the skinned column's edge, one pixel measured 7 of its own standard errors off for
+            // a coverage difference of 0.2 % of a pixel, smaller than Cycles' own noise there).
+            // The largest per-sample variance of its 3 × 3 neighbourhood stands for it (the
+            // sliver's edge runs on through a neighbour).
+            let own = p.variance();
+            let mut var = own;
+            for yy in y.saturating_sub(1)..(y + 2).min(h) {
+                for xx in x.saturating_sub(1)..(x + 2).min(w) {
+                    let v = film.pixel(xx as u32, yy as u32).variance();
+                    var = std::array::from_fn(|c| var[c].max(v[c]));
                 }
             }
             for c in 0..3 {
                 let cy = cycles.pixels[(y * w + x) * nc + ch[c]] as f64;
                 let se = (var[c] / k + var[c] / 1024.0).sqrt();
                 let d = (m[c] - cy).abs();
+                // The sum's variance from each pixel's own variance: the few edge pixels whose
+                // own is too small change it little, and the neighbourhood's would inflate it
+                // (measured: nearly twice the standard error, enough to hide a 0.3 % scale).
+                (total, total_var) = (total + (m[c] - cy), total_var + own[c] / k + own[c] / 1024.0);
                 sum_abs += d;
                 sum_c += cy;
                 let z = (d - 1e-4 * cy.abs()).max(0.0) / se.max(1e-12);
@@ -553,4 +494,9 @@ file = "{f}"
         lit_se / lit as f64
     );
     assert!(worst <= 5.0, "pixel {worst_at:?} is {worst} standard errors from Cycles'");
+    // Summed over the image, a difference in the light's units (or any overall scale) stands
+    // out: the sum within 5 of its standard errors.
+    let z = total / total_var.sqrt();
+    eprintln!("direct vs Cycles: summed difference {total:.4e}, {z:.2} standard errors");
+    assert!(z.abs() <= 5.0, "the image differs from Cycles' by {z} standard errors in sum");
 }

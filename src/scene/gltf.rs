@@ -177,8 +177,12 @@ fn percent_decode(uri: &str) -> String {
     String::from_utf8_lossy(&out).into_owned()
 }
 
-/// Checks that accessor `a` (named `key`) is dense, of `types`, and lies inside its buffer
-/// view and buffer, with checked arithmetic (the reader's own would wrap or return nothing).
+/// Checks that accessor `a` (named `key`) is of `types` and that everything it reads lies
+/// inside its buffer views and buffers, with checked arithmetic (the reader's own would wrap
+/// or return nothing). A sparse accessor (glTF 2.0 §3.6.2.3; Blender's exporter writes morph
+/// targets so) is checked with its indices (strictly increasing and below `count`, as the
+/// spec requires; the `gltf` crate's reader would silently drop the others) and values; its
+/// base may have no buffer view (then it is zeros, the spec's rule).
 pub(super) fn check_accessor(
     a: &gltf::Accessor,
     key: &str,
@@ -193,27 +197,100 @@ pub(super) fn check_accessor(
             format!("is {:?} of {:?}; expected {dims:?} of {types:?}", a.dimensions(), a.data_type()),
         ));
     }
-    if a.sparse().is_some() {
-        return Err(at(name, "sparse accessors are not supported"));
-    }
-    let view = a.view().ok_or_else(|| at(&name, "has no bufferView (all zeros is not supported)"))?;
     if a.count() == 0 {
         return Err(at(name, "count is 0"));
     }
-    let stride = view.stride().unwrap_or(a.size());
-    if stride < a.size() {
-        return Err(at(name, format!("byteStride {stride} is less than the element size {}", a.size())));
+    if let Some(sparse) = a.sparse() {
+        check_sparse(a, &sparse, &name, buffers)?;
     }
-    let end = (a.count() - 1).checked_mul(stride).and_then(|n| n.checked_add(a.offset() + a.size()));
+    match a.view() {
+        Some(view) => check_view_range(&view, a.offset(), a.count(), a.size(), &name, buffers).map(|_| ()),
+        None if a.sparse().is_some() => Ok(()),
+        None => Err(at(&name, "has no bufferView and is not sparse (all zeros is not supported)")),
+    }
+}
+
+/// Checks that `count` elements of `size` bytes from `offset` of `view` (at its `byteStride`,
+/// else packed) lie inside the view, and the view inside its buffer; the bytes they span
+/// (from the view's first byte, the elements' stride) on success.
+fn check_view_range<'b>(
+    view: &gltf::buffer::View,
+    offset: usize,
+    count: usize,
+    size: usize,
+    name: &str,
+    buffers: &'b [Vec<u8>],
+) -> Result<(&'b [u8], usize), GltfError> {
+    let stride = view.stride().unwrap_or(size);
+    if stride < size {
+        return Err(at(name, format!("byteStride {stride} is less than the element size {size}")));
+    }
+    let end = count
+        .checked_sub(1)
+        .and_then(|c| c.checked_mul(stride))
+        .and_then(|n| n.checked_add(offset))
+        .and_then(|n| n.checked_add(size));
     if end.is_none_or(|e| e > view.length()) {
         return Err(at(name, format!("runs past the end of bufferViews[{}]", view.index())));
     }
+    let buffer = &buffers[view.buffer().index()];
     let view_end = view.offset().checked_add(view.length());
-    if view_end.is_none_or(|e| e > buffers[view.buffer().index()].len()) {
-        return Err(at(
+    match view_end {
+        Some(e) if e <= buffer.len() => Ok((&buffer[view.offset()..e], stride)),
+        _ => Err(at(
             format!("bufferViews[{}]", view.index()),
             format!("runs past the end of buffers[{}]", view.buffer().index()),
+        )),
+    }
+}
+
+/// The sparse part of accessor `a` (named `name`): `1 ≤ count ≤ a.count()`, its indices and
+/// values inside their views, the indices strictly increasing and below `a.count()`.
+fn check_sparse(
+    a: &gltf::Accessor,
+    sparse: &gltf::accessor::sparse::Sparse,
+    name: &str,
+    buffers: &[Vec<u8>],
+) -> Result<(), GltfError> {
+    let n = sparse.count();
+    if n == 0 || n > a.count() {
+        return Err(at(
+            format!("{name}.sparse.count"),
+            format!("is {n}; need 1 to {} (the accessor's count)", a.count()),
         ));
+    }
+    let values = sparse.values();
+    check_view_range(
+        &values.view(),
+        values.offset(),
+        n,
+        a.size(),
+        &format!("{name}.sparse.values"),
+        buffers,
+    )?;
+    let indices = sparse.indices();
+    let size = indices.index_type().size();
+    let ikey = format!("{name}.sparse.indices");
+    let (bytes, stride) = check_view_range(&indices.view(), indices.offset(), n, size, &ikey, buffers)?;
+    let mut previous: Option<u64> = None;
+    for i in 0..n {
+        let at_byte = indices.offset() + i * stride;
+        let b = &bytes[at_byte..at_byte + size];
+        let index = match size {
+            1 => u64::from(b[0]),
+            2 => u64::from(u16::from_le_bytes([b[0], b[1]])),
+            _ => u64::from(u32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+        };
+        if index >= a.count() as u64 || previous.is_some_and(|p| index <= p) {
+            return Err(at(
+                ikey,
+                format!(
+                    "index {i} is {index}: sparse indices must increase strictly and stay below the accessor's count {}",
+                    a.count()
+                ),
+            ));
+        }
+        previous = Some(index);
     }
     Ok(())
 }
