@@ -71,8 +71,15 @@ fn alpha_png(doc: &mut Doc) -> usize {
 /// Writes `name`: one quad per entry of `quads` (its four corners, whose texture coordinates
 /// are glTF's `(0, 1), (1, 1), (1, 0), (0, 0)`: Strata's `u` runs from the first corner to the
 /// second, and an optional `COLOR_0` alpha for all four vertices), with material `k` of
-/// `materials` (JSON objects; texture 0 is the alpha PNG, clamped).
-fn write_quads(d: &Path, name: &str, quads: &[([[f32; 3]; 4], Option<f32>)], materials: &[String]) {
+/// `materials` (JSON objects; texture 0 is the alpha PNG, clamped); with `slide`, the node
+/// moves from x = −1 to x = 1 over the file's first second (LINEAR).
+fn write_quads(
+    d: &Path,
+    name: &str,
+    quads: &[([[f32; 3]; 4], Option<f32>)],
+    materials: &[String],
+    slide: bool,
+) {
     let mut doc = Doc::default();
     let view = alpha_png(&mut doc);
     let uv = doc.vec2(&[[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]]);
@@ -92,8 +99,20 @@ fn write_quads(d: &Path, name: &str, quads: &[([[f32; 3]; 4], Option<f32>)], mat
             r#"{{"attributes":{{"POSITION":{p},"TEXCOORD_0":{uv}{color}}},"indices":{i},"material":{k}}}"#
         ));
     }
+    let animation = if slide {
+        let times: Vec<u8> = [0.0f32, 1.0].iter().flat_map(|x| x.to_le_bytes()).collect();
+        let input = doc.accessor(&times, 2, "SCALAR", 5126);
+        let values: Vec<u8> =
+            [-1.0f32, 0.0, 0.0, 1.0, 0.0, 0.0].iter().flat_map(|x| x.to_le_bytes()).collect();
+        let output = doc.accessor(&values, 2, "VEC3", 5126);
+        format!(
+            r#","animations":[{{"samplers":[{{"input":{input},"output":{output},"interpolation":"LINEAR"}}],"channels":[{{"sampler":0,"target":{{"node":0,"path":"translation"}}}}]}}]"#
+        )
+    } else {
+        String::new()
+    };
     let rest = format!(
-        r#""meshes":[{{"primitives":[{}]}}],"nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}],"scene":0,
+        r#""meshes":[{{"primitives":[{}]}}],"nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}],"scene":0{animation},
           "materials":[{}],"textures":[{{"source":0,"sampler":0}}],"samplers":[{{"wrapS":33071,"wrapT":33071}}],
           "images":[{{"bufferView":{view},"mimeType":"image/png"}}]"#,
         prims.join(","),
@@ -142,7 +161,7 @@ fn the_camera_sees_through_a_masked_quad_exactly_where_its_texture_alpha_is_belo
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let corners = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]];
-    write_quads(d, "mask.gltf", &[(corners, None)], &[textured("MASK")]);
+    write_quads(d, "mask.gltf", &[(corners, None)], &[textured("MASK")], false);
     // An emitting backdrop behind the quad, seen directly (depth 1): a pixel is 1 where a
     // camera ray passes the quad, 0 where it stops on it; a box filter and pixel edges on the
     // quad's edges and on the mask's (x = 1/2) make every pixel all one or the other.
@@ -193,7 +212,7 @@ fn a_masked_occluder_casts_a_shadow_only_where_it_is_opaque() {
     let d = dir.path();
     // The quad at height 1 over the floor, u along +x as before.
     let corners = [[-1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, -1.0], [-1.0, 1.0, -1.0]];
-    write_quads(d, "occluder.gltf", &[(corners, None)], &[textured("MASK")]);
+    write_quads(d, "occluder.gltf", &[(corners, None)], &[textured("MASK")], false);
     // A light straight down and a camera between the floor and the occluder looking down: the
     // floor (albedo 0.8) is 0.8 · E/π where a shadow ray passes the occluder, 0 where it stops.
     let toml = r#"
@@ -274,7 +293,7 @@ fn the_cutoff_is_inclusive_the_alphas_multiply_and_blend_is_mask_at_one_half() {
     ];
     let quads: Vec<_> = row(cases.len()).into_iter().zip(cases.iter().map(|c| c.1)).collect();
     let materials: Vec<String> = cases.iter().map(|c| c.0.clone()).collect();
-    write_quads(d, "factors.gltf", &quads, &materials);
+    write_quads(d, "factors.gltf", &quads, &materials, false);
     let toml = "[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\nfov = 40\n[[shapes]]\ntype = \"gltf\"\nfile = \"factors.gltf\"\n";
     let s = load(d, toml).unwrap();
     let blend: Vec<&String> = s.warnings.iter().filter(|w| w.contains("BLEND")).collect();
@@ -328,13 +347,69 @@ fn a_bad_alpha_cutoff_or_factor_is_one_line_naming_it() {
     ];
     for (k, (material, path)) in cases.iter().enumerate() {
         let name = format!("bad{k}.gltf");
-        write_quads(d, &name, &[(row(1)[0], None)], &[material.to_string()]);
+        write_quads(d, &name, &[(row(1)[0], None)], &[material.to_string()], false);
         let toml = format!("[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\nfov = 40\n[[shapes]]\ntype = \"gltf\"\nfile = \"{name}\"\n");
         let Err(e) = load(d, &toml) else { panic!("{material}: a bad alpha accepted") };
         assert!(e.contains(path) && e.contains(&name) && !e.contains('\n'), "{material}: {e}");
     }
     // An OPAQUE material's alpha is not read: any cutoff is ignored, as the spec says.
-    write_quads(d, "opaque.gltf", &[(row(1)[0], None)], &[r#"{"alphaCutoff":-0.5}"#.to_string()]);
+    write_quads(d, "opaque.gltf", &[(row(1)[0], None)], &[r#"{"alphaCutoff":-0.5}"#.to_string()], false);
     let toml = "[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\nfov = 40\n[[shapes]]\ntype = \"gltf\"\nfile = \"opaque.gltf\"\n";
     load(d, toml).unwrap();
+}
+
+#[test]
+fn embree_and_obvhs_agree_on_a_moving_masked_gltf_quad() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let corners = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]];
+    write_quads(d, "slide.gltf", &[(corners, None)], &[textured("MASK")], true);
+    // The sliding masked quad between an emitting backdrop and the camera, over a floor it
+    // shadows: camera, bounce and shadow rays all meet the mask, in packets on Embree (the
+    // default render path) and one at a time on obvhs, from the same samples (`strata ab`).
+    let toml = r#"
+[camera]
+from = [0, 0.5, 5]
+to = [0, 0, 0]
+fov = 45
+[film]
+resolution = [48, 36]
+spp = 16
+[render]
+max_depth = 3
+[materials.backdrop]
+albedo = 0
+emission = [2, 2, 2]
+[materials.floor]
+albedo = 0.7
+[[shapes]]
+type = "quad"
+material = "backdrop"
+vertices = [[-4, -1.5, -1], [4, -1.5, -1], [4, 3, -1], [-4, 3, -1]]
+[[shapes]]
+type = "quad"
+material = "floor"
+vertices = [[-4, -1.5, 4], [4, -1.5, 4], [4, -1.5, -1], [-4, -1.5, -1]]
+[[shapes]]
+type = "gltf"
+file = "slide.gltf"
+time = 0
+shutter_seconds = 1
+"#;
+    let s = load(d, toml).unwrap();
+    let g = &s.world.geometry;
+    let masked = |o: &strata::geometry::Object| {
+        o.mesh_id().is_some_and(|m| g.meshes.get(m).alpha_mask().is_some())
+            && matches!(o.placement, strata::geometry::Placement::Instance(_))
+    };
+    assert_eq!(g.objects.iter().filter(|o| masked(o)).count(), 1, "one moving, masked quad");
+    let p = util::paired_ab(&s);
+    assert_eq!(p.invalid_pairs, 0);
+    let c = strata::compare::compare_paired(&p);
+    eprintln!("moving masked quad: {c:?}");
+    assert!(
+        c.differing_pixels_percent <= strata::compare::DEFAULT_TOLERANCE_PERCENT,
+        "{}% of pixels differ beyond noise",
+        c.differing_pixels_percent
+    );
 }
