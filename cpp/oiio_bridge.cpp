@@ -76,6 +76,11 @@ ImageData oiio_decode(rust::Str format_name, rust::Slice<const std::uint8_t> byt
     void* proxy_ptr = &proxy;
     OIIO::ImageSpec config;
     config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy_ptr);
+    // The file's colour as it is stored: OpenImageIO premultiplies (associates) the RGB of a
+    // PNG with alpha by default, but PNG's (and glTF's) alpha is straight, and a texture's
+    // colour must not darken where its alpha does (formats with associated alpha, EXR, are
+    // read as they are either way).
+    config.attribute("oiio:UnassociatedAlpha", 1);
     auto in = OIIO::ImageInput::open(name, &config);
     if (!in) {
         std::string err = OIIO::geterror();

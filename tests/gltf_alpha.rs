@@ -413,3 +413,26 @@ shutter_seconds = 1
         c.differing_pixels_percent
     );
 }
+
+#[test]
+fn a_textures_colour_is_read_straight_where_its_alpha_is_below_one() {
+    // PNG and glTF store straight (unassociated) alpha: the RGB of a texel with alpha 0 is its
+    // colour, not black (OpenImageIO's default would premultiply it).
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let material = r#"{"pbrMetallicRoughness":{"baseColorTexture":{"index":0}}}"#.to_string();
+    write_quads(d, "straight.gltf", &[(row(1)[0], None)], &[material], false);
+    let toml = "[camera]\nfrom = [0, 0, 5]\nto = [0, 0, 0]\nfov = 40\n[[shapes]]\ntype = \"gltf\"\nfile = \"straight.gltf\"\n";
+    let s = load(d, toml).unwrap();
+    let srgb = |c: f64| if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) };
+    let want = srgb(128.0 / 255.0);
+    // u = 0.1: the first texel alone (clamped), alpha 0; u = 0.9: the last, alpha 1.
+    for u in [0.1, 0.9] {
+        let strata::material::Bsdf::MetallicRoughness(b) =
+            s.world.material(0).bsdf_at(glam::Vec2::new(u, 0.5))
+        else {
+            panic!("not pbr")
+        };
+        assert!((b.base_color.x as f64 - want).abs() < 1e-4, "u = {u}: {} vs {want}", b.base_color);
+    }
+}
