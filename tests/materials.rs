@@ -111,6 +111,11 @@ fn chi2_cases() -> Vec<(String, Bsdf, Vec3)> {
 /// the integral equals the fraction of samples that were non-specular and valid (binomial
 /// 4σ, plus the quadrature's error).
 fn chi2_bsdf(name: &str, bsdf: &Bsdf, wo: Vec3, seed: u64) {
+    chi2_bsdf_of(name, bsdf, wo, seed, CHI2_TESTS)
+}
+
+/// [`chi2_bsdf`] for one of `tests` χ² tests of a family (the Šidák correction's count).
+pub(crate) fn chi2_bsdf_of(name: &str, bsdf: &Bsdf, wo: Vec3, seed: u64, tests: usize) {
     let mut t = ChiSquareTest::new(Domain::Sphere, 31, 61);
     let mut kept = 0u32;
     for (u_lobe, u) in uniforms(CHI2_SAMPLES, seed) {
@@ -123,7 +128,7 @@ fn chi2_bsdf(name: &str, bsdf: &Bsdf, wo: Vec3, seed: u64) {
     }
     let pdf = |d: DVec3| bsdf.pdf(wo, d.as_vec3()) as f64;
     let integral = t.run_spherical(pdf, 1.0).pdf_integral;
-    let outcome = t.run_spherical(|d| pdf(d) / integral, sidak_alpha(ALPHA, CHI2_TESTS));
+    let outcome = t.run_spherical(|d| pdf(d) / integral, sidak_alpha(ALPHA, tests));
     let fraction = kept as f64 / CHI2_SAMPLES as f64;
     let sigma = (fraction * (1.0 - fraction) / CHI2_SAMPLES as f64).sqrt();
     println!("{name}: {outcome}; ∫pdf {integral:.5}, non-specular fraction {fraction:.5}");

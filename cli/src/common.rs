@@ -78,6 +78,9 @@ pub struct SceneArgs {
     /// glTF file only: how long the shutter is open, in seconds.
     #[arg(long, allow_negative_numbers = true, value_parser = parse_finite, help_heading = "glTF animation")]
     pub shutter_seconds: Option<f64>,
+    /// glTF file only: play only the animation NAME (as `strata info` lists them; default all at once).
+    #[arg(long, value_name = "NAME", help_heading = "glTF animation")]
+    pub animation: Option<String>,
     /// No progress output at all (bar on a terminal, periodic lines otherwise).
     #[arg(long, short)]
     pub quiet: bool,
@@ -128,6 +131,7 @@ pub fn load_scene(args: &SceneArgs) -> anyhow::Result<LoadedScene> {
         fps: args.fps,
         shutter_frames: args.shutter_frames,
         shutter_seconds: args.shutter_seconds,
+        animation: args.animation.clone(),
     };
     let mut scene = if window == scene::gltf_scene::FrameWindow::default() {
         scene::load(&file)?
@@ -135,7 +139,7 @@ pub fn load_scene(args: &SceneArgs) -> anyhow::Result<LoadedScene> {
         scene::gltf_scene::load_at(&file, &window)?
     } else {
         bail!(
-            "{}: --time, --frame, --fps, --shutter-frames and --shutter-seconds are for a glTF file (in a TOML scene, give them as keys of its gltf shape)",
+            "{}: --time, --frame, --fps, --shutter-frames, --shutter-seconds and --animation are for a glTF file (in a TOML scene, give them as keys of its gltf shape)",
             file.display()
         );
     };

@@ -84,13 +84,20 @@ impl MetallicRoughness {
     /// The BRDF for upper-hemisphere `wo`, `wi`.
     #[inline]
     fn f_upper(&self, wo: Vec3, wi: Vec3) -> Vec3 {
+        self.f_upper_f0(wo, wi, DIELECTRIC_F0)
+    }
+
+    /// [`Self::f_upper`] with dielectric normal-incidence reflectance `f0` (0.04 in glTF's core
+    /// model; `((ior − 1)/(ior + 1))²` with `KHR_materials_ior`).
+    #[inline]
+    fn f_upper_f0(&self, wo: Vec3, wi: Vec3, f0: f32) -> Vec3 {
         let h = (wo + wi).normalize_or_zero();
         if h == Vec3::ZERO {
             return Vec3::ZERO;
         }
         let w = schlick_weight(wo.dot(h).abs());
         let specular = ggx_d(h, self.alpha) * ggx_g2(wo, wi, self.alpha) / (4.0 * wo.z * wi.z);
-        let f_d = DIELECTRIC_F0 + (1.0 - DIELECTRIC_F0) * w;
+        let f_d = f0 + (1.0 - f0) * w;
         let f_c = self.base_color + (Vec3::ONE - self.base_color) * w;
         let dielectric = self.base_color * ((1.0 - f_d) * FRAC_1_PI) + Vec3::splat(f_d * specular);
         dielectric * (1.0 - self.metallic) + f_c * (specular * self.metallic)
@@ -99,8 +106,14 @@ impl MetallicRoughness {
     /// Probability of sampling the specular lobe from upper-hemisphere `wo`.
     #[inline]
     fn specular_probability(&self, cos_o: f32) -> f32 {
+        self.specular_probability_f0(cos_o, DIELECTRIC_F0)
+    }
+
+    /// [`Self::specular_probability`] with dielectric reflectance `f0`.
+    #[inline]
+    fn specular_probability_f0(&self, cos_o: f32, f0: f32) -> f32 {
         let w = schlick_weight(cos_o);
-        let f_d = DIELECTRIC_F0 + (1.0 - DIELECTRIC_F0) * w;
+        let f_d = f0 + (1.0 - f0) * w;
         let f_c = self.base_color.element_sum() / 3.0 * (1.0 - w) + w;
         let specular = (1.0 - self.metallic) * f_d + self.metallic * f_c;
         let diffuse = (1.0 - self.metallic) * (1.0 - f_d) * self.base_color.element_sum() / 3.0;
@@ -114,7 +127,13 @@ impl MetallicRoughness {
     /// The mixture density for upper-hemisphere `wo`, `wi`.
     #[inline]
     fn pdf_upper(&self, wo: Vec3, wi: Vec3) -> f32 {
-        let p_s = self.specular_probability(wo.z);
+        self.pdf_upper_f0(wo, wi, DIELECTRIC_F0)
+    }
+
+    /// [`Self::pdf_upper`] with dielectric reflectance `f0`.
+    #[inline]
+    fn pdf_upper_f0(&self, wo: Vec3, wi: Vec3, f0: f32) -> f32 {
+        let p_s = self.specular_probability_f0(wo.z, f0);
         let h = (wo + wi).normalize_or_zero();
         let dot = wo.dot(h);
         let specular = if h == Vec3::ZERO || dot <= 0.0 {
@@ -141,6 +160,45 @@ impl MetallicRoughness {
             Some((wo, wi)) => self.pdf_upper(wo, wi),
             None => 0.0,
         }
+    }
+
+    /// [`Self::eval`] with the dielectric's normal-incidence reflectance `f0` in place of
+    /// [`DIELECTRIC_F0`] (`KHR_materials_ior`).
+    #[inline]
+    pub fn eval_f0(&self, wo: Vec3, wi: Vec3, f0: f32) -> Vec3 {
+        match Self::upper(wo, wi) {
+            Some((wo, wi)) => self.f_upper_f0(wo, wi, f0),
+            None => Vec3::ZERO,
+        }
+    }
+
+    /// [`Self::pdf`] with dielectric reflectance `f0`.
+    #[inline]
+    pub fn pdf_f0(&self, wo: Vec3, wi: Vec3, f0: f32) -> f32 {
+        match Self::upper(wo, wi) {
+            Some((wo, wi)) => self.pdf_upper_f0(wo, wi, f0),
+            None => 0.0,
+        }
+    }
+
+    /// [`Self::sample`]'s direction with dielectric reflectance `f0`, without its value and
+    /// density (a mixture evaluates those over all its lobes); `None` if it fails.
+    #[inline]
+    pub fn sample_direction_f0(&self, wo: Vec3, u_lobe: f32, u: Vec2, f0: f32) -> Option<Vec3> {
+        if wo.z == 0.0 {
+            return None;
+        }
+        let below = wo.z < 0.0;
+        let wo_up = if below { flip_z(wo) } else { wo };
+        let wi_up = if u_lobe < self.specular_probability_f0(wo_up.z, f0) {
+            reflect(wo_up, sample_ggx_visible_normal(wo_up, self.alpha, u))
+        } else {
+            square_to_cosine_hemisphere(u)
+        };
+        if wi_up.z <= 0.0 {
+            return None;
+        }
+        Some(if below { flip_z(wi_up) } else { wi_up })
     }
 
     /// The specular lobe (a reflected visible normal drawn with `u`) or the diffuse one (a

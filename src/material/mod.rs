@@ -13,7 +13,8 @@
 //! [`BsdfSample::is_specular`] set. [`Bsdf::is_specular`] says a BSDF is delta only (next-event
 //! estimation is pointless there). One BSDF per file: [`Diffuse`], [`Conductor`],
 //! [`RoughConductor`], [`Dielectric`], [`RoughDielectric`], [`Plastic`], [`MetallicRoughness`]
-//! (glTF 2.0's BRDF, scene type `pbr`); Fresnel terms in
+//! (glTF 2.0's BRDF, scene type `pbr`), [`PbrTransmission`] (that BRDF mixed with a tinted rough
+//! dielectric: glTF's `KHR_materials_transmission` and `KHR_materials_ior`); Fresnel terms in
 //! [`fresnel`], textures in [`texture`]. Documented with measurements in `docs/materials.md`.
 
 pub mod conductor;
@@ -26,6 +27,7 @@ pub mod plastic;
 pub mod rough_conductor;
 pub mod rough_dielectric;
 pub mod texture;
+pub mod transmission;
 
 use glam::{Vec2, Vec3};
 
@@ -39,6 +41,7 @@ pub use plastic::Plastic;
 pub use rough_conductor::{roughness_to_alpha, RoughConductor, MIN_ALPHA};
 pub use rough_dielectric::RoughDielectric;
 pub use texture::{ImageTexture, Texture, Wrap};
+pub use transmission::PbrTransmission;
 
 /// A sampled BSDF direction: `f` is the BSDF value, `pdf` its solid-angle density — or, when
 /// `is_specular`, the discrete probability of choosing that delta lobe, `f` then being the
@@ -64,6 +67,7 @@ pub enum Bsdf {
     RoughDielectric(RoughDielectric),
     Plastic(Plastic),
     MetallicRoughness(MetallicRoughness),
+    PbrTransmission(PbrTransmission),
 }
 
 impl Bsdf {
@@ -78,6 +82,7 @@ impl Bsdf {
             Bsdf::RoughDielectric(b) => b.eval(wo, wi),
             Bsdf::Plastic(b) => b.eval(wo, wi),
             Bsdf::MetallicRoughness(b) => b.eval(wo, wi),
+            Bsdf::PbrTransmission(b) => b.eval(wo, wi),
         }
     }
 
@@ -92,6 +97,7 @@ impl Bsdf {
             Bsdf::RoughDielectric(b) => b.pdf(wo, wi),
             Bsdf::Plastic(b) => b.pdf(wo, wi),
             Bsdf::MetallicRoughness(b) => b.pdf(wo, wi),
+            Bsdf::PbrTransmission(b) => b.pdf(wo, wi),
         }
     }
 
@@ -107,6 +113,7 @@ impl Bsdf {
             Bsdf::RoughDielectric(b) => b.sample(wo, u_lobe, u),
             Bsdf::Plastic(b) => b.sample(wo, u_lobe, u),
             Bsdf::MetallicRoughness(b) => b.sample(wo, u_lobe, u),
+            Bsdf::PbrTransmission(b) => b.sample(wo, u_lobe, u),
         }
     }
 
@@ -120,7 +127,7 @@ impl Bsdf {
     /// Whether the BSDF transmits (directions below the surface can be sampled).
     #[inline]
     pub fn is_transmissive(&self) -> bool {
-        matches!(self, Bsdf::Dielectric(_) | Bsdf::RoughDielectric(_))
+        matches!(self, Bsdf::Dielectric(_) | Bsdf::RoughDielectric(_) | Bsdf::PbrTransmission(_))
     }
 
     /// The BSDF's reflectance colour, for the albedo AOV (normal-incidence reflectance for
@@ -133,6 +140,7 @@ impl Bsdf {
             Bsdf::Dielectric(_) | Bsdf::RoughDielectric(_) => Vec3::ONE,
             Bsdf::Plastic(b) => b.albedo,
             Bsdf::MetallicRoughness(b) => b.base_color,
+            Bsdf::PbrTransmission(b) => b.base_color,
         }
     }
 
@@ -150,6 +158,7 @@ impl Bsdf {
             Bsdf::Diffuse(_) => Bsdf::Diffuse(Diffuse { albedo: c }),
             Bsdf::Plastic(p) => Bsdf::Plastic(Plastic { albedo: c, ..p }),
             Bsdf::MetallicRoughness(m) => Bsdf::MetallicRoughness(MetallicRoughness { base_color: c, ..m }),
+            Bsdf::PbrTransmission(p) => Bsdf::PbrTransmission(PbrTransmission { base_color: c, ..p }),
             Bsdf::Conductor(Conductor { fresnel: ConductorFresnel::Schlick { .. } }) => {
                 Bsdf::Conductor(Conductor { fresnel: ConductorFresnel::Schlick { r0: c } })
             }
@@ -195,6 +204,9 @@ pub struct Material {
     /// A tangent-space normal map (glTF's `normalTexture`), perturbing the shading normal
     /// where the mesh has tangents ([`crate::context::RenderContext::interaction`]).
     normal_map: Option<NormalMap>,
+    /// For a [`PbrTransmission`] BSDF: a texture whose red channel multiplies its transmission
+    /// (glTF's `KHR_materials_transmission.transmissionTexture`, linear).
+    transmission_texture: Option<Texture>,
 }
 
 impl Material {
@@ -214,6 +226,7 @@ impl Material {
             emission_texture: None,
             two_sided: false,
             normal_map: None,
+            transmission_texture: None,
         }
     }
 
@@ -249,6 +262,17 @@ impl Material {
         Material { normal_map: Some(map), ..self }
     }
 
+    /// The same material with its [`PbrTransmission`]'s transmission multiplied by the red
+    /// channel of `texture` at each hit.
+    pub fn with_transmission_texture(self, texture: Texture) -> Self {
+        Material { transmission_texture: Some(texture), ..self }
+    }
+
+    /// The transmission texture, if any.
+    pub fn transmission_texture(&self) -> Option<&Texture> {
+        self.transmission_texture.as_ref()
+    }
+
     /// The normal map, if any.
     #[inline]
     pub fn normal_map(&self) -> Option<&NormalMap> {
@@ -267,7 +291,7 @@ impl Material {
             None => self.bsdf,
             Some(t) => self.bsdf.with_colour(t.eval(uv)),
         };
-        match (&self.metallic_roughness, bsdf) {
+        let bsdf = match (&self.metallic_roughness, bsdf) {
             (Some(p), Bsdf::MetallicRoughness(m)) => {
                 let t = p.texture.eval(uv);
                 Bsdf::MetallicRoughness(MetallicRoughness::new(
@@ -276,7 +300,23 @@ impl Material {
                     p.roughness * t.y,
                 ))
             }
+            (Some(p), Bsdf::PbrTransmission(m)) => {
+                let t = p.texture.eval(uv);
+                Bsdf::PbrTransmission(PbrTransmission::new(
+                    m.base_color,
+                    p.metallic * t.z,
+                    p.roughness * t.y,
+                    m.transmission,
+                    m.eta,
+                ))
+            }
             _ => bsdf,
+        };
+        match (&self.transmission_texture, bsdf) {
+            (Some(t), Bsdf::PbrTransmission(b)) => {
+                Bsdf::PbrTransmission(PbrTransmission { transmission: b.transmission * t.eval(uv).x, ..b })
+            }
+            (_, b) => b,
         }
     }
 
@@ -288,6 +328,9 @@ impl Material {
         match self.bsdf_at(uv) {
             Bsdf::MetallicRoughness(m) if color != Vec3::ONE => {
                 Bsdf::MetallicRoughness(MetallicRoughness { base_color: m.base_color * color, ..m })
+            }
+            Bsdf::PbrTransmission(m) if color != Vec3::ONE => {
+                Bsdf::PbrTransmission(PbrTransmission { base_color: m.base_color * color, ..m })
             }
             b => b,
         }

@@ -129,7 +129,7 @@ impl Builder<'_> {
                 self.invalid("camera", "a glTF camera is placed by its node: no `from`, `to` or `keys`")
             );
         }
-        let window = self.gltf_window(g.window_keys(), "camera")?;
+        let window = self.gltf_window(g.window_keys(), "camera")?.with_animation(g.animation.as_deref());
         let file = self.base.join(&g.file);
         self.loaded.borrow_mut().push(file.clone());
         let (name, index) = (g.name.as_deref(), g.index.map(|i| i as usize));

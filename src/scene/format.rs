@@ -209,6 +209,22 @@ pub enum LightKind {
 pub struct GltfLightSpec {
     /// Every `KHR_lights_punctual` light of this `.gltf` / `.glb` file's scene.
     pub file: String,
+    /// The frame window of the file's animations that places the lights' nodes (each at its
+    /// pose at the window's mid-time), as a `gltf` shape's keys of the same names
+    /// ([`GltfSpec`]).
+    pub time: Option<Finite>,
+    pub frame: Option<Finite>,
+    pub fps: Option<Finite>,
+    pub shutter_frames: Option<Finite>,
+    pub shutter_seconds: Option<Finite>,
+    pub animation: Option<String>,
+}
+
+impl GltfLightSpec {
+    /// `time`, `frame`, `fps`, `shutter_frames`, `shutter_seconds`.
+    pub fn window_keys(&self) -> [Option<Finite>; 5] {
+        [self.time, self.frame, self.fps, self.shutter_frames, self.shutter_seconds]
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -299,6 +315,7 @@ pub struct GltfCameraSpec {
     pub fps: Option<Finite>,
     pub shutter_frames: Option<Finite>,
     pub shutter_seconds: Option<Finite>,
+    pub animation: Option<String>,
 }
 
 impl GltfCameraSpec {
@@ -844,6 +861,9 @@ pub struct GltfSpec {
     pub shutter_frames: Option<Finite>,
     /// ... or in seconds.
     pub shutter_seconds: Option<Finite>,
+    /// The one animation of the file that plays, by name (or `animations[i]`); default all of
+    /// them at once.
+    pub animation: Option<String>,
 }
 
 impl GltfSpec {

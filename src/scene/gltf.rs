@@ -38,7 +38,8 @@ use super::gltf_animation::{self, Curve, CurveError, NodeCurves, Property, Windo
 use crate::camera::CameraKey;
 use crate::geometry::{QuatDecomposition, TimeRange, TriangleMesh};
 use crate::material::{
-    Bsdf, ImageTexture, Material, MetallicRoughness, MetallicRoughnessTexture, NormalMap, Texture, Wrap,
+    Bsdf, ImageTexture, Material, MetallicRoughness, MetallicRoughnessTexture, NormalMap, PbrTransmission,
+    Texture, Wrap,
 };
 
 /// Why a glTF file gives no mesh.
@@ -288,18 +289,19 @@ fn walk_node_paths<'a>(
 }
 
 /// Each node's animation curves (indexed by node; empty for a node nothing animates), from
-/// every animation of the file (all play at once, over the same time), and one warning line
-/// for morph-target weight channels, which are read past.
+/// every animation of the file (all play at once, over the same time) or, with `only`, from
+/// that one, and one warning line for morph-target weight channels, which are read past.
 fn node_curves(
     doc: &gltf::Gltf,
     buffers: &[Vec<u8>],
+    only: Option<usize>,
     warnings: &mut Vec<String>,
 ) -> Result<Vec<NodeCurves>, GltfError> {
     let mut out = vec![NodeCurves::default(); doc.nodes().len()];
     // Which channel set each node's property, for the message of a second one.
     let mut set_by: Vec<[Option<String>; 3]> = vec![Default::default(); doc.nodes().len()];
     let mut weights = 0;
-    for anim in doc.animations() {
+    for anim in doc.animations().filter(|a| only.is_none_or(|i| a.index() == i)) {
         for channel in anim.channels() {
             let ckey = format!("animations[{}].channels[{}]", anim.index(), channel.index());
             let node = channel.target().node();
@@ -377,6 +379,25 @@ fn node_curves(
     Ok(out)
 }
 
+/// The index of the animation named `name` (its `name`, or `animations[i]`), or `None` for
+/// `None`; an unknown name is an error listing the file's animations.
+fn chosen_animation(doc: &gltf::Gltf, name: Option<&str>) -> Result<Option<usize>, GltfError> {
+    let Some(name) = name else { return Ok(None) };
+    let label = |a: &gltf::Animation| a.name().map_or(format!("animations[{}]", a.index()), |n| format!("\"{n}\""));
+    if let Some(a) = doc.animations().find(|a| a.name() == Some(name) || format!("animations[{}]", a.index()) == name) {
+        return Ok(Some(a.index()));
+    }
+    let names: Vec<String> = doc.animations().map(|a| label(&a)).collect();
+    Err(at(
+        "animations",
+        if names.is_empty() {
+            format!("no animation \"{name}\": the file has none")
+        } else {
+            format!("no animation \"{name}\"; the file has {}", names.join(", "))
+        },
+    ))
+}
+
 /// The file's node animation ([`gltf_animation`]): each node's curves, its rest
 /// translation/rotation/scale and its fixed matrix, and so any node's world transform at a
 /// Strata time. Mesh nodes ([`load_gltf_at`]) and camera nodes ([`load_gltf_camera_at`]) are
@@ -388,9 +409,16 @@ struct NodeAnimation {
 }
 
 impl NodeAnimation {
-    /// Reads every animation of `doc` ([`node_curves`], whose warnings go to `warnings`).
-    fn read(doc: &gltf::Gltf, buffers: &[Vec<u8>], warnings: &mut Vec<String>) -> Result<Self, GltfError> {
-        let curves = node_curves(doc, buffers, warnings)?;
+    /// Reads every animation of `doc`, or only the one `window` names ([`chosen_animation`];
+    /// [`node_curves`], whose warnings go to `warnings`).
+    fn read(
+        doc: &gltf::Gltf,
+        buffers: &[Vec<u8>],
+        window: &Window,
+        warnings: &mut Vec<String>,
+    ) -> Result<Self, GltfError> {
+        let only = chosen_animation(doc, window.animation.as_deref())?;
+        let curves = node_curves(doc, buffers, only, warnings)?;
         let rest = doc
             .nodes()
             .map(|n| {
@@ -458,7 +486,7 @@ pub fn load_gltf_at(
     let buffers = buffers(&doc, &base, &mut files)?;
     let scene = shown_scene(&doc)?;
     let mut warnings = Vec::new();
-    let animation = NodeAnimation::read(&doc, &buffers, &mut warnings)?;
+    let animation = NodeAnimation::read(&doc, &buffers, window, &mut warnings)?;
     let mut out = Parts { read_colors: with_materials, ..Parts::default() };
     // Each material's texture coordinates (with the file's materials only).
     let uv_maps: Vec<UvMap> = if with_materials {
@@ -597,7 +625,12 @@ fn material(
     if !unit(roughness) {
         return Err(at(format!("{key}.roughnessFactor"), "must be in [0, 1]"));
     }
-    let bsdf = Bsdf::MetallicRoughness(MetallicRoughness::new(base_color, metallic, roughness));
+    let (transmission, ior) = transmission_and_ior(m, &mkey)?;
+    let bsdf = if transmission > 0.0 || m.transmission().and_then(|t| t.transmission_texture()).is_some() || ior != 1.5 {
+        Bsdf::PbrTransmission(PbrTransmission::new(base_color, metallic, roughness, transmission, ior))
+    } else {
+        Bsdf::MetallicRoughness(MetallicRoughness::new(base_color, metallic, roughness))
+    };
     let colour = match pbr.base_color_texture() {
         None => None,
         Some(info) => {
@@ -615,6 +648,11 @@ fn material(
         material =
             material.with_metallic_roughness(MetallicRoughnessTexture { texture, metallic, roughness });
     }
+    if let Some(info) = m.transmission().and_then(|t| t.transmission_texture()) {
+        // Linear data (the red channel), not sRGB colour.
+        let image = image_texture(info.texture(), buffers, base, files, false)?;
+        material = material.with_transmission_texture(Texture::Image(std::sync::Arc::new(image)));
+    }
     if let Some(normal) = m.normal_texture() {
         let scale = normal.scale();
         if !scale.is_finite() {
@@ -626,6 +664,25 @@ fn material(
         material = material.with_normal_map(NormalMap { texture, scale });
     }
     emission(material, m, &mkey, buffers, base, files)
+}
+
+/// Material `m`'s (named `mkey`) `KHR_materials_transmission.transmissionFactor` (0 without
+/// the extension) and `KHR_materials_ior.ior` (1.5 without), checked: the factor in [0, 1],
+/// the index finite and more than 1 (Strata does not read the extension's `ior = 0`, a
+/// perfect mirror, nor 1, an invisible interface).
+fn transmission_and_ior(m: &gltf::Material, mkey: &str) -> Result<(f32, f32), GltfError> {
+    let transmission = m.transmission().map_or(0.0, |t| t.transmission_factor());
+    if !(0.0..=1.0).contains(&transmission) {
+        return Err(at(
+            format!("{mkey}.extensions.KHR_materials_transmission.transmissionFactor"),
+            "must be in [0, 1]",
+        ));
+    }
+    let ior = m.ior().unwrap_or(1.5);
+    if !(ior.is_finite() && ior > 1.0) {
+        return Err(at(format!("{mkey}.extensions.KHR_materials_ior.ior"), "must be finite and more than 1"));
+    }
+    Ok((transmission, ior))
 }
 
 /// `material` with glTF material `m`'s (named `mkey`) emission, if it emits: radiance
@@ -855,6 +912,10 @@ impl UvMap {
                 format!("{mkey}.pbrMetallicRoughness.metallicRoughnessTexture"),
             ),
             (m.emissive_texture().filter(|_| emits), format!("{mkey}.emissiveTexture")),
+            (
+                m.transmission().and_then(|t| t.transmission_texture()),
+                format!("{mkey}.extensions.KHR_materials_transmission.transmissionTexture"),
+            ),
         ];
         let normal = m.normal_texture().map(|n| {
             let key = format!("{mkey}.normalTexture");
@@ -1308,8 +1369,13 @@ pub fn load_gltf_contents(path: &Path) -> Result<GltfContents, GltfError> {
 
 /// The glTF extensions Strata reads (any other in `extensionsUsed` is read past, and one in
 /// `extensionsRequired` is an error).
-pub const READ_EXTENSIONS: [&str; 3] =
-    ["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_texture_transform"];
+pub const READ_EXTENSIONS: [&str; 5] = [
+    "KHR_lights_punctual",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_ior",
+    "KHR_materials_transmission",
+    "KHR_texture_transform",
+];
 
 /// What a glTF file holds, as `strata info FILE.glb` lists it: the counts of what the shown
 /// scene imports (at time 0 of its animations), the file's materials, cameras, lights and
@@ -1505,7 +1571,7 @@ pub fn load_gltf_camera_at(
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let buffers = buffers(&doc, &base, &mut files)?;
         // The warnings (morph targets, skins) are the shape's to give.
-        Some(NodeAnimation::read(&doc, &buffers, &mut Vec::new())?)
+        Some(NodeAnimation::read(&doc, &buffers, window, &mut Vec::new())?)
     };
     let mut found = None;
     walk_node_paths(&doc, &scene, |node, world, path| {
@@ -1597,12 +1663,33 @@ pub enum GltfLight {
 }
 
 /// Every `KHR_lights_punctual` light the nodes of the file's scene place (`range` is ignored:
-/// the falloff stays inverse-square, as the extension allows).
+/// the falloff stays inverse-square, as the extension allows), each at its node's pose at the
+/// middle of the default frame window ([`load_gltf_lights_at`]).
 pub fn load_gltf_lights(path: &Path) -> Result<Vec<GltfLight>, GltfError> {
+    load_gltf_lights_at(path, &Window::DEFAULT)
+}
+
+/// [`load_gltf_lights`] over the frame window `window`: a light whose node (or an ancestor) is
+/// animated takes the node's pose at the window's mid-time, `window.seconds(0.5)` (Strata's
+/// lights do not move during the shutter, so a moving light is not motion-blurred); every
+/// other light its node's fixed pose.
+pub fn load_gltf_lights_at(path: &Path, window: &Window) -> Result<Vec<GltfLight>, GltfError> {
     let doc = read(path)?;
     let scene = shown_scene(&doc)?;
+    let animation = if doc.animations().len() == 0 && window.animation.is_none() {
+        None
+    } else {
+        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let buffers = buffers(&doc, &base, &mut Vec::new())?;
+        // The warnings (morph targets, skins) are the shape's to give.
+        Some(NodeAnimation::read(&doc, &buffers, window, &mut Vec::new())?)
+    };
     let mut out = Vec::new();
-    walk_nodes(&doc, &scene, |node, world| {
+    walk_node_paths(&doc, &scene, |node, world, path| {
+        let world = match animation.as_ref().filter(|a| a.moves(path)) {
+            Some(a) => a.world_at(path, window, 0.5),
+            None => world,
+        };
         if let Some(l) = node.light() {
             let key = format!("extensions.KHR_lights_punctual.lights[{}]", l.index());
             let power = Vec3::from(l.color()) * (l.intensity() / LUMENS_PER_WATT);

@@ -199,17 +199,20 @@ impl NodeCurves {
 
 /// The frame window an animated glTF file is rendered over: Strata's frame time `x ∈ [0, 1]`
 /// is the file's time `start + x · length` seconds (docs/gltf.md, "Animation").
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Window {
     /// When the shutter opens, seconds.
     pub start: f64,
     /// How long it stays open, seconds (0: a still frame at `start`).
     pub length: f64,
+    /// The one animation that plays, by name (or `animations[i]`); `None`: all of them, at
+    /// once.
+    pub animation: Option<std::sync::Arc<str>>,
 }
 
 impl Window {
     /// The default: time 0, a half-frame shutter at 24 frames per second (a 180° shutter).
-    pub const DEFAULT: Window = Window { start: 0.0, length: 0.5 / 24.0 };
+    pub const DEFAULT: Window = Window { start: 0.0, length: 0.5 / 24.0, animation: None };
 
     /// The window of a `gltf` shape's keys (`None`: absent): `time` or `frame / fps` opens the
     /// shutter (default 0), `shutter_frames / fps` or `shutter_seconds` is how long it stays
@@ -244,7 +247,12 @@ impl Window {
         if length < 0.0 {
             return Err((key, "must not be negative"));
         }
-        Ok(Window { start, length })
+        Ok(Window { start, length, animation: None })
+    }
+
+    /// The same window playing only the animation `name` (`None`: all of them).
+    pub fn with_animation(self, name: Option<&str>) -> Window {
+        Window { animation: name.map(std::sync::Arc::from), ..self }
     }
 
     /// The file's time in seconds at Strata frame time `x`.

@@ -45,8 +45,10 @@ pub fn is_gltf(path: &Path) -> bool {
 /// The frame window of a glTF file rendered as a whole scene: the `gltf` shape's keys of the
 /// same names (docs/gltf.md, "Animation → motion blur"), given to the file's own camera too;
 /// `None` takes the key's default.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct FrameWindow {
+    /// The one animation to play (`animation` key; `None`: all).
+    pub animation: Option<String>,
     pub time: Option<f64>,
     pub frame: Option<f64>,
     pub fps: Option<f64>,
@@ -71,7 +73,8 @@ pub fn load_at(path: &Path, window: &FrameWindow) -> Result<LoadedScene, SceneEr
         window.shutter_frames,
         window.shutter_seconds,
     )
-    .unwrap_or(super::gltf_animation::Window::DEFAULT);
+    .unwrap_or(super::gltf_animation::Window::DEFAULT)
+    .with_animation(window.animation.as_deref());
     let mut text =
         scene_text_at(path, &w).map_err(|source| SceneError::Gltf { path: path.into(), source })?;
     let keys = [
@@ -88,9 +91,13 @@ pub fn load_at(path: &Path, window: &FrameWindow) -> Result<LoadedScene, SceneEr
             let _ = writeln!(shape, "{k} = {}", toml::Value::Float(v));
         }
     }
+    if let Some(a) = &window.animation {
+        let _ = writeln!(shape, "animation = {}", toml::Value::String(a.clone()));
+    }
     // The shape's table is the one `scene_text` opens with `[[shapes]]`; the file's own camera
-    // (if it has one) takes the same window, so an animated camera node moves over it.
-    for table in ["[[shapes]]", "[camera]"] {
+    // (if it has one) and lights take the same window, so animated camera and light nodes move
+    // with it.
+    for table in ["[[shapes]]", "[camera]", "[[lights]]"] {
         let head = format!("{table}\ntype = \"gltf\"\n");
         text = text.replacen(&head, &format!("{head}{shape}"), 1);
     }
@@ -117,7 +124,7 @@ fn scene_text_at(path: &Path, window: &super::gltf_animation::Window) -> Result<
             let _ = writeln!(t, "[film]\nresolution = [{w}, {h}]\n");
         }
     } else {
-        let still = super::gltf_animation::Window { length: 0.0, ..*window };
+        let still = super::gltf_animation::Window { length: 0.0, ..window.clone() };
         let (from, to) =
             framing(bounds(&gltf::load_gltf_at(path, false, &still, &crate::geometry::TimeRange::FULL)?));
         let _ = writeln!(

@@ -90,7 +90,8 @@ impl Builder<'_> {
     pub(super) fn gltf_lights(&self, g: &GltfLightSpec, key: &str) -> Result<Vec<Light>, SceneError> {
         let file = self.base.join(&g.file);
         self.loaded.borrow_mut().push(file.clone());
-        let lights = super::gltf::load_gltf_lights(&file).map_err(|source| SceneError::Mesh {
+        let window = self.gltf_window(g.window_keys(), key)?.with_animation(g.animation.as_deref());
+        let lights = super::gltf::load_gltf_lights_at(&file, &window).map_err(|source| SceneError::Mesh {
             path: self.path.into(),
             key: format!("{key}.file"),
             file: file.clone(),

@@ -352,7 +352,7 @@ impl Builder<'_> {
         own_materials: bool,
     ) -> Result<(Vec<GltfObject>, Vec<String>), SceneError> {
         let GeometrySpec::Gltf(g) = &s.geometry else { unreachable!("called for gltf shapes") };
-        let window = self.gltf_window(g.window_keys(), key)?;
+        let window = self.gltf_window(g.window_keys(), key)?.with_animation(g.animation.as_deref());
         let range = self.time_range(s, key)?;
         let loaded = self.gltf_file(g, key, own_materials, &window, &range)?;
         let mut out = Vec::new();
