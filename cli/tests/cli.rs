@@ -412,3 +412,23 @@ fn gltf_frame_window_flags() {
         strata(&["render", "scene.toml", "--time", "1", "-q"], &util::root().join("scenes/cornell-box"));
     assert_fails(&out, &["--time", "glTF"]);
 }
+
+/// `--animation NAME` plays one animation of a glTF file: scenes/gltf-motion/spinner.glb's one
+/// animation by its name, or by `animations[0]`; an unknown name is one line listing the
+/// file's animations; a TOML scene refuses the flag.
+#[test]
+fn gltf_animation_flag_chooses_one_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(util::root().join("scenes/gltf-motion/spinner.glb"), dir.path().join("spinner.glb")).unwrap();
+    let small = ["--spp", "1", "--resolution", "16x12", "-q"];
+    let run = |extra: &[&str]| strata(&[&["render", "spinner.glb"], extra, &small].concat(), dir.path());
+    ok(&run(&["--animation", "spin and slide"]));
+    ok(&run(&["--animation", "animations[0]"]));
+    let out = run(&["--animation", "walk"]);
+    assert_fails(&out, &["spinner.glb", r#"no animation "walk"; the file has "spin and slide""#]);
+    let out = strata(
+        &["render", "scene.toml", "--animation", "walk", "-q"],
+        &util::root().join("scenes/cornell-box"),
+    );
+    assert_fails(&out, &["--animation", "glTF"]);
+}
