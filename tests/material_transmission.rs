@@ -50,7 +50,11 @@ fn transmission_sample_agrees_with_eval_and_pdf() {
                 assert!(!s.is_specular && s.pdf > 0.0 && s.f.min_element() >= 0.0, "{name} {deg}°: {s:?}");
                 let (f, pdf) = (bsdf.eval(wo, s.wi), bsdf.pdf(wo, s.wi));
                 assert!((pdf - s.pdf).abs() <= 2e-3 * pdf, "{name} {deg}°: pdf {pdf} vs {}", s.pdf);
-                assert!((f - s.f).abs().max_element() <= 2e-3 * f.max_element(), "{name} {deg}°: {f} vs {}", s.f);
+                assert!(
+                    (f - s.f).abs().max_element() <= 2e-3 * f.max_element(),
+                    "{name} {deg}°: {f} vs {}",
+                    s.f
+                );
                 checked += 1;
             }
             assert!(checked > 2000, "{name} {deg}°: only {checked} samples");
@@ -102,7 +106,8 @@ fn energy(bsdf: &Bsdf, eta: f64, wo: Vec3, n: u32, seed: u64, reflected: bool) -
 #[test]
 fn transmission_white_furnace() {
     const N: u32 = 200_000;
-    for (t, m, r, ior) in [(1.0f32, 0.0f32, 0.5f32, 1.5f32), (1.0, 0.0, 0.2, 1.5), (1.0, 0.0, 0.7, 1.8), (1.0, 0.0, 1.0, 1.33)]
+    for (t, m, r, ior) in
+        [(1.0f32, 0.0f32, 0.5f32, 1.5f32), (1.0, 0.0, 0.2, 1.5), (1.0, 0.0, 0.7, 1.8), (1.0, 0.0, 1.0, 1.33)]
     {
         let bsdf = pt(Vec3::ONE, m, r, t, ior);
         for deg in [0.0f32, 45.0, 80.0, 135.0] {
@@ -165,8 +170,8 @@ fn slab(bsdf: &Bsdf, theta: f64, n: u32, seed: u64) -> (Vec3, f64) {
             weight *= smp.f * smp.wi.z.abs() / smp.pdf;
             d = if top { smp.wi } else { flip(smp.wi) };
             match (top, d.z > 0.0) {
-                (true, true) => break,         // reflected back out of the top
-                (true, false) => top = false,  // into the slab, towards the bottom
+                (true, true) => break,        // reflected back out of the top
+                (true, false) => top = false, // into the slab, towards the bottom
                 (false, false) => {
                     sum += weight; // out of the bottom
                     sum2 += (weight.x as f64).powi(2);
@@ -296,7 +301,10 @@ fn gltf_transmission_errors_name_the_path() {
             r#""KHR_materials_transmission":{"transmissionFactor":1.5}"#,
             "materials[0].extensions.KHR_materials_transmission.transmissionFactor: must be in [0, 1]",
         ),
-        (r#""KHR_materials_ior":{"ior":0.5}"#, "materials[0].extensions.KHR_materials_ior.ior: must be finite and more than 1"),
+        (
+            r#""KHR_materials_ior":{"ior":0.5}"#,
+            "materials[0].extensions.KHR_materials_ior.ior: must be finite and more than 1",
+        ),
         (r#""KHR_materials_ior":{"ior":0}"#, "materials[0].extensions.KHR_materials_ior.ior"),
     ] {
         let m = format!(r#"{{"extensions":{{{ext}}}}}"#);

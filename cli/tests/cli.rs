@@ -419,7 +419,8 @@ fn gltf_frame_window_flags() {
 #[test]
 fn gltf_animation_flag_chooses_one_by_name() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::copy(util::root().join("scenes/gltf-motion/spinner.glb"), dir.path().join("spinner.glb")).unwrap();
+    std::fs::copy(util::root().join("scenes/gltf-motion/spinner.glb"), dir.path().join("spinner.glb"))
+        .unwrap();
     let small = ["--spp", "1", "--resolution", "16x12", "-q"];
     let run = |extra: &[&str]| strata(&[&["render", "spinner.glb"], extra, &small].concat(), dir.path());
     ok(&run(&["--animation", "spin and slide"]));

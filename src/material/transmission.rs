@@ -130,7 +130,12 @@ impl PbrTransmission {
             self.opaque(w).sample_direction_f0(wo, u_lobe, u, self.f0())?
         };
         let (f, pdf) = (self.eval(wo, wi), self.pdf(wo, wi));
-        (pdf > 0.0 && pdf.is_finite() && f.is_finite()).then_some(BsdfSample { wi, f, pdf, is_specular: false })
+        (pdf > 0.0 && pdf.is_finite() && f.is_finite()).then_some(BsdfSample {
+            wi,
+            f,
+            pdf,
+            is_specular: false,
+        })
     }
 }
 

@@ -383,8 +383,11 @@ fn node_curves(
 /// `None`; an unknown name is an error listing the file's animations.
 fn chosen_animation(doc: &gltf::Gltf, name: Option<&str>) -> Result<Option<usize>, GltfError> {
     let Some(name) = name else { return Ok(None) };
-    let label = |a: &gltf::Animation| a.name().map_or(format!("animations[{}]", a.index()), |n| format!("\"{n}\""));
-    if let Some(a) = doc.animations().find(|a| a.name() == Some(name) || format!("animations[{}]", a.index()) == name) {
+    let label =
+        |a: &gltf::Animation| a.name().map_or(format!("animations[{}]", a.index()), |n| format!("\"{n}\""));
+    if let Some(a) =
+        doc.animations().find(|a| a.name() == Some(name) || format!("animations[{}]", a.index()) == name)
+    {
         return Ok(Some(a.index()));
     }
     let names: Vec<String> = doc.animations().map(|a| label(&a)).collect();
@@ -626,7 +629,10 @@ fn material(
         return Err(at(format!("{key}.roughnessFactor"), "must be in [0, 1]"));
     }
     let (transmission, ior) = transmission_and_ior(m, &mkey)?;
-    let bsdf = if transmission > 0.0 || m.transmission().and_then(|t| t.transmission_texture()).is_some() || ior != 1.5 {
+    let bsdf = if transmission > 0.0
+        || m.transmission().and_then(|t| t.transmission_texture()).is_some()
+        || ior != 1.5
+    {
         Bsdf::PbrTransmission(PbrTransmission::new(base_color, metallic, roughness, transmission, ior))
     } else {
         Bsdf::MetallicRoughness(MetallicRoughness::new(base_color, metallic, roughness))
