@@ -25,6 +25,11 @@
 //! tangents, the file's `TANGENT` (with `NORMAL`; the spec ignores it on flat-shaded
 //! primitives) or, without one, MikkTSpace's (`bevy_mikktspace`, the spec's default) from the
 //! positions, normals and the normal texture's (Strata, `v`-flipped) texture coordinates.
+//! `KHR_materials_transmission` (its factor, its linear `transmissionTexture`'s red channel) and
+//! `KHR_materials_ior` make the material a [`PbrTransmission`]: the core BRDF mixed with a rough
+//! dielectric of that index, tinted by the base colour (refracting as a solid, not thin-walled;
+//! docs/gltf.md). Animated `KHR_lights_punctual` nodes take their pose at the frame window's
+//! middle ([`load_gltf_lights_at`]); a window may name the one animation that plays.
 
 use std::path::{Path, PathBuf};
 
