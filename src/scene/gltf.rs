@@ -28,6 +28,11 @@
 //! tangents, the file's `TANGENT` (with `NORMAL`; the spec ignores it on flat-shaded
 //! primitives) or, without one, MikkTSpace's (`bevy_mikktspace`, the spec's default) from the
 //! positions, normals and the normal texture's (Strata, `v`-flipped) texture coordinates.
+//! `KHR_materials_transmission` (its factor, its linear `transmissionTexture`'s red channel) and
+//! `KHR_materials_ior` make the material a [`PbrTransmission`]: the core BRDF mixed with a rough
+//! dielectric of that index, tinted by the base colour (refracting as a solid, not thin-walled;
+//! docs/gltf.md). Animated `KHR_lights_punctual` nodes take their pose at the frame window's
+//! middle ([`load_gltf_lights_at`]); a window may name the one animation that plays.
 
 use std::path::{Path, PathBuf};
 
@@ -41,7 +46,8 @@ use super::gltf_animation::{self, Curve, CurveError, NodeCurves, Property, Weigh
 use crate::camera::CameraKey;
 use crate::geometry::{AlphaMask, AlphaTexture, QuatDecomposition, TimeRange, TriangleMesh};
 use crate::material::{
-    Bsdf, ImageTexture, Material, MetallicRoughness, MetallicRoughnessTexture, NormalMap, Texture, Wrap,
+    Bsdf, ImageTexture, Material, MetallicRoughness, MetallicRoughnessTexture, NormalMap, PbrTransmission,
+    Texture, Wrap,
 };
 
 /// Why a glTF file gives no mesh.
@@ -387,17 +393,18 @@ fn walk_node_paths<'a>(
 
 /// Each node's animation curves (indexed by node; empty for a node nothing animates) and
 /// morph-target weight curves, from every animation of the file (all play at once, over the
-/// same time).
+/// same time) or, with `only`, from that one.
 #[allow(clippy::type_complexity)] // (transform curves, weight curves) per node, used once
 fn node_curves(
     doc: &gltf::Gltf,
     buffers: &[Vec<u8>],
+    only: Option<usize>,
 ) -> Result<(Vec<NodeCurves>, Vec<Option<WeightCurve>>), GltfError> {
     let mut out = vec![NodeCurves::default(); doc.nodes().len()];
     // Which channel set each node's property, for the message of a second one.
     let mut set_by: Vec<[Option<String>; 3]> = vec![Default::default(); doc.nodes().len()];
     let mut weights: Vec<Option<(WeightCurve, String)>> = vec![None; doc.nodes().len()];
-    for anim in doc.animations() {
+    for anim in doc.animations().filter(|a| only.is_none_or(|i| a.index() == i)) {
         for channel in anim.channels() {
             let ckey = format!("animations[{}].channels[{}]", anim.index(), channel.index());
             let node = channel.target().node();
@@ -472,6 +479,28 @@ fn node_curves(
     Ok((out, weights.into_iter().map(|w| w.map(|(c, _)| c)).collect()))
 }
 
+/// The index of the animation named `name` (its `name`, or `animations[i]`), or `None` for
+/// `None`; an unknown name is an error listing the file's animations.
+fn chosen_animation(doc: &gltf::Gltf, name: Option<&str>) -> Result<Option<usize>, GltfError> {
+    let Some(name) = name else { return Ok(None) };
+    let label =
+        |a: &gltf::Animation| a.name().map_or(format!("animations[{}]", a.index()), |n| format!("\"{n}\""));
+    if let Some(a) =
+        doc.animations().find(|a| a.name() == Some(name) || format!("animations[{}]", a.index()) == name)
+    {
+        return Ok(Some(a.index()));
+    }
+    let names: Vec<String> = doc.animations().map(|a| label(&a)).collect();
+    Err(at(
+        "animations",
+        if names.is_empty() {
+            format!("no animation \"{name}\": the file has none")
+        } else {
+            format!("no animation \"{name}\"; the file has {}", names.join(", "))
+        },
+    ))
+}
+
 /// The file's node animation ([`gltf_animation`]): each node's curves, its rest
 /// translation/rotation/scale and its fixed matrix, and so any node's world transform at a
 /// Strata time. Mesh nodes ([`load_gltf_at`]) and camera nodes ([`load_gltf_camera_at`]) are
@@ -485,9 +514,11 @@ pub(super) struct NodeAnimation {
 }
 
 impl NodeAnimation {
-    /// Reads every animation of `doc` ([`node_curves`]).
-    fn read(doc: &gltf::Gltf, buffers: &[Vec<u8>]) -> Result<Self, GltfError> {
-        let (curves, weights) = node_curves(doc, buffers)?;
+    /// Reads every animation of `doc`, or only the one `window` names ([`chosen_animation`],
+    /// [`node_curves`]).
+    fn read(doc: &gltf::Gltf, buffers: &[Vec<u8>], window: &Window) -> Result<Self, GltfError> {
+        let only = chosen_animation(doc, window.animation.as_deref())?;
+        let (curves, weights) = node_curves(doc, buffers, only)?;
         let rest = doc
             .nodes()
             .map(|n| {
@@ -557,7 +588,7 @@ pub fn load_gltf_at(
     // What the file has that is read past or read otherwise than it says, one line each
     // (alpha BLEND read as MASK, an emitting material's alpha mask).
     let mut warnings = Vec::new();
-    let animation = NodeAnimation::read(&doc, &buffers)?;
+    let animation = NodeAnimation::read(&doc, &buffers, window)?;
     let mut out = Parts { read_colors: with_materials, ..Parts::default() };
     // Each material's texture coordinates (with the file's materials only).
     let uv_maps: Vec<UvMap> = if with_materials {
@@ -769,7 +800,15 @@ fn material(
     if !unit(roughness) {
         return Err(at(format!("{key}.roughnessFactor"), "must be in [0, 1]"));
     }
-    let bsdf = Bsdf::MetallicRoughness(MetallicRoughness::new(base_color, metallic, roughness));
+    let (transmission, ior) = transmission_and_ior(m, &mkey)?;
+    let bsdf = if transmission > 0.0
+        || m.transmission().and_then(|t| t.transmission_texture()).is_some()
+        || ior != 1.5
+    {
+        Bsdf::PbrTransmission(PbrTransmission::new(base_color, metallic, roughness, transmission, ior))
+    } else {
+        Bsdf::MetallicRoughness(MetallicRoughness::new(base_color, metallic, roughness))
+    };
     let masked = m.alpha_mode() != gltf::material::AlphaMode::Opaque;
     if masked && !unit(alpha) {
         return Err(at(format!("{key}.baseColorFactor"), "each component must be in [0, 1]"));
@@ -800,6 +839,11 @@ fn material(
         let texture = Texture::Image(std::sync::Arc::new(image));
         material =
             material.with_metallic_roughness(MetallicRoughnessTexture { texture, metallic, roughness });
+    }
+    if let Some(info) = m.transmission().and_then(|t| t.transmission_texture()) {
+        // Linear data (the red channel), not sRGB colour.
+        let image = image_texture(info.texture(), buffers, base, files, false)?;
+        material = material.with_transmission_texture(Texture::Image(std::sync::Arc::new(image)));
     }
     if let Some(normal) = m.normal_texture() {
         let scale = normal.scale();
@@ -838,6 +882,25 @@ fn alpha_mask(
         }
     };
     Ok(Some(AlphaMask { cutoff, factor, texture: texture_alpha }))
+}
+
+/// Material `m`'s (named `mkey`) `KHR_materials_transmission.transmissionFactor` (0 without
+/// the extension) and `KHR_materials_ior.ior` (1.5 without), checked: the factor in [0, 1],
+/// the index finite and more than 1 (Strata does not read the extension's `ior = 0`, a
+/// perfect mirror, nor 1, an invisible interface).
+fn transmission_and_ior(m: &gltf::Material, mkey: &str) -> Result<(f32, f32), GltfError> {
+    let transmission = m.transmission().map_or(0.0, |t| t.transmission_factor());
+    if !(0.0..=1.0).contains(&transmission) {
+        return Err(at(
+            format!("{mkey}.extensions.KHR_materials_transmission.transmissionFactor"),
+            "must be in [0, 1]",
+        ));
+    }
+    let ior = m.ior().unwrap_or(1.5);
+    if !(ior.is_finite() && ior > 1.0) {
+        return Err(at(format!("{mkey}.extensions.KHR_materials_ior.ior"), "must be finite and more than 1"));
+    }
+    Ok((transmission, ior))
 }
 
 /// `material` with glTF material `m`'s (named `mkey`) emission, if it emits: radiance
@@ -1082,6 +1145,10 @@ impl UvMap {
                 format!("{mkey}.pbrMetallicRoughness.metallicRoughnessTexture"),
             ),
             (m.emissive_texture().filter(|_| emits), format!("{mkey}.emissiveTexture")),
+            (
+                m.transmission().and_then(|t| t.transmission_texture()),
+                format!("{mkey}.extensions.KHR_materials_transmission.transmissionTexture"),
+            ),
         ];
         let normal = m.normal_texture().map(|n| {
             let key = format!("{mkey}.normalTexture");
@@ -1562,8 +1629,13 @@ pub fn load_gltf_contents(path: &Path) -> Result<GltfContents, GltfError> {
 
 /// The glTF extensions Strata reads (any other in `extensionsUsed` is read past, and one in
 /// `extensionsRequired` is an error).
-pub const READ_EXTENSIONS: [&str; 3] =
-    ["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_texture_transform"];
+pub const READ_EXTENSIONS: [&str; 5] = [
+    "KHR_lights_punctual",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_ior",
+    "KHR_materials_transmission",
+    "KHR_texture_transform",
+];
 
 /// What a glTF file holds, as `strata info FILE.glb` lists it: the counts of what the shown
 /// scene imports (at time 0 of its animations), the file's materials, cameras, lights and
@@ -1779,7 +1851,7 @@ pub fn load_gltf_camera_at(
     } else {
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let buffers = buffers(&doc, &base, &mut files)?;
-        Some(NodeAnimation::read(&doc, &buffers)?)
+        Some(NodeAnimation::read(&doc, &buffers, window)?)
     };
     let mut found = None;
     walk_node_paths(&doc, &scene, |node, world, path| {
@@ -1871,12 +1943,32 @@ pub enum GltfLight {
 }
 
 /// Every `KHR_lights_punctual` light the nodes of the file's scene place (`range` is ignored:
-/// the falloff stays inverse-square, as the extension allows).
+/// the falloff stays inverse-square, as the extension allows), each at its node's pose at the
+/// middle of the default frame window ([`load_gltf_lights_at`]).
 pub fn load_gltf_lights(path: &Path) -> Result<Vec<GltfLight>, GltfError> {
+    load_gltf_lights_at(path, &Window::DEFAULT)
+}
+
+/// [`load_gltf_lights`] over the frame window `window`: a light whose node (or an ancestor) is
+/// animated takes the node's pose at the window's mid-time, `window.seconds(0.5)` (Strata's
+/// lights do not move during the shutter, so a moving light is not motion-blurred); every
+/// other light its node's fixed pose.
+pub fn load_gltf_lights_at(path: &Path, window: &Window) -> Result<Vec<GltfLight>, GltfError> {
     let doc = read(path)?;
     let scene = shown_scene(&doc)?;
+    let animation = if doc.animations().len() == 0 && window.animation.is_none() {
+        None
+    } else {
+        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let buffers = buffers(&doc, &base, &mut Vec::new())?;
+        Some(NodeAnimation::read(&doc, &buffers, window)?)
+    };
     let mut out = Vec::new();
-    walk_nodes(&doc, &scene, |node, world| {
+    walk_node_paths(&doc, &scene, |node, world, path| {
+        let world = match animation.as_ref().filter(|a| a.moves(path)) {
+            Some(a) => a.world_at(path, window, 0.5),
+            None => world,
+        };
         if let Some(l) = node.light() {
             let key = format!("extensions.KHR_lights_punctual.lights[{}]", l.index());
             let power = Vec3::from(l.color()) * (l.intensity() / LUMENS_PER_WATT);
