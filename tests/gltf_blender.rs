@@ -77,7 +77,7 @@ fn material_names() -> Vec<String> {
 
 /// The file posed at `seconds` with the shutter closed (every node baked into the still mesh).
 fn still_at(seconds: f64) -> GltfMesh {
-    let window = Window { start: seconds, length: 0.0 };
+    let window = Window { start: seconds, length: 0.0, animation: None };
     gltf::load_gltf_at(&glb(), true, &window, &TimeRange::FULL).unwrap()
 }
 
@@ -153,7 +153,8 @@ fn blender_animated_objects_are_posed_as_blender_evaluates_them() {
     let truth = truth();
     let nodes = node_names();
     for (open, close) in [(0u32, 6u32), (6, 12), (12, 24)] {
-        let window = Window { start: open as f64 / FPS, length: (close - open) as f64 / FPS };
+        let window =
+            Window { start: open as f64 / FPS, length: (close - open) as f64 / FPS, animation: None };
         let m = gltf::load_gltf_at(&glb(), true, &window, &TimeRange::FULL).unwrap();
         let mut seen: Vec<&str> = m.animated.iter().map(|a| nodes[a.node].as_str()).collect();
         seen.sort();
@@ -187,7 +188,7 @@ fn blender_animated_objects_are_posed_as_blender_evaluates_them() {
     // One window over frames 0–24: the keys the loader fits (docs/gltf.md, "Motion keys"),
     // interpolated as both backends do, put the objects' vertices where Blender puts them at
     // frames 6 and 12, inside the window: bounds within the loader's 10⁻³ of the box diagonal.
-    let window = Window { start: 0.0, length: 24.0 / FPS };
+    let window = Window { start: 0.0, length: 24.0 / FPS, animation: None };
     let m = gltf::load_gltf_at(&glb(), true, &window, &TimeRange::FULL).unwrap();
     for a in &m.animated {
         let name = &nodes[a.node];
