@@ -448,6 +448,20 @@ fn gltf_punctual_lights_light_the_floor_as_their_photometric_units_say() {
         let truth = f * c * c * c / 4.0 / PI;
         check(&s, Vec3::new((2.0 * alpha.tan()) as f32, 0.0, 0.0), truth, &format!("spot, α = {alpha}"));
     }
+    // Equal cones (what Blender's exporter writes for a spot of blend 0; the extension asks for
+    // inner < outer): a hard edge, full intensity inside 0.5 rad, none outside.
+    let s = floor_lit_by(
+        d,
+        "hard-spot.gltf",
+        r#"{"type":"spot","intensity":683,"spot":{"innerConeAngle":0.5,"outerConeAngle":0.5}}"#,
+        &format!(r#"{{"translation":[0,2,0],{down},"extensions":{{"KHR_lights_punctual":{{"light":0}}}}}}"#),
+    )
+    .unwrap();
+    for (alpha, inside) in [(0.3f64, true), (0.45, true), (0.55, false), (0.7, false)] {
+        let c = alpha.cos();
+        let truth = if inside { c * c * c / 4.0 / PI } else { 0.0 };
+        check(&s, Vec3::new((2.0 * alpha.tan()) as f32, 0.0, 0.0), truth, &format!("hard spot, α = {alpha}"));
+    }
     // Bad cones: one line naming the light.
     let e = floor_lit_by(
         d,

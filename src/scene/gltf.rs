@@ -1991,14 +1991,18 @@ pub fn load_gltf_lights_at(path: &Path, window: &Window) -> Result<Vec<GltfLight
                     GltfLight::Directional { travel: axis()?, irradiance: power }
                 }
                 gltf::khr_lights_punctual::Kind::Spot { inner_cone_angle, outer_cone_angle } => {
+                    // The extension asks for inner < outer; equal cones are read as a hard
+                    // edge (Blender's exporter writes them for a spot of blend 0, and a TOML spot
+                    // may have them too).
                     let half_pi = std::f32::consts::FRAC_PI_2;
                     if !(0.0 <= inner_cone_angle
-                        && inner_cone_angle < outer_cone_angle
+                        && inner_cone_angle <= outer_cone_angle
+                        && 0.0 < outer_cone_angle
                         && outer_cone_angle <= half_pi)
                     {
                         return Err(at(
                             format!("{key}.spot"),
-                            "need 0 ≤ innerConeAngle < outerConeAngle ≤ π/2",
+                            "need 0 ≤ innerConeAngle ≤ outerConeAngle ≤ π/2 and outerConeAngle > 0",
                         ));
                     }
                     GltfLight::Spot {
