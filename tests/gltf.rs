@@ -687,3 +687,74 @@ fn a_gltf_file_is_a_whole_scene_with_its_own_camera_and_lights_or_a_framing_came
     let e = chain(&scene::load(&d.join("cut.glb")).expect_err("a cut file is an error"));
     assert!(e.contains("cut.glb") && !e.contains('\n'), "{e}");
 }
+
+/// Sparse accessors (glTF 2.0 §3.6.2.3; Blender's exporter writes shape keys so): a POSITION
+/// accessor whose sparse part moves vertex 2 of a quad to (2, 2, 0) is read with the move (and a
+/// sparse accessor without a base view is zeros plus its substitutions); sparse parts with
+/// indices out of order or past the count, a count of 0 or above the accessor's, and values
+/// past their view are one-line errors naming the part.
+#[test]
+fn sparse_accessors_are_read_and_bad_ones_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let quad = [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+    // `indices`, `values`: the sparse part; `count`: its count; `base`: whether the accessor
+    // has its own view (the quad) or is zeros.
+    let write = |name: &str, indices: &[u16], values: &[[f32; 3]], count: usize, base: bool| {
+        let mut doc = Doc::default();
+        let p = doc.vec3(&quad);
+        let i = doc.u16s(&[0, 1, 2, 0, 2, 3]);
+        let iv = doc.u16s(indices);
+        let vv = doc.vec3(values);
+        let mut rest = String::new();
+        let sparse = format!(
+            r#""sparse":{{"count":{count},"indices":{{"bufferView":{iv},"componentType":5123}},"values":{{"bufferView":{vv}}}}}"#
+        );
+        let accessor = &mut doc.accessors[p];
+        let mut a = accessor.trim_end_matches('}').to_string();
+        // The bounds of the substituted quad, as the spec wants them for POSITION.
+        a = a.replace(
+            r#""min":[0.0, 0.0, 0.0],"max":[1.0, 1.0, 0.0]"#,
+            r#""min":[0.0,0.0,0.0],"max":[2.0,2.0,0.0]"#,
+        );
+        if !base {
+            a = a.replace(&format!(r#""bufferView":{p},"#), "");
+        }
+        *accessor = format!("{a},{sparse}}}");
+        write!(
+            rest,
+            r#""meshes":[{{"primitives":[{{"attributes":{{"POSITION":{p}}},"indices":{i}}}]}}],"nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}],"scene":0"#
+        )
+        .unwrap();
+        let path = dir.path().join(name);
+        std::fs::write(&path, doc.gltf(&rest)).unwrap();
+        path
+    };
+    let good = write("good.gltf", &[2], &[[2.0, 2.0, 0.0]], 1, true);
+    let mesh = scene::gltf::load_gltf(&good).unwrap().mesh;
+    let mut want = quad.map(Vec3::from);
+    want[2] = Vec3::new(2.0, 2.0, 0.0);
+    // The importer may unshare vertices (flat shading): compare the sets of positions.
+    let same = |got: &[Vec3], want: &[Vec3]| {
+        got.iter().all(|p| want.contains(p)) && want.iter().all(|p| got.contains(p))
+    };
+    assert!(same(&mesh.positions[0], &want), "the sparse substitution: {:?}", mesh.positions);
+    let zeros = write("zeros.gltf", &[1, 2], &[[1.0, 0.0, 0.0], [2.0, 2.0, 0.0]], 2, false);
+    let mesh = scene::gltf::load_gltf(&zeros).unwrap().mesh;
+    let want = [Vec3::ZERO, Vec3::X, Vec3::new(2.0, 2.0, 0.0)];
+    assert!(same(&mesh.positions[0], &want), "zeros base: {:?}", mesh.positions);
+    let cases = [
+        (write("order.gltf", &[2, 1], &[[2.0, 2.0, 0.0]; 2], 2, true), ".sparse.indices"),
+        (write("past.gltf", &[4], &[[2.0, 2.0, 0.0]], 1, true), ".sparse.indices"),
+        (write("many.gltf", &[0, 1, 2, 3, 3], &[[2.0, 2.0, 0.0]; 5], 5, true), ".sparse.count"),
+        (write("short.gltf", &[1, 2], &[[2.0, 2.0, 0.0]], 2, true), ".sparse.values"),
+    ];
+    for (path, named) in cases {
+        let e = scene::gltf::load_gltf(&path).map(drop).unwrap_err().to_string();
+        assert!(
+            e.contains("meshes[0].primitives[0].attributes.POSITION (accessors[0])") && e.contains(named),
+            "{}: {e}",
+            path.display()
+        );
+        assert!(!e.contains('\n'), "{e}");
+    }
+}

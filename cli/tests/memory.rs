@@ -53,8 +53,11 @@ fn quads(n: usize) -> String {
     s
 }
 
-/// Issue 10's per-object target is 300 bytes; this bounds it at 400 (measured 303 and 308 B on Embree 3
-/// between 500 and 20,000 quads; 436 B with Embree copying the pooled vertices and triangles,
+/// Issue 10's per-object target is 300 bytes; this bounds it at 400 (measured 311–321 B on Embree 3
+/// between 500 and 80,000 quads, 2026-12-21; 303 and 308 B between 500 and 20,000 quads the day
+/// before, but the peak of the 500-quad scene alone varies by 1.4 MB from run to run (136.7 MB in a
+/// CI run, 138.0–138.2 MB in six runs beside it: the libraries' resident pages), 72 B per object at
+/// 20,000 quads and 18 B at 80,000, so the large scene has 80,000; 436 B with Embree copying the pooled vertices and triangles,
 /// 744 B before the mesh pool, 5.7 KB before the shape-by-shape loader): the scene is parsed one
 /// `[[shapes]]` table at a time, small static meshes live in one shared pool that the merged
 /// Embree geometry reads in place, and an object is 24 bytes with no inline transform or name.
@@ -63,7 +66,7 @@ fn quads(n: usize) -> String {
 #[test]
 fn an_object_costs_at_most_400_bytes_at_peak() {
     let dir = tempfile::tempdir().unwrap();
-    let (small_n, large_n) = (500, 20_000);
+    let (small_n, large_n) = (500, 80_000);
     std::fs::write(dir.path().join("small.toml"), quads(small_n)).unwrap();
     std::fs::write(dir.path().join("large.toml"), quads(large_n)).unwrap();
     let small = peak_kib(dir.path(), "small.toml", &[]);
