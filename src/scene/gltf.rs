@@ -328,6 +328,20 @@ fn parse(bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
             }
         }
     }
+    // gltf 1.4.1's `Image::source` unwraps a missing `mimeType` of a buffer-view image and a
+    // missing `uri` of any other, and its validation lets both through (found by the loader
+    // fuzzer on a damaged Blender file).
+    for (i, image) in root.images.iter().enumerate() {
+        if image.buffer_view.is_some() && image.mime_type.is_none() {
+            return Err(at(
+                format!("images[{i}].mimeType"),
+                "is missing (an image in a bufferView needs one)",
+            ));
+        }
+        if image.buffer_view.is_none() && image.uri.is_none() {
+            return Err(at(format!("images[{i}]"), "has neither a uri nor a bufferView"));
+        }
+    }
     gltf::Gltf::from_slice(bytes).map_err(|e| GltfError::Parse(e.to_string()))
 }
 
