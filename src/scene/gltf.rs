@@ -422,6 +422,15 @@ fn node_curves(
         for channel in anim.channels() {
             let ckey = format!("animations[{}].channels[{}]", anim.index(), channel.index());
             let node = channel.target().node();
+            // gltf 1.4.1's `Target::property` unwraps the path, which its validation lets through
+            // invalid (found by the loader fuzzer: one flipped bit in "translation").
+            let path = &doc.as_json().animations[anim.index()].channels[channel.index()].target.path;
+            if !matches!(path, gltf::json::validation::Checked::Valid(_)) {
+                return Err(at(
+                    format!("{ckey}.target.path"),
+                    "is not translation, rotation, scale or weights",
+                ));
+            }
             let property = match channel.target().property() {
                 gltf::animation::Property::Translation => Property::Translation,
                 gltf::animation::Property::Rotation => Property::Rotation,
