@@ -237,6 +237,12 @@ fn damaged_gltf_files_give_one_line_naming_the_file_and_the_element() {
     let good = doc.gltf(&rest);
     let glb = doc.glb(&rest);
     let prim = "meshes[0].primitives[0]";
+    // An animation with one channel, targeting `node`'s `path`, as the document's first key.
+    let animation = |node: usize, path: &str| {
+        format!(
+            r#"{{"animations":[{{"channels":[{{"sampler":0,"target":{{"node":{node},"path":"{path}"}}}}],"samplers":[{{"input":0,"output":0}}]}}],"#
+        )
+    };
     let cases: Vec<(&str, Vec<u8>, String)> = vec![
         ("truncated.glb", glb[..glb.len() - 10].to_vec(), "not a valid glTF file".into()),
         ("json.gltf", good.as_bytes()[..good.len() / 2].to_vec(), "not a valid glTF file".into()),
@@ -298,6 +304,23 @@ fn damaged_gltf_files_give_one_line_naming_the_file_and_the_element() {
             "no-accessor.gltf",
             good.replace(r#""POSITION":0"#, r#""POSITION":9"#).into_bytes(),
             format!("{prim}: accessor 9 does not exist"),
+        ),
+        // The `gltf` crate unwraps these three and its validation lets them through (found by
+        // `make fuzz` flipping bits of Blender's scene.glb and scenes/gltf-motion/spinner.glb).
+        (
+            "no-mime.gltf",
+            good.replacen('{', r#"{"images":[{"bufferView":0}],"#, 1).into_bytes(),
+            "images[0].mimeType: is missing".into(),
+        ),
+        (
+            "bad-path.gltf",
+            good.replacen('{', &animation(0, "translatiom"), 1).into_bytes(),
+            "animations[0].channels[0].target.path: is not translation".into(),
+        ),
+        (
+            "bad-target.gltf",
+            good.replacen('{', &animation(5, "translation"), 1).into_bytes(),
+            "animations[0].channels[0].target.node: node 5 does not exist".into(),
         ),
     ];
     for (file, bytes, want) in cases {

@@ -3,7 +3,8 @@
 //! file (issue 15): each gives a one-line error or a valid load, never a panic, a hang or
 //! unbounded memory.
 //!
-//! The damaged copies are every shipped scene file and every mesh and image it reads, truncated
+//! The damaged copies are every shipped scene file and every mesh and image it reads (and the
+//! Blender-exported `tests/data/blender/scene.glb`), truncated
 //! at each of the first 64 bytes and at every k-th byte after (k = length / cases), and with
 //! `cases` single bits flipped at seeded positions; a merge part (an EXR with the `merge.*`
 //! channels) is damaged the same way. The special files are `/dev/zero`, `/dev/urandom`, a FIFO
@@ -173,6 +174,26 @@ fn run_cases() -> Vec<String> {
             }
             std::fs::write(&target, &original).unwrap();
         }
+    }
+    // The file Blender's exporter wrote (tests/data/blender: a skin, sparse morph targets,
+    // animations, lights, a camera), damaged, with its own generator (the cases above and below
+    // keep theirs).
+    let mut blender_rng = Pcg64::seed_from_u64(0xB1E4_DE42);
+    let tmp = tempfile::tempdir().unwrap();
+    let glb = tmp.path().join("scene.glb");
+    let blender_scene = tmp.path().join("blender.toml");
+    let text = ["camera", "[shapes]", "[lights]"]
+        .map(|t| format!("[{t}]\ntype = \"gltf\"\nfile = \"scene.glb\"\n"))
+        .concat();
+    std::fs::write(&blender_scene, text).unwrap();
+    let original = std::fs::read(util::root().join("tests/data/blender/scene.glb")).unwrap();
+    std::fs::write(&glb, &original).unwrap();
+    assert!(load_scene(&blender_scene).is_ok(), "the undamaged Blender file must load");
+    for (how, bytes) in damaged(&original, cases, &mut blender_rng) {
+        std::fs::write(&glb, &bytes).unwrap();
+        problems
+            .extend(check(&format!("tests/data/blender/scene.glb, {how}"), || load_scene(&blender_scene)));
+        n += 1;
     }
     // A merge part, damaged.
     let tmp = tempfile::tempdir().unwrap();

@@ -303,10 +303,12 @@ fn check_sparse(
 
 /// Parses and validates a `.gltf` or `.glb` file's bytes with the `gltf` crate.
 ///
-/// gltf-json 1.4.1's validation reads a primitive's `POSITION` accessor before it checks that
-/// the accessor exists, and panics on a file whose `POSITION` names a missing one (found by the
-/// loader fuzzer: one flipped bit in a `.glb`). So every primitive's attribute, index and
-/// morph-target accessors are checked here first, on the unvalidated document.
+/// The `gltf` crate (1.4.1) unwraps, and so panics on, a few things its own validation does not
+/// check or checks too late. They are all checked here first, on the unvalidated document, in
+/// one place: every primitive's attribute, index and morph-target accessors (its validation
+/// reads `POSITION` before checking it exists), an image's `mimeType`/`uri`, and each animation
+/// channel's target node and path. Each was found by the loader fuzzer (one flipped bit in a
+/// `.glb`); the rest of the importer reads the document through the crate's checked API.
 fn parse(bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
     let unchecked =
         gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| GltfError::Parse(e.to_string()))?;
@@ -340,6 +342,24 @@ fn parse(bytes: &[u8]) -> Result<gltf::Gltf, GltfError> {
         }
         if image.buffer_view.is_none() && image.uri.is_none() {
             return Err(at(format!("images[{i}]"), "has neither a uri nor a bufferView"));
+        }
+    }
+    // gltf-json 1.4.1 validates an animation's samplers and each channel's sampler index, but
+    // not the channel's target, whose node `Target::node` and path `Target::property` unwrap
+    // (found by the loader fuzzer: one flipped bit in "translation").
+    let nodes = root.nodes.len();
+    for (a, animation) in root.animations.iter().enumerate() {
+        for (c, channel) in animation.channels.iter().enumerate() {
+            let key = format!("animations[{a}].channels[{c}].target");
+            if channel.target.node.value() >= nodes {
+                return Err(at(
+                    format!("{key}.node"),
+                    format!("node {} does not exist (the file has {nodes})", channel.target.node.value()),
+                ));
+            }
+            if !matches!(channel.target.path, gltf::json::validation::Checked::Valid(_)) {
+                return Err(at(format!("{key}.path"), "is not translation, rotation, scale or weights"));
+            }
         }
     }
     gltf::Gltf::from_slice(bytes).map_err(|e| GltfError::Parse(e.to_string()))
@@ -422,15 +442,6 @@ fn node_curves(
         for channel in anim.channels() {
             let ckey = format!("animations[{}].channels[{}]", anim.index(), channel.index());
             let node = channel.target().node();
-            // gltf 1.4.1's `Target::property` unwraps the path, which its validation lets through
-            // invalid (found by the loader fuzzer: one flipped bit in "translation").
-            let path = &doc.as_json().animations[anim.index()].channels[channel.index()].target.path;
-            if !matches!(path, gltf::json::validation::Checked::Valid(_)) {
-                return Err(at(
-                    format!("{ckey}.target.path"),
-                    "is not translation, rotation, scale or weights",
-                ));
-            }
             let property = match channel.target().property() {
                 gltf::animation::Property::Translation => Property::Translation,
                 gltf::animation::Property::Rotation => Property::Rotation,
