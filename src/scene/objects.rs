@@ -375,8 +375,26 @@ impl Builder<'_> {
             Some(t) => self.transform(t, &format!("{key}.transform"))?,
             None => Affine3A::IDENTITY,
         };
+        // One mesh's objects: one per material it uses (split_by_material leaves out the ones
+        // its triangles do not use), or itself with the shape's material.
+        let objects = |mesh: TriangleMesh, groups: &[u32], placement: Placement, time_range: TimeRange| {
+            if !own_materials {
+                return vec![GltfObject { mesh, material: None, placement, time_range }];
+            }
+            let parts =
+                super::gltf::split_by_material(&mesh, groups, loaded.materials.clone(), &loaded.alpha_masks);
+            parts
+                .into_iter()
+                .map(|(mesh, m)| GltfObject {
+                    mesh,
+                    material: Some(m),
+                    placement: placement.clone(),
+                    time_range,
+                })
+                .collect::<Vec<_>>()
+        };
         let mut moving = Vec::new();
-        for node in &loaded.animated {
+        for node in loaded.animated {
             let keys = node
                 .keys
                 .iter()
@@ -389,71 +407,17 @@ impl Builder<'_> {
             let placement = Placement::Instance(Box::new(InstanceMotion::Quaternions(
                 super::gltf_animation::continuous(keys),
             )));
-            if own_materials {
-                // split_by_material leaves out the materials this node's triangles do not use.
-                for (mesh, m) in super::gltf::split_by_material(
-                    &node.mesh,
-                    &node.triangle_materials,
-                    loaded.materials.clone(),
-                    &loaded.alpha_masks,
-                ) {
-                    moving.push(GltfObject {
-                        mesh,
-                        material: Some(m),
-                        placement: placement.clone(),
-                        time_range: range,
-                    });
-                }
-            } else {
-                moving.push(GltfObject {
-                    mesh: node.mesh.clone(),
-                    material: None,
-                    placement,
-                    time_range: range,
-                });
-            }
+            moving.extend(objects(node.mesh, &node.triangle_materials, placement, range));
         }
         if !loaded.mesh.indices.is_empty() {
             let (mesh, placement, time_range) = self.place_mesh(s, loaded.mesh, key)?;
-            if own_materials {
-                for (mesh, m) in super::gltf::split_by_material(
-                    &mesh,
-                    &loaded.triangle_materials,
-                    loaded.materials.clone(),
-                    &loaded.alpha_masks,
-                ) {
-                    out.push(GltfObject {
-                        mesh,
-                        material: Some(m),
-                        placement: placement.clone(),
-                        time_range,
-                    });
-                }
-            } else {
-                out.push(GltfObject { mesh, material: None, placement, time_range });
-            }
+            out.extend(objects(mesh, &loaded.triangle_materials, placement, time_range));
         }
         // Deforming nodes: world-space vertex steps, placed as the still mesh (the shape's
         // `transform` baked into every step).
         for node in loaded.deformed {
             let (mesh, placement, time_range) = self.place_mesh(s, node.mesh, key)?;
-            if own_materials {
-                for (mesh, m) in super::gltf::split_by_material(
-                    &mesh,
-                    &node.triangle_materials,
-                    loaded.materials.clone(),
-                    &loaded.alpha_masks,
-                ) {
-                    moving.push(GltfObject {
-                        mesh,
-                        material: Some(m),
-                        placement: placement.clone(),
-                        time_range,
-                    });
-                }
-            } else {
-                moving.push(GltfObject { mesh, material: None, placement, time_range });
-            }
+            moving.extend(objects(mesh, &node.triangle_materials, placement, time_range));
         }
         out.extend(moving);
         Ok((out, loaded.warnings))
