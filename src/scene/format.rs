@@ -220,13 +220,6 @@ pub struct GltfLightSpec {
     pub animation: Option<String>,
 }
 
-impl GltfLightSpec {
-    /// `time`, `frame`, `fps`, `shutter_frames`, `shutter_seconds`.
-    pub fn window_keys(&self) -> [Option<Finite>; 5] {
-        [self.time, self.frame, self.fps, self.shutter_frames, self.shutter_seconds]
-    }
-}
-
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PointSpec {
@@ -316,13 +309,6 @@ pub struct GltfCameraSpec {
     pub shutter_frames: Option<Finite>,
     pub shutter_seconds: Option<Finite>,
     pub animation: Option<String>,
-}
-
-impl GltfCameraSpec {
-    /// `time`, `frame`, `fps`, `shutter_frames`, `shutter_seconds`.
-    pub fn window_keys(&self) -> [Option<Finite>; 5] {
-        [self.time, self.frame, self.fps, self.shutter_frames, self.shutter_seconds]
-    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -866,12 +852,19 @@ pub struct GltfSpec {
     pub animation: Option<String>,
 }
 
-impl GltfSpec {
-    /// `time`, `frame`, `fps`, `shutter_frames`, `shutter_seconds`.
-    pub fn window_keys(&self) -> [Option<Finite>; 5] {
-        [self.time, self.frame, self.fps, self.shutter_frames, self.shutter_seconds]
-    }
+/// `window_keys()`: the frame-window keys `[time, frame, fps, shutter_frames, shutter_seconds]`
+/// of the specs that carry them (each spec names the keys itself: `#[serde(flatten)]` of a
+/// shared struct would lose `deny_unknown_fields`).
+macro_rules! window_keys {
+    ($($spec:ty),*) => {$(
+        impl $spec {
+            pub fn window_keys(&self) -> [Option<Finite>; 5] {
+                [self.time, self.frame, self.fps, self.shutter_frames, self.shutter_seconds]
+            }
+        }
+    )*};
 }
+window_keys!(GltfSpec, GltfCameraSpec, GltfLightSpec);
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
