@@ -320,6 +320,17 @@ fn blender_file_renders_the_albedo_cycles_renders() {
     }
 }
 
+/// The R, G, B of pixel (x, y) of Cycles' render `file` (tests/data/blender), which must be
+/// `w` × `h`.
+fn cycles_rgb(file: &str, w: usize, h: usize) -> impl Fn(usize, usize) -> [f64; 3] {
+    let cycles = read_image(&dir().join(file)).unwrap();
+    assert_eq!((cycles.width as usize, cycles.height as usize), (w, h), "{file}");
+    let ch: Vec<usize> =
+        ["R", "G", "B"].iter().map(|c| cycles.channels.iter().position(|n| n == c).unwrap()).collect();
+    let nc = cycles.channels.len();
+    move |x, y| std::array::from_fn(|c| cycles.pixels[(y * w + x) * nc + ch[c]] as f64)
+}
+
 /// [`blender_file_renders_the_albedo_cycles_renders`] on `backend`.
 fn albedo_against_cycles(backend: Backend) {
     let truth = truth();
@@ -328,15 +339,8 @@ fn albedo_against_cycles(backend: Backend) {
     let stop = std::sync::atomic::AtomicBool::new(false);
     let (film, _) =
         util::renderer(&scene, backend).render_job(&job, &std::sync::atomic::AtomicU64::new(0), &stop);
-    let cycles = read_image(&dir().join("cycles-albedo.exr")).unwrap();
     let (w, h) = (128usize, 96usize);
-    assert_eq!((cycles.width as usize, cycles.height as usize), (w, h));
-    let ch: Vec<usize> =
-        ["R", "G", "B"].iter().map(|c| cycles.channels.iter().position(|n| n == c).unwrap()).collect();
-    let nc = cycles.channels.len();
-    let cyc = |x: usize, y: usize| -> [f64; 3] {
-        std::array::from_fn(|c| cycles.pixels[(y * w + x) * nc + ch[c]] as f64)
-    };
+    let cyc = cycles_rgb("cycles-albedo.exr", w, h);
     let strata = |x: usize, y: usize| -> [f64; 3] { film.aovs[y * w + x].albedo };
     // A pixel is flat where Cycles' 3 × 3 neighbourhood is one colour (within 10⁻⁴): no edge
     // crosses it, so both estimators see one base colour.
@@ -439,11 +443,8 @@ file = "{f}"
     );
     let scene = util::parse_named(&text, "direct.toml");
     let film = util::render(&scene, Backend::Embree);
-    let cycles = read_image(&dir().join("cycles-direct.exr")).unwrap();
     let (w, h) = (128usize, 96usize);
-    let ch: Vec<usize> =
-        ["R", "G", "B"].iter().map(|c| cycles.channels.iter().position(|n| n == c).unwrap()).collect();
-    let nc = cycles.channels.len();
+    let cyc = cycles_rgb("cycles-direct.exr", w, h);
     let (mut worst, mut worst_at, mut n, mut sum_abs, mut sum_c) = (0.0f64, (0, 0), 0usize, 0.0, 0.0);
     let (mut lit, mut lit_rel, mut lit_se) = (0usize, 0.0f64, 0.0f64);
     // The whole image's signed difference and its variance (pixels are independent).
@@ -468,7 +469,7 @@ file = "{f}"
                 }
             }
             for c in 0..3 {
-                let cy = cycles.pixels[(y * w + x) * nc + ch[c]] as f64;
+                let cy = cyc(x, y)[c];
                 let se = (var[c] / k + var[c] / 1024.0).sqrt();
                 let d = (m[c] - cy).abs();
                 // The sum's variance from each pixel's own variance: the few edge pixels whose

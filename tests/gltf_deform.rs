@@ -40,12 +40,13 @@ fn animation(d: &mut Doc, node: usize, path: &str, interp: &str, times: &[f32], 
     )
 }
 
-/// A weights channel: interpolation, key times, values.
-type Weights<'a> = (&'a str, &'a [f32], &'a [f32]);
+/// A channel on node 0: its path ("weights", "translation", ...), interpolation, key times,
+/// values.
+type Channel<'a> = (&'a str, &'a str, &'a [f32], &'a [f32]);
 
 /// Writes `name`: a quad of half-sizes `(a, b)` centred at `(cx, 0, 0)` facing +z, with one
 /// morph target per entry of `disps` (each displacing every vertex by it); `mesh_extra` and
-/// `node` are JSON (the mesh's further members, node 0), `anim` a weights channel on node 0.
+/// `node` are JSON (the mesh's further members, node 0), `anim` a channel on node 0.
 #[allow(clippy::too_many_arguments)] // the fixture's knobs, each varied by some test
 fn write_morph(
     dir: &Path,
@@ -55,15 +56,15 @@ fn write_morph(
     disps: &[[f32; 3]],
     mesh_extra: &str,
     node: &str,
-    anim: Option<Weights>,
+    anim: Option<Channel>,
 ) {
     let mut d = Doc::default();
     let p = d.vec3(&[[cx - a, -b, 0.0], [cx + a, -b, 0.0], [cx + a, b, 0.0], [cx - a, b, 0.0]]);
     let i = d.u16s(&[0, 1, 2, 0, 2, 3]);
     let targets: Vec<String> =
         disps.iter().map(|&t| format!(r#"{{"POSITION":{}}}"#, d.vec3(&[t; 4]))).collect();
-    let anims = anim.map_or(String::new(), |(interp, times, values)| {
-        animation(&mut d, 0, "weights", interp, times, values)
+    let anims = anim.map_or(String::new(), |(path, interp, times, values)| {
+        animation(&mut d, 0, path, interp, times, values)
     });
     let rest = format!(
         r#""meshes":[{{"primitives":[{{"attributes":{{"POSITION":{p}}},"indices":{i},"targets":[{}]}}]{mesh_extra}}}],"nodes":[{node}],"scenes":[{{"nodes":[0]}}],"scene":0{anims}"#,
@@ -115,7 +116,7 @@ fn a_linear_weight_moves_a_morph_target_quad_on_a_straight_line_in_two_steps() {
     let dir = tempfile::tempdir().unwrap();
     // Base quad at x = −1, target Δp = (2, 0, 0), weight 0 → 1 over [0, 2] s. The window opens at
     // 0.5 s for 1 s: w = (0.5 + x)/2 at Strata time x, so the centre is at −1 + 2w = x − 0.5.
-    let anim = ("LINEAR", &[0.0f32, 2.0][..], &[0.0f32, 1.0][..]);
+    let anim = ("weights", "LINEAR", &[0.0f32, 2.0][..], &[0.0f32, 1.0][..]);
     write_morph(
         dir.path(),
         "morph.gltf",
@@ -147,7 +148,7 @@ fn a_linear_weight_moves_a_morph_target_quad_on_a_straight_line_in_two_steps() {
 /// expected length, and the estimate's standard error (as `gltf_animation`'s streak test).
 fn streak(shutter: [f32; 2]) -> (f64, f64, f64) {
     let dir = tempfile::tempdir().unwrap();
-    let anim = ("LINEAR", &[0.0f32, 2.0][..], &[0.0f32, 1.0][..]);
+    let anim = ("weights", "LINEAR", &[0.0f32, 2.0][..], &[0.0f32, 1.0][..]);
     write_morph(
         dir.path(),
         "morph.gltf",
@@ -239,15 +240,17 @@ fn static_weights_shape_a_still_mesh_and_a_rigidly_moving_one() {
     assert_box(&scene, 0.5, (-1.0, 0.0), (0.1, 0.4), 1e-6, "no weights");
     // Static weights on a node sliding LINEAR (0, 0, 0) → (1, 0, 0) over the 1 s window: the
     // morphed quad (centre 0) in node space, moved rigidly by instance keys: centre at x.
-    let mut d = Doc::default();
-    let p = d.vec3(&[[-1.1, -0.4, 0.0], [-0.9, -0.4, 0.0], [-0.9, 0.4, 0.0], [-1.1, 0.4, 0.0]]);
-    let i = d.u16s(&[0, 1, 2, 0, 2, 3]);
-    let t = d.vec3(&[[2.0, 0.0, 0.0]; 4]);
-    let anims = animation(&mut d, 0, "translation", "LINEAR", &[0.0, 1.0], &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
-    let rest = format!(
-        r#""meshes":[{{"primitives":[{{"attributes":{{"POSITION":{p}}},"indices":{i},"targets":[{{"POSITION":{t}}}]}}],"weights":[0.5]}}],"nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}],"scene":0{anims}"#
+    let slide = ("translation", "LINEAR", &[0.0f32, 1.0][..], &[0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0][..]);
+    write_morph(
+        dir.path(),
+        "w.gltf",
+        (0.1, 0.4),
+        -1.0,
+        &[[2.0, 0.0, 0.0]],
+        r#","weights":[0.5]"#,
+        r#"{"mesh":0}"#,
+        Some(slide),
     );
-    std::fs::write(dir.path().join("w.gltf"), d.gltf(&rest)).unwrap();
     let scene = emitter_scene(dir.path(), CAMERA, [8, 8], [0.0, 1.0], shape);
     assert!(matches!(scene.world.geometry.objects[0].placement, Placement::Instance(_)));
     assert_eq!(steps_of(&scene, 0), 1);
@@ -263,7 +266,7 @@ fn cubic_spline_weights_follow_the_hermite_curve_with_the_spec_tangent_layout() 
     // [a₀ a₁ | v₀ v₁ | b₀ b₁]: w₀ goes 0 → 1 with zero tangents (w₀ = 3s² − 2s³, s = t/2), w₁
     // holds 0.5; the 9s are tangents outside the curve (key 0's in, key 1's out), never read.
     let values = [9.0, 9.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0, 1.0, 0.5, 9.0, 9.0];
-    let anim = ("CUBICSPLINE", &[0.0f32, 2.0][..], &values[..]);
+    let anim = ("weights", "CUBICSPLINE", &[0.0f32, 2.0][..], &values[..]);
     write_morph(
         dir.path(),
         "cubic.gltf",
@@ -417,7 +420,7 @@ fn embree_and_obvhs_agree_on_deforming_gltf_files() {
     let dir = tempfile::tempdir().unwrap();
     write_skin(dir.path(), "skin.gltf", None, None, 2, true);
     let values = [9.0, 9.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0, 1.0, 0.5, 9.0, 9.0];
-    let anim = ("CUBICSPLINE", &[0.0f32, 2.0][..], &values[..]);
+    let anim = ("weights", "CUBICSPLINE", &[0.0f32, 2.0][..], &values[..]);
     write_morph(
         dir.path(),
         "cubic.gltf",
@@ -519,11 +522,11 @@ fn bad_skins_and_morph_targets_are_one_line_naming_the_gltf_path() {
     );
     cases.push(("meshw.gltf", "meshes[0].weights"));
     // A weights channel with three values for two keys of one target.
-    let anim = ("LINEAR", &[0.0f32, 1.0][..], &[0.0f32, 1.0, 2.0][..]);
+    let anim = ("weights", "LINEAR", &[0.0f32, 1.0][..], &[0.0f32, 1.0, 2.0][..]);
     write_morph(d, "wout.gltf", (0.1, 0.1), 0.0, &[[1.0, 0.0, 0.0]], "", r#"{"mesh":0}"#, Some(anim));
     cases.push(("wout.gltf", "animations[0].samplers[0].output"));
     // A weights channel on a mesh without morph targets.
-    let anim = ("LINEAR", &[0.0f32, 1.0][..], &[0.0f32, 1.0][..]);
+    let anim = ("weights", "LINEAR", &[0.0f32, 1.0][..], &[0.0f32, 1.0][..]);
     write_morph(d, "notargets.gltf", (0.1, 0.1), 0.0, &[], "", r#"{"mesh":0}"#, Some(anim));
     let text = std::fs::read_to_string(d.join("notargets.gltf")).unwrap().replace(r#","targets":[]"#, "");
     std::fs::write(d.join("notargets.gltf"), text).unwrap();
