@@ -196,61 +196,30 @@ fn a_morphing_quad_leaves_a_streak_of_its_travel() {
 fn static_weights_shape_a_still_mesh_and_a_rigidly_moving_one() {
     let dir = tempfile::tempdir().unwrap();
     let shape = "file = \"w.gltf\"\ntime = 0\nshutter_seconds = 1";
+    // w.gltf: the 0.2 × 0.8 quad centred at (−1, 0, 0) with these targets, mesh members, node
+    // and channel.
+    let write = |targets: &[[f32; 3]], mesh_extra: &str, node: &str, anim: Option<Channel>| {
+        write_morph(dir.path(), "w.gltf", (0.1, 0.4), -1.0, targets, mesh_extra, node, anim)
+    };
     // mesh.weights 0.5 with Δp = (2, 0, 0): the centre at −1 + 1 = 0; no animation, one step.
-    write_morph(
-        dir.path(),
-        "w.gltf",
-        (0.1, 0.4),
-        -1.0,
-        &[[2.0, 0.0, 0.0]],
-        r#","weights":[0.5]"#,
-        r#"{"mesh":0}"#,
-        None,
-    );
+    write(&[[2.0, 0.0, 0.0]], r#","weights":[0.5]"#, r#"{"mesh":0}"#, None);
     let scene = emitter_scene(dir.path(), CAMERA, [8, 8], [0.0, 1.0], shape);
     assert_eq!(scene.world.geometry.objects.len(), 1);
     assert_eq!(steps_of(&scene, 0), 1, "static weights give one step");
     assert_eq!(scene.world.geometry.objects[0].placement, Placement::World);
     assert_box(&scene, 0.5, (0.0, 0.0), (0.1, 0.4), 1e-6, "mesh.weights");
     // node.weights 0.25 overrides them: −1 + 0.5.
-    write_morph(
-        dir.path(),
-        "w.gltf",
-        (0.1, 0.4),
-        -1.0,
-        &[[2.0, 0.0, 0.0]],
-        r#","weights":[0.5]"#,
-        r#"{"mesh":0,"weights":[0.25]}"#,
-        None,
-    );
+    write(&[[2.0, 0.0, 0.0]], r#","weights":[0.5]"#, r#"{"mesh":0,"weights":[0.25]}"#, None);
     let scene = emitter_scene(dir.path(), CAMERA, [8, 8], [0.0, 1.0], shape);
     assert_box(&scene, 0.5, (-0.5, 0.0), (0.1, 0.4), 1e-6, "node.weights");
     // Two targets, neither weight given: zero, the base shape.
-    write_morph(
-        dir.path(),
-        "w.gltf",
-        (0.1, 0.4),
-        -1.0,
-        &[[2.0, 0.0, 0.0], [0.0, 3.0, 0.0]],
-        "",
-        r#"{"mesh":0}"#,
-        None,
-    );
+    write(&[[2.0, 0.0, 0.0], [0.0, 3.0, 0.0]], "", r#"{"mesh":0}"#, None);
     let scene = emitter_scene(dir.path(), CAMERA, [8, 8], [0.0, 1.0], shape);
     assert_box(&scene, 0.5, (-1.0, 0.0), (0.1, 0.4), 1e-6, "no weights");
     // Static weights on a node sliding LINEAR (0, 0, 0) → (1, 0, 0) over the 1 s window: the
     // morphed quad (centre 0) in node space, moved rigidly by instance keys: centre at x.
     let slide = ("translation", "LINEAR", &[0.0f32, 1.0][..], &[0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0][..]);
-    write_morph(
-        dir.path(),
-        "w.gltf",
-        (0.1, 0.4),
-        -1.0,
-        &[[2.0, 0.0, 0.0]],
-        r#","weights":[0.5]"#,
-        r#"{"mesh":0}"#,
-        Some(slide),
-    );
+    write(&[[2.0, 0.0, 0.0]], r#","weights":[0.5]"#, r#"{"mesh":0}"#, Some(slide));
     let scene = emitter_scene(dir.path(), CAMERA, [8, 8], [0.0, 1.0], shape);
     assert!(matches!(scene.world.geometry.objects[0].placement, Placement::Instance(_)));
     assert_eq!(steps_of(&scene, 0), 1);
