@@ -31,8 +31,9 @@ use super::hash::{
     fixed_to_unit_f32, hash_dimension, laine_karras_permutation, mix_bits, nested_uniform_scramble,
 };
 pub use super::sobol_matrices::SOBOL_DIMENSIONS;
-use super::sobol_matrices::{SOBOL_BYTE_TABLES, SOBOL_MATRICES};
+use super::sobol_matrices::{SOBOL_BYTE_TABLES, SOBOL_DIM1_REVERSED_BYTE_TABLES, SOBOL_MATRICES};
 use super::{SampleCursor, Sampler};
+use glam::UVec2;
 
 /// How sample dimensions map onto Sobol dimensions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -72,6 +73,24 @@ pub fn owen_scrambled_sobol_dim0(index: u32, seed: u32) -> f32 {
     fixed_to_unit_f32(laine_karras_permutation(index, seed).reverse_bits())
 }
 
+/// [`owen_scrambled_sobol`] in dimension 1, the second coordinate of every padded 2D request:
+/// the scramble `reverse(LK(reverse(bits)))` starts from the bit-reversed coordinate, which
+/// the reversed byte tables give directly, so one bit reversal fewer.
+#[inline]
+pub fn owen_scrambled_sobol_dim1(index: u32, seed: u32) -> f32 {
+    let t = &SOBOL_DIM1_REVERSED_BYTE_TABLES;
+    let b = index.to_le_bytes();
+    let reversed = t[0][b[0] as usize] ^ t[1][b[1] as usize] ^ t[2][b[2] as usize] ^ t[3][b[3] as usize];
+    fixed_to_unit_f32(laine_karras_permutation(reversed, seed).reverse_bits())
+}
+
+/// The padded mode's index shuffle, [`nested_uniform_scramble`]`(index, seed)`, from the
+/// index's bit reversal (which the sampler keeps per sample).
+#[inline]
+fn shuffle_reversed_index(reversed_index: u32, seed: u32) -> u32 {
+    laine_karras_permutation(reversed_index, seed).reverse_bits()
+}
+
 /// The Owen-scrambled Sobol coordinate in `[0, 1)` of `index` in `dimension` for `seed`.
 #[inline]
 pub fn owen_scrambled_sobol(index: u32, dimension: usize, seed: u32) -> f32 {
@@ -83,12 +102,15 @@ pub fn owen_scrambled_sobol(index: u32, dimension: usize, seed: u32) -> f32 {
 pub struct SobolSampler {
     cursor: SampleCursor,
     mode: SobolMode,
+    /// `cursor.index.reverse_bits()`, kept per sample: every padded request's index shuffle
+    /// starts from it.
+    reversed_index: u32,
 }
 
 impl SobolSampler {
     /// A sampler for `samples_per_pixel` samples (best at powers of two; any count works).
     pub fn new(samples_per_pixel: u32, seed: u64, mode: SobolMode) -> Self {
-        SobolSampler { cursor: SampleCursor::new(samples_per_pixel, seed), mode }
+        SobolSampler { cursor: SampleCursor::new(samples_per_pixel, seed), mode, reversed_index: 0 }
     }
 
     /// The mode chosen at construction.
@@ -105,10 +127,27 @@ impl SobolSampler {
     fn global(&self, width: u32) -> bool {
         self.mode == SobolMode::Global && (self.cursor.dimension + width) as usize <= SOBOL_DIMENSIONS
     }
+
+    /// The padded mode's shuffled index under `seed`.
+    #[inline]
+    fn shuffled_index(&self, seed: u32) -> u32 {
+        debug_assert_eq!(
+            self.reversed_index,
+            self.cursor.index.reverse_bits(),
+            "index moved without a start"
+        );
+        shuffle_reversed_index(self.reversed_index, seed)
+    }
 }
 
 impl Sampler for SobolSampler {
     cursor_field!();
+
+    #[inline]
+    fn start_pixel_sample_at(&mut self, pixel: UVec2, index: u32, dimension: u32) {
+        self.cursor.start(pixel, index, dimension);
+        self.reversed_index = index.reverse_bits();
+    }
 
     #[inline]
     fn sample_1d(&mut self) -> f32 {
@@ -117,7 +156,7 @@ impl Sampler for SobolSampler {
         if self.global(1) {
             owen_scrambled_sobol(c.index, c.dimension as usize, h as u32)
         } else {
-            let index = nested_uniform_scramble(c.index, h as u32);
+            let index = self.shuffled_index(h as u32);
             owen_scrambled_sobol_dim0(index, (h >> 32) as u32)
         }
     }
@@ -134,10 +173,10 @@ impl Sampler for SobolSampler {
                 owen_scrambled_sobol(c.index, d + 1, (h >> 32) as u32),
             )
         } else {
-            let index = nested_uniform_scramble(c.index, h as u32);
+            let index = self.shuffled_index(h as u32);
             Vec2::new(
                 owen_scrambled_sobol_dim0(index, (h >> 32) as u32),
-                owen_scrambled_sobol(index, 1, h2 as u32),
+                owen_scrambled_sobol_dim1(index, h2 as u32),
             )
         }
     }
@@ -214,6 +253,21 @@ mod tests {
             let (index, seed) = (x, x.rotate_left(11) ^ 0x9e37_79b9);
             let a = owen_scrambled_sobol(index, 0, seed);
             assert_eq!(a.to_bits(), owen_scrambled_sobol_dim0(index, seed).to_bits(), "{index} {seed}");
+        }
+    }
+
+    #[test]
+    fn dimension_1_and_index_shortcuts_are_the_scramble_bit_for_bit() {
+        let mut x = 0x9e37_79b9_u32;
+        for _ in 0..100_000 {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            let (index, seed) = (x, x.rotate_left(7) ^ 0x2545_f491);
+            let a = owen_scrambled_sobol(index, 1, seed);
+            assert_eq!(a.to_bits(), owen_scrambled_sobol_dim1(index, seed).to_bits(), "{index} {seed}");
+            let s = nested_uniform_scramble(index, seed);
+            assert_eq!(s, shuffle_reversed_index(index.reverse_bits(), seed), "{index} {seed}");
         }
     }
 

@@ -118,6 +118,24 @@ const fn expand() -> [[u32; 32]; SOBOL_DIMENSIONS] {
 /// byte value `b` in byte `j` of the index, so a coordinate is four lookups.
 pub(crate) static SOBOL_BYTE_TABLES: [[[u32; 256]; 4]; 2] = [byte_tables(0), byte_tables(1)];
 
+/// Dimension 1's byte tables with every entry bit-reversed: XOR commutes with bit reversal, so
+/// four lookups here give `sobol_bits(index, 1).reverse_bits()`, the form the nested uniform
+/// scramble starts from.
+pub(crate) static SOBOL_DIM1_REVERSED_BYTE_TABLES: [[u32; 256]; 4] = reversed(byte_tables(1));
+
+const fn reversed(mut t: [[u32; 256]; 4]) -> [[u32; 256]; 4] {
+    let mut j = 0;
+    while j < 4 {
+        let mut b = 0;
+        while b < 256 {
+            t[j][b] = t[j][b].reverse_bits();
+            b += 1;
+        }
+        j += 1;
+    }
+    t
+}
+
 const fn byte_tables(d: usize) -> [[u32; 256]; 4] {
     let mut out = [[0u32; 256]; 4];
     let mut j = 0;
