@@ -109,7 +109,7 @@ fn ambient_occlusion_under_a_square_is_one_minus_its_projected_solid_angle() {
 }
 
 /// χ² of `n` directions drawn by `sample` (from a fixed-seed independent sampler) against the
-/// solid-angle density `pdf`, at α = 0.01 with a Šidák correction over the file's six tests.
+/// solid-angle density `pdf`, at α = 0.01 with a Šidák correction over the file's seven tests.
 fn chi2_directions(
     name: &str,
     n: u32,
@@ -126,7 +126,7 @@ fn chi2_directions(
             None => test.add_failure(),
         }
     }
-    let outcome = test.run_spherical(pdf, sidak_alpha(0.01, 6));
+    let outcome = test.run_spherical(pdf, sidak_alpha(0.01, 7));
     eprintln!("{name}: {outcome}");
     assert!(outcome.passed(), "{name}: {outcome}");
     outcome
@@ -176,6 +176,19 @@ const PARALLELOGRAM: &str = "[[-0.5, 1, -0.3], [0.5, 1.2, -0.3], [0.9, 1.4, 0.4]
 #[test]
 fn chi2_rectangle_light_solid_angle() {
     chi2_light("rectangle, solid angle", RECTANGLE, Vec3::new(0.2, 0.0, 0.1), LightSampling::SolidAngle);
+}
+
+/// From 1 further below (distance spread 1.16 over the rectangle), solid-angle sampling samples
+/// the rectangle uniformly by area (`light::area::AREA_SAMPLING_MAX_SPREAD`); from the point
+/// above (spread 1.65) by its spherical rectangle.
+#[test]
+fn chi2_rectangle_light_solid_angle_from_afar() {
+    chi2_light(
+        "rectangle, solid angle, far",
+        RECTANGLE,
+        Vec3::new(0.2, -1.0, 0.1),
+        LightSampling::SolidAngle,
+    );
 }
 
 #[test]

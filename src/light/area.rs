@@ -8,7 +8,11 @@
 //!   emitter picks a triangle ∝ area and samples its spherical triangle uniformly (Arvo 1995).
 //!   When the solid angle is tiny (< 3·10⁻⁴ sr) its warp loses precision, so area sampling is
 //!   used for it instead, as pbrt-v4 does; [`AreaLight::pdf`] follows the same rule, so MIS
-//!   weights stay exact.
+//!   weights stay exact. A rectangle is also sampled uniformly by area from points far enough
+//!   that area sampling's weight `|cos θ_l|/r²` varies over it by at most a factor 2
+//!   ([`AREA_SAMPLING_MAX_SPREAD`]: then area sampling's second moment is at most 12.5 % above
+//!   the solid-angle one, by the Kantorovich inequality), since it costs a fraction of the
+//!   spherical rectangle's setup and trigonometry.
 //!
 //! An analytic `sphere` emitter (`geometry::sphere`) is sampled by solid angle exactly: a
 //! direction uniform in the cone the sphere subtends from `p` (pbrt-v4 §6.2.4), then the point
@@ -53,6 +57,20 @@ use crate::sampling::warp::{square_to_uniform_cone, square_to_uniform_cone_pdf};
 
 /// Below this solid angle (steradians) the spherical warps fall back to area sampling.
 pub const MIN_SPHERICAL_SOLID_ANGLE: f32 = 3e-4;
+
+/// Solid-angle sampling (alone or in MIS) samples a rectangle uniformly by area instead from
+/// points where area sampling's weight `G = |cos θ_l| / r² = h / r³` (`h` the distance to the
+/// rectangle's plane) varies over it by at most this factor `s`
+/// ([`RectangleFrame::distance_spread_squared`]). By the Kantorovich inequality,
+/// `E[G]·E[1/G] ≤ (1 + s)² / 4s` for `G ∈ [m, s·m]`, so for a light whose integrand is otherwise
+/// even the second moment of area sampling is at most `(1 + 2)² / 8 = 1.125` times the
+/// solid-angle one at `s = 2`: 12.5 % at worst, about what the spherical rectangle's setup and
+/// trigonometry cost (`perf`: 14 % of the Cornell box's render time with solid-angle MIS against
+/// area MIS). Chosen on that bound before measuring.
+pub const AREA_SAMPLING_MAX_SPREAD: f32 = 2.0;
+
+/// [`AREA_SAMPLING_MAX_SPREAD`]^(2/3): the bound on `(r_max / r_min)²`.
+const AREA_SAMPLING_MAX_DISTANCE_SPREAD_SQUARED: f32 = 1.587_401;
 
 /// How a light sample is drawn.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize)]
@@ -219,6 +237,9 @@ enum Technique {
     Triangles,
     /// A triangle ∝ area, then uniform by area.
     Area,
+    /// Uniform by area over the rectangle `frame` (normal `normal`), from a point far enough
+    /// for it ([`AREA_SAMPLING_MAX_SPREAD`]).
+    RectangleArea { frame: RectangleFrame, normal: Vec3 },
 }
 
 /// The frame and unit normal of the rectangle whose triangle 0 is `[v0, v1, v2]` (corner
@@ -462,6 +483,10 @@ impl AreaLight {
                 else {
                     return Technique::Area;
                 };
+                // Far away, area sampling is nearly as good and cheaper (AREA_SAMPLING_MAX_SPREAD).
+                if frame.distance_spread_squared(p) <= AREA_SAMPLING_MAX_DISTANCE_SPREAD_SQUARED {
+                    return Technique::RectangleArea { frame, normal };
+                }
                 // Its warp loses precision below the minimum solid angle: area sampling then.
                 match SphericalRectangle::from_frame(p, &frame) {
                     Some(rect) if rect.solid_angle() >= MIN_SPHERICAL_SOLID_ANGLE => {
@@ -532,6 +557,10 @@ impl AreaLight {
                 let s = rect.sample(u)?;
                 let q = intersect_plane(p, s.w, corner, normal)?;
                 self.finish(p, q, normal, |_| s.pdf)
+            }
+            Technique::RectangleArea { frame, normal } => {
+                let area = frame.area();
+                self.finish(p, frame.point(u), normal, |(d2, cos)| d2 / (area * cos))
             }
             Technique::Triangles => {
                 let (prim, p_tri) = self.pick_triangle(u_tri);
@@ -761,6 +790,7 @@ impl AreaLight {
                 None => area_pdf(),
             },
             Technique::Area => area_pdf(),
+            Technique::RectangleArea { frame, .. } => dist2 / (frame.area() * cos),
         }
     }
 }
@@ -890,13 +920,25 @@ mod tests {
             ("box", shapes::unit_box(), EmitterShape::Mesh),
         ];
         // Near, far (the rectangle's and triangles' solid angles fall below the spherical
-        // warps' minimum, so area sampling takes over) and, for the sphere, inside.
-        let points = [Vec3::new(0.2, 0.0, 0.1), Vec3::new(30.0, -60.0, 40.0), Vec3::new(0.1, 2.1, 0.0)];
+        // warps' minimum, so area sampling takes over) and, for the sphere, inside. The
+        // rectangle is sampled by its solid angle from the first point (distance spread 1.69)
+        // and uniformly by area from the others (about 1, 1.40, 1.07; AREA_SAMPLING_MAX_SPREAD).
+        let points = [
+            Vec3::new(0.2, 0.0, 0.1),
+            Vec3::new(30.0, -60.0, 40.0),
+            Vec3::new(0.1, 2.1, 0.0),
+            Vec3::new(0.1, -2.0, 0.2),
+        ];
         for (name, mesh, shape) in cases {
             let geometry = one_object(mesh);
             let light = AreaLight::new(&geometry, 0, shape, Vec3::ONE, true).unwrap();
             assert_eq!(light.is_rectangle(), name == "rectangle", "{name}");
             assert_eq!(light.is_sphere(), name == "sphere", "{name}");
+            if name == "rectangle" {
+                let t = |p| light.technique(&geometry, p, 0.0, LightSampling::SolidAngle);
+                assert!(matches!(t(points[0]), Technique::Rectangle { .. }));
+                assert!(points[1..].iter().all(|&p| matches!(t(p), Technique::RectangleArea { .. })));
+            }
             let compared: u32 =
                 points.iter().map(|&p| assert_sample_pdf_agree(name, &light, &geometry, p)).sum();
             assert!(compared > 3000, "{name}: only {compared} samples compared");
@@ -1057,9 +1099,24 @@ mod tests {
         let g = one_object(shapes::quad(&rect));
         let light = AreaLight::new(&g, 0, EmitterShape::Rectangle, Vec3::ONE, false).unwrap();
         let t = |p, s| light.technique(&g, p, 0.0, s);
-        assert!(matches!(t(Vec3::ZERO, LightSampling::SolidAngle), Technique::Rectangle { .. }));
+        // By the spread of distances (RectangleFrame::distance_spread_squared) against
+        // 2^(2/3) = 1.587: from 0.5 below the light's centre (nearest 0.5, farthest corner
+        // √(0.25 + 0.5² + 0.35²)) it is 2.49, the spherical rectangle; from the origin, 1 below,
+        // 1.3725, and from far away about 1: uniform by area over the rectangle.
+        let near = Vec3::new(0.0, 0.5, 0.0);
+        assert!(matches!(t(near, LightSampling::SolidAngle), Technique::Rectangle { .. }));
+        assert!(matches!(t(near, LightSampling::Mis), Technique::Rectangle { .. }));
+        assert!(matches!(t(near, LightSampling::Area), Technique::Area));
+        assert!(matches!(t(Vec3::ZERO, LightSampling::SolidAngle), Technique::RectangleArea { .. }));
         assert!(matches!(t(Vec3::ZERO, LightSampling::Area), Technique::Area));
-        assert!(matches!(t(Vec3::new(30.0, -60.0, 40.0), LightSampling::SolidAngle), Technique::Area));
+        assert!(matches!(
+            t(Vec3::new(30.0, -60.0, 40.0), LightSampling::SolidAngle),
+            Technique::RectangleArea { .. }
+        ));
+        assert!(
+            (AREA_SAMPLING_MAX_SPREAD.powf(2.0 / 3.0) - AREA_SAMPLING_MAX_DISTANCE_SPREAD_SQUARED).abs()
+                < 1e-6
+        );
         let centre = Vec3::new(0.0, 2.0, 0.0);
         let g = one_object(shapes::sphere(centre, 0.5, 2));
         let light =

@@ -244,6 +244,38 @@ impl RectangleFrame {
         let y_axis = (ey / eyl).try_normalize()?;
         Some(RectangleFrame { corner, x_axis, y_axis, exl, eyl })
     }
+
+    /// The rectangle's area.
+    #[inline]
+    pub fn area(&self) -> f32 {
+        self.exl * self.eyl
+    }
+
+    /// The point at `u ∈ [0, 1)²` of the rectangle (uniform by area for uniform `u`).
+    #[inline]
+    pub fn point(&self, u: Vec2) -> Vec3 {
+        self.corner + self.x_axis * (u.x * self.exl) + self.y_axis * (u.y * self.eyl)
+    }
+
+    /// `(r_max / r_min)²` seen from `p`: the squared ratio of the farthest to the nearest
+    /// distance from `p` to a point of the rectangle (huge or infinite from a point on it). Area
+    /// sampling's weight `|cos θ_l| / r² = h / r³` (`h` the distance to the rectangle's plane)
+    /// varies over the rectangle by at most this to the power 3/2.
+    #[inline]
+    pub fn distance_spread_squared(&self, p: Vec3) -> f32 {
+        let d = p - self.corner;
+        let (x, y) = (d.dot(self.x_axis), d.dot(self.y_axis));
+        let z = d.dot(self.x_axis.cross(self.y_axis));
+        let (near_x, near_y) = (x - x.clamp(0.0, self.exl), y - y.clamp(0.0, self.eyl));
+        let (far_x, far_y) = (x.abs().max((x - self.exl).abs()), y.abs().max((y - self.eyl).abs()));
+        let near2 = near_x * near_x + near_y * near_y + z * z;
+        let far2 = far_x * far_x + far_y * far_y + z * z;
+        if near2 > 0.0 {
+            far2 / near2
+        } else {
+            f32::INFINITY
+        }
+    }
 }
 
 impl SphericalRectangle {
@@ -421,6 +453,40 @@ mod tests {
                 assert!((back - u).abs().max_element() < 2e-3, "{u} -> {back}");
             }
         }
+    }
+
+    /// The distance spread against the extremes of a dense grid of the rectangle's points, in
+    /// f64, from points beside, above, off a corner and far from it.
+    #[test]
+    fn the_distance_spread_is_the_grids_farthest_over_nearest_squared() {
+        let (corner, ex, ey) =
+            (Vec3::new(-0.4, -0.3, 1.0), Vec3::new(1.1, 0.0, 0.2), Vec3::new(0.0, 0.8, 0.0));
+        let frame = RectangleFrame::new(corner, ex, ey).unwrap();
+        let points = [
+            Vec3::new(0.3, -0.2, -0.1),
+            Vec3::new(0.1, 0.1, 3.0),
+            Vec3::new(-2.0, -1.5, 0.4),
+            Vec3::new(20.0, -30.0, 10.0),
+        ];
+        for p in points {
+            let (mut near, mut far) = (f64::INFINITY, 0.0f64);
+            let n = 400;
+            for i in 0..=n {
+                for j in 0..=n {
+                    let q = corner.as_dvec3()
+                        + ex.as_dvec3() * (i as f64 / n as f64)
+                        + ey.as_dvec3() * (j as f64 / n as f64);
+                    let d2 = (q - p.as_dvec3()).length_squared();
+                    (near, far) = (near.min(d2), far.max(d2));
+                }
+            }
+            let want = far / near;
+            let got = frame.distance_spread_squared(p) as f64;
+            // The grid's nearest point is at most half a cell (1.4 / 400) from the true one.
+            assert!((got - want).abs() < 1e-3 * want, "from {p}: {got}, grid {want}");
+        }
+        // On the rectangle: no nearest distance (up to rounding).
+        assert!(frame.distance_spread_squared(corner + 0.5 * ex + 0.25 * ey) > 1e6);
     }
 
     /// The inline arctangent against f64's over every quadrant the corner angles use (y ≥ 0).
