@@ -148,32 +148,68 @@ impl LightBounds {
     /// zero only when none of them can shine on `p` (see the module doc).
     #[inline]
     pub fn importance(&self, p: Vec3, n: Vec3) -> f32 {
-        let pc = self.centroid();
-        let half_diagonal = (self.hi - self.lo).length() * 0.5;
-        let d2 = p.distance_squared(pc).max(half_diagonal * half_diagonal);
+        Importance::new(self).at(p, n)
+    }
+}
+
+/// The parts of [`LightBounds`] that [`LightBounds::importance`] reads, with what depends only
+/// on the bounds (centre, squared bounding radius, the normal cone's sine) computed once per
+/// tree node instead of at every shading point.
+#[derive(Clone, Copy, Debug)]
+struct Importance {
+    centre: Vec3,
+    /// Squared half-diagonal of the box (its bounding sphere's squared radius).
+    r2: f32,
+    phi: f32,
+    axis: Vec3,
+    cos_o: f32,
+    sin_o: f32,
+    cos_theta_e: f32,
+    two_sided: bool,
+}
+
+impl Importance {
+    fn new(b: &LightBounds) -> Importance {
+        let half_diagonal = (b.hi - b.lo).length() * 0.5;
+        let cos_o = b.normals.cos_theta;
+        Importance {
+            centre: b.centroid(),
+            r2: half_diagonal * half_diagonal,
+            phi: b.phi,
+            axis: b.normals.w,
+            cos_o,
+            sin_o: safe_sqrt(1.0 - cos_o * cos_o),
+            cos_theta_e: b.cos_theta_e,
+            two_sided: b.two_sided,
+        }
+    }
+
+    /// [`LightBounds::importance`].
+    #[inline]
+    fn at(&self, p: Vec3, n: Vec3) -> f32 {
+        let pc = self.centre;
+        let dist2 = p.distance_squared(pc);
+        let d2 = dist2.max(self.r2);
         if d2 == 0.0 {
             // A point light at p itself: treat every direction as possible.
             return self.phi;
         }
         // The angle between the cone axis and the direction from the box to p.
         let wi = (p - pc).normalize_or_zero();
-        let mut cos_w = self.normals.w.dot(wi);
+        let mut cos_w = self.axis.dot(wi);
         if self.two_sided {
             cos_w = cos_w.abs();
         }
         let sin_w = safe_sqrt(1.0 - cos_w * cos_w);
         // The box's angular radius seen from p (all directions when p is inside its sphere).
-        let r2 = half_diagonal * half_diagonal;
-        let dist2 = p.distance_squared(pc);
-        let (sin_b, cos_b) = if dist2 <= r2 {
+        let (sin_b, cos_b) = if dist2 <= self.r2 {
             (0.0, -1.0)
         } else {
-            let s2 = r2 / dist2;
+            let s2 = self.r2 / dist2;
             (s2.sqrt(), safe_sqrt(1.0 - s2))
         };
         // θ' = max(0, θ_w − θ_o − θ_b).
-        let cos_o = self.normals.cos_theta;
-        let sin_o = safe_sqrt(1.0 - cos_o * cos_o);
+        let (cos_o, sin_o) = (self.cos_o, self.sin_o);
         let cos_x = cos_sub_clamped(sin_w, cos_w, sin_o, cos_o);
         let sin_x = sin_sub_clamped(sin_w, cos_w, sin_o, cos_o);
         let cos_p = cos_sub_clamped(sin_x, cos_x, sin_b, cos_b);
@@ -195,7 +231,7 @@ impl LightBounds {
 /// it), for a leaf the light it holds.
 #[derive(Clone, Copy, Debug)]
 struct Node {
-    bounds: LightBounds,
+    bounds: Importance,
     leaf: bool,
     /// Interior: index of the second child. Leaf: the light's index in the light set.
     index: u32,
@@ -240,12 +276,12 @@ impl LightTree {
         let at = self.nodes.len();
         if items.len() == 1 {
             let (light, bounds) = items[0];
-            self.nodes.push(Node { bounds, leaf: true, index: light });
+            self.nodes.push(Node { bounds: Importance::new(&bounds), leaf: true, index: light });
             self.trails[light as usize] = Some(trail);
             return at;
         }
         let bounds = items.iter().skip(1).fold(items[0].1, |acc, (_, b)| acc.union(b));
-        self.nodes.push(Node { bounds, leaf: false, index: 0 });
+        self.nodes.push(Node { bounds: Importance::new(&bounds), leaf: false, index: 0 });
         let mid = split(items, &bounds, depth);
         let (first, second) = items.split_at_mut(mid);
         self.build_node(first, trail, depth + 1);
@@ -285,14 +321,14 @@ impl LightTree {
         loop {
             let nd = &self.nodes[node];
             if nd.leaf {
-                if node > 0 || nd.bounds.importance(p, n) > 0.0 {
+                if node > 0 || nd.bounds.at(p, n) > 0.0 {
                     return Some((nd.index as usize, pmf, u));
                 }
                 return None;
             }
             let (a, b) = (node + 1, nd.index as usize);
-            let ia = self.nodes[a].bounds.importance(p, n);
-            let ib = self.nodes[b].bounds.importance(p, n);
+            let ia = self.nodes[a].bounds.at(p, n);
+            let ib = self.nodes[b].bounds.at(p, n);
             if ia + ib <= 0.0 {
                 return None;
             }
@@ -322,11 +358,11 @@ impl LightTree {
         loop {
             let nd = &self.nodes[node];
             if nd.leaf {
-                return if node > 0 || nd.bounds.importance(p, n) > 0.0 { pmf } else { 0.0 };
+                return if node > 0 || nd.bounds.at(p, n) > 0.0 { pmf } else { 0.0 };
             }
             let (a, b) = (node + 1, nd.index as usize);
-            let ia = self.nodes[a].bounds.importance(p, n);
-            let ib = self.nodes[b].bounds.importance(p, n);
+            let ia = self.nodes[a].bounds.at(p, n);
+            let ib = self.nodes[b].bounds.at(p, n);
             if ia + ib <= 0.0 {
                 return 0.0;
             }
