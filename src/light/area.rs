@@ -65,8 +65,8 @@ pub const MIN_SPHERICAL_SOLID_ANGLE: f32 = 3e-4;
 /// `E[G]·E[1/G] ≤ (1 + s)² / 4s` for `G ∈ [m, s·m]`, so for a light whose integrand is otherwise
 /// even the second moment of area sampling is at most `(1 + 2)² / 8 = 1.125` times the
 /// solid-angle one at `s = 2`: 12.5 % at worst, about what the spherical rectangle's setup and
-/// trigonometry cost (`perf`: 14 % of the Cornell box's render time with solid-angle MIS against
-/// area MIS). Chosen on that bound before measuring.
+/// trigonometry cost (the Cornell box renders 12–14 % faster with every rectangle sampled by
+/// area in MIS: docs/benchmarks.md). Chosen on that bound before measuring what it gains.
 pub const AREA_SAMPLING_MAX_SPREAD: f32 = 2.0;
 
 /// [`AREA_SAMPLING_MAX_SPREAD`]^(2/3): the bound on `(r_max / r_min)²`.
