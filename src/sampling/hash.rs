@@ -150,7 +150,15 @@ pub fn laine_karras_permutation(mut x: u32, seed: u32) -> u32 {
 /// aligned block of `2^k` indices, so power-of-two prefixes of a net stay nets.
 #[inline]
 pub fn nested_uniform_scramble(x: u32, seed: u32) -> u32 {
-    laine_karras_permutation(x.reverse_bits(), seed).reverse_bits()
+    nested_uniform_scramble_reversed(x.reverse_bits(), seed)
+}
+
+/// [`nested_uniform_scramble`] of `x`, given `reversed = x.reverse_bits()`: callers that have
+/// the reversed bits already (the Sobol sampler's dimension 0, its reversed dimension-1 tables,
+/// its per-sample reversed index) skip one bit reversal.
+#[inline]
+pub fn nested_uniform_scramble_reversed(reversed: u32, seed: u32) -> u32 {
+    laine_karras_permutation(reversed, seed).reverse_bits()
 }
 
 #[cfg(test)]

@@ -28,7 +28,7 @@
 use glam::Vec2;
 
 use super::hash::{
-    fixed_to_unit_f32, hash_dimension, laine_karras_permutation, mix_bits, nested_uniform_scramble,
+    fixed_to_unit_f32, hash_dimension, mix_bits, nested_uniform_scramble, nested_uniform_scramble_reversed,
 };
 pub use super::sobol_matrices::SOBOL_DIMENSIONS;
 use super::sobol_matrices::{SOBOL_BYTE_TABLES, SOBOL_DIM1_REVERSED_BYTE_TABLES, SOBOL_MATRICES};
@@ -51,9 +51,7 @@ pub fn sobol_bits(mut index: u32, dimension: usize) -> u32 {
     if dimension < SOBOL_BYTE_TABLES.len() {
         // Dimensions 0 and 1 serve every padded request with a shuffled (full 32-bit) index:
         // four byte-table lookups instead of up to 32 data-dependent steps.
-        let t = &SOBOL_BYTE_TABLES[dimension];
-        let b = index.to_le_bytes();
-        return t[0][b[0] as usize] ^ t[1][b[1] as usize] ^ t[2][b[2] as usize] ^ t[3][b[3] as usize];
+        return byte_table_lookup(&SOBOL_BYTE_TABLES[dimension], index);
     }
     let matrix = &SOBOL_MATRICES[dimension];
     let mut x = 0u32;
@@ -64,13 +62,20 @@ pub fn sobol_bits(mut index: u32, dimension: usize) -> u32 {
     x
 }
 
+/// The XOR of the columns `index`'s bytes select, from per-byte tables (four lookups).
+#[inline]
+fn byte_table_lookup(t: &[[u32; 256]; 4], index: u32) -> u32 {
+    let b = index.to_le_bytes();
+    t[0][b[0] as usize] ^ t[1][b[1] as usize] ^ t[2][b[2] as usize] ^ t[3][b[3] as usize]
+}
+
 /// [`owen_scrambled_sobol`] in dimension 0, the one every padded request uses: dimension 0's
 /// bits are `index.reverse_bits()`, so its nested uniform scramble,
 /// `reverse(LK(reverse(reverse(index))))`, is `reverse(LK(index))`: the same bits with two bit
 /// reversals and a table lookup fewer (the sampler's hottest line, issue 10's profile).
 #[inline]
 pub fn owen_scrambled_sobol_dim0(index: u32, seed: u32) -> f32 {
-    fixed_to_unit_f32(laine_karras_permutation(index, seed).reverse_bits())
+    fixed_to_unit_f32(nested_uniform_scramble_reversed(index, seed))
 }
 
 /// [`owen_scrambled_sobol`] in dimension 1, the second coordinate of every padded 2D request:
@@ -78,17 +83,8 @@ pub fn owen_scrambled_sobol_dim0(index: u32, seed: u32) -> f32 {
 /// the reversed byte tables give directly, so one bit reversal fewer.
 #[inline]
 pub fn owen_scrambled_sobol_dim1(index: u32, seed: u32) -> f32 {
-    let t = &SOBOL_DIM1_REVERSED_BYTE_TABLES;
-    let b = index.to_le_bytes();
-    let reversed = t[0][b[0] as usize] ^ t[1][b[1] as usize] ^ t[2][b[2] as usize] ^ t[3][b[3] as usize];
-    fixed_to_unit_f32(laine_karras_permutation(reversed, seed).reverse_bits())
-}
-
-/// The padded mode's index shuffle, [`nested_uniform_scramble`]`(index, seed)`, from the
-/// index's bit reversal (which the sampler keeps per sample).
-#[inline]
-fn shuffle_reversed_index(reversed_index: u32, seed: u32) -> u32 {
-    laine_karras_permutation(reversed_index, seed).reverse_bits()
+    let reversed = byte_table_lookup(&SOBOL_DIM1_REVERSED_BYTE_TABLES, index);
+    fixed_to_unit_f32(nested_uniform_scramble_reversed(reversed, seed))
 }
 
 /// The Owen-scrambled Sobol coordinate in `[0, 1)` of `index` in `dimension` for `seed`.
@@ -136,7 +132,7 @@ impl SobolSampler {
             self.cursor.index.reverse_bits(),
             "index moved without a start"
         );
-        shuffle_reversed_index(self.reversed_index, seed)
+        nested_uniform_scramble_reversed(self.reversed_index, seed)
     }
 }
 
@@ -243,14 +239,20 @@ mod tests {
         }
     }
 
-    #[test]
-    fn dimension_0_shortcut_is_the_scrambled_sobol_bit_for_bit() {
-        let mut x = 0x2545_f491_u32;
-        for _ in 0..100_000 {
+    /// 100 000 (index, seed) pairs from an xorshift32 stream started at `x`, the seed being
+    /// the state turned left by `turn` and XORed with `mix`.
+    fn xorshift_pairs(mut x: u32, turn: u32, mix: u32) -> impl Iterator<Item = (u32, u32)> {
+        (0..100_000).map(move |_| {
             x ^= x << 13;
             x ^= x >> 17;
             x ^= x << 5;
-            let (index, seed) = (x, x.rotate_left(11) ^ 0x9e37_79b9);
+            (x, x.rotate_left(turn) ^ mix)
+        })
+    }
+
+    #[test]
+    fn dimension_0_shortcut_is_the_scrambled_sobol_bit_for_bit() {
+        for (index, seed) in xorshift_pairs(0x2545_f491, 11, 0x9e37_79b9) {
             let a = owen_scrambled_sobol(index, 0, seed);
             assert_eq!(a.to_bits(), owen_scrambled_sobol_dim0(index, seed).to_bits(), "{index} {seed}");
         }
@@ -258,16 +260,11 @@ mod tests {
 
     #[test]
     fn dimension_1_and_index_shortcuts_are_the_scramble_bit_for_bit() {
-        let mut x = 0x9e37_79b9_u32;
-        for _ in 0..100_000 {
-            x ^= x << 13;
-            x ^= x >> 17;
-            x ^= x << 5;
-            let (index, seed) = (x, x.rotate_left(7) ^ 0x2545_f491);
+        for (index, seed) in xorshift_pairs(0x9e37_79b9, 7, 0x2545_f491) {
             let a = owen_scrambled_sobol(index, 1, seed);
             assert_eq!(a.to_bits(), owen_scrambled_sobol_dim1(index, seed).to_bits(), "{index} {seed}");
             let s = nested_uniform_scramble(index, seed);
-            assert_eq!(s, shuffle_reversed_index(index.reverse_bits(), seed), "{index} {seed}");
+            assert_eq!(s, nested_uniform_scramble_reversed(index.reverse_bits(), seed), "{index} {seed}");
         }
     }
 
