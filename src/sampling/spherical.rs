@@ -225,6 +225,8 @@ pub struct RectangleFrame {
     corner: Vec3,
     x_axis: Vec3,
     y_axis: Vec3,
+    /// `x_axis × y_axis`.
+    z_axis: Vec3,
     exl: f32,
     eyl: f32,
 }
@@ -242,7 +244,7 @@ impl RectangleFrame {
         let (exl, eyl) = (ex.length(), ey.length());
         let x_axis = (ex / exl).try_normalize()?;
         let y_axis = (ey / eyl).try_normalize()?;
-        Some(RectangleFrame { corner, x_axis, y_axis, exl, eyl })
+        Some(RectangleFrame { corner, x_axis, y_axis, z_axis: x_axis.cross(y_axis), exl, eyl })
     }
 
     /// The rectangle's area.
@@ -265,7 +267,7 @@ impl RectangleFrame {
     pub fn distance_spread_squared(&self, p: Vec3) -> f32 {
         let d = p - self.corner;
         let (x, y) = (d.dot(self.x_axis), d.dot(self.y_axis));
-        let z = d.dot(self.x_axis.cross(self.y_axis));
+        let z = d.dot(self.z_axis);
         let (near_x, near_y) = (x - x.clamp(0.0, self.exl), y - y.clamp(0.0, self.eyl));
         let (far_x, far_y) = (x.abs().max((x - self.exl).abs()), y.abs().max((y - self.eyl).abs()));
         let near2 = near_x * near_x + near_y * near_y + z * z;
@@ -289,8 +291,7 @@ impl SphericalRectangle {
     /// [`SphericalRectangle::new`] from a precomputed [`RectangleFrame`].
     #[inline]
     pub fn from_frame(p: Vec3, frame: &RectangleFrame) -> Option<Self> {
-        let RectangleFrame { corner, x_axis, y_axis, exl, eyl } = *frame;
-        let mut z_axis = x_axis.cross(y_axis);
+        let RectangleFrame { corner, x_axis, y_axis, mut z_axis, exl, eyl } = *frame;
         let d = corner - p;
         let mut z0 = d.dot(z_axis);
         if z0 > 0.0 {
