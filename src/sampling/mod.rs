@@ -186,6 +186,14 @@ pub trait Sampler {
     fn next_pixel_2d(&mut self) -> Vec2 {
         self.next_2d()
     }
+
+    /// Consumes `n` dimensions without computing their values, as `n` calls of
+    /// [`Sampler::next_1d`] would: for coordinates a path vertex reserves but does not use
+    /// (the dimensions after it stay where they were).
+    #[inline]
+    fn skip(&mut self, n: u32) {
+        self.cursor_mut().dimension += n;
+    }
 }
 
 /// Any of the built-in samplers, dispatched by `match` (no `Box<dyn>` on the per-sample path).
@@ -243,6 +251,10 @@ impl Sampler for SamplerKind {
     #[inline]
     fn next_pixel_2d(&mut self) -> Vec2 {
         forward!(self, s => s.next_pixel_2d())
+    }
+    #[inline]
+    fn skip(&mut self, n: u32) {
+        forward!(self, s => s.skip(n))
     }
 }
 
@@ -391,6 +403,42 @@ mod tests {
                     }
                     assert_eq!(s.dimension(), 60);
                 }
+            }
+        }
+    }
+
+    /// `skip(n)` leaves the sampler exactly where `n` draws would: a path vertex may skip the
+    /// coordinates it reserves but does not use, and every later coordinate is unchanged.
+    #[test]
+    fn skipping_dimensions_leaves_later_coordinates_unchanged() {
+        // A vertex's draws: light choice, light position, BSDF direction, lobe, roulette.
+        let draws = |s: &mut SamplerKind, skip: &[bool; 5]| -> Vec<u32> {
+            let mut out = Vec::new();
+            for _ in 0..6 {
+                for (k, &n) in [1, 2, 2, 1, 1].iter().enumerate() {
+                    if skip[k] {
+                        s.skip(n);
+                    } else if n == 1 {
+                        out.push(s.next_1d().to_bits());
+                    } else {
+                        let v = s.next_2d();
+                        out.extend([v.x.to_bits(), v.y.to_bits()]);
+                    }
+                }
+            }
+            out
+        };
+        for kind in SamplerType::ALL {
+            let mut s = SamplerConfig::new(kind, 16, 3).build();
+            for i in [0u32, 5, 15, 16, 40] {
+                s.start_pixel_sample(UVec2::new(9, 2), i);
+                let all = draws(&mut s, &[false; 5]);
+                s.start_pixel_sample(UVec2::new(9, 2), i);
+                let some = draws(&mut s, &[false, true, false, true, true]);
+                // Of each vertex's 7 values, the light choice (0) and BSDF direction (3, 4).
+                let kept: Vec<u32> = all.chunks(7).flat_map(|v| [v[0], v[3], v[4]]).collect();
+                assert_eq!(some, kept, "{kind}, index {i}");
+                assert_eq!(s.dimension(), 42, "{kind}");
             }
         }
     }
