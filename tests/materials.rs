@@ -9,8 +9,8 @@
 use glam::{DVec3, UVec2, Vec2, Vec3};
 use strata::material::fresnel::{fresnel_dielectric, ConductorFresnel};
 use strata::material::{
-    Bsdf, Conductor, Dielectric, Diffuse, ImageTexture, MetallicRoughness, Plastic, RoughConductor,
-    RoughDielectric, Texture,
+    Bsdf, BsdfSample, Conductor, Dielectric, Diffuse, ImageTexture, MetallicRoughness, Plastic,
+    RoughConductor, RoughDielectric, Texture,
 };
 use strata::sampling::warp::{square_to_uniform_sphere, square_to_uniform_sphere_pdf};
 use strata::sampling::{IndependentSampler, Sampler};
@@ -219,6 +219,53 @@ fn sample_agrees_with_eval_and_pdf() {
                 }
             }
         }
+    }
+}
+
+/// `reads_lobe_sample` and `reads_direction_sample` say which of `sample`'s numbers each BSDF
+/// may read: changing an unread one never changes the sample (the path tracer skips computing
+/// it). The declaration is per kind of BSDF, so it may be conservative for one instance (a
+/// fully metallic PBR material never uses its lobe choice), but every kind that declares a
+/// number reads it for some instance and `wo`.
+#[test]
+fn sample_reads_the_numbers_it_declares() {
+    let same = |a: Option<BsdfSample>, b: Option<BsdfSample>| match (a, b) {
+        (None, None) => true,
+        (Some(a), Some(b)) => a.wi == b.wi && a.f == b.f && a.pdf == b.pdf,
+        _ => false,
+    };
+    // Per kind of BSDF: (declares u_lobe, u read, some instance's sample changed with u_lobe, with u).
+    let mut kinds: Vec<(std::mem::Discriminant<Bsdf>, String, [bool; 4])> = Vec::new();
+    for (name, bsdf) in all_bsdfs() {
+        let (mut lobe_matters, mut direction_matters) = (false, false);
+        for deg in ANGLES {
+            let wo = dir(deg);
+            for ((u_lobe, u), (v_lobe, v)) in uniforms(300, 5).zip(uniforms(300, 6)) {
+                let base = bsdf.sample(wo, u_lobe, u);
+                let lobe_same = same(base, bsdf.sample(wo, v_lobe, u));
+                let direction_same = same(base, bsdf.sample(wo, u_lobe, v));
+                assert!(bsdf.reads_lobe_sample() || lobe_same, "{name} {deg}°: u_lobe changed the sample");
+                assert!(
+                    bsdf.reads_direction_sample() || direction_same,
+                    "{name} {deg}°: u changed the sample"
+                );
+                lobe_matters |= !lobe_same;
+                direction_matters |= !direction_same;
+            }
+        }
+        let kind = std::mem::discriminant(&bsdf);
+        let declared = [bsdf.reads_lobe_sample(), bsdf.reads_direction_sample()];
+        match kinds.iter_mut().find(|k| k.0 == kind) {
+            Some(k) => {
+                k.2[2] |= lobe_matters;
+                k.2[3] |= direction_matters;
+            }
+            None => kinds.push((kind, name, [declared[0], declared[1], lobe_matters, direction_matters])),
+        }
+    }
+    for (_, name, [lobe, direction, lobe_matters, direction_matters]) in kinds {
+        assert_eq!(lobe_matters, lobe, "{name} and its kind: reads u_lobe");
+        assert_eq!(direction_matters, direction, "{name} and its kind: reads u");
     }
 }
 

@@ -117,6 +117,20 @@ impl Bsdf {
         }
     }
 
+    /// Whether [`Bsdf::sample`] reads `u_lobe` (it chooses among lobes). The path tracer
+    /// reserves the coordinate either way and skips computing it when it is not read.
+    #[inline]
+    pub fn reads_lobe_sample(&self) -> bool {
+        !matches!(self, Bsdf::Diffuse(_) | Bsdf::Conductor(_) | Bsdf::RoughConductor(_))
+    }
+
+    /// Whether [`Bsdf::sample`] reads `u` (a lobe with a spread of directions; the smooth
+    /// mirror and glass reflect and refract in one direction each).
+    #[inline]
+    pub fn reads_direction_sample(&self) -> bool {
+        !self.is_specular()
+    }
+
     /// Whether every lobe is a delta (mirror, smooth glass): `eval` and `pdf` are 0 everywhere,
     /// so next-event estimation contributes nothing and can be skipped.
     #[inline]
