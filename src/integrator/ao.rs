@@ -31,7 +31,7 @@ impl AmbientOcclusion {
         out.normal = ns;
         out.depth = hit.t * ray.d.length();
         // The same dimension layout as the path tracer's first vertex: skip the light's three.
-        let _ = (sampler.next_1d(), sampler.next_2d());
+        sampler.skip(3);
         let wi = Frame::from_normal(ns).to_world(square_to_cosine_hemisphere(sampler.next_2d()));
         if wi.dot(ng) > 0.0 {
             let probe =

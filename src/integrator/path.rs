@@ -7,17 +7,20 @@
 //! found only by BSDF sampling; with `Mis` (the default) both are kept, weighted by the power
 //! heuristic. Emission found right after a specular (delta-lobe) sample always counts in full,
 //! since light sampling cannot produce it; vertices whose BSDF is specular only skip next-event
-//! estimation (its dimensions are still drawn). Russian roulette from the fourth segment on
-//! keeps the estimator unbiased.
+//! estimation. Russian roulette from the fourth segment on keeps the estimator unbiased.
 //!
 //! The shading frame's `+z` is the shading normal on the geometric normal's (front) side, so
 //! `wo.z < 0` when the ray arrives from the back; BSDFs are two-sided where they should be,
 //! and dielectrics use the sign to tell entering from leaving (see [`ShadingPoint::accepts`]).
 //!
 //! Sampler dimensions per vertex, in order: light choice (1), light position (2), BSDF
-//! direction (2), BSDF lobe (1), Russian roulette (1).
+//! direction (2), BSDF lobe (1), Russian roulette (1). Every vertex reserves all seven, so a
+//! vertex's numbers never depend on what earlier vertices were; the ones a vertex does not read
+//! (next-event estimation at a specular vertex, the direction of a delta lobe, the lobe choice
+//! of a one-lobe BSDF, the roulette before its first segment) are skipped with
+//! [`Sampler::skip`] rather than computed, and a path that ends draws nothing more.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::nee::{emission_weight, escaped_radiance, prepare_direct, DirectSample, ShadingPoint};
 use crate::context::RenderContext;
@@ -182,12 +185,14 @@ impl PathTracer {
             time: ray.time,
         };
 
-        // Next-event estimation (not at specular-only vertices; the numbers are drawn anyway).
+        // Next-event estimation (not at specular-only vertices, which skip its dimensions).
         // A sample without a shadow ray is added now, one with a shadow ray when it is resolved:
         // either way before anything else is added, so the sum is the same.
-        let u_light = sampler.next_1d();
-        let u_pos = sampler.next_2d();
-        if !bsdf.is_specular() {
+        if bsdf.is_specular() {
+            sampler.skip(3);
+        } else {
+            let u_light = sampler.next_1d();
+            let u_pos = sampler.next_2d();
             let d = prepare_direct(ctx, &bsdf, &sp, strategy, u_light, u_pos);
             if d.shadow.is_some() {
                 st.pending = Some((st.throughput, d));
@@ -198,14 +203,25 @@ impl PathTracer {
 
         // Continue the path with a BSDF sample. With light sampling alone, a non-specular
         // vertex's next segment only matters if it can still shade (segment + 2 ≤ max depth).
-        let u_bsdf = sampler.next_2d();
-        let u_lobe = sampler.next_1d();
-        let u_rr = sampler.next_1d();
+        // A path that ends here needs no more numbers; a coordinate that the BSDF or the
+        // roulette does not read is skipped, so every later one is where it always is.
         let finds_lights = bsdf.is_specular() || matches!(strategy, LightSampling::Bsdf | LightSampling::Mis);
         let needed = if finds_lights { segment + 1 } else { segment + 2 };
         if needed > self.max_depth {
             return false;
         }
+        let u_bsdf = if bsdf.reads_direction_sample() {
+            sampler.next_2d()
+        } else {
+            sampler.skip(2);
+            Vec2::ZERO
+        };
+        let u_lobe = if bsdf.reads_lobe_sample() {
+            sampler.next_1d()
+        } else {
+            sampler.skip(1);
+            0.0
+        };
         let Some(bs) = bsdf.sample(sp.wo_local, u_lobe, u_bsdf) else { return false };
         let wi = frame.to_world(bs.wi);
         if !sp.accepts(wi, bs.wi.z) {
@@ -214,11 +230,14 @@ impl PathTracer {
         st.throughput *= bs.f * (bs.wi.z.abs() / bs.pdf);
         st.segment += 1;
         if st.segment >= self.rr_depth {
+            let u_rr = sampler.next_1d();
             let p = st.throughput.max_element().min(1.0);
             if p <= 0.0 || u_rr >= p {
                 return false;
             }
             st.throughput /= p;
+        } else {
+            sampler.skip(1);
         }
         st.prev = (si.p, bs.pdf, bs.is_specular);
         st.prev_ng = si.ng;
