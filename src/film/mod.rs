@@ -49,6 +49,23 @@ pub fn to_fixed(x: f32) -> i128 {
     }
 }
 
+/// `s as f64`, through `i64` when `s` fits there: the same value (both round to nearest, ties
+/// to even), one instruction instead of a library call (a sample's `add` converts six sums).
+#[inline]
+fn to_f64(s: i128) -> f64 {
+    // The wide conversion sits behind a call: inline, LLVM computes both and selects, so every
+    // sum would pay the library call again.
+    #[cold]
+    #[inline(never)]
+    fn wide(s: i128) -> f64 {
+        s as f64
+    }
+    match i64::try_from(s) {
+        Ok(v) => v as f64,
+        Err(_) => wide(s),
+    }
+}
+
 /// Streaming statistics of one pixel's samples, in 64 bytes: the count, the exact sum of the
 /// samples per channel (a 96-bit fixed-point integer, split into a low `u64` and a high `i32`
 /// so the struct packs without the 16-byte alignment of `i128`), and the sum of squared
@@ -92,7 +109,7 @@ impl PixelStats {
         if self.n == 0 {
             0.0
         } else {
-            self.sum_of(c) as f64 * UNIT / self.n as f64
+            to_f64(self.sum_of(c)) * UNIT / self.n as f64
         }
     }
 
@@ -602,6 +619,27 @@ mod tests {
             assert_eq!(join_sum(split_sum(s)), Some(s));
         }
         assert_eq!(join_sum([0.5, 0.0, 0.0, 0.0]), None);
+    }
+
+    /// The i64 shortcut converts every sum to the f64 the i128 conversion gives, at the
+    /// edges of i64 and on values that round (ties included).
+    #[test]
+    fn sums_convert_to_f64_as_i128_does() {
+        let edge = [i64::MAX as i128, i64::MIN as i128, i64::MAX as i128 + 1, i64::MIN as i128 - 1];
+        let ties = [(1i128 << 53) + 1, (1 << 53) + 3, (1 << 60) + (1 << 7), (1 << 62) + (3 << 8) + 1];
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut values: Vec<i128> =
+            edge.into_iter().chain(ties).chain([0, 1, -1, SUM_MAX, -SUM_MAX - 1]).collect();
+        for _ in 0..10_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let v = ((x as i128) << 32) >> (x % 64);
+            values.extend([v, -v, v >> 40]);
+        }
+        for v in values {
+            assert_eq!(to_f64(v).to_bits(), (v as f64).to_bits(), "{v}");
+        }
     }
 
     #[test]
