@@ -47,7 +47,7 @@ impl Geometry {
             Shape::Segments(s) => return self.segment_interaction(ray, hit, s),
             Shape::Disks(s) => return self.disk_interaction(ray, hit, s),
         };
-        let [v0, v1, v2] = self.world_triangle(hit.geom_id, hit.prim_id, ray.time);
+        let [v0, v1, v2] = Self::placed_triangle(object, &mesh, hit.prim_id, ray.time);
         let (u, v) = (hit.u, hit.v);
         let p = v0 * (1.0 - u - v) + v1 * u + v2 * v;
         let ng = (v1 - v0).cross(v2 - v0).normalize_or_zero();

@@ -131,7 +131,13 @@ impl Geometry {
     pub fn world_triangle(&self, object: u32, prim: u32, time: f32) -> [Vec3; 3] {
         let o = &self.objects[object as usize];
         let Shape::Mesh(mesh) = o.shape else { panic!("object {object} is not a triangle mesh") };
-        let tri = self.meshes.get(mesh).triangle_at(prim, &o.time_range, time);
+        Self::placed_triangle(o, &self.meshes.get(mesh), prim, time)
+    }
+
+    /// [`Geometry::world_triangle`] for a caller that already holds the object's mesh.
+    #[inline]
+    fn placed_triangle(o: &Object, mesh: &MeshRef, prim: u32, time: f32) -> [Vec3; 3] {
+        let tri = mesh.triangle_at(prim, &o.time_range, time);
         match &o.placement {
             Placement::World => tri,
             Placement::Instance(m) => {
