@@ -607,6 +607,30 @@ fn motion_blur_scene_resamples_timed_keys_and_velocities() {
     assert!(scene.world.camera.motion().is_moving());
 }
 
+/// `reads_lens_sample` is true exactly for the camera that uses its lens sample: the renderer
+/// skips drawing it for the others, so a lens sample must never move their rays.
+#[test]
+fn only_cameras_with_an_aperture_read_the_lens_sample() {
+    for (name, kind) in [("cornell-box", "pinhole"), ("aa-edges", "orthographic"), ("dof", "thin lens")] {
+        let camera = &util::load(name).world.camera;
+        let mut moved = false;
+        for (i, film) in
+            [Vec2::new(3.5, 7.25), Vec2::new(200.0, 10.0), Vec2::new(64.0, 120.5)].into_iter().enumerate()
+        {
+            let base = camera.generate_ray(film, Vec2::new(0.5, 0.5), 0.0);
+            for lens in [Vec2::ZERO, Vec2::new(0.9, 0.1), Vec2::new(0.25, 0.75)] {
+                let ray = camera.generate_ray(film, lens, 0.0);
+                moved |= ray.o != base.o || ray.d != base.d;
+            }
+            assert!(
+                camera.reads_lens_sample() || !moved,
+                "{name} ({kind}), point {i}: the lens moved the ray"
+            );
+        }
+        assert_eq!(moved, camera.reads_lens_sample(), "{name} ({kind})");
+    }
+}
+
 #[test]
 fn camera_keys_and_filters_are_validated() {
     let base = "[camera]\nfrom = [0, 0, 1]\nto = [0, 0, 0]\nfov = 40\n";

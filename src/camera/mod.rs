@@ -42,6 +42,12 @@ impl Camera {
         }
     }
 
+    /// Whether [`Camera::generate_ray`] reads its lens sample (only a camera with an aperture).
+    #[inline]
+    pub fn reads_lens_sample(&self) -> bool {
+        matches!(self, Camera::ThinLens(_))
+    }
+
     /// The same camera for a film of `width × height` pixels.
     pub fn resized(&self, width: u32, height: u32) -> Camera {
         match self {
