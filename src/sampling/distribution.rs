@@ -5,6 +5,13 @@
 //! The domain is `[0, 1)` (1D) or `[0, 1)²` (2D); densities are with respect to that measure.
 //! Negative entries are rejected; an all-zero function falls back to the uniform distribution
 //! so that sampling never fails. Construction allocates; sampling does not.
+//!
+//! Finding the bin of `u` starts from a guide table (Chen & Asau 1974, the "cutpoint method";
+//! Devroye 1986 §III.2.4): for each of `⌈n/4⌉` equal cells of `[0, 1)`, the bin its left end
+//! falls in. The walk from there visits a bin or two for any reasonably smooth distribution,
+//! where a binary search over the whole CDF waits on a chain of dependent loads (issue 10's
+//! profile of an environment-lit scene: 4 % of the render); it finds the same bin, and hands
+//! over to the binary search after a few steps.
 
 use glam::Vec2;
 use thiserror::Error;
@@ -26,6 +33,21 @@ pub struct Distribution1D {
     func: Vec<f32>,
     cdf: Vec<f32>,
     integral: f32,
+    /// `guide[k]`: the bin of `k / guide.len()` (see the module doc).
+    guide: Vec<u32>,
+}
+
+/// Bins per guide-table cell.
+const GUIDE_CELL_BINS: usize = 4;
+
+/// Steps of the walk from the guide before the binary search takes over.
+const GUIDE_MAX_STEPS: usize = 8;
+
+/// The bin of `u`: the last `j < n` with `cdf[j] ≤ u` (0 when there is none).
+#[inline]
+fn search(cdf: &[f32], u: f32) -> usize {
+    let n = cdf.len() - 1;
+    cdf.partition_point(|&c| c <= u).saturating_sub(1).min(n - 1)
 }
 
 impl Distribution1D {
@@ -57,7 +79,9 @@ impl Distribution1D {
             (vec![1.0; n], 0.0)
         };
         cdf[n] = 1.0;
-        Ok(Distribution1D { func, cdf, integral })
+        let m = n.div_ceil(GUIDE_CELL_BINS);
+        let guide = (0..m).map(|k| search(&cdf, k as f32 / m as f32) as u32).collect();
+        Ok(Distribution1D { func, cdf, integral, guide })
     }
 
     /// Number of bins.
@@ -85,10 +109,26 @@ impl Distribution1D {
         }
     }
 
+    /// The bin of `u`, [`search`]'s answer, found from the guide table.
     #[inline]
     fn find_bin(&self, u: f32) -> usize {
-        let n = self.func.len();
-        self.cdf.partition_point(|&c| c <= u).saturating_sub(1).min(n - 1)
+        let (cdf, n, m) = (&self.cdf, self.func.len(), self.guide.len());
+        if !(u > 0.0 && u < 1.0) {
+            return search(cdf, u); // the ends, and NaN
+        }
+        let mut o = self.guide[((u * m as f32) as usize).min(m - 1)] as usize;
+        // cdf is non-decreasing and cdf[0] = 0 < u, so the walk only ever goes one way and
+        // stops at the last j with cdf[j] ≤ u.
+        for _ in 0..GUIDE_MAX_STEPS {
+            if cdf[o] > u {
+                o -= 1;
+            } else if o + 1 < n && cdf[o + 1] <= u {
+                o += 1;
+            } else {
+                return o;
+            }
+        }
+        search(cdf, u)
     }
 
     /// Sample `x ∈ [0, 1)`; returns `(x, pdf(x), bin)`.
@@ -221,6 +261,44 @@ mod tests {
             assert!((d.invert(x) - u).abs() < 1e-5);
             let (k, pmf, _) = d.sample_discrete(u);
             assert!((pmf - d.pmf(k)).abs() < 1e-7);
+        }
+    }
+
+    /// The guided walk finds the bin the binary search over the whole CDF finds, for `u` at
+    /// and next to every CDF value, at the ends, and at random; on smooth, spiky, zero-laden
+    /// and tiny distributions (many tiny bins in one guide cell force the hand-over).
+    #[test]
+    fn guided_bin_search_matches_the_binary_search() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let mut cases: Vec<Vec<f32>> = vec![
+            vec![1.0],
+            vec![0.0, 0.0, 5.0],
+            vec![1.0, 0.0, 3.0, 0.5, 2.0],
+            vec![0.0; 9],
+            (0..256).map(|_| 1.0).collect(),
+            (0..1000).map(|i| if i == 700 { 1e6 } else { 1e-3 }).collect(),
+            (0..777).map(|i| if i % 3 == 0 { 0.0 } else { (i as f32 * 0.37).sin().abs() }).collect(),
+        ];
+        cases.push(
+            (0..4096).map(|_| (next() % 1000) as f32 * if next() % 5 == 0 { 0.0 } else { 1.0 }).collect(),
+        );
+        for func in cases {
+            let d = Distribution1D::new(&func).unwrap();
+            let mut us =
+                vec![0.0, -0.0, 1.0, -1.0, 2.0, f32::NAN, f32::MIN_POSITIVE, 1.0 - f32::EPSILON / 2.0];
+            for &c in &d.cdf {
+                us.extend([c, c.next_up(), c.next_down()]);
+            }
+            us.extend((0..20_000).map(|_| (next() >> 40) as f32 / (1u64 << 24) as f32));
+            for u in us {
+                assert_eq!(d.find_bin(u), search(&d.cdf, u), "n {}, u {u:e}", func.len());
+            }
         }
     }
 
