@@ -20,7 +20,7 @@
 //! of a one-lobe BSDF, the roulette before its first segment) are skipped with
 //! [`Sampler::skip`] rather than computed, and a path that ends draws nothing more.
 
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 
 use super::nee::{emission_weight, escaped_radiance, prepare_direct, DirectSample, ShadingPoint};
 use crate::context::RenderContext;
@@ -210,18 +210,8 @@ impl PathTracer {
         if needed > self.max_depth {
             return false;
         }
-        let u_bsdf = if bsdf.reads_direction_sample() {
-            sampler.next_2d()
-        } else {
-            sampler.skip(2);
-            Vec2::ZERO
-        };
-        let u_lobe = if bsdf.reads_lobe_sample() {
-            sampler.next_1d()
-        } else {
-            sampler.skip(1);
-            0.0
-        };
+        let u_bsdf = sampler.next_2d_if(bsdf.reads_direction_sample());
+        let u_lobe = sampler.next_1d_if(bsdf.reads_lobe_sample());
         let Some(bs) = bsdf.sample(sp.wo_local, u_lobe, u_bsdf) else { return false };
         let wi = frame.to_world(bs.wi);
         if !sp.accepts(wi, bs.wi.z) {

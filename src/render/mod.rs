@@ -248,10 +248,10 @@ impl Renderer {
 
     /// One radiance sample of `pixel`, in the documented dimension order: film position (2,
     /// warped by the pixel filter's importance sampling), lens (2), time (1), then the
-    /// integrator's dimensions (lens and time are reserved even where the camera or the shutter
-    /// does not use them, and then skipped rather than drawn). The radiance is multiplied by the filter weight (`±∫|f|/∫f`,
-    /// 1 for positive filters), so the pixel mean is an unbiased estimate of the filtered
-    /// pixel value.
+    /// integrator's dimensions (lens and time are reserved even where the camera or the
+    /// shutter does not use them, and then skipped rather than drawn). The radiance is
+    /// multiplied by the filter weight (`±∫|f|/∫f`, 1 for positive filters), so the pixel mean
+    /// is an unbiased estimate of the filtered pixel value.
     #[inline]
     pub fn sample(&self, sampler: &mut SamplerKind, pixel: UVec2, index: u32) -> PathSample {
         let (ray, weight) = self.camera_ray(sampler, pixel, index);
@@ -272,18 +272,8 @@ impl Renderer {
         // A camera without an aperture and a shutter that does not open skip the numbers they
         // would ignore (the integrator's dimensions stay where they are). With t0 = t1 the
         // time is t0 + (+0)·u = t0 + 0 for any u, so u = 0 gives the same bits.
-        let lens = if world.camera.reads_lens_sample() {
-            sampler.next_2d()
-        } else {
-            sampler.skip(2);
-            Vec2::ZERO
-        };
-        let u_time = if world.shutter.0 != world.shutter.1 {
-            sampler.next_1d()
-        } else {
-            sampler.skip(1);
-            0.0
-        };
+        let lens = sampler.next_2d_if(world.camera.reads_lens_sample());
+        let u_time = sampler.next_1d_if(world.shutter.0 != world.shutter.1);
         let time = world.shutter.0 + (world.shutter.1 - world.shutter.0) * u_time;
         (world.camera.generate_ray(film, lens, time), fs.weight)
     }

@@ -50,13 +50,11 @@ impl Sampler for IndependentSampler {
         u32_to_unit_f32(self.rng.next_u32())
     }
 
-    /// Steps the stream past the skipped dimensions too.
+    /// Advances the stream past the skipped dimensions too.
     #[inline]
     fn skip(&mut self, n: u32) {
         self.cursor.dimension += n;
-        for _ in 0..n {
-            self.rng.next_u32();
-        }
+        self.rng.advance(n as u64);
     }
 
     #[inline]

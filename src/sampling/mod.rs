@@ -194,6 +194,30 @@ pub trait Sampler {
     fn skip(&mut self, n: u32) {
         self.cursor_mut().dimension += n;
     }
+
+    /// [`Sampler::next_1d`] if the caller will `read` the value; otherwise its dimension is
+    /// skipped and 0 returned (the coordinates after it are the same either way).
+    #[inline]
+    fn next_1d_if(&mut self, read: bool) -> f32 {
+        if read {
+            self.next_1d()
+        } else {
+            self.skip(1);
+            0.0
+        }
+    }
+
+    /// [`Sampler::next_2d`] if the caller will `read` the value; otherwise its two dimensions
+    /// are skipped and `(0, 0)` returned.
+    #[inline]
+    fn next_2d_if(&mut self, read: bool) -> Vec2 {
+        if read {
+            self.next_2d()
+        } else {
+            self.skip(2);
+            Vec2::ZERO
+        }
+    }
 }
 
 /// Any of the built-in samplers, dispatched by `match` (no `Box<dyn>` on the per-sample path).
