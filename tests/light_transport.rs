@@ -623,3 +623,58 @@ fn sphere_lights_are_sampled_by_their_cone() {
     eprintln!("sphere light variance: area {area:.3e}, cone {cone:.3e} (ratio {:.0})", area / cone);
     assert!(cone * 100.0 < area, "cone sampling should be far better: {cone} vs {area}");
 }
+
+/// Inside a closed box whose every wall emits `Le = 1` (both sides) and reflects diffusely with
+/// albedo ρ, the radiance along any ray of a path of at most `D` segments is the geometric sum
+/// `Σ_{k<D} ρ^k = (1 − ρ^D)/(1 − ρ)`: each bounce sees the previous order's uniform radiance.
+/// Russian roulette must leave that mean where it is wherever it starts (`rr_depth` 2: from the
+/// first bounce; 9: never, for D = 8), and from segment 2 on it must actually end paths, which
+/// shows as a larger variance than without it. Seed 47, 20 000 one-path estimates each, z < 4.
+#[test]
+fn russian_roulette_is_unbiased_wherever_it_starts() {
+    let (rho, depth) = (0.6f64, 8u32);
+    let quad =
+        |v: [[i32; 3]; 4]| format!("[[shapes]]\ntype = \"quad\"\nmaterial = \"glow\"\nvertices = {v:?}\n");
+    let mut text = String::from(
+        "[camera]\nfrom = [0, 0, 0]\nto = [0, 0, -1]\nfov = 40\n[render]\nmax_depth = 8\n\
+         [materials.glow]\nalbedo = [0.6, 0.6, 0.6]\nemission = [1, 1, 1]\ntwo_sided = true\n",
+    );
+    for v in [
+        [[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1]],
+        [[-1, -1, 1], [1, -1, 1], [1, 1, 1], [-1, 1, 1]],
+        [[-1, -1, -1], [-1, 1, -1], [-1, 1, 1], [-1, -1, 1]],
+        [[1, -1, -1], [1, 1, -1], [1, 1, 1], [1, -1, 1]],
+        [[-1, -1, -1], [1, -1, -1], [1, -1, 1], [-1, -1, 1]],
+        [[-1, 1, -1], [1, 1, -1], [1, 1, 1], [-1, 1, 1]],
+    ] {
+        text += &quad(v);
+    }
+    let truth = (1.0 - rho.powi(depth as i32)) / (1.0 - rho);
+    let mut variances = Vec::new();
+    for rr_depth in [2, 4, 6, 9] {
+        let mut scene = util::parse(&text);
+        scene.settings.rr_depth = rr_depth;
+        let renderer = util::renderer(&scene, Backend::Embree);
+        let est = renderer.install(|| {
+            let (integrator, ctx) = (renderer.integrator(), renderer.context());
+            let mut sampler = SamplerConfig::new(SamplerType::Independent, 20_000, 47).build();
+            let mut est = Estimator::<f64>::new();
+            let o = Vec3::new(0.1, -0.2, 0.3);
+            for i in 0..20_000 {
+                sampler.start_pixel_sample(UVec2::ZERO, i);
+                let d = Vec3::new(0.3, 0.5, -1.0).normalize();
+                est.add(integrator.li(Ray::new(o, d, 0.0), ctx, &mut sampler).radiance.x as f64);
+            }
+            est
+        });
+        let z = (est.mean() - truth) / est.std_error();
+        eprintln!(
+            "rr_depth {rr_depth}: {:.5} ± {:.5} vs {truth:.5} (z {z:+.2})",
+            est.mean(),
+            est.std_error()
+        );
+        assert!(z.abs() < 4.0, "rr_depth {rr_depth}: {} vs {truth}", est.mean());
+        variances.push(est.variance());
+    }
+    assert!(variances[0] > 4.0 * variances[3], "roulette from segment 2 ended no paths: {variances:?}");
+}

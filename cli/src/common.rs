@@ -60,6 +60,10 @@ pub struct SceneArgs {
     /// Maximum path segments, camera ray = 1 (overrides render.max_depth).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_DEPTH_LIMIT as i64))]
     pub max_depth: Option<u32>,
+    /// The first path segment Russian roulette may end: 2 = from the first bounce on
+    /// (overrides render.rr_depth; default 6, Mitsuba 3's).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(2..=MAX_DEPTH_LIMIT as i64))]
+    pub rr_depth: Option<u32>,
     /// Image size as WIDTHxHEIGHT (overrides film.resolution).
     #[arg(long, value_parser = parse_resolution)]
     pub resolution: Option<(u32, u32)>,
@@ -177,6 +181,9 @@ pub fn load_scene(args: &SceneArgs) -> anyhow::Result<LoadedScene> {
     }
     if let Some(d) = args.max_depth {
         s.max_depth = d;
+    }
+    if let Some(d) = args.rr_depth {
+        s.rr_depth = d;
     }
     if let Some((w, h)) = args.resolution {
         scene.set_resolution(w, h);

@@ -196,8 +196,8 @@ fn attributes(
     let holds = part::Block { samples: range, window: [crop.x0, crop.y0, crop.x1, crop.y1] };
     let clamp = s.clamp.map_or("none".to_string(), |c| c.to_string());
     let settings = format!(
-        "integrator={} light_sampling={} max_depth={} clamp={clamp} ao_distance={} accel={accel}",
-        s.integrator, s.light_sampling, s.max_depth, s.ao_distance
+        "integrator={} light_sampling={} max_depth={} rr_depth={} clamp={clamp} ao_distance={} accel={accel}",
+        s.integrator, s.light_sampling, s.max_depth, s.rr_depth, s.ao_distance
     );
     let mut a = vec![
         ("strata:spp", stats.spp_done.to_string()),

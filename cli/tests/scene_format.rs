@@ -268,6 +268,37 @@ fn max_depth_has_the_cli_cap() {
     assert!(!run(MAX_DEPTH_LIMIT + 1));
 }
 
+#[test]
+fn rr_depth_is_read_checked_and_overridden() {
+    let at = |d: u64| parse(&format!("{CAMERA}[render]\nrr_depth = {d}\n"));
+    assert_eq!(parse(CAMERA).unwrap().settings.rr_depth, strata::integrator::DEFAULT_RR_DEPTH);
+    assert_eq!(at(2).unwrap().settings.rr_depth, 2);
+    assert_eq!(at(u64::from(MAX_DEPTH_LIMIT)).unwrap().settings.rr_depth, MAX_DEPTH_LIMIT);
+    assert_eq!(
+        at(1).unwrap_err(),
+        "t.toml: render.rr_depth: 1 is not between 2 and 1024 (the first segment Russian roulette may end; the camera ray, segment 1, never is)"
+    );
+    assert!(at(u64::from(MAX_DEPTH_LIMIT) + 1).is_err());
+    // The CLI overrides it, refuses what the scene refuses, and records it with the settings.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.toml"), format!("{CAMERA}[film]\nresolution = [4, 4]\nspp = 1\n"))
+        .unwrap();
+    let run = |d: u32| {
+        Command::new(env!("CARGO_BIN_EXE_strata"))
+            .args(["render", "scene.toml", "-q", "-o", "x.exr", "--rr-depth", &d.to_string()])
+            .current_dir(dir.path())
+            .output()
+            .unwrap()
+    };
+    assert!(run(3).status.success());
+    let (_, meta) = strata::image_io::read_image_with(&dir.path().join("x.exr")).unwrap();
+    let settings = meta.iter().find(|(k, _)| k == "strata:settings").map(|(_, v)| v.clone()).unwrap();
+    assert!(settings.contains(" rr_depth=3 "), "{settings}");
+    let refused = run(1);
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--rr-depth"));
+}
+
 /// Runs the binary on `scene` (written to a scratch folder), expecting failure; its stderr.
 fn stderr_of(scene: &str) -> String {
     let dir = tempfile::tempdir().unwrap();

@@ -24,6 +24,14 @@ use crate::sampling::SamplerKind;
 /// bound on the work one sample can take.
 pub const MAX_DEPTH_LIMIT: u32 = 1024;
 
+/// The first segment Russian roulette may end unless the scene says otherwise (`render.rr_depth`,
+/// `--rr-depth`): the sixth, after five bounces, which is Mitsuba 3's default (`rr_depth = 5`,
+/// counted in vertices). With low-discrepancy samples an early roulette costs more in variance
+/// than it saves in time: on the Cornell box (depth 8) and the benchmark's heavy scene, ending
+/// paths from the fourth segment on gave a lower time × variance than from the sixth
+/// (docs/benchmarks.md, 2026-12-25).
+pub const DEFAULT_RR_DEPTH: u32 = 6;
+
 /// The integrator families, as named in scene files and on the command line.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum IntegratorType {

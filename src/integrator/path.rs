@@ -7,7 +7,8 @@
 //! found only by BSDF sampling; with `Mis` (the default) both are kept, weighted by the power
 //! heuristic. Emission found right after a specular (delta-lobe) sample always counts in full,
 //! since light sampling cannot produce it; vertices whose BSDF is specular only skip next-event
-//! estimation. Russian roulette from the fourth segment on keeps the estimator unbiased.
+//! estimation. Russian roulette from segment `rr_depth` on (default
+//! [`super::DEFAULT_RR_DEPTH`]) keeps the estimator unbiased.
 //!
 //! The shading frame's `+z` is the shading normal on the geometric normal's (front) side, so
 //! `wo.z < 0` when the ray arrives from the back; BSDFs are two-sided where they should be,

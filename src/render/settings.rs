@@ -35,6 +35,9 @@ pub struct RenderSettings {
     /// Maximum path segments, the camera ray being the first
     /// (1..=[`crate::integrator::MAX_DEPTH_LIMIT`]).
     pub max_depth: u32,
+    /// The first path segment Russian roulette may end (2..=[`crate::integrator::MAX_DEPTH_LIMIT`];
+    /// [`crate::integrator::DEFAULT_RR_DEPTH`] unless the scene or the command line says).
+    pub rr_depth: u32,
     pub light_sampling: LightSampling,
     /// Per-sample radiance clamp (off: `None`).
     pub clamp: Option<f32>,
@@ -100,12 +103,12 @@ impl FromStr for RenderPath {
 impl RenderSettings {
     /// The integrator these settings ask for: `path` with the depth, strategy and clamp,
     /// `direct` as a two-segment path tracer with the same strategy and clamp, `ao` with its
-    /// reach. Russian roulette starts at segment 4.
+    /// reach. Russian roulette may end segment `rr_depth` and later ones.
     pub fn integrator(&self) -> Integrator {
         let path = |max_depth| {
             Integrator::Path(PathTracer {
                 max_depth,
-                rr_depth: 4,
+                rr_depth: self.rr_depth,
                 light_sampling: self.light_sampling,
                 clamp: self.clamp,
             })

@@ -504,6 +504,9 @@ pub struct RenderSpec {
     /// Path segments, the camera ray being the first (2 = direct light only).
     #[serde(default = "default_depth")]
     pub max_depth: u32,
+    /// The first path segment Russian roulette may end (2 = from the first bounce on).
+    #[serde(default = "default_rr_depth")]
+    pub rr_depth: u32,
     /// Shutter open and close times.
     #[serde(default = "default_shutter")]
     pub shutter: Array<Finite, 2>,
@@ -538,6 +541,7 @@ impl Default for RenderSpec {
     fn default() -> Self {
         RenderSpec {
             max_depth: default_depth(),
+            rr_depth: default_rr_depth(),
             shutter: default_shutter(),
             integrator: default_integrator(),
             light_sampling: default_light_sampling(),
@@ -559,6 +563,10 @@ fn default_light_sampling() -> String {
 
 fn default_depth() -> u32 {
     8
+}
+
+fn default_rr_depth() -> u32 {
+    crate::integrator::DEFAULT_RR_DEPTH
 }
 
 fn default_shutter() -> Array<Finite, 2> {

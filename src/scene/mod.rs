@@ -201,6 +201,15 @@ impl Builder<'_> {
                 format!("{max_depth} is more than the limit of {MAX_DEPTH_LIMIT} path segments"),
             ));
         }
+        let rr_depth = file.render.rr_depth;
+        if !(2..=MAX_DEPTH_LIMIT).contains(&rr_depth) {
+            return Err(self.invalid(
+                "render.rr_depth",
+                format!(
+                    "{rr_depth} is not between 2 and {MAX_DEPTH_LIMIT} (the first segment Russian roulette may end; the camera ray, segment 1, never is)"
+                ),
+            ));
+        }
         let sampler: SamplerType = file
             .film
             .sampler
@@ -407,6 +416,7 @@ impl Builder<'_> {
             filter,
             integrator,
             max_depth,
+            rr_depth,
             light_sampling,
             ao_distance,
             clamp,
