@@ -678,3 +678,62 @@ fn russian_roulette_is_unbiased_wherever_it_starts() {
     }
     assert!(variances[0] > 4.0 * variances[3], "roulette from segment 2 ended no paths: {variances:?}");
 }
+
+/// A smooth glass sphere (η 1.5) in a box whose black walls emit 1: every path that leaves the
+/// sphere finds the walls, and each specular bounce's weight `f·|cos|/pdf` is 1 for a reflection
+/// and 1/η'² for a refraction, so every camera path's estimate is exactly 1 (`η²·η⁻²`) — when
+/// Russian roulette judges the throughput with the `1/η'²` divided back out (pbrt-v4's
+/// `etaScale`). Judged on the raw throughput, a path inside the glass (throughput 1/2.25)
+/// would survive with probability 0.44 and come out as 2.25 or 0. Roulette from segment 2,
+/// 20 000 camera rays over the sphere and around it, seed 61: each estimate within 1e-3 of 1.
+#[test]
+fn russian_roulette_sees_through_glass() {
+    let quad =
+        |v: [[i32; 3]; 4]| format!("[[shapes]]\ntype = \"quad\"\nmaterial = \"glow\"\nvertices = {v:?}\n");
+    let mut text = String::from(
+        "[camera]\nfrom = [0, 0, 0]\nto = [0, 0, -1]\nfov = 40\n[render]\nmax_depth = 1024\n\
+         [materials.glow]\nalbedo = [0, 0, 0]\nemission = [1, 1, 1]\ntwo_sided = true\n\
+         [materials.glass]\ntype = \"dielectric\"\nior = 1.5\n\
+         [[shapes]]\ntype = \"sphere\"\nmaterial = \"glass\"\nradius = 1\n",
+    );
+    for v in [
+        [[-2, -2, -2], [2, -2, -2], [2, 2, -2], [-2, 2, -2]],
+        [[-2, -2, 2], [2, -2, 2], [2, 2, 2], [-2, 2, 2]],
+        [[-2, -2, -2], [-2, 2, -2], [-2, 2, 2], [-2, -2, 2]],
+        [[2, -2, -2], [2, 2, -2], [2, 2, 2], [2, -2, 2]],
+        [[-2, -2, -2], [2, -2, -2], [2, -2, 2], [-2, -2, 2]],
+        [[-2, 2, -2], [2, 2, -2], [2, 2, 2], [-2, 2, 2]],
+    ] {
+        text += &quad(v);
+    }
+    let mut scene = util::parse(&text);
+    scene.settings.rr_depth = 2;
+    let renderer = util::renderer(&scene, Backend::Embree);
+    let (mut outliers, mut through_glass) = (Vec::new(), 0);
+    renderer.install(|| {
+        let (integrator, ctx) = (renderer.integrator(), renderer.context());
+        let mut sampler = SamplerConfig::new(SamplerType::Independent, 20_000, 61).build();
+        let o = Vec3::new(0.1, -0.2, 1.8);
+        for i in 0..20_000u32 {
+            sampler.start_pixel_sample(UVec2::ZERO, i);
+            // Aim at a 100 × 200 grid over [−1.2, 1.2]² in the sphere's plane z = 0.
+            let target =
+                Vec3::new((i % 100) as f32 / 99.0 * 2.4 - 1.2, (i / 100) as f32 / 199.0 * 2.4 - 1.2, 0.0);
+            let d = (target - o).normalize();
+            let b = o.dot(d);
+            through_glass += u32::from(b * b - (o.length_squared() - 1.0) > 0.0);
+            let l = integrator.li(Ray::new(o, d, 0.0), ctx, &mut sampler).radiance.x;
+            if (l - 1.0).abs() > 1e-3 {
+                outliers.push((i, l));
+            }
+        }
+    });
+    eprintln!("{through_glass} of 20000 rays hit the glass; {} estimates off 1", outliers.len());
+    assert!(through_glass > 10_000, "the rays must mostly meet the sphere: {through_glass}");
+    assert!(
+        outliers.is_empty(),
+        "{} estimates off 1, first {:?}",
+        outliers.len(),
+        &outliers[..outliers.len().min(8)]
+    );
+}

@@ -53,6 +53,10 @@ pub struct PathState {
     pub ray: Ray,
     radiance: Vec3,
     throughput: Vec3,
+    /// The product of `η'²` over the surfaces the path crossed: `throughput × eta_scale` is
+    /// what Russian roulette judges, free of the `1/η'²` a refraction scales radiance by
+    /// (pbrt-v4 §14.1.5's `etaScale`).
+    eta_scale: f32,
     segment: u32,
     /// The previous vertex, the density of its BSDF sample, and whether it was a delta lobe
     /// (for MIS on the emission that the sample finds).
@@ -107,6 +111,7 @@ impl PathTracer {
             ray,
             radiance: Vec3::ZERO,
             throughput: Vec3::ONE,
+            eta_scale: 1.0,
             segment: 1,
             prev: (ray.o, 0.0, false),
             prev_ng: Vec3::ZERO,
@@ -219,10 +224,11 @@ impl PathTracer {
             return false;
         }
         st.throughput *= bs.f * (bs.wi.z.abs() / bs.pdf);
+        st.eta_scale *= bs.eta * bs.eta;
         st.segment += 1;
         if st.segment >= self.rr_depth {
             let u_rr = sampler.next_1d();
-            let p = st.throughput.max_element().min(1.0);
+            let p = (st.throughput * st.eta_scale).max_element().min(1.0);
             if p <= 0.0 || u_rr >= p {
                 return false;
             }

@@ -37,7 +37,7 @@ impl Conductor {
         }
         let wi = Vec3::new(-wo.x, -wo.y, wo.z);
         let f = self.fresnel.eval(wo.z.abs()) / wi.z.abs();
-        Some(BsdfSample { wi, f, pdf: 1.0, is_specular: true })
+        Some(BsdfSample { wi, f, pdf: 1.0, is_specular: true, eta: 1.0 })
     }
 }
 

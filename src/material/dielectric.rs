@@ -52,7 +52,13 @@ impl Dielectric {
         if u_lobe < r {
             // Specular reflection (always, on total internal reflection).
             let wi = Vec3::new(-wo.x, -wo.y, wo.z);
-            return Some(BsdfSample { wi, f: Vec3::splat(r / wi.z.abs()), pdf: r, is_specular: true });
+            return Some(BsdfSample {
+                wi,
+                f: Vec3::splat(r / wi.z.abs()),
+                pdf: r,
+                is_specular: true,
+                eta: 1.0,
+            });
         }
         // Specular transmission, radiance scaled by 1/η'².
         let (wi, etap) = refract(wo, Vec3::Z, self.eta)?;
@@ -61,7 +67,7 @@ impl Dielectric {
         }
         let t = 1.0 - r;
         let f = t / (wi.z.abs() * etap * etap);
-        Some(BsdfSample { wi, f: Vec3::splat(f), pdf: t, is_specular: true })
+        Some(BsdfSample { wi, f: Vec3::splat(f), pdf: t, is_specular: true, eta: etap })
     }
 }
 
@@ -87,5 +93,15 @@ mod tests {
         let tir = Vec3::new(0.8, 0.0, -0.6);
         let s = g.sample(tir, 0.999, Vec2::ZERO).unwrap();
         assert!(s.wi.z < 0.0 && s.pdf == 1.0);
+    }
+
+    #[test]
+    fn eta_is_the_relative_index_crossed() {
+        let g = Dielectric { eta: 1.5 };
+        let (outside, inside) = (Vec3::new(0.5, 0.0, 0.866_025_4), Vec3::new(0.3, 0.0, -0.953_939_2));
+        assert_eq!(g.sample(outside, 0.0, Vec2::ZERO).unwrap().eta, 1.0, "reflection");
+        assert_eq!(g.sample(outside, 0.99, Vec2::ZERO).unwrap().eta, 1.5, "entering");
+        assert_eq!(g.sample(inside, 0.99, Vec2::ZERO).unwrap().eta, 1.0 / 1.5, "leaving");
+        assert_eq!(g.sample(Vec3::new(0.8, 0.0, -0.6), 0.999, Vec2::ZERO).unwrap().eta, 1.0, "TIR");
     }
 }

@@ -41,6 +41,6 @@ impl Diffuse {
         if pdf <= 0.0 || wo.z == 0.0 {
             return None;
         }
-        Some(BsdfSample { wi, f: self.albedo * FRAC_1_PI, pdf, is_specular: false })
+        Some(BsdfSample { wi, f: self.albedo * FRAC_1_PI, pdf, is_specular: false, eta: 1.0 })
     }
 }

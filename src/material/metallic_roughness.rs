@@ -224,7 +224,7 @@ impl MetallicRoughness {
             return None;
         }
         let wi = if below { flip_z(wi_up) } else { wi_up };
-        Some(BsdfSample { wi, f, pdf, is_specular: false })
+        Some(BsdfSample { wi, f, pdf, is_specular: false, eta: 1.0 })
     }
 }
 

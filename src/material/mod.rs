@@ -55,6 +55,11 @@ pub struct BsdfSample {
     /// Whether `wi` came from a delta lobe (then `eval`/`pdf` at `wi` are 0 and light sampling
     /// cannot find this direction: emission hit next must be counted).
     pub is_specular: bool,
+    /// For a direction through the surface, the relative index of refraction `η'` it crossed
+    /// (`f` carries the radiance's `1/η'²`); 1 for a reflection. Russian roulette divides the
+    /// `1/η'²` back out of the throughput it judges a path by (pbrt-v4's `etaScale`), so paths
+    /// inside glass are not ended for a scaling that leaving the glass undoes.
+    pub eta: f32,
 }
 
 /// The closed set of BSDFs.

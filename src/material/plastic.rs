@@ -100,7 +100,13 @@ impl Plastic {
         let p_spec = self.specular_probability(f_o);
         if u_lobe < p_spec {
             let wi = Vec3::new(-wo.x, -wo.y, wo.z);
-            return Some(BsdfSample { wi, f: Vec3::splat(f_o / cos_o), pdf: p_spec, is_specular: true });
+            return Some(BsdfSample {
+                wi,
+                f: Vec3::splat(f_o / cos_o),
+                pdf: p_spec,
+                is_specular: true,
+                eta: 1.0,
+            });
         }
         let mut wi = square_to_cosine_hemisphere(u);
         if wo.z < 0.0 {
@@ -110,6 +116,6 @@ impl Plastic {
         if pdf <= 0.0 {
             return None;
         }
-        Some(BsdfSample { wi, f: self.diffuse(cos_o, wi.z.abs()), pdf, is_specular: false })
+        Some(BsdfSample { wi, f: self.diffuse(cos_o, wi.z.abs()), pdf, is_specular: false, eta: 1.0 })
     }
 }

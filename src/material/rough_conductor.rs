@@ -101,7 +101,7 @@ impl RoughConductor {
         let f = self.fresnel.eval(dot.abs())
             * (ggx_d(wm, self.alpha) * ggx_g2(wo_up, wi_up, self.alpha) / (4.0 * wo_up.z * wi_up.z));
         let wi = if below { flip_z(wi_up) } else { wi_up };
-        Some(BsdfSample { wi, f, pdf, is_specular: false })
+        Some(BsdfSample { wi, f, pdf, is_specular: false, eta: 1.0 })
     }
 }
 

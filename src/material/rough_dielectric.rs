@@ -117,7 +117,7 @@ impl RoughDielectric {
             }
             let pdf = pdf_wm / (4.0 * wo.dot(wm).abs()) * r;
             let f = d * ggx_g2(wo, wi, self.alpha) * r / (4.0 * (wo.z * wi.z).abs());
-            return finite(BsdfSample { wi, f: Vec3::splat(f), pdf, is_specular: false });
+            return finite(BsdfSample { wi, f: Vec3::splat(f), pdf, is_specular: false, eta: 1.0 });
         }
         let (wi, etap) = refract(wo, wm, self.eta)?;
         if wo.z * wi.z >= 0.0 {
@@ -128,7 +128,7 @@ impl RoughDielectric {
         let ft = d * (1.0 - r) * ggx_g2(wo, wi, self.alpha) * (wi.dot(wm) * wo.dot(wm)).abs()
             / ((wi.z * wo.z).abs() * denom * denom)
             / (etap * etap);
-        finite(BsdfSample { wi, f: Vec3::splat(ft), pdf, is_specular: false })
+        finite(BsdfSample { wi, f: Vec3::splat(ft), pdf, is_specular: false, eta: etap })
     }
 }
 

@@ -130,11 +130,18 @@ impl PbrTransmission {
             self.opaque(w).sample_direction_f0(wo, u_lobe, u, self.f0())?
         };
         let (f, pdf) = (self.eval(wo, wi), self.pdf(wo, wi));
+        // Crossing the surface, the glass lobe scaled radiance by 1/η'² (η' as `refract` has it).
+        let eta = match (wo.z * wi.z < 0.0, wo.z > 0.0) {
+            (false, _) => 1.0,
+            (true, true) => self.glass().eta,
+            (true, false) => 1.0 / self.glass().eta,
+        };
         (pdf > 0.0 && pdf.is_finite() && f.is_finite()).then_some(BsdfSample {
             wi,
             f,
             pdf,
             is_specular: false,
+            eta,
         })
     }
 }
@@ -162,5 +169,33 @@ mod tests {
         assert!((glass.eval(wo, wi) - rough.eval(wo, wi)).abs().max_element() < 1e-6);
         assert!((glass.eval(wo, below) - rough.eval(wo, below) * c).abs().max_element() < 1e-6);
         assert!((glass.eval(below, wo) - rough.eval(below, wo)).abs().max_element() < 1e-6);
+    }
+
+    /// Every sample of the rough dielectric and of the glTF transmission lobe reports the
+    /// relative index it crossed: η' = 1.5 entering, 1/1.5 leaving, 1 for a reflection.
+    #[test]
+    fn eta_is_the_relative_index_crossed() {
+        let rough = RoughDielectric { eta: 1.5, alpha: Vec2::splat(0.25) };
+        let glass = PbrTransmission::new(Vec3::ONE, 0.0, 0.5, 1.0, 1.5);
+        let (mut crossings, mut reflections) = (0, 0);
+        for wo in [Vec3::new(0.3, 0.1, 0.9).normalize(), Vec3::new(0.2, -0.1, -0.9).normalize()] {
+            for i in 0..64 {
+                for j in 0..16 {
+                    let (u_lobe, u) = ((i as f32 + 0.5) / 64.0, Vec2::new((j as f32 + 0.5) / 16.0, 0.37));
+                    let samples = [rough.sample(wo, u_lobe, u), glass.sample(wo, u_lobe, u)];
+                    for s in samples.into_iter().flatten() {
+                        if s.wi.z * wo.z > 0.0 {
+                            reflections += 1;
+                            assert_eq!(s.eta, 1.0, "reflection from {wo}");
+                        } else {
+                            crossings += 1;
+                            let want = if wo.z > 0.0 { 1.5 } else { 1.0 / 1.5 };
+                            assert_eq!(s.eta, want, "crossing from {wo}");
+                        }
+                    }
+                }
+            }
+        }
+        assert!(crossings > 500 && reflections > 50, "{crossings} crossings, {reflections} reflections");
     }
 }
