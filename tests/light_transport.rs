@@ -624,6 +624,22 @@ fn sphere_lights_are_sampled_by_their_cone() {
     assert!(cone * 100.0 < area, "cone sampling should be far better: {cone} vs {area}");
 }
 
+/// The six walls of the cube `[−h, h]³`, each a `quad` shape of material `glow`, as scene text.
+fn glowing_cube_walls(h: i32) -> String {
+    let (m, n) = (-h, h);
+    [
+        [[m, m, m], [n, m, m], [n, n, m], [m, n, m]],
+        [[m, m, n], [n, m, n], [n, n, n], [m, n, n]],
+        [[m, m, m], [m, n, m], [m, n, n], [m, m, n]],
+        [[n, m, m], [n, n, m], [n, n, n], [n, m, n]],
+        [[m, m, m], [n, m, m], [n, m, n], [m, m, n]],
+        [[m, n, m], [n, n, m], [n, n, n], [m, n, n]],
+    ]
+    .iter()
+    .map(|v| format!("[[shapes]]\ntype = \"quad\"\nmaterial = \"glow\"\nvertices = {v:?}\n"))
+    .collect()
+}
+
 /// Inside a closed box whose every wall emits `Le = 1` (both sides) and reflects diffusely with
 /// albedo ρ, the radiance along any ray of a path of at most `D` segments is the geometric sum
 /// `Σ_{k<D} ρ^k = (1 − ρ^D)/(1 − ρ)`: each bounce sees the previous order's uniform radiance.
@@ -633,22 +649,11 @@ fn sphere_lights_are_sampled_by_their_cone() {
 #[test]
 fn russian_roulette_is_unbiased_wherever_it_starts() {
     let (rho, depth) = (0.6f64, 8u32);
-    let quad =
-        |v: [[i32; 3]; 4]| format!("[[shapes]]\ntype = \"quad\"\nmaterial = \"glow\"\nvertices = {v:?}\n");
     let mut text = String::from(
         "[camera]\nfrom = [0, 0, 0]\nto = [0, 0, -1]\nfov = 40\n[render]\nmax_depth = 8\n\
          [materials.glow]\nalbedo = [0.6, 0.6, 0.6]\nemission = [1, 1, 1]\ntwo_sided = true\n",
     );
-    for v in [
-        [[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1]],
-        [[-1, -1, 1], [1, -1, 1], [1, 1, 1], [-1, 1, 1]],
-        [[-1, -1, -1], [-1, 1, -1], [-1, 1, 1], [-1, -1, 1]],
-        [[1, -1, -1], [1, 1, -1], [1, 1, 1], [1, -1, 1]],
-        [[-1, -1, -1], [1, -1, -1], [1, -1, 1], [-1, -1, 1]],
-        [[-1, 1, -1], [1, 1, -1], [1, 1, 1], [-1, 1, 1]],
-    ] {
-        text += &quad(v);
-    }
+    text += &glowing_cube_walls(1);
     let truth = (1.0 - rho.powi(depth as i32)) / (1.0 - rho);
     let mut variances = Vec::new();
     for rr_depth in [2, 4, 6, 9] {
@@ -688,24 +693,13 @@ fn russian_roulette_is_unbiased_wherever_it_starts() {
 /// 20 000 camera rays over the sphere and around it, seed 61: each estimate within 1e-3 of 1.
 #[test]
 fn russian_roulette_sees_through_glass() {
-    let quad =
-        |v: [[i32; 3]; 4]| format!("[[shapes]]\ntype = \"quad\"\nmaterial = \"glow\"\nvertices = {v:?}\n");
     let mut text = String::from(
         "[camera]\nfrom = [0, 0, 0]\nto = [0, 0, -1]\nfov = 40\n[render]\nmax_depth = 1024\n\
          [materials.glow]\nalbedo = [0, 0, 0]\nemission = [1, 1, 1]\ntwo_sided = true\n\
          [materials.glass]\ntype = \"dielectric\"\nior = 1.5\n\
          [[shapes]]\ntype = \"sphere\"\nmaterial = \"glass\"\nradius = 1\n",
     );
-    for v in [
-        [[-2, -2, -2], [2, -2, -2], [2, 2, -2], [-2, 2, -2]],
-        [[-2, -2, 2], [2, -2, 2], [2, 2, 2], [-2, 2, 2]],
-        [[-2, -2, -2], [-2, 2, -2], [-2, 2, 2], [-2, -2, 2]],
-        [[2, -2, -2], [2, 2, -2], [2, 2, 2], [2, -2, 2]],
-        [[-2, -2, -2], [2, -2, -2], [2, -2, 2], [-2, -2, 2]],
-        [[-2, 2, -2], [2, 2, -2], [2, 2, 2], [-2, 2, 2]],
-    ] {
-        text += &quad(v);
-    }
+    text += &glowing_cube_walls(2);
     let mut scene = util::parse(&text);
     scene.settings.rr_depth = 2;
     let renderer = util::renderer(&scene, Backend::Embree);

@@ -241,6 +241,24 @@ fn numbers_are_named_for_what_is_wrong_with_them() {
     assert_eq!(err, "t.toml: camera.fov: 200 is not in (0, 180) degrees");
 }
 
+/// A directory holding `scene.toml`: the test camera, a 4 × 4 film, 1 spp.
+fn tiny_scene_dir() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.toml"), format!("{CAMERA}[film]\nresolution = [4, 4]\nspp = 1\n"))
+        .unwrap();
+    dir
+}
+
+/// `strata render scene.toml -q -o x.exr` with `flags`, in `dir`.
+fn render_in(dir: &tempfile::TempDir, flags: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_strata"))
+        .args(["render", "scene.toml", "-q", "-o", "x.exr"])
+        .args(flags)
+        .current_dir(dir.path())
+        .output()
+        .unwrap()
+}
+
 #[test]
 fn max_depth_has_the_cli_cap() {
     assert_eq!(MAX_DEPTH_LIMIT, 1024);
@@ -252,20 +270,9 @@ fn max_depth_has_the_cli_cap() {
     );
     assert!(at(1_000_000_000).is_err());
     // The CLI refuses the same values.
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("scene.toml"), format!("{CAMERA}[film]\nresolution = [4, 4]\nspp = 1\n"))
-        .unwrap();
-    let run = |d: u32| {
-        Command::new(env!("CARGO_BIN_EXE_strata"))
-            .args(["render", "scene.toml", "-q", "-o", "x.exr", "--max-depth", &d.to_string()])
-            .current_dir(dir.path())
-            .output()
-            .unwrap()
-            .status
-            .success()
-    };
-    assert!(run(MAX_DEPTH_LIMIT));
-    assert!(!run(MAX_DEPTH_LIMIT + 1));
+    let dir = tiny_scene_dir();
+    assert!(render_in(&dir, &["--max-depth", &MAX_DEPTH_LIMIT.to_string()]).status.success());
+    assert!(!render_in(&dir, &["--max-depth", &(MAX_DEPTH_LIMIT + 1).to_string()]).status.success());
 }
 
 #[test]
@@ -280,16 +287,8 @@ fn rr_depth_is_read_checked_and_overridden() {
     );
     assert!(at(u64::from(MAX_DEPTH_LIMIT) + 1).is_err());
     // The CLI overrides it, refuses what the scene refuses, and records it with the settings.
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("scene.toml"), format!("{CAMERA}[film]\nresolution = [4, 4]\nspp = 1\n"))
-        .unwrap();
-    let run = |d: u32| {
-        Command::new(env!("CARGO_BIN_EXE_strata"))
-            .args(["render", "scene.toml", "-q", "-o", "x.exr", "--rr-depth", &d.to_string()])
-            .current_dir(dir.path())
-            .output()
-            .unwrap()
-    };
+    let dir = tiny_scene_dir();
+    let run = |d: u32| render_in(&dir, &["--rr-depth", &d.to_string()]);
     assert!(run(3).status.success());
     let (_, meta) = strata::image_io::read_image_with(&dir.path().join("x.exr")).unwrap();
     let settings = meta.iter().find(|(k, _)| k == "strata:settings").map(|(_, v)| v.clone()).unwrap();
@@ -303,11 +302,7 @@ fn rr_depth_is_read_checked_and_overridden() {
 fn stderr_of(scene: &str) -> String {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("scene.toml"), scene).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_strata"))
-        .args(["render", "scene.toml", "-q", "-o", "x.exr"])
-        .current_dir(dir.path())
-        .output()
-        .unwrap();
+    let out = render_in(&dir, &[]);
     assert!(!out.status.success());
     String::from_utf8_lossy(&out.stderr).into_owned()
 }

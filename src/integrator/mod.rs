@@ -28,8 +28,8 @@ pub const MAX_DEPTH_LIMIT: u32 = 1024;
 /// `--rr-depth`): the sixth, after five bounces, which is Mitsuba 3's default (`rr_depth = 5`,
 /// counted in vertices). With low-discrepancy samples an early roulette costs more in variance
 /// than it saves in time: on the Cornell box (depth 8) and the benchmark's heavy scene, ending
-/// paths from the fourth segment on gave a lower time × variance than from the sixth
-/// (docs/benchmarks.md, 2026-12-25).
+/// paths from the sixth segment on gave a lower time × variance than from the fourth, Strata's
+/// earlier start (docs/light-transport.md, "Why 6"; measured, not asserted).
 pub const DEFAULT_RR_DEPTH: u32 = 6;
 
 /// The integrator families, as named in scene files and on the command line.

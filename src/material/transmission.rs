@@ -131,10 +131,12 @@ impl PbrTransmission {
         };
         let (f, pdf) = (self.eval(wo, wi), self.pdf(wo, wi));
         // Crossing the surface, the glass lobe scaled radiance by 1/η'² (η' as `refract` has it).
-        let eta = match (wo.z * wi.z < 0.0, wo.z > 0.0) {
-            (false, _) => 1.0,
-            (true, true) => self.glass().eta,
-            (true, false) => 1.0 / self.glass().eta,
+        let eta = if wo.z * wi.z >= 0.0 {
+            1.0
+        } else if wo.z > 0.0 {
+            self.eta
+        } else {
+            1.0 / self.eta
         };
         (pdf > 0.0 && pdf.is_finite() && f.is_finite()).then_some(BsdfSample {
             wi,
